@@ -1,0 +1,53 @@
+#include "CommandSupport.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <unistd.h>
+
+namespace mtfn::cli {
+
+namespace {
+int g_exitCode = Ok;
+std::map<std::string, CommandAdder>& registry() {
+  static std::map<std::string, CommandAdder> r;
+  return r;
+}
+} // namespace
+
+CommandRegistration::CommandRegistration(const char* name, CommandAdder add) { registry()[name] = add; }
+
+void addRegisteredCommands(CLI::App& app) {
+  for (const auto& [name, add] : registry()) add(app);
+}
+
+void setExitCode(int code) { g_exitCode = code; }
+int exitCode() { return g_exitCode; }
+
+void log(const std::string& message) { std::cerr << "[mtfn] " << message << std::endl; }
+
+ScopedTimer::ScopedTimer(std::string what) : what_(std::move(what)), start_(std::chrono::steady_clock::now()) {}
+ScopedTimer::~ScopedTimer() {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.3f s", seconds());
+  log(what_ + ": " + buf);
+}
+double ScopedTimer::seconds() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+std::string resourcesDir() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("MTFN_RESOURCES")) return env;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path installed = exe.parent_path().parent_path() / "share" / "mtfluoronav";
+    if (fs::is_directory(installed / "Frames")) return installed.string();
+  }
+  return MTFN_SOURCE_RESOURCES;
+}
+
+} // namespace mtfn::cli

@@ -1,0 +1,45 @@
+#pragma once
+// What every mtfn subcommand shares: exit codes (DESIGN.md §4), progress on stderr,
+// where the bundled Resources/ live.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <functional>
+#include <string>
+
+namespace mtfn::cli {
+
+enum ExitCode : int { Ok = 0, Usage = 1, InvalidInput = 2, ProcessingFailed = 3, Flagged = 4 };
+
+/// A subcommand sets this to report "result produced but flagged" (4) without throwing.
+void setExitCode(int code);
+int exitCode();
+
+/// Progress and timing lines on standard error ("[mtfn] ..."), so --json stdout stays clean.
+void log(const std::string& message);
+
+/// Times a step and logs "<what>: <seconds> s" when it ends.
+class ScopedTimer {
+public:
+  explicit ScopedTimer(std::string what);
+  ~ScopedTimer();
+  double seconds() const;
+private:
+  std::string what_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+/// The folder holding Frames/ and Phantoms/: $MTFN_RESOURCES if set, else
+/// <exe>/../share/mtfluoronav if it exists (installed), else the source tree's Resources/.
+std::string resourcesDir();
+
+/// Each subcommand lives in its own file in Commands/ and registers itself with a
+/// file-scope `static const CommandRegistration reg{"name", &addNameCommand};`.
+/// main() adds all registered commands in name order.
+using CommandAdder = void (*)(CLI::App& app);
+struct CommandRegistration {
+  CommandRegistration(const char* name, CommandAdder add);
+};
+void addRegisteredCommands(CLI::App& app);
+
+} // namespace mtfn::cli

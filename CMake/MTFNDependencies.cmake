@@ -1,0 +1,11 @@
+# Every external package of the standalone build, found in one place.
+# Debian 12 package names are listed in Utilities/debian-packages.txt.
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+# ITK only for I/O; its headers stay in their own translation units because
+# ITK 5.2 bundles Eigen 3.3 which clashes with the system Eigen 3.4 (DESIGN.md §6).
+find_package(ITK REQUIRED COMPONENTS
+  ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKIOPNG ITKIOTIFF)

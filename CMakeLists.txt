@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.16)
+
+# C must be enabled or find_package(ITK) fails on Debian 12 (DESIGN.md §6).
+project(MTFluoroNav VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/CMake)
+
+if(Slicer_DIR)
+  # ---------------------------------------------------------------- Slicer extension mode
+  set(EXTENSION_NAME MTFluoroNav)
+  set(EXTENSION_HOMEPAGE "https://github.com/mtfluoronav/MTFluoroNav")
+  set(EXTENSION_CATEGORY "IGT")
+  set(EXTENSION_CONTRIBUTORS "MTFluoroNav team")
+  set(EXTENSION_DESCRIPTION "Magnetic-tracking-assisted, fluoroscopy-guided navigation: C-arm pose from fiducials, fluoro-CT registration, 2D and 3D needle navigation.")
+  set(EXTENSION_ICONURL "")
+  set(EXTENSION_SCREENSHOTURLS "")
+  set(EXTENSION_DEPENDS "SlicerIGT SlicerOpenIGTLink")
+  find_package(Slicer REQUIRED)
+  include(${Slicer_USE_FILE})
+  # The engine is built inside the extension; Slicer provides VTK and ITK.
+  set(MTFN_SLICER_MODE ON)
+  add_subdirectory(Logic)
+  add_subdirectory(MRML)
+  add_subdirectory(Widgets)
+  add_subdirectory(MTFluoroNav)
+  include(${Slicer_EXTENSION_GENERATE_CONFIG})
+  include(${Slicer_EXTENSION_CPACK})
+  return()
+endif()
+
+# ------------------------------------------------------------------ standalone mode
+option(MTFN_BUILD_TESTING "Build the tests" ON)
+option(MTFN_BUILD_BENCHMARKS "Build the benchmarks" ON)
+set(MTFN_SLICER_MODE OFF)
+
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+endif()
+
+include(GNUInstallDirs)
+# Installed binaries find the engine library next to them.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_BUILD_RPATH_USE_ORIGIN ON)
+
+include(MTFNDependencies)
+
+add_subdirectory(Logic)
+add_subdirectory(Apps/mtfn)
+
+if(MTFN_BUILD_TESTING)
+  enable_testing()
+  add_subdirectory(Testing)
+endif()
+
+install(DIRECTORY Resources/Frames Resources/Phantoms DESTINATION ${CMAKE_INSTALL_DATADIR}/mtfluoronav)

@@ -1,0 +1,36 @@
+# The engine: Slicer-free C++17, namespace mtfn.
+# Each sub-folder is one responsibility; its sources are picked up here.
+set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation IO)
+
+set(_sources)
+foreach(_d ${_engine_dirs})
+  file(GLOB _s CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${_d}/*.cxx)
+  list(APPEND _sources ${_s})
+endforeach()
+# Translation units that include ITK headers end in *ITK.cxx: they are compiled apart
+# with ITK's include paths, which must never reach Eigen-using code (DESIGN.md §6).
+set(_itk_sources ${_sources})
+list(FILTER _itk_sources INCLUDE REGEX "ITK\\.cxx$")
+list(FILTER _sources EXCLUDE REGEX "ITK\\.cxx$")
+
+set(_itk_objects)
+if(_itk_sources)
+  add_library(mtfn_itk_io OBJECT ${_itk_sources})
+  target_include_directories(mtfn_itk_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(mtfn_itk_io PRIVATE ${ITK_LIBRARIES} opencv_core)
+  set(_itk_objects $<TARGET_OBJECTS:mtfn_itk_io>)
+endif()
+
+add_library(mtfn SHARED ${_sources} ${_itk_objects})
+target_include_directories(mtfn PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/mtfluoronav>)
+target_link_libraries(mtfn
+  PUBLIC Eigen3::Eigen opencv_core opencv_imgproc Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json opencv_imgcodecs ${ITK_LIBRARIES})
+target_compile_definitions(mtfn PUBLIC MTFN_VERSION="${PROJECT_VERSION}")
+set_target_properties(mtfn PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+
+install(TARGETS mtfn LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mtfluoronav
+  FILES_MATCHING PATTERN "*.h")

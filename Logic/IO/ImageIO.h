@@ -1,0 +1,22 @@
+#pragma once
+// 2D images from and to files: PNG and TIFF (8/16-bit) through OpenCV, MetaImage
+// (.mha/.mhd, any scalar type incl. float) through ITK. Images are single-channel
+// cv::Mat of CV_32F in the engine: row 0 first, column = u, row = v (DESIGN.md §3).
+#include <opencv2/core.hpp>
+
+#include <string>
+
+namespace mtfn {
+
+/// Read a single-channel image as CV_32F holding the stored values (no scaling).
+/// Colour PNG/TIFF files are refused unless all channels are equal (then one is kept).
+cv::Mat readImage(const std::string& path);
+
+enum class ImageDepth { UInt8, UInt16, Float32 };
+
+/// Write a CV_32F image. MHA: float32 as is (or the requested depth). PNG/TIFF: UInt8 or
+/// UInt16 with values rounded; values outside the depth's range are an InputError.
+/// Written to a temporary name, then renamed.
+void writeImage(const cv::Mat& image, const std::string& path, ImageDepth depth = ImageDepth::Float32);
+
+} // namespace mtfn

@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Real data sets live beside the project (../shared/data); tests skip when absent.
+get_filename_component(MTFN_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+
+# mtfn_add_gtest(<name> <sources>...): one GoogleTest executable, each test its own ctest entry.
+function(mtfn_add_gtest name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE mtfn GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/Cxx)
+  target_compile_definitions(${name} PRIVATE
+    MTFN_SHARED_DATA="${MTFN_SHARED_DATA}"
+    MTFN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    MTFN_CLI="$<TARGET_FILE:mtfn_cli>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+add_subdirectory(Cxx)
+if(MTFN_BUILD_BENCHMARKS)
+  add_subdirectory(Benchmarks)
+endif()

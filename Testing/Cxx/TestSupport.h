@@ -1,0 +1,33 @@
+#pragma once
+// Small helpers shared by the tests: temporary folders, the real data beside the project.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+namespace mtfn::test {
+
+/// A fresh, empty folder removed when the object goes away.
+class TempDir {
+public:
+  TempDir();
+  ~TempDir();
+  const std::filesystem::path& path() const { return path_; }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+private:
+  std::filesystem::path path_;
+};
+
+/// Path of a file under ../shared/data, or "" when it is absent.
+std::string sharedData(const std::string& relative);
+
+/// Run the mtfn tool with arguments; returns its exit code, stdout and stderr.
+struct CommandResult { int exitCode; std::string out, err; };
+CommandResult runCli(const std::string& args);
+
+} // namespace mtfn::test
+
+/// Skip the current test, with a message, when a shared data file is absent.
+#define MTFN_REQUIRE_SHARED(var, rel)                                                   \
+  const std::string var = ::mtfn::test::sharedData(rel);                                \
+  if (var.empty()) GTEST_SKIP() << "shared data " << rel << " not found under " MTFN_SHARED_DATA
