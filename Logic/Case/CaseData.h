@@ -46,7 +46,8 @@ struct FrameDefinition {
   /// Absent in a minimal frame.json (only fiducials are required there).
   struct Plate { Vec3 center{0, 0, 0}; Vec3 size{0, 0, 0}; double hu = 0; std::string material; };
   std::vector<Plate> plates;
-  double layerGap = 0; ///< mm between the fiducial-centre planes of the two layers
+  double layerGap = 0;       ///< mm between the fiducial-centre planes of the two layers
+  double fiducialHU = 2200;  ///< CT number of the aluminium spheres
 };
 
 /// The pyramid phantom used for tracker-to-frame calibration (FG frame, mm).

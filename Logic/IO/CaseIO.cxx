@@ -1,0 +1,426 @@
+#include "IO/CaseIO.h"
+
+#include "Core/Error.h"
+#include "IO/AtomicFile.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace mtfn {
+
+using nlohmann::json;
+
+namespace {
+
+// ---------------------------------------------------------------- reading helpers
+// Every helper names the file and the field, so the user can find the mistake.
+
+[[noreturn]] void fail(const std::string& file, const std::string& what) {
+  throw InputError(file + ": " + what);
+}
+
+json readJsonFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail(path, "cannot open the file (missing or unreadable)");
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error& e) {
+    fail(path, std::string("not valid JSON (") + e.what() + ")");
+  }
+}
+
+const json& field(const json& j, const std::string& name, const std::string& file) {
+  if (!j.is_object()) fail(file, "expected a JSON object");
+  const auto it = j.find(name);
+  if (it == j.end()) fail(file, "missing field '" + name + "'");
+  return *it;
+}
+
+double number(const json& v, const std::string& name, const std::string& file) {
+  if (!v.is_number()) fail(file, "field '" + name + "' must be a number");
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) fail(file, "field '" + name + "' is not finite");
+  return x;
+}
+
+double positive(const json& v, const std::string& name, const std::string& file) {
+  const double x = number(v, name, file);
+  if (x <= 0) fail(file, "field '" + name + "' must be > 0 (got " + v.dump() + ")");
+  return x;
+}
+
+template <int N>
+Eigen::Matrix<double, N, 1> vec(const json& v, const std::string& name, const std::string& file) {
+  if (!v.is_array() || v.size() != N)
+    fail(file, "field '" + name + "' must be an array of " + std::to_string(N) + " numbers");
+  Eigen::Matrix<double, N, 1> x;
+  for (int i = 0; i < N; ++i) x[i] = number(v[i], name + "[" + std::to_string(i) + "]", file);
+  return x;
+}
+
+template <int R, int C>
+Eigen::Matrix<double, R, C> matrix(const json& v, const std::string& name, const std::string& file) {
+  const std::string shape = std::to_string(R) + " rows of " + std::to_string(C) + " numbers";
+  if (!v.is_array() || v.size() != R) fail(file, "field '" + name + "' must be " + shape);
+  Eigen::Matrix<double, R, C> M;
+  for (int r = 0; r < R; ++r) {
+    if (!v[r].is_array() || v[r].size() != C) fail(file, "field '" + name + "' must be " + shape);
+    for (int c = 0; c < C; ++c) {
+      if (!v[r][c].is_number()) fail(file, "field '" + name + "' must be " + shape);
+      M(r, c) = v[r][c].get<double>();
+      if (!std::isfinite(M(r, c)))
+        fail(file, "field '" + name + "' has a non-finite entry at [" + std::to_string(r) + "][" +
+                       std::to_string(c) + "]");
+    }
+  }
+  return M;
+}
+
+Mat4 rigid(const json& j, const std::string& name, const std::string& file) {
+  const Mat4 T = matrix<4, 4>(field(j, name, file), name, file);
+  // 1e-4: JSON written by other tools often carries 6-8 significant digits.
+  const std::string problem = rigidTransformProblem(T, 1e-4);
+  if (!problem.empty()) fail(file, "field '" + name + "' is not a rigid transform: " + problem);
+  return T;
+}
+
+std::string text(const json& v, const std::string& name, const std::string& file) {
+  if (!v.is_string()) fail(file, "field '" + name + "' must be a string");
+  return v.get<std::string>();
+}
+
+// ---------------------------------------------------------------- writing helpers
+
+template <class M>
+json toJson(const M& m) {
+  json rows = json::array();
+  for (int r = 0; r < m.rows(); ++r) {
+    json row = json::array();
+    for (int c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+json toJson(const Vec2& v) { return json::array({v.x(), v.y()}); }
+json toJson(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+void writeJson(const json& j, const std::string& path) { writeTextAtomically(path, j.dump(2) + "\n"); }
+
+json withFormat(const std::string& format) { return json{{"format", format}}; }
+
+std::string layerName(Fiducial::Layer l) { return l == Fiducial::Layer::Top ? "top" : "bottom"; }
+
+} // namespace
+
+// ---------------------------------------------------------------- carm.json
+
+CArmSpec readCArm(const std::string& path) {
+  const json j = readJsonFile(path);
+  CArmSpec c;
+  const json& size = field(j, "image_size", path);
+  if (!size.is_array() || size.size() != 2 || !size[0].is_number_integer() || !size[1].is_number_integer() ||
+      size[0].get<long>() <= 0 || size[1].get<long>() <= 0)
+    fail(path, "field 'image_size' must be [W, H] with positive integers (px)");
+  c.width = size[0].get<int>();
+  c.height = size[1].get<int>();
+  c.pixelSpacing = vec<2>(field(j, "pixel_spacing", path), "pixel_spacing", path);
+  if (c.pixelSpacing.minCoeff() <= 0) fail(path, "field 'pixel_spacing' must be > 0 (mm per px)");
+  c.sid = positive(field(j, "sid", path), "sid", path);
+  if (j.contains("principal_point")) c.principalPoint = vec<2>(j["principal_point"], "principal_point", path);
+  if (j.contains("sod")) {
+    c.sod = positive(j["sod"], "sod", path);
+    if (*c.sod >= c.sid) fail(path, "field 'sod' must be smaller than 'sid'");
+  }
+  if (j.contains("angles")) {
+    const json& a = j["angles"];
+    c.angles = CArmSpec::Angles{number(field(a, "primary", path), "angles.primary", path),
+                                number(field(a, "secondary", path), "angles.secondary", path)};
+  }
+  const std::string intensity = text(field(j, "intensity", path), "intensity", path);
+  if (intensity == "line_integral") c.intensity = CArmSpec::Intensity::LineIntegral;
+  else if (intensity == "display") c.intensity = CArmSpec::Intensity::Display;
+  else fail(path, "field 'intensity' must be \"line_integral\" or \"display\" (got \"" + intensity + "\")");
+  if (c.intensity == CArmSpec::Intensity::Display) {
+    const json& d = field(j, "display", path);
+    const std::string pol = text(field(d, "polarity", path), "display.polarity", path);
+    if (pol == "attenuating_dark") c.polarity = CArmSpec::Polarity::AttenuatingDark;
+    else if (pol == "attenuating_bright") c.polarity = CArmSpec::Polarity::AttenuatingBright;
+    else fail(path, "field 'display.polarity' must be \"attenuating_dark\" or \"attenuating_bright\"");
+    const json& i0 = field(d, "i0", path);
+    if (i0.is_string()) {
+      if (i0.get<std::string>() != "max") fail(path, "field 'display.i0' must be a number or \"max\"");
+    } else {
+      c.i0 = positive(i0, "display.i0", path);
+    }
+  }
+  if (j.contains("flip")) {
+    const std::string f = text(j["flip"], "flip", path);
+    if (f == "none") c.flip = CArmSpec::Flip::None;
+    else if (f == "u") c.flip = CArmSpec::Flip::U;
+    else if (f == "v") c.flip = CArmSpec::Flip::V;
+    else if (f == "rot180") c.flip = CArmSpec::Flip::Rot180;
+    else fail(path, "field 'flip' must be one of none, u, v, rot180");
+  }
+  return c;
+}
+
+void writeCArm(const CArmSpec& c, const std::string& path) {
+  json j = withFormat("mtfn-carm/1");
+  j["image_size"] = {c.width, c.height};
+  j["pixel_spacing"] = toJson(c.pixelSpacing);
+  j["sid"] = c.sid;
+  if (c.principalPoint) j["principal_point"] = toJson(*c.principalPoint);
+  if (c.sod) j["sod"] = *c.sod;
+  if (c.angles) j["angles"] = {{"primary", c.angles->primary}, {"secondary", c.angles->secondary}};
+  if (c.intensity == CArmSpec::Intensity::LineIntegral) {
+    j["intensity"] = "line_integral";
+  } else {
+    j["intensity"] = "display";
+    j["display"] = {{"polarity", c.polarity == CArmSpec::Polarity::AttenuatingDark ? "attenuating_dark"
+                                                                                 : "attenuating_bright"}};
+    if (c.i0) j["display"]["i0"] = *c.i0;
+    else j["display"]["i0"] = "max";
+  }
+  static const char* flips[] = {"none", "u", "v", "rot180"};
+  j["flip"] = flips[static_cast<int>(c.flip)];
+  writeJson(j, path);
+}
+
+// ---------------------------------------------------------------- frame.json
+
+FrameDefinition readFrame(const std::string& path) {
+  const json j = readJsonFile(path);
+  FrameDefinition f;
+  if (j.contains("name")) f.name = text(j["name"], "name", path);
+  const json& fids = field(j, "fiducials", path);
+  if (!fids.is_array() || fids.empty()) fail(path, "field 'fiducials' must be a non-empty array");
+  std::vector<int> ids;
+  for (size_t i = 0; i < fids.size(); ++i) {
+    const std::string at = "fiducials[" + std::to_string(i) + "]";
+    Fiducial d;
+    const json& id = field(fids[i], "id", path);
+    if (!id.is_number_integer()) fail(path, "field '" + at + ".id' must be an integer");
+    d.id = id.get<int>();
+    for (int other : ids)
+      if (other == d.id) fail(path, "field '" + at + ".id': id " + std::to_string(d.id) + " appears twice");
+    ids.push_back(d.id);
+    const std::string layer = text(field(fids[i], "layer", path), at + ".layer", path);
+    if (layer == "top") d.layer = Fiducial::Layer::Top;
+    else if (layer == "bottom") d.layer = Fiducial::Layer::Bottom;
+    else fail(path, "field '" + at + ".layer' must be \"top\" or \"bottom\"");
+    d.center = vec<3>(field(fids[i], "center", path), at + ".center", path);
+    d.diameter = positive(field(fids[i], "diameter", path), at + ".diameter", path);
+    f.fiducials.push_back(d);
+  }
+  if (j.contains("layer_gap")) f.layerGap = positive(j["layer_gap"], "layer_gap", path);
+  if (j.contains("fiducial_hu")) f.fiducialHU = number(j["fiducial_hu"], "fiducial_hu", path);
+  if (j.contains("plates")) {
+    const json& ps = j["plates"];
+    if (!ps.is_array()) fail(path, "field 'plates' must be an array");
+    for (size_t i = 0; i < ps.size(); ++i) {
+      const std::string at = "plates[" + std::to_string(i) + "]";
+      FrameDefinition::Plate p;
+      p.material = text(field(ps[i], "material", path), at + ".material", path);
+      p.center = vec<3>(field(ps[i], "center", path), at + ".center", path);
+      p.size = vec<3>(field(ps[i], "size", path), at + ".size", path);
+      if (p.size.minCoeff() <= 0) fail(path, "field '" + at + ".size' must be > 0 (mm)");
+      p.hu = number(field(ps[i], "hu", path), at + ".hu", path);
+      f.plates.push_back(p);
+    }
+  }
+  return f;
+}
+
+void writeFrame(const FrameDefinition& f, const std::string& path) {
+  json j = withFormat("mtfn-frame/1");
+  if (!f.name.empty()) j["name"] = f.name;
+  if (f.layerGap > 0) j["layer_gap"] = f.layerGap;
+  j["fiducial_hu"] = f.fiducialHU;
+  json fids = json::array();
+  for (const Fiducial& d : f.fiducials)
+    fids.push_back({{"id", d.id}, {"layer", layerName(d.layer)}, {"center", toJson(d.center)}, {"diameter", d.diameter}});
+  j["fiducials"] = fids;
+  if (!f.plates.empty()) {
+    json ps = json::array();
+    for (const auto& p : f.plates)
+      ps.push_back({{"material", p.material}, {"center", toJson(p.center)}, {"size", toJson(p.size)}, {"hu", p.hu}});
+    j["plates"] = ps;
+  }
+  writeJson(j, path);
+}
+
+// ---------------------------------------------------------------- pyramid.json
+
+PyramidDefinition readPyramid(const std::string& path) {
+  const json j = readJsonFile(path);
+  PyramidDefinition p;
+  if (j.contains("name")) p.name = text(j["name"], "name", path);
+  p.sphereHU = number(field(j, "sphere_hu", path), "sphere_hu", path);
+  p.bodyHU = number(field(j, "body_hu", path), "body_hu", path);
+  const json& ss = field(j, "spheres", path);
+  if (!ss.is_array() || ss.empty()) fail(path, "field 'spheres' must be a non-empty array");
+  for (size_t i = 0; i < ss.size(); ++i) {
+    const std::string at = "spheres[" + std::to_string(i) + "]";
+    PyramidDefinition::Sphere s;
+    const json& id = field(ss[i], "id", path);
+    const json& tier = field(ss[i], "tier", path);
+    if (!id.is_number_integer() || !tier.is_number_integer())
+      fail(path, "fields '" + at + ".id' and '.tier' must be integers");
+    s.id = id.get<int>();
+    s.tier = tier.get<int>();
+    s.center = vec<3>(field(ss[i], "center", path), at + ".center", path);
+    s.diameter = positive(field(ss[i], "diameter", path), at + ".diameter", path);
+    p.spheres.push_back(s);
+  }
+  const json& st = field(j, "steps", path);
+  if (!st.is_array()) fail(path, "field 'steps' must be an array");
+  for (size_t i = 0; i < st.size(); ++i) {
+    const std::string at = "steps[" + std::to_string(i) + "]";
+    PyramidDefinition::Step s;
+    s.center = vec<3>(field(st[i], "center", path), at + ".center", path);
+    s.size = vec<3>(field(st[i], "size", path), at + ".size", path);
+    if (s.size.minCoeff() <= 0) fail(path, "field '" + at + ".size' must be > 0 (mm)");
+    p.steps.push_back(s);
+  }
+  return p;
+}
+
+void writePyramid(const PyramidDefinition& p, const std::string& path) {
+  json j = withFormat("mtfn-pyramid/1");
+  if (!p.name.empty()) j["name"] = p.name;
+  j["sphere_hu"] = p.sphereHU;
+  j["body_hu"] = p.bodyHU;
+  json ss = json::array();
+  for (const auto& s : p.spheres)
+    ss.push_back({{"id", s.id}, {"tier", s.tier}, {"center", toJson(s.center)}, {"diameter", s.diameter}});
+  j["spheres"] = ss;
+  json st = json::array();
+  for (const auto& s : p.steps) st.push_back({{"center", toJson(s.center)}, {"size", toJson(s.size)}});
+  j["steps"] = st;
+  writeJson(j, path);
+}
+
+// ---------------------------------------------------------------- init, truth, pose
+
+Mat4 readInitPose(const std::string& path) { return rigid(readJsonFile(path), "PatientToFG", path); }
+
+void writeInitPose(const Mat4& T, const std::string& path) {
+  json j = withFormat("mtfn-init/1");
+  j["PatientToFG"] = toJson(T);
+  writeJson(j, path);
+}
+
+CaseTruth readTruth(const std::string& path) {
+  const json j = readJsonFile(path);
+  return {rigid(j, "FGToSource", path), rigid(j, "PatientToSource", path)};
+}
+
+void writeTruth(const CaseTruth& t, const std::string& path) {
+  json j = withFormat("mtfn-truth/1");
+  j["FGToSource"] = toJson(t.FGToSource);
+  j["PatientToSource"] = toJson(t.PatientToSource);
+  writeJson(j, path);
+}
+
+Mat4 readPatientToSource(const std::string& path) { return rigid(readJsonFile(path), "PatientToSource", path); }
+
+// ---------------------------------------------------------------- result.json
+
+RegistrationResult readResult(const std::string& path) {
+  const json j = readJsonFile(path);
+  RegistrationResult r;
+  r.method = text(field(j, "method", path), "method", path);
+  r.status = text(field(j, "status", path), "status", path);
+  static const char* statuses[] = {"ok", "flagged", "fallback_naive", "failed"};
+  if (std::find(std::begin(statuses), std::end(statuses), r.status) == std::end(statuses))
+    fail(path, "field 'status' must be one of ok, flagged, fallback_naive, failed");
+  if (j.contains("flags")) {
+    if (!j["flags"].is_array()) fail(path, "field 'flags' must be an array of strings");
+    for (const auto& f : j["flags"]) r.flags.push_back(text(f, "flags[]", path));
+  }
+  if (j.contains("FGToSource")) r.FGToSource = rigid(j, "FGToSource", path);
+  if (j.contains("PatientToSource")) r.PatientToSource = rigid(j, "PatientToSource", path);
+  if (j.contains("P")) r.P = matrix<3, 4>(j["P"], "P", path);
+  if (j.contains("fiducials_used")) {
+    if (!j["fiducials_used"].is_array()) fail(path, "field 'fiducials_used' must be an array of ids");
+    for (const auto& v : j["fiducials_used"]) {
+      if (!v.is_number_integer()) fail(path, "field 'fiducials_used' must hold integer ids");
+      r.fiducialsUsed.push_back(v.get<int>());
+    }
+  }
+  if (j.contains("reprojection_rms_px")) r.reprojectionRmsPx = number(j["reprojection_rms_px"], "reprojection_rms_px", path);
+  if (j.contains("similarity_cost")) r.similarityCost = number(j["similarity_cost"], "similarity_cost", path);
+  if (j.contains("evaluations")) {
+    if (!j["evaluations"].is_number_integer()) fail(path, "field 'evaluations' must be an integer");
+    r.evaluations = j["evaluations"].get<int>();
+  }
+  if (j.contains("seconds")) {
+    if (!j["seconds"].is_object()) fail(path, "field 'seconds' must be an object of numbers");
+    for (const auto& [k, v] : j["seconds"].items()) r.seconds[k] = number(v, "seconds." + k, path);
+  }
+  return r;
+}
+
+void writeResult(const RegistrationResult& r, const std::string& path) {
+  json j = withFormat("mtfn-result/1");
+  j["method"] = r.method;
+  j["status"] = r.status;
+  j["flags"] = r.flags;
+  if (r.FGToSource) j["FGToSource"] = toJson(*r.FGToSource);
+  if (r.P) j["P"] = toJson(*r.P);
+  if (!r.fiducialsUsed.empty()) j["fiducials_used"] = r.fiducialsUsed;
+  if (r.reprojectionRmsPx) j["reprojection_rms_px"] = *r.reprojectionRmsPx;
+  if (r.PatientToSource) j["PatientToSource"] = toJson(*r.PatientToSource);
+  if (r.similarityCost) j["similarity_cost"] = *r.similarityCost;
+  if (r.evaluations) j["evaluations"] = *r.evaluations;
+  if (!r.seconds.empty()) j["seconds"] = r.seconds;
+  writeJson(j, path);
+}
+
+// ---------------------------------------------------------------- targets.csv
+
+std::vector<Vec3> readTargets(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail(path, "cannot open the file (missing or unreadable)");
+  std::string line;
+  if (!std::getline(in, line)) fail(path, "empty file: expected the header \"x,y,z\"");
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line != "x,y,z") fail(path, "line 1: expected the header \"x,y,z\", got \"" + line + "\"");
+  std::vector<Vec3> pts;
+  for (int n = 2; std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    std::vector<std::string> cells;
+    std::stringstream s(line);
+    for (std::string cell; std::getline(s, cell, ',');) cells.push_back(cell);
+    if (cells.size() != 3) fail(path, "line " + std::to_string(n) + ": expected 3 numbers x,y,z");
+    Vec3 p;
+    for (int k = 0; k < 3; ++k) {
+      try {
+        size_t used = 0;
+        p[k] = std::stod(cells[k], &used);
+        if (cells[k].find_first_not_of(" \t", used) != std::string::npos) throw std::invalid_argument(cells[k]);
+      } catch (const std::exception&) {
+        fail(path, "line " + std::to_string(n) + ": \"" + cells[k] + "\" is not a number");
+      }
+      if (!std::isfinite(p[k])) fail(path, "line " + std::to_string(n) + ": non-finite coordinate");
+    }
+    pts.push_back(p);
+  }
+  return pts;
+}
+
+void writeTargets(const std::vector<Vec3>& targets, const std::string& path) {
+  std::ostringstream s;
+  s.precision(10);
+  s << "x,y,z\n";
+  for (const Vec3& p : targets) s << p.x() << "," << p.y() << "," << p.z() << "\n";
+  writeTextAtomically(path, s.str());
+}
+
+} // namespace mtfn

@@ -1,0 +1,184 @@
+#include "Phantom/PhantomGenerator.h"
+
+#include "Core/Error.h"
+#include "Phantom/Voxelizer.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace mtfn {
+
+using namespace phantom;
+
+namespace {
+
+constexpr float kAirHU = -1000.0f;
+
+/// An empty (air) grid whose centre lies at `centre` (mm).
+VolumeF makeGrid(const PhantomGrid& g, const Vec3& centre) {
+  std::ostringstream err;
+  if (g.size[0] <= 0 || g.size[1] <= 0 || g.size[2] <= 0)
+    err << "phantom grid size " << g.size[0] << "x" << g.size[1] << "x" << g.size[2] << " has no voxels";
+  else if (!g.spacing.allFinite() || g.spacing.minCoeff() <= 0)
+    err << "phantom grid spacing (" << g.spacing.transpose() << ") mm is not positive";
+  else if ((g.direction.transpose() * g.direction - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+           g.direction.determinant() < 0)
+    err << "phantom grid direction is not a rotation";
+  else if (g.supersampling < 1 || g.supersampling > 16)
+    err << "phantom supersampling " << g.supersampling << " is outside 1..16";
+  if (!err.str().empty()) throw InputError(err.str());
+  VolumeF v(g.size, g.spacing, Vec3::Zero(), g.direction, kAirHU);
+  v.origin = centre - (v.center() - v.origin);
+  return v;
+}
+
+/// Growing bounding box of the bodies a phantom holds (mm).
+struct Bounds {
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  void add(const Vec3& centre, const Vec3& halfSize) {
+    lo = lo.cwiseMin(centre - halfSize);
+    hi = hi.cwiseMax(centre + halfSize);
+  }
+  Vec3 centre() const { return (lo + hi) / 2; }
+};
+
+Vec3 extent(const PhantomGrid& g) {
+  return Vec3(g.size[0] * g.spacing.x(), g.size[1] * g.spacing.y(), g.size[2] * g.spacing.z());
+}
+
+/// Rectangular coil loops in the FG slab: a faint, regular shadow like the FG's windings.
+void paintCoils(Voxelizer& vox, const FrameDefinition::Plate& slab) {
+  const double z = slab.center.z();
+  const double wire = 0.4; // mm radius of a trace
+  const float hu = 1200.0f;
+  for (double half : {20.0, 32.0, 44.0}) {
+    if (half > 0.5 * std::min(slab.size.x(), slab.size.y()) - 2) continue;
+    const Vec3 c = slab.center;
+    const Vec3 corners[4] = {c + Vec3(-half, -half, 0), c + Vec3(half, -half, 0), c + Vec3(half, half, 0),
+                             c + Vec3(-half, half, 0)};
+    for (int s = 0; s < 4; ++s) {
+      Vec3 a = corners[s], b = corners[(s + 1) % 4];
+      a.z() = b.z() = z;
+      vox.paint(Capsule(a, b, wire), hu);
+    }
+  }
+}
+
+void paintFrame(Voxelizer& vox, const FrameDefinition& frame) {
+  for (const auto& p : frame.plates) {
+    vox.paint(Block(p.center, p.size), static_cast<float>(p.hu));
+    if (p.material == "fg") paintCoils(vox, p);
+  }
+  for (const Fiducial& f : frame.fiducials)
+    vox.paint(Sphere(f.center, f.diameter / 2), static_cast<float>(frame.fiducialHU));
+}
+
+} // namespace
+
+VolumeF generateFramePhantom(const FrameDefinition& frame, const PhantomGrid& grid) {
+  if (frame.fiducials.empty()) throw InputError("frame definition has no fiducials");
+  // Centre the grid on the frame's bodies (plates and spheres).
+  Bounds bounds;
+  for (const auto& f : frame.fiducials) bounds.add(f.center, Vec3::Constant(f.diameter / 2));
+  for (const auto& p : frame.plates) bounds.add(p.center, p.size / 2);
+  VolumeF v = makeGrid(grid, bounds.centre());
+  Voxelizer vox(v, grid.supersampling, grid.threads);
+  paintFrame(vox, frame);
+  return v;
+}
+
+VolumeF generatePyramidPhantom(const PyramidDefinition& pyramid, const FrameDefinition* frame,
+                               const PhantomGrid& grid) {
+  if (pyramid.spheres.empty()) throw InputError("pyramid definition has no spheres");
+  Bounds bounds;
+  for (const auto& s : pyramid.steps) bounds.add(s.center, s.size / 2);
+  for (const auto& s : pyramid.spheres) bounds.add(s.center, Vec3::Constant(s.diameter / 2));
+  if (frame)
+    for (const auto& p : frame->plates) bounds.add(p.center, p.size / 2);
+  VolumeF v = makeGrid(grid, bounds.centre());
+  Voxelizer vox(v, grid.supersampling, grid.threads);
+  if (frame) paintFrame(vox, *frame);
+  for (const auto& s : pyramid.steps) vox.paint(Block(s.center, s.size), static_cast<float>(pyramid.bodyHU));
+  for (const auto& s : pyramid.spheres) vox.paint(Sphere(s.center, s.diameter / 2), static_cast<float>(pyramid.sphereHU));
+  return v;
+}
+
+VolumeF generateTorsoPhantom(const PhantomGrid& grid, TorsoPhantomInfo* info) {
+  // Dimensions are those of an adult abdomen on the paper's grid (292 x 224 x 398 mm);
+  // a smaller grid scales the whole anatomy by s so it always fits.
+  const Vec3 ext = extent(grid);
+  const double s = std::min(ext.x() / 292.0, ext.y() / 224.0);
+  VolumeF v = makeGrid(grid, Vec3::Zero());
+  Voxelizer vox(v, grid.supersampling, grid.threads);
+  const double z0 = -ext.z() / 2 - 5, z1 = ext.z() / 2 + 5; // beyond the grid: no end caps
+
+  // Body: subcutaneous fat, then muscle/organs.
+  vox.paint(EllipticCylinder(0, 0, 134 * s, 98 * s, z0, z1), -90.0f);
+  vox.paint(EllipticCylinder(0, 2 * s, 120 * s, 86 * s, z0, z1), 45.0f);
+
+  // Spine: vertebral bodies (cortical shell, cancellous core) separated by discs, plus
+  // posterior elements. Centre line at y = +45 mm (posterior), x = 0.
+  const double spineY = 45 * s, period = 32 * s, bodyH = 24 * s;
+  const int nv = static_cast<int>(std::ceil(ext.z() / period)) + 2;
+  for (int n = -nv / 2; n <= nv / 2; ++n) {
+    const double zc = n * period;
+    vox.paint(EllipticCylinder(0, spineY, 21 * s, 16 * s, zc - bodyH / 2, zc + bodyH / 2), 700.0f);
+    vox.paint(EllipticCylinder(0, spineY, 18.5 * s, 13.5 * s, zc - bodyH / 2 + 1.5 * s, zc + bodyH / 2 - 1.5 * s),
+              220.0f);
+    vox.paint(EllipticCylinder(0, spineY, 20 * s, 15 * s, zc + bodyH / 2, zc + period - bodyH / 2), 80.0f);
+    // Pedicles, laminae and the spinous process.
+    for (double side : {-1.0, 1.0})
+      vox.paint(Block(Vec3(side * 12 * s, spineY + 20 * s, zc), Vec3(7 * s, 14 * s, 12 * s)), 650.0f);
+    vox.paint(Block(Vec3(0, spineY + 30 * s, zc), Vec3(30 * s, 7 * s, 14 * s)), 650.0f);
+    vox.paint(Block(Vec3(0, spineY + 42 * s, zc - 3 * s), Vec3(7 * s, 20 * s, 10 * s)), 650.0f);
+    if (info && std::abs(zc) < ext.z() / 2 - period / 2) info->boneTargets.push_back(Vec3(0, spineY, zc));
+  }
+
+  // Aorta with contrast, anterior-left of the spine, an aneurysm sac around it, an
+  // endoleak, two feeding (lumbar) vessels and a stent in the lumen.
+  const double ax = 15 * s, ay = 14 * s, ar = 11 * s;
+  const double sacH = std::min(50 * s, ext.z() / 2 - 5 * s);
+  vox.paint(Ellipsoid(Vec3(ax, ay - 8 * s, 0), Vec3(30 * s, 27 * s, sacH)), 60.0f);
+  vox.paint(EllipticCylinder(ax, ay, ar, ar, z0, z1), 330.0f);
+  vox.paint(Ellipsoid(Vec3(ax + 16 * s, ay - 14 * s, 8 * s), Vec3(7 * s, 6 * s, 12 * s)), 260.0f);
+  for (double side : {-1.0, 1.0}) {
+    const Vec3 a(ax + side * 14 * s, ay + 4 * s, 8 * s), b(ax + side * 40 * s, spineY + 10 * s, -4 * s);
+    vox.paint(Capsule(a, b, 1.6 * s), 300.0f);
+  }
+  // Stent: two families of 4 helical wires on the lumen wall; they cross at known points
+  // (registration targets, as the paper uses stent intersections).
+  const double stentR = 10.2 * s, pitch = 80 * s, halfLen = std::min(45 * s, sacH - 4 * s);
+  const int wires = 4;
+  const double wireR = std::max(0.25, 0.25 * s);
+  const int segPerTurn = 72;
+  for (int family : {+1, -1}) {
+    for (int w = 0; w < wires; ++w) {
+      const double phase = 2 * M_PI * w / wires;
+      const int nseg = static_cast<int>(std::ceil(2 * halfLen / pitch * segPerTurn));
+      auto at = [&](double z) {
+        const double th = phase + family * 2 * M_PI * z / pitch;
+        return Vec3(ax + stentR * std::cos(th), ay + stentR * std::sin(th), z);
+      };
+      for (int k = 0; k < nseg; ++k) {
+        const double za = -halfLen + 2 * halfLen * k / nseg, zb = -halfLen + 2 * halfLen * (k + 1) / nseg;
+        vox.paint(Capsule(at(za), at(zb), wireR), 3000.0f);
+      }
+    }
+  }
+  if (info) {
+    // Wire i of family +1 is at angle 2 pi i / n + 2 pi z / pitch, wire j of family -1 at
+    // 2 pi j / n - 2 pi z / pitch: they meet wherever z is a multiple of pitch / (2 n),
+    // where each +1 wire crosses one -1 wire.
+    const double dz = pitch / (2 * wires);
+    for (int m = static_cast<int>(std::ceil(-halfLen / dz)); m * dz <= halfLen; ++m) {
+      const double z = m * dz;
+      for (int i = 0; i < wires; ++i) {
+        const double th = 2 * M_PI * i / wires + 2 * M_PI * z / pitch;
+        info->stentCrossings.push_back(Vec3(ax + stentR * std::cos(th), ay + stentR * std::sin(th), z));
+      }
+    }
+  }
+  return v;
+}
+
+} // namespace mtfn
