@@ -25,8 +25,12 @@ if(Slicer_DIR)
   set(EXTENSION_DEPENDS "SlicerIGT SlicerOpenIGTLink")
   find_package(Slicer REQUIRED)
   include(${Slicer_USE_FILE})
-  # The engine is built inside the extension; Slicer provides VTK and ITK.
+  # The engine is built inside the extension; Slicer provides VTK and ITK, its superbuild
+  # (or SlicerOpenCV) the other libraries found by MTFNDependencies.
   set(MTFN_SLICER_MODE ON)
+  list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/CMake)
+  include(GNUInstallDirs)
+  include(MTFNDependencies)
   add_subdirectory(Logic)
   add_subdirectory(MRML)
   add_subdirectory(Widgets)

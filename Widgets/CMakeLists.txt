@@ -1,0 +1,1 @@
+# Qt widgets of the MTFluoroNav panel (Slicer mode only). Filled by the issues that add them.
