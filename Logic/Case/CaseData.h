@@ -3,6 +3,7 @@
 // Readers and writers live in IO/CaseIO.h; nothing here touches a file.
 #include "Geometry/CArmCamera.h"
 
+#include <algorithm>
 #include <map>
 #include <optional>
 #include <string>
@@ -49,6 +50,16 @@ struct FrameDefinition {
   double layerGap = 0;       ///< mm between the fiducial-centre planes of the two layers
   double fiducialHU = 2200;  ///< CT number of the aluminium spheres
 };
+
+/// Half-sizes (mm) of the square coil loops modelled in an FG slab (material "fg"), centred
+/// on the slab in its mid-plane: a stand-in for the FG's windings, shared by the phantom
+/// generator and the simulator so both draw the same shadow.
+inline std::vector<double> coilLoopHalfSizes(const FrameDefinition::Plate& fgSlab) {
+  std::vector<double> h;
+  for (double half : {20.0, 32.0, 44.0})
+    if (half <= 0.5 * std::min(fgSlab.size.x(), fgSlab.size.y()) - 2) h.push_back(half);
+  return h;
+}
 
 /// The pyramid phantom used for tracker-to-frame calibration (FG frame, mm).
 struct PyramidDefinition {

@@ -51,8 +51,7 @@ void paintCoils(Voxelizer& vox, const FrameDefinition::Plate& slab) {
   const double z = slab.center.z();
   const double wire = 0.4; // mm radius of a trace
   const float hu = 1200.0f;
-  for (double half : {20.0, 32.0, 44.0}) {
-    if (half > 0.5 * std::min(slab.size.x(), slab.size.y()) - 2) continue;
+  for (double half : coilLoopHalfSizes(slab)) {
     const Vec3 c = slab.center;
     const Vec3 corners[4] = {c + Vec3(-half, -half, 0), c + Vec3(half, -half, 0), c + Vec3(half, half, 0),
                              c + Vec3(-half, half, 0)};

@@ -173,11 +173,24 @@ TEST(Phantom, TorsoAnatomyAtDocumentedPlaces) {
   EXPECT_FLOAT_EQ(v.at(0, 0, 0), -1000.0f);
   // Aortic lumen (contrast) anterior-left of the spine, at a z away from the stent.
   EXPECT_NEAR(valueAt(v, Vec3(15, 14, 180)), 330.0f, 1.0f);
-  // Every stent crossing lies on a wire: the coarse voxel there is much denser than the lumen.
-  for (const Vec3& c : info.stentCrossings) EXPECT_GT(valueAt(v, c), 400.0f) << c.transpose();
-  // Wires cross: both families pass each listed point, so it is within the wire radius of
-  // the lumen wall (radius 10.2 mm about the aorta axis).
+  // The crossings lie on the lumen wall (radius 10.2 mm about the aorta axis).
   for (const Vec3& c : info.stentCrossings) EXPECT_NEAR(std::hypot(c.x() - 15, c.y() - 14), 10.2, 1e-9);
+}
+
+TEST(Phantom, StentWiresCrossAtTheListedTargets) {
+  // The paper's in-plane voxels (0.8 mm), 0.5 mm slices, a 100 mm slab around the stent.
+  PhantomGrid g;
+  g.size = {365, 280, 200};
+  g.spacing = Vec3(0.8, 0.8, 0.5);
+  TorsoPhantomInfo info;
+  const VolumeF v = generateTorsoPhantom(g, &info);
+  ASSERT_GE(info.stentCrossings.size(), 20u);
+  for (const Vec3& c : info.stentCrossings) {
+    // Two 0.5 mm wires fill most of the voxel at their crossing (contrast lumen: 330 HU,
+    // wire: 3000 HU), also in the nearest voxel; 2.5 mm along the axis they have parted.
+    EXPECT_GT(valueAt(v, c), 900.0f) << c.transpose();
+    EXPECT_LT(valueAt(v, c + Vec3(0, 0, 2.5)), valueAt(v, c)) << c.transpose();
+  }
 }
 
 TEST(Phantom, TorsoScalesIntoSmallGrids) {

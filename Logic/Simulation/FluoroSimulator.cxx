@@ -1,0 +1,74 @@
+#include "Simulation/FluoroSimulator.h"
+
+#include "Core/Error.h"
+#include "Core/Parallel.h"
+#include "DRR/AttenuationVolume.h"
+#include "DRR/SiddonTracer.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <random>
+
+namespace mtfn {
+
+float huToMuWithAir(float hu, double muWater, double muAir) {
+  const double mu = muWater + hu * (muWater - muAir) / 1000.0;
+  return mu > 0 ? static_cast<float>(mu) : 0.0f;
+}
+
+double focalSpotBlurSigmaPx(double focalSpot, double sid, double objectDistance, double pixelSpacing) {
+  if (objectDistance <= 0 || objectDistance >= sid) return 0.0;
+  return focalSpot * (sid / objectDistance - 1.0) / 2.3548 / pixelSpacing;
+}
+
+SimulatedFluoro simulateFluoro(const VolumeF& ct, const FrameDefinition& frame, const CArmCamera& cam,
+                               const Mat4& patientToSource, const Mat4& FGToSource, const SimulationOptions& o) {
+  if (!(o.photons >= 1) || !std::isfinite(o.photons)) throw InputError("simulator: photons must be >= 1");
+  if (!(o.muWater > 0) || !(o.muAir >= 0) || o.muAir >= o.muWater)
+    throw InputError("simulator: need 0 <= mu_air < mu_water");
+  if (!(o.focalSpot >= 0)) throw InputError("simulator: focal spot must be >= 0 mm");
+  const std::string problem = volumeProblem(ct);
+  if (!problem.empty()) throw InputError("simulator: the CT is unusable: " + problem);
+
+  // Patient: exact path lengths through the mu volume.
+  VolumeF mu = ct;
+  for (float& v : mu.voxels) v = huToMuWithAir(v, o.muWater, o.muAir);
+  const AttenuationVolume att = AttenuationVolume::fromMu(mu);
+  cv::Mat L = siddonDrr(att, cam, patientToSource, o.threads);
+  if (o.includeFrame) L += frameLineIntegral(frame, cam, FGToSource, o.frame);
+
+  SimulatedFluoro out;
+  out.noiseFree = L.clone();
+
+  // Focal-spot blur acts on the transmitted intensity; its width depends on depth, so use
+  // the magnification of the patient's centre (the anatomy the registration matches).
+  cv::Mat I;
+  cv::exp(-L, I);
+  const double depth = transformPoint(patientToSource, ct.center()).z();
+  const double sigma = focalSpotBlurSigmaPx(o.focalSpot, cam.sid(), depth, cam.pixelSpacing().minCoeff());
+  if (sigma > 0.05) cv::GaussianBlur(I, I, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+
+  // Poisson counts, k >= 1 so that -ln(k / N0) stays finite. One seeded generator per row
+  // block keeps the result independent of the thread count.
+  out.counts.create(I.size(), CV_32F);
+  const int rows = I.rows;
+  parallelFor(rows, o.threads, [&](long b, long e) {
+    for (long v = b; v < e; ++v) {
+      std::mt19937_64 rng(o.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(v));
+      const float* in = I.ptr<float>(static_cast<int>(v));
+      float* k = out.counts.ptr<float>(static_cast<int>(v));
+      for (int u = 0; u < I.cols; ++u) {
+        const double lambda = o.photons * in[u];
+        double count = lambda;
+        if (o.noise) count = lambda > 0 ? static_cast<double>(std::poisson_distribution<long>(lambda)(rng)) : 0.0;
+        k[u] = static_cast<float>(std::max(1.0, count));
+      }
+    }
+  });
+  cv::log(out.counts / o.photons, out.lineIntegral);
+  out.lineIntegral = -out.lineIntegral;
+  return out;
+}
+
+} // namespace mtfn
