@@ -8,4 +8,4 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 # ITK only for I/O; its headers stay in their own translation units because
 # ITK 5.2 bundles Eigen 3.3 which clashes with the system Eigen 3.4 (DESIGN.md §6).
 find_package(ITK REQUIRED COMPONENTS
-  ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKIOPNG ITKIOTIFF)
+  ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKIOPNG ITKIOTIFF ITKZLIB)

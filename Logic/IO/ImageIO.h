@@ -9,13 +9,16 @@
 namespace mtfn {
 
 /// Read a single-channel image as CV_32F holding the stored values (no scaling).
-/// Colour PNG/TIFF files are refused unless all channels are equal (then one is kept).
+/// Colour PNG/TIFF files are refused unless all colour channels are equal (then one is
+/// kept) and any alpha channel is fully opaque. A 3D file (MHA with more than one
+/// slice, multi-page TIFF) is refused. Errors: InputError naming the path.
 cv::Mat readImage(const std::string& path);
 
 enum class ImageDepth { UInt8, UInt16, Float32 };
 
 /// Write a CV_32F image. MHA: float32 as is (or the requested depth). PNG/TIFF: UInt8 or
 /// UInt16 with values rounded; values outside the depth's range are an InputError.
+/// TIFF also stores Float32 as is; PNG with Float32 is an InputError.
 /// Written to a temporary name, then renamed.
 void writeImage(const cv::Mat& image, const std::string& path, ImageDepth depth = ImageDepth::Float32);
 
