@@ -1,0 +1,95 @@
+#include "Pose/CArmPoseEstimator.h"
+
+#include "Core/Error.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace mtfn {
+
+CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const FrameDefinition& frame,
+                                  const CArmPoseOptions& o, const cv::Mat& residual) {
+  if (frame.fiducials.empty()) throw InputError("C-arm pose: the frame definition has no fiducials");
+  if (L.cols != cam.width() || L.rows != cam.height())
+    throw InputError("C-arm pose: image " + std::to_string(L.cols) + "x" + std::to_string(L.rows) +
+                     " does not match the camera's " + std::to_string(cam.width()) + "x" + std::to_string(cam.height()));
+  const double f = 0.5 * (cam.focalLengthPx().x() + cam.focalLengthPx().y());
+  double dMin = 1e300, dMax = 0;
+  for (const Fiducial& fid : frame.fiducials) {
+    if (o.priorFGToSource) {
+      // Sizes from the prior's depths, with a margin for its error.
+      const double z = transformPoint(*o.priorFGToSource, fid.center).z();
+      if (z <= 0) continue;
+      dMin = std::min(dMin, 0.8 * fid.diameter * f / z);
+      dMax = std::max(dMax, 1.25 * fid.diameter * f / z);
+    } else {
+      dMin = std::min(dMin, fid.diameter * f / o.maxDepth);
+      dMax = std::max(dMax, fid.diameter * f / o.minDepth);
+    }
+  }
+  if (!(dMax > 0)) throw ProcessingError("C-arm pose: the prior puts the frame behind the source");
+
+  CArmPoseEstimate est;
+  FiducialDetectionOptions det;
+  det.minDiameterPx = dMin;
+  det.maxDiameterPx = dMax;
+  det.thresholdSigma = o.thresholdSigma;
+  est.detections = detectFiducials(L, det, residual);
+
+  FiducialMatch m;
+  if (o.priorFGToSource) m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, o.matching);
+  if (m.size() < std::min<size_t>(6, frame.fiducials.size())) {
+    const FiducialMatch free = matchFiducialsWithoutPrior(est.detections, frame, cam, o.matching);
+    if (free.mirrored && m.size() < 4)
+      throw ProcessingError("C-arm pose: the fiducial pattern matches only mirrored: the image looks stored "
+                            "mirrored; set \"flip\" in carm.json");
+    if (free.size() > m.size() || (free.size() == m.size() && free.rmsPx < m.rmsPx)) m = free;
+  }
+  if (m.size() < 4)
+    throw ProcessingError("C-arm pose: only " + std::to_string(m.size()) + " of " +
+                          std::to_string(frame.fiducials.size()) + " fiducials matched (" +
+                          std::to_string(est.detections.size()) + " blobs detected); PnP needs 4");
+
+  std::vector<Vec3> X;
+  for (size_t n = 0; n < m.size(); ++n) {
+    est.fiducialIds.push_back(frame.fiducials[m.fiducial[n]].id);
+    est.uv.push_back(est.detections[m.detection[n]].uv);
+    X.push_back(frame.fiducials[m.fiducial[n]].center);
+  }
+  est.FGToSource = m.FGToSource;
+  est.pnpRmsPx = m.rmsPx;
+
+  if (static_cast<int>(m.size()) < o.lowFiducialCount) {
+    est.flags.push_back("low_fiducial_count");
+    est.notes.push_back(std::to_string(m.size()) + " fiducials matched (fewer than " +
+                        std::to_string(o.lowFiducialCount) + ")");
+  }
+  try {
+    est.dlt = estimateProjectionDlt(est.uv, X);
+    est.dltCamera = decomposeProjection(est.dlt->P, X.front());
+    if (est.dltCamera->mirrored)
+      throw ProcessingError("C-arm pose: the DLT camera is left-handed: the image looks stored mirrored; set "
+                            "\"flip\" in carm.json");
+    const Mat3& K = est.dltCamera->K;
+    est.dltSid = 0.5 * (K(0, 0) * cam.pixelSpacing().x() + K(1, 1) * cam.pixelSpacing().y());
+    const double rel = std::abs(est.dltSid - cam.sid()) / cam.sid();
+    if (rel > o.sidTolerance) {
+      est.flags.push_back("sid_mismatch");
+      std::ostringstream s;
+      s.precision(4);
+      s << "the DLT's focal length implies SID " << est.dltSid << " mm, nominal " << cam.sid() << " mm ("
+        << 100 * rel << "% apart): check the SID reading";
+      est.notes.push_back(s.str());
+    }
+  } catch (const ProcessingError& e) {
+    if (std::string(e.what()).find("mirrored") != std::string::npos) throw;
+    est.dlt.reset();
+    est.dltCamera.reset();
+    est.flags.push_back("dlt_unavailable");
+    est.notes.push_back(e.what());
+  }
+  return est;
+}
+
+} // namespace mtfn

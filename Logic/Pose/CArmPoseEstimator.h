@@ -1,0 +1,50 @@
+#pragma once
+// C-arm pose from one fluoroscopic image of the mounting frame: detect the fiducials,
+// match them to the frame definition, fit the projection matrix P by DLT (2D navigation)
+// and the pose T_FG^Source by PnP with the nominal intrinsics (3D navigation), and check
+// the DLT's intrinsics against the nominal SID.
+#include "Case/CaseData.h"
+#include "Detection/FiducialDetector.h"
+#include "Pose/FiducialMatcher.h"
+#include "Pose/ProjectionDlt.h"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace mtfn {
+
+struct CArmPoseOptions {
+  /// Rough prior T_FG^Source (previous frame, nominal set-up); absent: prior-free matching.
+  std::optional<Mat4> priorFGToSource;
+  /// Source-to-frame distance range (mm) bounding the expected blob sizes without a prior.
+  double minDepth = 200, maxDepth = 950;
+  FiducialMatchOptions matching;
+  double thresholdSigma = 4;
+  int lowFiducialCount = 12;    ///< fewer matched fiducials set the flag low_fiducial_count
+  double sidTolerance = 0.05;   ///< relative SID disagreement of the DLT that sets sid_mismatch
+};
+
+struct CArmPoseEstimate {
+  std::vector<FiducialDetection> detections;
+  std::vector<int> fiducialIds;  ///< ids of the matched fiducials
+  std::vector<Vec2> uv;          ///< their detected centres (px)
+  Mat4 FGToSource = Mat4::Identity(); ///< PnP, nominal K
+  double pnpRmsPx = 0;
+  std::optional<DltResult> dlt;  ///< absent when the pairs cannot define P (< 6 or coplanar)
+  std::optional<CameraDecomposition> dltCamera;
+  double dltSid = 0;             ///< SID implied by the DLT's focal length (mm)
+  std::vector<std::string> flags; ///< low_fiducial_count, dlt_unavailable, sid_mismatch
+  std::vector<std::string> notes; ///< human-readable reasons for the flags
+  /// P for navigation: the DLT's when available, else K [R|t] of the PnP pose.
+  Mat34 projection(const CArmCamera& camera) const {
+    return dlt ? dlt->P : camera.projectionMatrix(FGToSource);
+  }
+};
+
+/// Throws ProcessingError when no pose can be given: fewer than 4 fiducials matched, or
+/// an image that is stored mirrored (with the reason, so the user can set carm.json flip).
+CArmPoseEstimate estimateCArmPose(const cv::Mat& lineIntegral, const CArmCamera& camera, const FrameDefinition& frame,
+                                  const CArmPoseOptions& options = {}, const cv::Mat& residual = cv::Mat());
+
+} // namespace mtfn

@@ -1,0 +1,54 @@
+#pragma once
+// The 3x4 projection matrix P of a C-arm image from 2D-3D point pairs: normalised DLT
+// (Hartley & Zisserman Alg. 7.1), its gold-standard refinement (reprojection error,
+// Levenberg-Marquardt), and the decomposition P = K [R | t] (RQ with sign fixing).
+// Points: u in full-resolution pixels, X in the frame the caller chose (FG, mm).
+#include "Geometry/RigidTransform.h"
+
+#include <string>
+#include <vector>
+
+namespace mtfn {
+
+struct DltOptions {
+  bool normalize = true;     ///< Hartley normalisation; off only to show why it is needed
+  bool refine = true;        ///< gold-standard LM refinement of the linear estimate
+  double minConditioning = 10; ///< required sigma_11 / sigma_12 of the DLT system
+};
+
+struct DltResult {
+  Mat34 P;                   ///< scaled so that the third row of its left 3x3 has unit norm, det > 0
+  Mat34 linearP;             ///< the linear DLT before refinement (same scaling)
+  double rmsPx = 0;          ///< RMS 2D reprojection distance of P (px)
+  double linearRmsPx = 0;
+  double conditioning = 0;   ///< sigma_11 / sigma_12 of the normalised system
+};
+
+/// Throws ProcessingError, never a wrong matrix, when the pairs cannot define P: fewer
+/// than 6, sizes that differ, non-finite values, all 3D points (nearly) coplanar or
+/// collinear, or a system whose conditioning is below minConditioning.
+DltResult estimateProjectionDlt(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const DltOptions& options = {});
+
+/// Pixel of X under P.
+inline Vec2 projectWith(const Mat34& P, const Vec3& X) {
+  const Vec3 h = P * X.homogeneous();
+  return h.hnormalized();
+}
+
+/// RMS 2D distance (px) between uv and the projections of X under P.
+double reprojectionRms(const Mat34& P, const std::vector<Vec2>& uv, const std::vector<Vec3>& X);
+
+struct CameraDecomposition {
+  Mat3 K;          ///< upper triangular, K(2,2) = 1, positive diagonal
+  Mat3 R;          ///< rotation of T_X^Source (det = +1 unless `mirrored`)
+  Vec3 t;          ///< translation of T_X^Source (mm)
+  Vec3 centre;     ///< focal spot in frame X (mm)
+  bool mirrored = false; ///< det R = -1 after fixing signs: the image is stored mirrored
+  Mat4 XToSource() const { return makeRigid(R, t); }
+};
+
+/// P = K [R | t], with P's sign chosen so that `frontPoint` (any point of the object) lies
+/// in front of the camera. A left-handed result is reported through `mirrored`, not fixed.
+CameraDecomposition decomposeProjection(const Mat34& P, const Vec3& frontPoint);
+
+} // namespace mtfn
