@@ -30,4 +30,22 @@ void marchScalar(const KernelVolume& vol, const RayGroup& g, int lanes, float* s
   }
 }
 
+void marchPlanesScalar(const KernelVolume& vol, const PlaneStrides& s, const PlaneGroup& g, int lanes, float* sums) {
+  const std::ptrdiff_t sb = s.strideB, sc = s.strideC;
+  for (int l = 0; l < lanes; ++l) {
+    float sum = 0.0f;
+    for (int t = g.tStart[l]; t < g.tEnd[l]; ++t) {
+      const float tf = static_cast<float>(t);
+      const float b = g.bb[l] + tf * g.ib[l], c = g.bc[l] + tf * g.ic[l];
+      const int bi = static_cast<int>(b), ci = static_cast<int>(c);
+      const float fb = b - static_cast<float>(bi), fc = c - static_cast<float>(ci);
+      const float* p = vol.data + (g.planeOffset0 + t * g.planeStep + bi * sb + ci * sc);
+      const float c0 = p[0] + fb * (p[sb] - p[0]);
+      const float c1 = p[sc] + fb * (p[sc + sb] - p[sc]);
+      sum += c0 + fc * (c1 - c0);
+    }
+    sums[l] = sum;
+  }
+}
+
 } // namespace mtfn::drr_detail

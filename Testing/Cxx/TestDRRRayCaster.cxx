@@ -62,7 +62,22 @@ Mat4 torsoPose() { return lookAt(Vec3(150, -520, 90), Vec3(4, -2, 6), Vec3(0.1, 
 
 } // namespace
 
-TEST(DRRRayCaster, BoxAlongAxesAndObliqueMatchesChord) {
+// The tests below hold for both sampling schemes of the ray caster.
+class DRRRayCasterSampling : public ::testing::TestWithParam<RaySampling> {
+protected:
+  static RayCastOptions opt() {
+    RayCastOptions o;
+    o.sampling = GetParam();
+    return o;
+  }
+};
+
+INSTANTIATE_TEST_SUITE_P(Both, DRRRayCasterSampling, ::testing::Values(RaySampling::Uniform, RaySampling::VoxelPlanes),
+                         [](const ::testing::TestParamInfo<RaySampling>& i) {
+                           return std::string(i.param == RaySampling::Uniform ? "Uniform" : "VoxelPlanes");
+                         });
+
+TEST_P(DRRRayCasterSampling, BoxAlongAxesAndObliqueMatchesChord) {
   // 60 x 50 x 40 mm box of 1 mm voxels in a grid with a 10-voxel air margin.
   VolumeF v({80, 70, 60}, Vec3(1, 1, 1), Vec3(-39.5, -34.5, -29.5));
   const Vec3 lo(-30, -25, -20), hi(30, 25, 20);
@@ -103,14 +118,14 @@ TEST(DRRRayCaster, BoxAlongAxesAndObliqueMatchesChord) {
   auto exact = [&](const Vec3& a, const Vec3& b) { return static_cast<double>(kMu) * chordBox(a, b, lo, hi); };
   for (const Vec3& from : {Vec3(0, 0, -700), Vec3(-650, 0, 0), Vec3(0, 600, 0), Vec3(-400, 330, -250)}) {
     const Mat4 pose = lookAt(from, Vec3(1.3, -0.7, 0.4), std::abs(from.z()) > 100 ? Vec3(0, 1, 0) : Vec3(0, 0, 1));
-    const cv::Mat drr = castDrr(vol, cam, pose);
+    const cv::Mat drr = castDrr(vol, cam, pose, opt());
     const Checked c = compareWithExact(drr, cam, pose, exact, safe);
     EXPECT_GT(c.pixels, 200) << from.transpose();
     EXPECT_LT(c.worst, 0.01) << from.transpose();
   }
 }
 
-TEST(DRRRayCaster, SphereAndEllipsoidMatchChords) { // algorithms.md 7.c
+TEST_P(DRRRayCasterSampling, SphereAndEllipsoidMatchChords) { // algorithms.md 7.c
   // Sphere r = 50 mm, mu = 0.02/mm, 0.5 mm voxels with partial-volume edges; a ray's depth
   // is r minus its perpendicular distance from the centre.
   const Vec3 sc(1.0, -1.0, 1.5);
@@ -120,7 +135,7 @@ TEST(DRRRayCaster, SphereAndEllipsoidMatchChords) { // algorithms.md 7.c
   const AttenuationVolume sphere = AttenuationVolume::fromMu(vs);
   const CArmCamera cam(70, 60, 1000.0, Vec2(2.6, 2.6), Vec2(33.0, 31.5));
   const Mat4 pose = lookAt(Vec3(300, 420, -250), sc, Vec3(0, 0, 1));
-  const cv::Mat drr = castDrr(sphere, cam, pose);
+  const cv::Mat drr = castDrr(sphere, cam, pose, opt());
   auto exactSphere = [&](const Vec3& a, const Vec3& b) { return static_cast<double>(kMu) * chordSphere(a, b, sc, r); };
   // Rays more than 3 voxels inside the surface: within 1 %.
   const Checked c = compareWithExact(drr, cam, pose, exactSphere,
@@ -129,7 +144,8 @@ TEST(DRRRayCaster, SphereAndEllipsoidMatchChords) { // algorithms.md 7.c
   EXPECT_LT(c.worst, 0.01);
   // 2 to 3 voxels inside, the voxelised sphere itself departs from the analytic one by
   // more than 1 % (its partial-volume shell is blurred over a curved surface): there the
-  // ray caster must be no worse than the exact tracer on the same voxels.
+  // ray caster must be no worse than the exact tracer on the same voxels (5 % slack on
+  // that error for the plane samples' different positions).
   auto shell = [&](const Vec3& a, const Vec3& b) {
     const double d = lineDistance(a, b, sc);
     return d >= r - 3 * h && d < r - 2 * h;
@@ -137,7 +153,7 @@ TEST(DRRRayCaster, SphereAndEllipsoidMatchChords) { // algorithms.md 7.c
   const Checked cs = compareWithExact(drr, cam, pose, exactSphere, shell);
   const Checked ss = compareWithExact(siddonDrr(sphere, cam, pose), cam, pose, exactSphere, shell);
   EXPECT_GT(cs.pixels, 20);
-  EXPECT_LT(cs.worst, std::max(0.01, ss.worst));
+  EXPECT_LT(cs.worst, std::max(0.01, 1.05 * ss.worst));
 
   // Ellipsoid with rotated axes in an anisotropic grid. Rays more than 3 voxels inside:
   // the ray meets the homothetic ellipsoid shrunk by 3 of the largest voxel sides relative
@@ -151,7 +167,7 @@ TEST(DRRRayCaster, SphereAndEllipsoidMatchChords) { // algorithms.md 7.c
   const AttenuationVolume ell = AttenuationVolume::fromMu(ve);
   const double shrink = 1.0 - 3.0 * sp.maxCoeff() / radii.minCoeff();
   const Mat4 pose2 = lookAt(Vec3(-380, 100, 470), ec, Vec3(0, 1, 0));
-  const cv::Mat drr2 = castDrr(ell, cam, pose2);
+  const cv::Mat drr2 = castDrr(ell, cam, pose2, opt());
   const Checked c2 = compareWithExact(
       drr2, cam, pose2,
       [&](const Vec3& a, const Vec3& b) { return static_cast<double>(kMu) * chordEllipsoid(a, b, ec, axes, radii); },
@@ -160,10 +176,10 @@ TEST(DRRRayCaster, SphereAndEllipsoidMatchChords) { // algorithms.md 7.c
   EXPECT_LT(c2.worst, 0.01);
 }
 
-TEST(DRRRayCaster, AgreesWithSiddonOnTorsoLikeVolume) {
+TEST_P(DRRRayCasterSampling, AgreesWithSiddonOnTorsoLikeVolume) {
   const CArmCamera cam = torsoCamera();
   const Mat4 pose = torsoPose();
-  const cv::Mat tri = castDrr(torso(), cam, pose);
+  const cv::Mat tri = castDrr(torso(), cam, pose, opt());
   const cv::Mat exact = siddonDrr(torso(), cam, pose);
   EXPECT_GT(maxValue(exact), 1.5);
   EXPECT_LT(relativeRms(tri, exact), 0.01);
@@ -171,15 +187,17 @@ TEST(DRRRayCaster, AgreesWithSiddonOnTorsoLikeVolume) {
   // ramps over a voxel), so pixels scatter around zero difference; no bias.
   EXPECT_LT(cv::mean(cv::abs(tri - exact))[0], 0.005 * cv::mean(exact)[0]);
   EXPECT_LT(std::abs(cv::mean(tri - exact)[0]), 0.001 * cv::mean(exact)[0]);
-  // A finer step changes little (the default step already resolves the field).
-  RayCastOptions fine;
-  fine.stepMm = 0.25;
-  EXPECT_LT(relativeRms(castDrr(torso(), cam, pose, fine), tri), 0.002);
+  if (GetParam() == RaySampling::Uniform) {
+    // A finer step changes little (the default step already resolves the field).
+    RayCastOptions fine = opt();
+    fine.stepMm = 0.25;
+    EXPECT_LT(relativeRms(castDrr(torso(), cam, pose, fine), tri), 0.002);
+  }
 }
 
-TEST(DRRRayCaster, ThreadCountDoesNotChangeTheImage) {
+TEST_P(DRRRayCasterSampling, ThreadCountDoesNotChangeTheImage) {
   const CArmCamera cam = torsoCamera();
-  RayCastOptions o;
+  RayCastOptions o = opt();
   o.threads = 1;
   const cv::Mat a = castDrr(torso(), cam, torsoPose(), o);
   for (int t : {2, 3, 0}) {
@@ -190,9 +208,9 @@ TEST(DRRRayCaster, ThreadCountDoesNotChangeTheImage) {
   }
 }
 
-TEST(DRRRayCaster, SimdKernelsAgreeWithScalar) {
+TEST_P(DRRRayCasterSampling, SimdKernelsAgreeWithScalar) {
   const CArmCamera cam = torsoCamera();
-  RayCastOptions o;
+  RayCastOptions o = opt();
   o.kernel = SimdKernel::Scalar;
   const cv::Mat ref = castDrr(torso(), cam, torsoPose(), o);
   int tested = 0;
@@ -206,13 +224,13 @@ TEST(DRRRayCaster, SimdKernelsAgreeWithScalar) {
   if (tested == 1) GTEST_SKIP() << "no SIMD kernel supported on this CPU; scalar only";
 }
 
-TEST(DRRRayCaster, MaskCastsOnlyMaskedPixels) {
+TEST_P(DRRRayCasterSampling, MaskCastsOnlyMaskedPixels) {
   const CArmCamera cam = torsoCamera();
-  const cv::Mat full = castDrr(torso(), cam, torsoPose());
+  const cv::Mat full = castDrr(torso(), cam, torsoPose(), opt());
   cv::Mat mask(cam.height(), cam.width(), CV_8U, cv::Scalar(0));
   cv::circle(mask, cv::Point(40, 35), 22, cv::Scalar(255), -1);
   mask.at<unsigned char>(0, 95) = 1;
-  RayCastOptions o;
+  RayCastOptions o = opt();
   o.mask = mask;
   const cv::Mat part = castDrr(torso(), cam, torsoPose(), o);
   int inMask = 0;
@@ -229,32 +247,32 @@ TEST(DRRRayCaster, MaskCastsOnlyMaskedPixels) {
   EXPECT_GT(inMask, 1000);
 }
 
-TEST(DRRRayCaster, RaysThatMissGiveExactlyZero) {
+TEST_P(DRRRayCasterSampling, RaysThatMissGiveExactlyZero) {
   const CArmCamera cam = torsoCamera();
   // The volume lies entirely beside the field of view.
-  const cv::Mat away = castDrr(torso(), cam, lookAt(Vec3(0, -600, 0), Vec3(400, -600, 0), Vec3(0, 0, 1)));
+  const cv::Mat away = castDrr(torso(), cam, lookAt(Vec3(0, -600, 0), Vec3(400, -600, 0), Vec3(0, 0, 1)), opt());
   EXPECT_EQ(cv::countNonZero(away), 0);
   // Behind the source: the segment to the detector never reaches it.
-  const cv::Mat behind = castDrr(torso(), cam, lookAt(Vec3(0, -300, 0), Vec3(0, -900, 0), Vec3(0, 0, 1)));
+  const cv::Mat behind = castDrr(torso(), cam, lookAt(Vec3(0, -300, 0), Vec3(0, -900, 0), Vec3(0, 0, 1)), opt());
   EXPECT_EQ(cv::countNonZero(behind), 0);
   // Detector in front of the volume (SID shorter than the distance to the CT).
   const CArmCamera shortSid(96, 80, 100.0, Vec2(0.24, 0.26));
-  EXPECT_EQ(cv::countNonZero(castDrr(torso(), shortSid, torsoPose())), 0);
+  EXPECT_EQ(cv::countNonZero(castDrr(torso(), shortSid, torsoPose(), opt())), 0);
   // Partly: the corner pixels of a zoomed-out view miss, and they are exactly 0.
   const CArmCamera wide(96, 80, 1000.0, Vec2(8, 8));
-  const cv::Mat w = castDrr(torso(), wide, torsoPose());
+  const cv::Mat w = castDrr(torso(), wide, torsoPose(), opt());
   EXPECT_EQ(w.at<float>(0, 0), 0.0f);
   EXPECT_EQ(w.at<float>(79, 95), 0.0f);
   EXPECT_GT(w.at<float>(40, 48), 1.0f);
   // An all-air volume.
   const AttenuationVolume air = AttenuationVolume::fromMu(VolumeF({10, 10, 10}, Vec3(1, 1, 1), Vec3(0, 0, 0)));
-  EXPECT_EQ(cv::countNonZero(castDrr(air, cam, lookAt(Vec3(5, 5, -500), Vec3(5, 5, 5), Vec3(0, 1, 0)))), 0);
+  EXPECT_EQ(cv::countNonZero(castDrr(air, cam, lookAt(Vec3(5, 5, -500), Vec3(5, 5, 5), Vec3(0, 1, 0)), opt())), 0);
 }
 
-TEST(DRRRayCaster, RotatingVolumeAndCameraTogetherChangesNothing) { // algorithms.md 7.d
+TEST_P(DRRRayCasterSampling, RotatingVolumeAndCameraTogetherChangesNothing) { // algorithms.md 7.d
   const CArmCamera cam = torsoCamera();
   const Mat4 pose = torsoPose();
-  const cv::Mat ref = castDrr(torso(), cam, pose);
+  const cv::Mat ref = castDrr(torso(), cam, pose, opt());
   // G moves the whole scene: new direction G_R D, new origin G(origin); the camera follows
   // (T' = T G^-1). Only the matrices change, not the voxel data.
   const Mat4 G = makeRigid(rotationFromEulerXYZ(Vec3(0.4, -1.1, 2.3)), Vec3(35, -80, 12));
@@ -263,7 +281,7 @@ TEST(DRRRayCaster, RotatingVolumeAndCameraTogetherChangesNothing) { // algorithm
   moved.direction = G.topLeftCorner<3, 3>() * mu.direction;
   moved.origin = transformPoint(G, mu.origin);
   const AttenuationVolume mv = AttenuationVolume::fromMu(moved);
-  const cv::Mat rot = castDrr(mv, cam, pose * invertRigid(G));
+  const cv::Mat rot = castDrr(mv, cam, pose * invertRigid(G), opt());
   EXPECT_LT(maxAbsDiff(rot, ref), 1e-4 * maxValue(ref));
 
   // The same torso voxelised on a physically rotated grid (new samples, same object):
@@ -271,14 +289,14 @@ TEST(DRRRayCaster, RotatingVolumeAndCameraTogetherChangesNothing) { // algorithm
   const Mat3 D = rotationFromEulerXYZ(Vec3(0.0, 0.0, 0.6));
   const AttenuationVolume turned = AttenuationVolume::fromMu(torsoLikeMu({120, 96, 100}, Vec3(1.5, 1.5, 1.5), D));
   const Mat4 G2 = makeRigid(D, Vec3::Zero());
-  const cv::Mat t2 = castDrr(turned, cam, pose * invertRigid(G2));
+  const cv::Mat t2 = castDrr(turned, cam, pose * invertRigid(G2), opt());
   EXPECT_LT(relativeRms(t2, ref), 0.01);
   // With the transpose instead (the classic mistake) the images differ clearly.
-  const cv::Mat wrong = castDrr(turned, cam, pose * G2);
+  const cv::Mat wrong = castDrr(turned, cam, pose * G2, opt());
   EXPECT_GT(relativeRms(wrong, ref), 0.05);
 }
 
-TEST(DRRRayCaster, PermutedAxisStorageIsTheSameObject) {
+TEST_P(DRRRayCasterSampling, PermutedAxisStorageIsTheSameObject) {
   // Store the torso with axes (i, j, k) -> (k, -i, j): direction columns are signed unit
   // vectors, the data are transposed; the DRR for the same pose must not change.
   const VolumeF a = torso().toVolume();
@@ -296,22 +314,22 @@ TEST(DRRRayCaster, PermutedAxisStorageIsTheSameObject) {
   b.origin = a.physicalPoint(Vec3(n[0] - 1, 0, 0));
   const AttenuationVolume vb = AttenuationVolume::fromMu(b);
   const CArmCamera cam = torsoCamera();
-  const cv::Mat ref = castDrr(torso(), cam, torsoPose());
-  EXPECT_LT(maxAbsDiff(castDrr(vb, cam, torsoPose()), ref), 1e-4 * maxValue(ref));
+  const cv::Mat ref = castDrr(torso(), cam, torsoPose(), opt());
+  EXPECT_LT(maxAbsDiff(castDrr(vb, cam, torsoPose(), opt()), ref), 1e-4 * maxValue(ref));
   EXPECT_LT(maxAbsDiff(siddonDrr(vb, cam, torsoPose()), siddonDrr(torso(), cam, torsoPose())), 1e-4 * maxValue(ref));
 }
 
-TEST(DRRRayCaster, LevelDrrMatchesBlockAverageOfFullResolution) {
+TEST_P(DRRRayCasterSampling, LevelDrrMatchesBlockAverageOfFullResolution) {
   const CArmCamera full(192, 160, 1000.0, Vec2(1.2, 1.3), Vec2(97.3, 78.1));
   const Mat4 pose = torsoPose();
-  const cv::Mat ref = castDrr(torso(), full, pose);
+  const cv::Mat ref = castDrr(torso(), full, pose, opt());
   // Bounds about 2.5x what the point-vs-area difference is here; using the level's own
   // image centre as principal point instead of (c + 0.5)/k - 0.5 exceeds them 4-8x.
   const std::map<int, double> bound{{2, 0.003}, {4, 0.01}, {8, 0.03}};
   for (int k : {2, 4, 8}) {
     const CArmCamera lk = full.atLevel(k);
     const cv::Mat avg = blockAverage(ref, k);
-    const cv::Mat drr = castDrr(torso(), lk, pose);
+    const cv::Mat drr = castDrr(torso(), lk, pose, opt());
     ASSERT_EQ(drr.cols, avg.cols);
     ASSERT_EQ(drr.rows, avg.rows);
     EXPECT_LT(relativeRms(drr, avg), bound.at(k)) << "level " << k;
@@ -323,7 +341,57 @@ TEST(DRRRayCaster, LevelDrrMatchesBlockAverageOfFullResolution) {
   EXPECT_EQ(coarse.size()[0], 60);
   EXPECT_DOUBLE_EQ(coarse.spacing().x(), 3.0);
   const cv::Mat avg4 = blockAverage(ref, 4);
-  EXPECT_LT(relativeRms(castDrr(coarse, full.atLevel(4), pose), avg4), 0.015);
+  EXPECT_LT(relativeRms(castDrr(coarse, full.atLevel(4), pose, opt()), avg4), 0.015);
+}
+
+TEST(DRRRayCaster, VoxelPlanesAlongEveryAxisAndDirection) {
+  // Views along +-x (planes of x: no x-neighbour pairs, the single-gather path), +-y and
+  // +-z, tilted a little: each agrees with the exact tracer, in every kernel.
+  const CArmCamera cam(64, 56, 1000.0, Vec2(2.4, 2.6), Vec2(30.2, 29.7));
+  const Vec3 target(4, -2, 6);
+  for (int axis = 0; axis < 3; ++axis) {
+    for (double sign : {1.0, -1.0}) {
+      Vec3 from = target + Vec3(25, -18, 12);
+      from[axis] = sign * 560.0;
+      const Vec3 up = axis == 2 ? Vec3(0, 1, 0) : Vec3(0, 0, 1);
+      const Mat4 pose = lookAt(from, target, up);
+      RayCastOptions o;
+      o.sampling = RaySampling::VoxelPlanes;
+      const RayCastPlan plan = planRayCast(torso(), cam, pose, o);
+      ASSERT_EQ(plan.sampling, RaySampling::VoxelPlanes) << axis;
+      EXPECT_EQ(plan.planeAxis, axis);
+      EXPECT_GT(plan.stepMm, 1.5);  // the torso's 1.5 mm planes, slightly oblique
+      EXPECT_LT(plan.stepMm, 1.56);
+      // Same field as finely sampled uniform marching (0.3 mm): the plane samples must
+      // reproduce it closely; the exact tracer's field differs at edges (see above).
+      RayCastOptions fine;
+      fine.stepMm = 0.3;
+      const cv::Mat uniform = castDrr(torso(), cam, pose, fine);
+      o.kernel = SimdKernel::Scalar;
+      const cv::Mat ref = castDrr(torso(), cam, pose, o);
+      EXPECT_LT(relativeRms(ref, uniform), 0.001) << "axis " << axis << " sign " << sign;
+      EXPECT_LT(relativeRms(ref, siddonDrr(torso(), cam, pose)), 0.015) << "axis " << axis << " sign " << sign;
+      for (SimdKernel k : {SimdKernel::AVX2, SimdKernel::AVX512}) {
+        if (!simdKernelSupported(k)) continue;
+        o.kernel = k;
+        EXPECT_LT(maxAbsDiff(castDrr(torso(), cam, pose, o), ref), 1e-5 * maxValue(ref))
+            << simdKernelName(k) << " axis " << axis << " sign " << sign;
+      }
+    }
+  }
+}
+
+TEST(DRRRayCaster, VoxelPlanesFallsBackToUniformForAVeryWideCone) {
+  // A 140-degree cone: the corner rays cross the principal axis' planes too obliquely.
+  const CArmCamera wide(40, 40, 100.0, Vec2(14, 14));
+  const Mat4 pose = lookAt(Vec3(0, -600, 0), Vec3(0, 0, 0), Vec3(0, 0, 1));
+  RayCastOptions o;
+  o.sampling = RaySampling::VoxelPlanes;
+  const RayCastPlan plan = planRayCast(torso(), wide, pose, o);
+  EXPECT_EQ(plan.sampling, RaySampling::Uniform);
+  EXPECT_DOUBLE_EQ(plan.stepMm, 1.5);
+  RayCastOptions u;
+  EXPECT_EQ(maxAbsDiff(castDrr(torso(), wide, pose, o), castDrr(torso(), wide, pose, u)), 0.0);
 }
 
 TEST(DRRRayCaster, BadInputThrows) {
@@ -343,6 +411,8 @@ TEST(DRRRayCaster, BadInputThrows) {
   for (double s : {0.0, -1.0, double(NAN), double(INFINITY)}) {
     RayCastOptions o;
     o.stepMm = s;
+    EXPECT_THROW(castDrr(torso(), cam, pose, o), InputError) << s;
+    o.sampling = RaySampling::VoxelPlanes;
     EXPECT_THROW(castDrr(torso(), cam, pose, o), InputError) << s;
   }
   // Focal spot inside the CT.
