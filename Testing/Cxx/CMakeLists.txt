@@ -8,3 +8,12 @@ foreach(_area ${_areas})
     mtfn_add_gtest(mtfnTest${_area} ${_srcs} ${CMAKE_CURRENT_SOURCE_DIR}/TestSupport.cxx)
   endif()
 endforeach()
+
+# Oracle 1.d's independent reference (ITK's landmark initializer) is compiled apart with
+# ITK's include paths, which must not reach Eigen-using test code (DESIGN.md §6); it
+# exchanges plain arrays (ITKLandmarkReference.h).
+if(TARGET mtfnTestCalibration)
+  add_library(mtfnTestITKReference STATIC ITKLandmarkReferenceITK.cxx)
+  target_link_libraries(mtfnTestITKReference PRIVATE ${ITK_LIBRARIES} ITKTransform)
+  target_link_libraries(mtfnTestCalibration PRIVATE mtfnTestITKReference)
+endif()
