@@ -4,6 +4,8 @@
 #include "Pose/Hungarian.h"
 #include "Pose/PnP.h"
 
+#include <Eigen/SVD>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -49,12 +51,14 @@ std::vector<int> assign(const std::vector<FiducialDetection>& dets, const Predic
       const double size = (dets[i].diameterPx - d) / d;
       C(i, j) = dist > o.gateDiameters ? kInf : dist * dist + o.sizeWeight * size * size;
     }
-  return solveAssignment(C);
+  // Leaving a detection out costs as much as a pair at the gate: a spurious blob is not
+  // worth shifting a chain of genuine pairs for.
+  return solveAssignment(C, o.gateDiameters * o.gateDiameters);
 }
 
-/// The 2D shift that brings the most predictions within half an expected diameter of a
+/// The 2D shift that brings the most predictions within `tol` expected diameters of a
 /// detection (candidates: every detection-prediction difference).
-Vec2 bestOffset(const std::vector<FiducialDetection>& dets, const Prediction& pred) {
+Vec2 bestOffset(const std::vector<FiducialDetection>& dets, const Prediction& pred, double tol) {
   Vec2 best = Vec2::Zero();
   int bestCount = -1;
   double bestErr = kInf;
@@ -68,7 +72,7 @@ Vec2 bestOffset(const std::vector<FiducialDetection>& dets, const Prediction& pr
         if (!pred.visible[k]) continue;
         double nearest = kInf;
         for (const auto& e : dets) nearest = std::min(nearest, (e.uv - pred.uv[k] - off).norm());
-        if (nearest < 0.5 * pred.diameter[k]) {
+        if (nearest < tol * pred.diameter[k]) {
           ++count;
           err += nearest;
         }
@@ -80,6 +84,32 @@ Vec2 bestOffset(const std::vector<FiducialDetection>& dets, const Prediction& pr
       }
     }
   return best;
+}
+
+/// Least-squares 2D similarity (Umeyama) taking `from` onto `to`, as a 3x3 matrix.
+Mat3 fitSimilarity2D(const std::vector<Vec2>& from, const std::vector<Vec2>& to) {
+  Vec2 mf = Vec2::Zero(), mt = Vec2::Zero();
+  for (size_t n = 0; n < from.size(); ++n) {
+    mf += from[n];
+    mt += to[n];
+  }
+  mf /= from.size();
+  mt /= to.size();
+  Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
+  double var = 0;
+  for (size_t n = 0; n < from.size(); ++n) {
+    H += (to[n] - mt) * (from[n] - mf).transpose();
+    var += (from[n] - mf).squaredNorm();
+  }
+  Eigen::JacobiSVD<Eigen::Matrix2d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix2d D = Eigen::Matrix2d::Identity();
+  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(1, 1) = -1;
+  const Eigen::Matrix2d R = svd.matrixU() * D * svd.matrixV().transpose();
+  const double scale = var > 0 ? (svd.singularValues().asDiagonal() * D).trace() / var : 1.0;
+  Mat3 S = Mat3::Identity();
+  S.topLeftCorner<2, 2>() = scale * R;
+  S.topRightCorner<2, 1>() = mt - scale * R * mf;
+  return S;
 }
 
 struct Pairs {
@@ -96,60 +126,122 @@ Pairs toPairs(const std::vector<int>& a) {
   return p;
 }
 
+/// PnP on the pairs, trimmed: pairs whose residual exceeds max(outlierPx, 2.5 x the
+/// median residual) are dropped and the pose refitted (a spurious blob assigned to a
+/// missing sphere would otherwise pull a least-squares pose by tens of pixels).
+/// `pairs` keeps the pairs used.
 bool fitPose(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame, const CArmCamera& cam,
-             const Pairs& pairs, PnPResult& out) {
-  if (pairs.det.size() < 4) return false;
+             Pairs& pairs, PnPResult& out, double outlierPx) {
+  for (int round = 0; round < 4; ++round) {
+    if (pairs.det.size() < 4) return false;
+    std::vector<Vec2> uv;
+    std::vector<Vec3> X;
+    for (size_t n = 0; n < pairs.det.size(); ++n) {
+      uv.push_back(dets[pairs.det[n]].uv);
+      X.push_back(frame.fiducials[pairs.fid[n]].center);
+    }
+    try {
+      out = solvePnP(uv, X, cam);
+    } catch (const ProcessingError&) {
+      return false;
+    }
+    std::vector<double> res(uv.size());
+    for (size_t n = 0; n < uv.size(); ++n) res[n] = (cam.project(out.XToSource, X[n]) - uv[n]).norm();
+    std::vector<double> sorted = res;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double gate = std::max(outlierPx, 2.5 * sorted[sorted.size() / 2]);
+    Pairs kept;
+    for (size_t n = 0; n < res.size(); ++n)
+      if (res[n] <= gate) {
+        kept.det.push_back(pairs.det[n]);
+        kept.fid.push_back(pairs.fid[n]);
+      }
+    if (kept.det.size() == pairs.det.size()) return true;
+    pairs = kept;
+  }
+  return pairs.det.size() >= 4;
+}
+
+/// Starting poses from a few pairs: one layer only is a plane, whose two mirror-tilted
+/// poses (IPPE) both go forward, plus the prior refined on the pairs when there is one.
+std::vector<Mat4> initialPoses(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
+                               const CArmCamera& cam, const Pairs& pairs, const Mat4* prior) {
+  std::vector<Mat4> out;
+  if (pairs.det.size() < 4) return out;
   std::vector<Vec2> uv;
   std::vector<Vec3> X;
+  bool planar = true;
   for (size_t n = 0; n < pairs.det.size(); ++n) {
     uv.push_back(dets[pairs.det[n]].uv);
     X.push_back(frame.fiducials[pairs.fid[n]].center);
+    planar = planar && frame.fiducials[pairs.fid[n]].layer == frame.fiducials[pairs.fid[0]].layer;
   }
   try {
-    out = solvePnP(uv, X, cam);
+    if (planar) {
+      for (const PnPResult& r : solvePlanarPnP(uv, X, cam)) out.push_back(r.XToSource);
+    } else {
+      out.push_back(solvePnP(uv, X, cam).XToSource);
+    }
   } catch (const ProcessingError&) {
-    return false;
   }
-  return true;
+  if (prior) {
+    try {
+      out.push_back(refinePnP(uv, X, cam, *prior).XToSource);
+    } catch (const ProcessingError&) {
+    }
+  }
+  return out;
 }
 
 /// Predict-and-assign iterations from a pose; then drop pairs that reproject badly.
 FiducialMatch refineFrom(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
-                         const CArmCamera& cam, Mat4 T, bool findOffset, const FiducialMatchOptions& o) {
+                         const CArmCamera& cam, Mat4 T, const FiducialMatchOptions& o) {
   FiducialMatch result;
   std::vector<int> previous;
   PnPResult pose;
+  Pairs pairs; // the pairs the current pose was fitted on
   bool have = false;
   for (int it = 0; it < o.maxIterations; ++it) {
     const Prediction pred = predict(frame, cam, T);
-    const Vec2 off = (findOffset && it == 0) ? bestOffset(dets, pred) : Vec2::Zero();
-    const std::vector<int> a = assign(dets, pred, off, o);
+    const std::vector<int> a = assign(dets, pred, Vec2::Zero(), o);
     if (have && a == previous) break;
     previous = a;
+    Pairs used = toPairs(a);
     PnPResult p;
-    if (!fitPose(dets, frame, cam, toPairs(a), p)) break;
+    if (!fitPose(dets, frame, cam, used, p, o.outlierPx)) break;
     pose = p;
+    pairs = used;
     have = true;
     T = p.XToSource;
   }
   if (!have) return result;
-  // Outliers: pairs reprojecting far worse than the rest.
-  Pairs pairs = toPairs(previous);
-  for (int round = 0; round < 2; ++round) {
-    const double gate = std::max(o.outlierPx, 4 * pose.rmsPx);
-    Pairs kept;
-    for (size_t n = 0; n < pairs.det.size(); ++n) {
-      const Vec2 uv = cam.project(pose.XToSource, frame.fiducials[pairs.fid[n]].center);
-      if ((uv - dets[pairs.det[n]].uv).norm() <= gate) {
-        kept.det.push_back(pairs.det[n]);
-        kept.fid.push_back(pairs.fid[n]);
+  // Final assignment in pixels: gate at max(outlierPx, 4 robust sigma of the residuals)
+  // (median-based, so outliers cannot widen their own gate), refit, until stable.
+  for (int round = 0; round < 4; ++round) {
+    std::vector<double> res;
+    for (size_t n = 0; n < pairs.det.size(); ++n)
+      res.push_back((cam.project(pose.XToSource, frame.fiducials[pairs.fid[n]].center) - dets[pairs.det[n]].uv).norm());
+    std::nth_element(res.begin(), res.begin() + res.size() / 2, res.end());
+    const double gate = std::max(o.outlierPx, 4 * 1.4826 * res[res.size() / 2]);
+    const Prediction pred = predict(frame, cam, pose.XToSource);
+    Eigen::MatrixXd C(dets.size(), pred.uv.size());
+    for (size_t i = 0; i < dets.size(); ++i)
+      for (size_t j = 0; j < pred.uv.size(); ++j) {
+        // Capped at a quarter of the blob's diameter: a wrong pose must not keep its pairs
+        // by widening the gate to its own large residuals.
+        // The size must agree too (layers differ by ~10%, detection by a few %): a spurious
+        // blob where a missing sphere should be is usually the wrong size.
+        const double d = (dets[i].uv - pred.uv[j]).norm();
+        const bool sizeOk = std::abs(dets[i].diameterPx - pred.diameter[j]) <= o.maxSizeError * pred.diameter[j];
+        C(i, j) = pred.visible[j] && sizeOk && d <= std::min(gate, 0.25 * pred.diameter[j]) ? d * d : kInf;
       }
-    }
-    if (kept.det.size() == pairs.det.size()) break;
+    Pairs next = toPairs(solveAssignment(C, gate * gate));
     PnPResult p;
-    if (!fitPose(dets, frame, cam, kept, p)) return result;
-    pairs = kept;
+    if (!fitPose(dets, frame, cam, next, p, o.outlierPx)) return result;
+    const bool same = next.det == pairs.det && next.fid == pairs.fid;
+    pairs = next;
     pose = p;
+    if (same) break;
   }
   result.detection = pairs.det;
   result.fiducial = pairs.fid;
@@ -165,14 +257,69 @@ bool better(const FiducialMatch& a, const FiducialMatch& b) {
 
 } // namespace
 
+namespace {
+
+/// Twelve or more spheres explained to a pixel, or nearly every detection when fewer are
+/// seen, cannot be a coincidence; anything less is worth a wider search.
+bool convincing(const FiducialMatch& m, size_t detections) {
+  if (m.rmsPx >= 1.0) return false;
+  return m.size() >= 12 || (m.size() >= 6 && m.size() + 3 >= detections);
+}
+
+FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
+                                 const CArmCamera& cam, const FiducialMatchOptions& o);
+
+FiducialMatch matchFromPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
+                             const CArmCamera& cam, const Mat4& prior, const FiducialMatchOptions& o) {
+  // A far prior: register its predicted pattern to the detections in 2D first (best
+  // shift, then a few rounds of closest-point similarity fits with a shrinking gate),
+  // so that 20 mm / 10 deg of prior error (160 px, tens of px of rotation) is absorbed
+  // before any 3D fit; the pairs that then agree within half a diameter seed the pose.
+  Prediction pred = predict(frame, cam, prior);
+  const Vec2 off = bestOffset(dets, pred, 1.0);
+  for (auto& uv : pred.uv) uv += off;
+  FiducialMatchOptions gated = o;
+  for (double gate : {1.0, 0.8, 0.6}) {
+    gated.gateDiameters = gate;
+    const Pairs p = toPairs(assign(dets, pred, Vec2::Zero(), gated));
+    if (p.det.size() < 3) break;
+    std::vector<Vec2> from, to;
+    for (size_t n = 0; n < p.det.size(); ++n) {
+      from.push_back(pred.uv[p.fid[n]]);
+      to.push_back(dets[p.det[n]].uv);
+    }
+    const Mat3 S = fitSimilarity2D(from, to);
+    for (auto& uv : pred.uv)
+      if (std::isfinite(uv.x())) uv = (S * uv.homogeneous()).head<2>();
+  }
+  gated.gateDiameters = 0.5;
+  const Pairs seed = toPairs(assign(dets, pred, Vec2::Zero(), gated));
+  std::vector<Mat4> starts = initialPoses(dets, frame, cam, seed, &prior);
+  starts.push_back(prior);
+  FiducialMatch best;
+  for (const Mat4& T : starts) {
+    const FiducialMatch m = refineFrom(dets, frame, cam, T, o);
+    if (m.size() >= 4 && (best.size() == 0 || better(m, best))) best = m;
+  }
+  return best;
+}
+
+} // namespace
+
 FiducialMatch matchFiducials(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
                              const CArmCamera& cam, const Mat4& prior, const FiducialMatchOptions& o) {
   if (dets.empty() || frame.fiducials.empty()) return {};
-  return refineFrom(dets, frame, cam, prior, true, o);
+  FiducialMatch m = matchFromPrior(dets, frame, cam, prior, o);
+  if (convincing(m, dets.size())) return m;
+  // The prior led nowhere convincing: the prior-free search decides.
+  const FiducialMatch free = searchWithoutPrior(dets, frame, cam, o);
+  return (m.size() == 0 || better(free, m)) && free.size() >= 4 ? free : m;
 }
 
-FiducialMatch matchFiducialsWithoutPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
-                                         const CArmCamera& cam, const FiducialMatchOptions& o) {
+namespace {
+
+FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
+                                 const CArmCamera& cam, const FiducialMatchOptions& o) {
   if (dets.size() < 4 || frame.fiducials.size() < 4) return {};
   // Hypotheses: detections (a, b) <-> spheres (p, q) of one layer define a 2D similarity
   // from the layer's (x, y) to the image (weak perspective). Its scale s (px per mm) must
@@ -182,7 +329,6 @@ FiducialMatch matchFiducialsWithoutPrior(const std::vector<FiducialDetection>& d
     double error;
     Mat3 A; // image = A * (x, y, 1)
     Fiducial::Layer layer;
-    bool mirrored;
   };
   std::vector<Hypothesis> hyps;
   const auto& F = frame.fiducials;
@@ -192,9 +338,21 @@ FiducialMatch matchFiducialsWithoutPrior(const std::vector<FiducialDetection>& d
     for (size_t q = p + 1; q < F.size(); ++q)
       if (F[p].layer == F[q].layer) spacing = std::min(spacing, (F[p].center - F[q].center).head<2>().norm());
   const double tauMm = 0.35 * spacing;
+  // Partners b among the 5 nearest detections of a: a layer's spheres have near
+  // neighbours of their own layer, and this keeps the search at O(19 x 5) image pairs.
+  std::vector<std::vector<size_t>> near(dets.size());
+  for (size_t a = 0; a < dets.size(); ++a) {
+    std::vector<size_t> idx;
+    for (size_t b = 0; b < dets.size(); ++b)
+      if (b != a) idx.push_back(b);
+    const size_t k = std::min<size_t>(5, idx.size());
+    std::partial_sort(idx.begin(), idx.begin() + k, idx.end(), [&](size_t x, size_t y) {
+      return (dets[x].uv - dets[a].uv).squaredNorm() < (dets[y].uv - dets[a].uv).squaredNorm();
+    });
+    near[a].assign(idx.begin(), idx.begin() + k);
+  }
   for (size_t a = 0; a < dets.size(); ++a)
-    for (size_t b = 0; b < dets.size(); ++b) {
-      if (a == b) continue;
+    for (size_t b : near[a]) {
       const double da = dets[a].diameterPx, db = dets[b].diameterPx;
       if (std::abs(da - db) > 0.2 * std::max(da, db)) continue; // one layer: similar sizes
       const Vec2 du = dets[b].uv - dets[a].uv;
@@ -205,60 +363,40 @@ FiducialMatch matchFiducialsWithoutPrior(const std::vector<FiducialDetection>& d
           const double s = du.norm() / dx.norm();
           const double sizeRatio = s * F[p].diameter / (0.5 * (da + db));
           if (sizeRatio < 0.75 || sizeRatio > 1.33) continue;
-          for (int mirror = 0; mirror < (o.searchMirrored ? 2 : 1); ++mirror) {
-            const double sign = mirror ? -1.0 : 1.0;
-            const Vec2 dxm(dx.x(), sign * dx.y());
-            const double th = std::atan2(du.y(), du.x()) - std::atan2(dxm.y(), dxm.x());
-            Eigen::Matrix2d M;
-            M << std::cos(th), -std::sin(th), std::sin(th), std::cos(th);
-            M = s * M * Vec2(1, sign).asDiagonal();
-            const Vec2 t = dets[a].uv - M * F[p].center.head<2>();
-            int inliers = 0;
-            double err = 0;
-            const double tau = tauMm * s;
-            for (size_t r = 0; r < F.size(); ++r) {
-              if (F[r].layer != F[p].layer) continue;
-              const Vec2 pr = M * F[r].center.head<2>() + t;
-              double nearest = kInf;
-              for (const auto& d : dets) nearest = std::min(nearest, (d.uv - pr).norm());
-              if (nearest < tau) {
-                ++inliers;
-                err += nearest / s;
-              }
+          const double th = std::atan2(du.y(), du.x()) - std::atan2(dx.y(), dx.x());
+          Eigen::Matrix2d M;
+          M << std::cos(th), -std::sin(th), std::sin(th), std::cos(th);
+          M *= s;
+          const Vec2 t = dets[a].uv - M * F[p].center.head<2>();
+          int inliers = 0;
+          double err = 0;
+          const double tau = tauMm * s;
+          for (size_t r = 0; r < F.size(); ++r) {
+            if (F[r].layer != F[p].layer) continue;
+            const Vec2 pr = M * F[r].center.head<2>() + t;
+            double nearest = kInf;
+            for (const auto& d : dets) nearest = std::min(nearest, (d.uv - pr).norm());
+            if (nearest < tau) {
+              ++inliers;
+              err += nearest / s;
             }
-            Mat3 A = Mat3::Identity();
-            A.topLeftCorner<2, 2>() = M;
-            A.topRightCorner<2, 1>() = t;
-            hyps.push_back({inliers, err, A, F[p].layer, mirror == 1});
           }
+          Mat3 A = Mat3::Identity();
+          A.topLeftCorner<2, 2>() = M;
+          A.topRightCorner<2, 1>() = t;
+          hyps.push_back({inliers, err, A, F[p].layer});
         }
     }
   std::sort(hyps.begin(), hyps.end(), [](const Hypothesis& x, const Hypothesis& y) {
     return x.inliers != y.inliers ? x.inliers > y.inliers : x.error < y.error;
   });
-  // The best mirrored hypothesis explaining clearly more spheres than any proper one means
-  // the image is stored mirrored: report it rather than fit a left-handed pose.
-  int bestProper = 0, bestMirrored = 0;
-  for (const auto& h : hyps) {
-    int& best = h.mirrored ? bestMirrored : bestProper;
-    best = std::max(best, h.inliers);
-  }
-  if (bestMirrored >= 4 && bestMirrored >= bestProper + 2) {
-    FiducialMatch m;
-    m.mirrored = true;
-    return m;
-  }
-  FiducialMatch best;
-  int tried = 0;
-  for (const auto& h : hyps) {
-    if (h.mirrored || h.inliers < 4) continue;
-    if (++tried > 8) break;
-    // Pairs of this layer from the hypothesis, then a planar PnP (SQPnP handles it).
+  // Pairs of one layer under an image map A (3x3 affine) within tau px, nearest first.
+  auto layerPairs = [&](const Mat3& A, Fiducial::Layer layer, double tau) {
     Pairs pairs;
     std::vector<char> usedDet(dets.size(), 0);
     for (size_t r = 0; r < F.size(); ++r) {
-      if (F[r].layer != h.layer) continue;
-      const Vec2 pr = (h.A * Vec3(F[r].center.x(), F[r].center.y(), 1)).head<2>();
+      if (F[r].layer != layer) continue;
+      const Vec2 pr = (A * Vec3(F[r].center.x(), F[r].center.y(), 1)).head<2>();
       int nearest = -1;
       double nd = kInf;
       for (size_t d = 0; d < dets.size(); ++d)
@@ -266,19 +404,61 @@ FiducialMatch matchFiducialsWithoutPrior(const std::vector<FiducialDetection>& d
           nd = (dets[d].uv - pr).norm();
           nearest = static_cast<int>(d);
         }
-      if (nearest >= 0 && nd < tauMm * h.A.topLeftCorner<2, 2>().col(0).norm()) {
+      if (nearest >= 0 && nd < tau) {
         usedDet[nearest] = 1;
         pairs.det.push_back(nearest);
         pairs.fid.push_back(static_cast<int>(r));
       }
     }
-    PnPResult pose;
-    if (!fitPose(dets, frame, cam, pairs, pose)) continue;
-    const FiducialMatch m = refineFrom(dets, frame, cam, pose.XToSource, false, o);
-    if (m.size() >= 4 && (best.size() == 0 || better(m, best))) best = m;
-    if (best.size() == dets.size() && best.rmsPx < 1.0) break; // everything explained
+    return pairs;
+  };
+  FiducialMatch best;
+  int tried = 0;
+  for (const auto& h : hyps) {
+    if (h.inliers < 4) continue;
+    if (++tried > 30) break;
+    // The similarity ignores foreshortening (cos 20 deg = 0.94); an affine map fitted to
+    // its inliers does not, so re-gather the layer's pairs with it at a tighter radius.
+    const double scale = h.A.topLeftCorner<2, 2>().col(0).norm();
+    Mat3 A = h.A;
+    Pairs pairs = layerPairs(A, h.layer, tauMm * scale);
+    for (int round = 0; round < 2 && pairs.det.size() >= 3; ++round) {
+      Eigen::MatrixXd M(pairs.det.size(), 3);
+      Eigen::MatrixXd Y(pairs.det.size(), 2);
+      for (size_t n = 0; n < pairs.det.size(); ++n) {
+        M.row(n) << F[pairs.fid[n]].center.x(), F[pairs.fid[n]].center.y(), 1;
+        Y.row(n) = dets[pairs.det[n]].uv.transpose();
+      }
+      const Eigen::MatrixXd X = M.colPivHouseholderQr().solve(Y); // 3 x 2
+      A.topRows<2>() = X.transpose();
+      pairs = layerPairs(A, h.layer, 0.6 * tauMm * scale);
+    }
+    for (const Mat4& T : initialPoses(dets, frame, cam, pairs, nullptr)) {
+      const FiducialMatch m = refineFrom(dets, frame, cam, T, o);
+      if (m.size() >= 4 && (best.size() == 0 || better(m, best))) best = m;
+    }
+    if (convincing(best, dets.size())) break;
   }
   return best;
+}
+
+} // namespace
+
+FiducialMatch matchFiducialsWithoutPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
+                                         const CArmCamera& cam, const FiducialMatchOptions& o) {
+  FiducialMatch m = searchWithoutPrior(dets, frame, cam, o);
+  if (convincing(m, dets.size()) || !o.searchMirrored) return m;
+  // A poor match may mean the image is stored mirrored: if the detections flipped in u are
+  // explained far better, say so instead of returning either answer.
+  std::vector<FiducialDetection> flipped = dets;
+  for (auto& d : flipped) d.uv.x() = cam.width() - 1 - d.uv.x();
+  const FiducialMatch f = searchWithoutPrior(flipped, frame, cam, o);
+  if (f.size() >= 6 && f.rmsPx < 1.0 && f.size() >= m.size() + 3) {
+    FiducialMatch mirrored;
+    mirrored.mirrored = true;
+    return mirrored;
+  }
+  return m;
 }
 
 } // namespace mtfn

@@ -15,8 +15,9 @@ struct FiducialMatchOptions {
   double gateDiameters = 3.0;   ///< assignment gate: predicted-detected distance < k expected diameters
   double sizeWeight = 1.0;      ///< weight of the relative size difference in the assignment cost
   int maxIterations = 10;
-  double outlierPx = 3.0;       ///< final pairs must reproject within max(outlierPx, 4 rms)
-  bool searchMirrored = true;   ///< also try mirrored hypotheses, to report a mirrored image
+  double outlierPx = 3.0;       ///< final pairs must reproject within max(outlierPx, 4 robust sigma)
+  double maxSizeError = 0.15;   ///< final pairs: |detected - expected diameter| <= this fraction
+  bool searchMirrored = true;   ///< when the match is poor, test whether the image is mirrored
 };
 
 struct FiducialMatch {

@@ -62,10 +62,20 @@ std::vector<int> assignRowsToColumns(const Eigen::MatrixXd& a) {
 
 } // namespace
 
-std::vector<int> solveAssignment(const Eigen::MatrixXd& cost, double forbidden) {
+std::vector<int> solveAssignment(const Eigen::MatrixXd& cost, double unassignedCost, double forbidden) {
   const int n = static_cast<int>(cost.rows()), m = static_cast<int>(cost.cols());
   std::vector<int> result(n, -1);
   if (n == 0 || m == 0) return result;
+  if (std::isfinite(unassignedCost) && unassignedCost < forbidden) {
+    // Give every row a private "unassigned" column at that cost.
+    Eigen::MatrixXd a = Eigen::MatrixXd::Constant(n, m + n, std::numeric_limits<double>::infinity());
+    a.leftCols(m) = cost;
+    for (int i = 0; i < n; ++i) a(i, m + i) = unassignedCost;
+    std::vector<int> r = solveAssignment(a);
+    for (int& j : r)
+      if (j >= m) j = -1;
+    return r;
+  }
   // Gated pairs get a finite "big" cost larger than any sum of allowed costs, so the
   // algorithm stays well-defined; pairs that end up on a gate are dropped afterwards.
   double maxAllowed = 0;

@@ -4,6 +4,8 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include <Eigen/SVD>
+
 #include <cmath>
 
 namespace mtfn {
@@ -61,6 +63,38 @@ PnPResult solvePnP(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, cons
     throw ProcessingError("PnP: OpenCV's SQPnP found no solution");
   cv::solvePnPRefineLM(p.object, p.image, p.K, cv::noArray(), rvec, tvec);
   return finish(toPose(rvec, tvec), uv, X, cam);
+}
+
+std::vector<PnPResult> solvePlanarPnP(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const CArmCamera& cam) {
+  // OpenCV's IPPE returns NaN unless the plane is z = 0 about the origin: express the
+  // points in a frame of their own plane (centroid, SVD normal) and compose back.
+  Vec3 c = Vec3::Zero();
+  for (const auto& x : X) c += x;
+  c /= static_cast<double>(X.size());
+  Eigen::MatrixXd D(X.size(), 3);
+  for (size_t n = 0; n < X.size(); ++n) D.row(n) = (X[n] - c).transpose();
+  Mat3 B = Eigen::JacobiSVD<Eigen::MatrixXd>(D, Eigen::ComputeFullV).matrixV();
+  if (B.determinant() < 0) B.col(2) = -B.col(2);
+  const Mat4 planeToX = makeRigid(B, c);
+  std::vector<Vec3> local;
+  for (const auto& x : X) local.push_back(transformPoint(invertRigid(planeToX), x));
+  CvProblem p = toCv(uv, local, cam);
+  for (auto& o : p.object) o.z = 0; // coplanar by construction, up to rounding
+  std::vector<cv::Mat> rvecs, tvecs;
+  cv::solvePnPGeneric(p.object, p.image, p.K, cv::noArray(), rvecs, tvecs, false, cv::SOLVEPNP_IPPE);
+  std::vector<PnPResult> out;
+  for (size_t n = 0; n < rvecs.size(); ++n) {
+    cv::solvePnPRefineLM(p.object, p.image, p.K, cv::noArray(), rvecs[n], tvecs[n]);
+    const Mat4 T = toPose(rvecs[n], tvecs[n]) * invertRigid(planeToX);
+    if (!T.allFinite()) continue;
+    try {
+      out.push_back(finish(T, uv, X, cam));
+    } catch (const ProcessingError&) {
+      // a branch behind the source is no solution
+    }
+  }
+  if (out.empty()) throw ProcessingError("PnP: no planar pose puts the points in front of the source");
+  return out;
 }
 
 PnPResult refinePnP(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const CArmCamera& cam, const Mat4& guess) {

@@ -17,6 +17,12 @@ struct PnPResult {
 /// pairs, non-finite values, or a solution with points behind the source.
 PnPResult solvePnP(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const CArmCamera& camera);
 
+/// Both poses of a planar target (IPPE): under near-orthographic views, as a C-arm has
+/// of a small plate, the two mirror-tilted poses fit almost equally well and only other
+/// points can tell them apart. Each is refined by LM. Throws as solvePnP; the points
+/// must be coplanar.
+std::vector<PnPResult> solvePlanarPnP(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const CArmCamera& camera);
+
 /// Same, starting from a pose guess (refinement only; for tracking across frames).
 PnPResult refinePnP(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const CArmCamera& camera,
                     const Mat4& guess);

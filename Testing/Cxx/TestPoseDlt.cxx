@@ -163,6 +163,17 @@ TEST(PnP, AgreesWithTheDltDecomposition) {
   EXPECT_LT(std::sqrt(rotSq / trials), 3.0);
 }
 
+TEST(Hungarian, UnassignedCostStopsChainsOfShiftedPairs) {
+  // Rows 0, 1 match columns 0, 1 nearly exactly; column 2 is a missing sphere near row 1,
+  // row 2 a spurious blob near column 0. Maximum cardinality shifts the genuine pairs
+  // (2->0, 0->1, 1->2); a finite cost for leaving a row out keeps them.
+  const double inf = std::numeric_limits<double>::infinity();
+  Eigen::MatrixXd C(3, 3);
+  C << 0.01, 4.0, inf, inf, 0.01, 4.0, 4.0, inf, inf;
+  EXPECT_EQ(solveAssignment(C), (std::vector<int>{1, 2, 0}));
+  EXPECT_EQ(solveAssignment(C, 1.0), (std::vector<int>{0, 1, -1}));
+}
+
 TEST(Hungarian, OptimalOnSmallProblemsAgainstBruteForce) {
   std::mt19937_64 rng(8);
   std::uniform_real_distribution<double> U(0, 10);
