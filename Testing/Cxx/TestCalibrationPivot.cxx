@@ -2,6 +2,8 @@
 // cannot locate the tip, outlier rejection.
 #include "Calibration/PivotCalibration.h"
 #include "Core/Error.h"
+#include "IO/PlusSequence.h"
+#include "TestSupport.h"
 
 #include <gtest/gtest.h>
 
@@ -158,4 +160,18 @@ TEST(CalibrationPivot, TipFrameConvention) {
   }
   EXPECT_LT((tipFrameFromOffset(Vec3(0, 0, 150)).block<3, 1>(0, 0) - Vec3::UnitX()).norm(), 1e-12);
   EXPECT_TRUE(tipFrameFromOffset(Vec3::Zero()).isIdentity());
+}
+
+// A real tracker recording that is not a pivoting (a stylus touching eight landmarks):
+// its tool poses share no fixed point, which the calibration must say instead of
+// returning a tip.
+TEST(CalibrationPivot, RefusesARealRecordingThatIsNotAPivot) {
+  MTFN_REQUIRE_SHARED(path, "plus/EightLandmarkPointsTracked.igs.mha");
+  const PlusSequence s = readPlusSequence(path);
+  try {
+    calibratePivot(s.validPoses("StylusToTracker"));
+    FAIL() << "a landmark recording was accepted as a pivot calibration";
+  } catch (const ProcessingError& e) {
+    EXPECT_NE(std::string(e.what()).find("RMS error"), std::string::npos) << e.what();
+  }
 }

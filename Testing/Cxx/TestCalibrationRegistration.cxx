@@ -131,6 +131,7 @@ TEST(CalibrationRegistration, FreStatisticsMatchTheClosedForm) {
       EXPECT_NEAR(expected, 0.5634, 5e-4); // the figure algorithms.md quotes (0.56)
     }
     EXPECT_NEAR(measured / expected, 1.0, 0.05) << "N = " << N << ": FRE_rms " << measured << " vs " << expected;
+    std::cout << "[ FRE statistics ] N = " << N << ": FRE_rms " << measured << " mm, closed form " << expected << " mm\n";
   }
 }
 
