@@ -1,0 +1,298 @@
+// mtfn bench drr: DRR speed on the paper's geometry, the engine against plastimatch drr
+// in the same run (DESIGN.md §4 bench conventions). Figures only, never pass/fail.
+//
+// What is timed: castDrr on data resident in memory (the attenuation volumes are prepared
+// once beforehand, as the registration does); plastimatch's figure is its own "Total time"
+// line for one image, which excludes reading the volume.
+#include "CommandSupport.h"
+
+#include "Core/Error.h"
+#include "DRR/LevelVolumes.h"
+#include "DRR/RayCaster.h"
+#include "Geometry/CArmPose.h"
+#include "IO/VolumeIO.h"
+#include "Phantom/PhantomGenerator.h"
+
+#include <nlohmann/json.hpp>
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+namespace mtfn::cli {
+namespace {
+
+struct BenchDrrOptions {
+  std::string ct;
+  bool json = false;
+  int threads = -1; // -1: 1 and 2
+  bool quick = false;
+  bool noPlastimatch = false;
+};
+
+double peakRssMb(int who) {
+  rusage u{};
+  getrusage(who, &u);
+  return u.ru_maxrss / 1024.0; // Linux reports KiB
+}
+
+struct Stats {
+  double median = 0, p90 = 0;
+  int n = 0;
+};
+
+Stats summarise(std::vector<double> ms) {
+  std::sort(ms.begin(), ms.end());
+  Stats s;
+  s.n = static_cast<int>(ms.size());
+  s.median = ms.size() % 2 ? ms[ms.size() / 2] : 0.5 * (ms[ms.size() / 2 - 1] + ms[ms.size() / 2]);
+  s.p90 = ms[std::min(ms.size() - 1, static_cast<size_t>(std::ceil(0.9 * ms.size())) - 1)];
+  return s;
+}
+
+/// The benchmark CT when none is given: the project's torso phantom on the paper's grid
+/// (365 x 280 x 797 voxels of 0.8 x 0.8 x 0.5 mm), rounded to integral HU (int16 range).
+VolumeF paperPhantom() {
+  PhantomGrid g;
+  g.size = {365, 280, 797};
+  g.spacing = Vec3(0.8, 0.8, 0.5);
+  g.supersampling = 2;
+  VolumeF v = generateTorsoPhantom(g);
+  for (float& x : v.voxels) x = std::round(std::clamp(x, -32768.0f, 32767.0f));
+  return v;
+}
+
+bool integralInt16(const VolumeF& v) {
+  return std::all_of(v.voxels.begin(), v.voxels.end(),
+                     [](float x) { return x == std::round(x) && x >= -32768.0f && x <= 32767.0f; });
+}
+
+bool havePlastimatch() { return std::system("command -v plastimatch >/dev/null 2>&1") == 0; }
+
+/// One `plastimatch drr` run with our camera and pose (geometry mapping as in
+/// Testing/Cxx/TestDRRPlastimatch.cxx); returns its own render time in ms, or < 0.
+double plastimatchMs(const std::string& mha, const CArmCamera& cam, const Mat4& patientToSource,
+                     const std::string& algorithm, int threads, const std::filesystem::path& dir) {
+  const Mat4 toPatient = invertRigid(patientToSource);
+  const Vec3 src = toPatient.topRightCorner<3, 1>();
+  const Vec3 yS = toPatient.block<3, 1>(0, 1), zS = toPatient.block<3, 1>(0, 2);
+  const double sad = 600.0;
+  const Vec3 iso = src + sad * zS;
+  const std::string log = (dir / "plastimatch.log").string();
+  std::ostringstream cmd;
+  cmd.precision(12);
+  cmd << "OMP_NUM_THREADS=" << threads << " plastimatch drr -t raw -i " << algorithm << " -r \"" << cam.width()
+      << " " << cam.height() << "\" -z \"" << cam.width() * cam.pixelSpacing().x() << " "
+      << cam.height() * cam.pixelSpacing().y() << "\" -c \"" << cam.principalPoint().x() << " "
+      << cam.principalPoint().y() << "\" --sad " << sad << " --sid " << cam.sid() << " -o \"" << iso.x() << " "
+      << iso.y() << " " << iso.z() << "\" -n \"" << -zS.x() << " " << -zS.y() << " " << -zS.z() << "\" --vup \""
+      << -yS.x() << " " << -yS.y() << " " << -yS.z() << "\" -O '" << (dir / "pl").string() << "' '" << mha
+      << "' > '" << log << "' 2>&1";
+  if (std::system(cmd.str().c_str()) != 0) return -1;
+  std::ifstream in(log);
+  std::string line;
+  double seconds = -1;
+  while (std::getline(in, line))
+    if (line.rfind("Total time:", 0) == 0) seconds = std::atof(line.c_str() + 11);
+  return seconds < 0 ? -1 : 1e3 * seconds;
+}
+
+struct Row {
+  int level = 0;
+  CArmCamera cam;
+  std::string impl, config, sampling, kernel;
+  int threads = 0;
+  Stats stats;
+  double stepMm = 0, rssMb = 0, ratio = 0;
+  std::array<int, 3> factor{1, 1, 1};
+};
+
+void emit(const Row& r, bool json) {
+  if (json) {
+    nlohmann::json j;
+    j["name"] = "drr_level" + std::to_string(r.level);
+    j["impl"] = r.impl;
+    j["threads"] = r.threads;
+    j["median_ms"] = r.stats.median;
+    j["p90_ms"] = r.stats.p90;
+    j["peak_rss_mb"] = r.rssMb;
+    j["detector"] = {r.cam.width(), r.cam.height()};
+    j["level"] = r.level;
+    j["repetitions"] = r.stats.n;
+    if (r.impl == "mtfn") {
+      j["config"] = r.config;
+      j["sampling"] = r.sampling;
+      j["kernel"] = r.kernel;
+      j["step_mm"] = r.stepMm;
+      j["downsample"] = r.factor;
+      j["per_level_volume"] = r.factor != std::array<int, 3>{1, 1, 1};
+    } else {
+      j["timing"] = "plastimatch's own 'Total time' for one image";
+      j["ratio_to_mtfn"] = r.ratio;
+    }
+    std::cout << j.dump() << std::endl;
+    return;
+  }
+  char f[32] = "-";
+  if (r.impl == "mtfn") std::snprintf(f, sizeof f, "%dx%dx%d", r.factor[0], r.factor[1], r.factor[2]);
+  char step[16] = "-";
+  if (r.impl == "mtfn") std::snprintf(step, sizeof step, "%.3f", r.stepMm);
+  char ratio[16] = "";
+  if (r.ratio > 0) std::snprintf(ratio, sizeof ratio, "%.1fx", r.ratio);
+  std::printf("%5d  %4dx%-4d  %-19s  %-24s  %-12s  %-6s  %7s  %8s  %2d  %9.2f  %9.2f  %8.0f  %s\n", r.level,
+              r.cam.width(), r.cam.height(), r.impl.c_str(), r.config.c_str(), r.sampling.c_str(), r.kernel.c_str(),
+              step, f, r.threads, r.stats.median, r.stats.p90, r.rssMb, ratio);
+  std::fflush(stdout);
+}
+
+void runBenchDrr(const BenchDrrOptions& o) {
+  VolumeF ct;
+  std::string what;
+  if (o.ct.empty()) {
+    ScopedTimer t("torso phantom 365x280x797, 0.8x0.8x0.5 mm");
+    ct = paperPhantom();
+    what = "torso phantom (generateTorsoPhantom)";
+  } else {
+    ScopedTimer t("read CT " + o.ct);
+    ct = readVolume(o.ct);
+    what = o.ct;
+  }
+  // The paper's geometry: SID 1000 mm, source 600 mm from the volume centre (AP), 1017^2
+  // detector of 0.29 mm; levels 1, 2, 4, 8 (1017, 508, 254, 127 px).
+  const double sod = 600.0;
+  const CArmCamera full(1017, 1017, 1000.0, Vec2(0.29, 0.29));
+  const Mat4 pose = invertRigid(sourceToLPSFromAngles(0.0, 0.0, sod, ct.center()));
+  const std::vector<int> levels{8, 4, 2, 1};
+  std::unique_ptr<LevelVolumes> lv;
+  {
+    ScopedTimer t("attenuation volumes for levels 1, 2, 4, 8 (prepared once)");
+    lv = std::make_unique<LevelVolumes>(ct, full, sod, levels);
+  }
+  log("volume: " + what + ", " + std::to_string(ct.size[0]) + "x" + std::to_string(ct.size[1]) + "x" +
+      std::to_string(ct.size[2]) + "; attenuation volumes hold " +
+      std::to_string(lv->memoryBytes() / (1024 * 1024)) + " MiB");
+  const std::vector<int> threadList = o.threads >= 0 ? std::vector<int>{o.threads} : std::vector<int>{1, 2};
+  auto reps = [&](int level) {
+    const int r = level == 8 ? 50 : level == 4 ? 30 : level == 2 ? 10 : 5;
+    return o.quick ? std::max(2, r / 5) : r;
+  };
+
+  // plastimatch reads the CT from a file: an int16 MHA in a private temporary folder.
+  const bool withPlastimatch = !o.noPlastimatch && havePlastimatch();
+  const std::filesystem::path tmp =
+      std::filesystem::temp_directory_path() / ("mtfn_bench_drr_" + std::to_string(::getpid()));
+  std::string mha;
+  if (withPlastimatch) {
+    std::filesystem::create_directories(tmp);
+    mha = (tmp / "ct.mha").string();
+    ScopedTimer t("write " + mha + " for plastimatch");
+    writeVolume(ct, mha, integralInt16(ct) ? VoxelType::Int16 : VoxelType::Float32, false);
+    if (!ct.direction.isIdentity(1e-9)) log("note: plastimatch ignores the CT's direction matrix");
+  } else if (!o.noPlastimatch) {
+    log("plastimatch is not on PATH: its rows are left out");
+  }
+  ct = VolumeF(); // the engine needs only the attenuation volumes from here on
+
+  if (!o.json)
+    std::printf("level  detector   impl                 config                    sampling      kernel  step_mm  "
+                "downsamp  th  median_ms     p90_ms   rss_mb  plastimatch/mtfn\n");
+  cv::Mat out;
+  for (int threads : threadList) {
+    for (int k : levels) {
+      const CArmCamera cam = lv->camera(k);
+      const AttenuationVolume& coarse = lv->volume(k);
+      const AttenuationVolume& fine = lv->volume(1);
+      const double footprint = lv->footprintMm(k);
+      struct Config {
+        std::string name;
+        const AttenuationVolume* vol;
+        RayCastOptions opt;
+      };
+      std::vector<Config> configs;
+      configs.push_back({"per-level,voxel-planes", &coarse, lv->castOptions(k, threads)});
+      RayCastOptions u;
+      u.threads = threads;
+      u.stepMm = std::max(footprint, coarse.minSpacing());
+      configs.push_back({"per-level,step~footprint", &coarse, u});
+      RayCastOptions d;
+      d.threads = threads;
+      configs.push_back({"full-res,default-step", &fine, d});
+      double oursMs = 0;
+      for (const Config& c : configs) {
+        const RayCastPlan plan = planRayCast(*c.vol, cam, pose, c.opt);
+        castDrr(*c.vol, cam, pose, c.opt, out); // warm-up
+        std::vector<double> ms;
+        for (int r = 0; r < reps(k); ++r) {
+          const auto t0 = std::chrono::steady_clock::now();
+          castDrr(*c.vol, cam, pose, c.opt, out);
+          ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        }
+        Row row;
+        row.level = k;
+        row.cam = cam;
+        row.impl = "mtfn";
+        row.config = c.name;
+        row.sampling = raySamplingName(plan.sampling);
+        row.kernel = simdKernelName(plan.kernel);
+        row.threads = threads;
+        row.stats = summarise(ms);
+        row.stepMm = plan.stepMm;
+        row.rssMb = peakRssMb(RUSAGE_SELF);
+        row.factor = c.vol->downsampleFactor();
+        if (oursMs == 0) oursMs = row.stats.median; // the first configuration is the registration's
+        emit(row, o.json);
+      }
+      if (!withPlastimatch || (o.quick && k < 4)) continue;
+      for (const std::string alg : {"exact", "uniform"}) {
+        const double pms = plastimatchMs(mha, cam, pose, alg, threads, tmp);
+        if (pms < 0) {
+          log("plastimatch drr -i " + alg + " failed; see " + (tmp / "plastimatch.log").string());
+          continue;
+        }
+        Row row;
+        row.level = k;
+        row.cam = cam;
+        row.impl = "plastimatch-" + alg;
+        row.config = "HU->mu its own, single run";
+        row.threads = threads;
+        row.stats = summarise({pms});
+        row.rssMb = peakRssMb(RUSAGE_CHILDREN);
+        row.ratio = pms / oursMs;
+        emit(row, o.json);
+      }
+    }
+  }
+  if (withPlastimatch) {
+    std::error_code ec;
+    std::filesystem::remove_all(tmp, ec);
+  }
+}
+
+void addBenchCommand(CLI::App& app) {
+  auto* bench = app.add_subcommand("bench", "Benchmarks: print speed and memory figures (never pass/fail)");
+  bench->require_subcommand(1);
+  auto o = std::make_shared<BenchDrrOptions>();
+  auto* drr = bench->add_subcommand(
+      "drr", "DRR ray casting at levels 8, 4, 2, 1 of a 1017^2, 0.29 mm detector (SID 1000, source 600 mm from "
+             "the CT centre), 1 and 2 threads, against plastimatch drr -i exact / uniform in the same run");
+  drr->add_option("--ct", o->ct, "CT to use (default: the torso phantom on a 365x280x797, 0.8x0.8x0.5 mm grid)")
+      ->check(CLI::ExistingPath);
+  drr->add_flag("--json", o->json, "One JSON object per line on stdout (DESIGN.md §4); logs on stderr");
+  drr->add_option("--threads", o->threads, "Only this thread count (default: 1 and 2)")->check(CLI::PositiveNumber);
+  drr->add_flag("--quick", o->quick, "Fewer repetitions; plastimatch at levels 8 and 4 only");
+  drr->add_flag("--no-plastimatch", o->noPlastimatch, "Leave plastimatch out");
+  drr->callback([o] { runBenchDrr(*o); });
+}
+
+const CommandRegistration reg{"bench", &addBenchCommand};
+} // namespace
+} // namespace mtfn::cli
