@@ -6,6 +6,8 @@
 // with the default flags and the caller picks a kernel at run time (cpuHasAVX2/512).
 #include "DRR/RayCastKernels.h"
 
+#include <initializer_list>
+
 #if defined(__x86_64__) || defined(_M_X64)
 #include <immintrin.h>
 #define MTFN_DRR_X86 1
@@ -26,6 +28,16 @@ bool cpuHasAVX512() {
 }
 
 namespace {
+
+// Software prefetch, this many samples ahead, of the cache lines the group's first and
+// last lane will read (the lanes in between lie on the same or adjacent lines). When
+// consecutive image rows share no voxel planes (level 4 of the paper's geometry through
+// the full-resolution CT), every sample's voxels come from DRAM and the gathers wait for
+// them; prefetching 16 samples ahead cut that DRR's time by 40 % on the 2-core target
+// (Docs/Benchmarks-DRR.md), and costs nothing measurable when the volume is in cache.
+constexpr int kPrefetchAhead = 16;
+
+inline void prefetch(const float* p) { _mm_prefetch(reinterpret_cast<const char*>(p), _MM_HINT_T0); }
 
 // ------------------------------------------------------------------------------ AVX2
 #define MTFN_AVX2 __attribute__((target("avx2,fma"), always_inline)) inline
@@ -112,6 +124,18 @@ __attribute__((target("avx2,fma"))) void marchAVX2(const KernelVolume& vol, cons
     const __m256 fz = _mm256_sub_ps(z, _mm256_cvtepi32_ps(zi));
     const __m256i o =
         _mm256_add_epi32(xi, _mm256_add_epi32(_mm256_mullo_epi32(yi, vsj), _mm256_mullo_epi32(zi, vsk)));
+    {
+      const __m256 tp = _mm256_set1_ps(static_cast<float>(t + kPrefetchAhead));
+      const __m256i op = _mm256_add_epi32(
+          _mm256_cvttps_epi32(_mm256_fmadd_ps(tp, ix, bx)),
+          _mm256_add_epi32(_mm256_mullo_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, iy, by)), vsj),
+                           _mm256_mullo_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, iz, bz)), vsk)));
+      const int first = _mm256_extract_epi32(op, 0), last = _mm256_extract_epi32(op, 7);
+      for (const float* r : {r00, r10, r01, r11}) {
+        prefetch(r + first);
+        prefetch(r + last);
+      }
+    }
     const SplitAVX2 s = splitAVX2(o, active);
     __m256 v000, v100, v010, v110, v001, v101, v011, v111;
     pairsAVX2(r00, s, v000, v100);
@@ -143,6 +167,17 @@ __attribute__((target("avx2,fma"))) void marchPlanesAVX2(const KernelVolume& vol
     const __m256i bi = _mm256_cvttps_epi32(b), ci = _mm256_cvttps_epi32(c);
     const __m256 fb = _mm256_sub_ps(b, _mm256_cvtepi32_ps(bi));
     const __m256 fc = _mm256_sub_ps(c, _mm256_cvtepi32_ps(ci));
+    {
+      const __m256 tp = _mm256_set1_ps(static_cast<float>(t + kPrefetchAhead));
+      const __m256i op = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, ib, bb)), vsb),
+                                          _mm256_mullo_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, ic, bc)), vsc));
+      const float* ahead = plane + kPrefetchAhead * g.planeStep;
+      const int first = _mm256_extract_epi32(op, 0), last = _mm256_extract_epi32(op, 7);
+      prefetch(ahead + first);
+      prefetch(ahead + first + sc);
+      prefetch(ahead + last);
+      prefetch(ahead + last + sc);
+    }
     __m256 v00, v10, v01, v11;
     if (st.bIsX) {
       const SplitAVX2 s = splitAVX2(_mm256_add_epi32(bi, _mm256_mullo_epi32(ci, vsc)), active);
@@ -178,6 +213,19 @@ __attribute__((target("avx512f"))) void marchAVX512(const KernelVolume& vol, con
     const __m512 fx = fracAVX512(x, xi), fy = fracAVX512(y, yi), fz = fracAVX512(z, zi);
     const __m512i o =
         _mm512_add_epi32(xi, _mm512_add_epi32(_mm512_mullo_epi32(yi, vsj), _mm512_mullo_epi32(zi, vsk)));
+    {
+      const __m512 tp = _mm512_set1_ps(static_cast<float>(t + kPrefetchAhead));
+      const __m512i op = _mm512_add_epi32(
+          truncAVX512(_mm512_fmadd_ps(tp, ix, bx)),
+          _mm512_add_epi32(_mm512_mullo_epi32(truncAVX512(_mm512_fmadd_ps(tp, iy, by)), vsj),
+                           _mm512_mullo_epi32(truncAVX512(_mm512_fmadd_ps(tp, iz, bz)), vsk)));
+      alignas(64) int lanes[16];
+      _mm512_store_si512(lanes, op);
+      for (const float* r : {r00, r10, r01, r11}) {
+        prefetch(r + lanes[0]);
+        prefetch(r + lanes[15]);
+      }
+    }
     __m512 v000, v100, v010, v110, v001, v101, v011, v111;
     pairsAVX512(r00, o, active, v000, v100);
     pairsAVX512(r10, o, active, v010, v110);
@@ -207,6 +255,18 @@ __attribute__((target("avx512f"))) void marchPlanesAVX512(const KernelVolume& vo
     const __m512 b = _mm512_fmadd_ps(tf, ib, bb), c = _mm512_fmadd_ps(tf, ic, bc);
     const __m512i bi = truncAVX512(b), ci = truncAVX512(c);
     const __m512 fb = fracAVX512(b, bi), fc = fracAVX512(c, ci);
+    {
+      const __m512 tp = _mm512_set1_ps(static_cast<float>(t + kPrefetchAhead));
+      const __m512i op = _mm512_add_epi32(_mm512_mullo_epi32(truncAVX512(_mm512_fmadd_ps(tp, ib, bb)), vsb),
+                                          _mm512_mullo_epi32(truncAVX512(_mm512_fmadd_ps(tp, ic, bc)), vsc));
+      alignas(64) int lanes[16];
+      _mm512_store_si512(lanes, op);
+      const float* ahead = plane + kPrefetchAhead * g.planeStep;
+      prefetch(ahead + lanes[0]);
+      prefetch(ahead + lanes[0] + sc);
+      prefetch(ahead + lanes[15]);
+      prefetch(ahead + lanes[15] + sc);
+    }
     __m512 v00, v10, v01, v11;
     if (st.bIsX) {
       const __m512i o = _mm512_add_epi32(bi, _mm512_mullo_epi32(ci, vsc));

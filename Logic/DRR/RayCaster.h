@@ -20,7 +20,7 @@
 // - VoxelPlanes (Joseph 1982): one sample where the ray crosses each voxel plane normal to
 //   the image's dominant axis (the volume axis closest to the principal ray); there the
 //   trilinear field is bilinear in the plane, so a sample needs 4 voxels instead of 8,
-//   and the step is the plane spacing / cos(angle to that axis). About 2-4x faster, the
+//   and the step is the plane spacing / cos(angle to that axis). About 2x faster, the
 //   same accuracy class; the DRR is continuous in the pose except where the dominant axis
 //   changes (views at about 45 degrees to two volume axes).
 //
