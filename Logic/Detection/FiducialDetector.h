@@ -1,9 +1,10 @@
 #pragma once
 // 2D detection of the mounting frame's aluminium spheres in a fluoroscopic image, in the
 // line-integral domain where a sphere is a positive bump (algorithms.md §2). Candidates
-// come from a down-sampled copy (a morphological top-hat, or the decomposition's residual
-// when one exists), are gated by size and circularity, and are refined at full resolution
-// with an intensity-weighted centroid above a locally fitted background plane.
+// come from a down-sampled, smoothed copy with the background removed (a box mean; or the
+// decomposition's residual when one exists), are gated by size, circularity and
+// elongation, and are refined at full resolution with an intensity-weighted centroid
+// above a locally fitted background plane.
 #include "Geometry/RigidTransform.h"
 
 #include <opencv2/core.hpp>
@@ -17,22 +18,25 @@ struct FiducialDetection {
   double diameterPx = 0;  ///< apparent diameter from the weighted second moment (px)
   double circularity = 0; ///< 4 pi A / P^2 of the candidate's contour (1 for a disc)
   double strength = 0;    ///< summed line integral above background (px)
+  double elongation = 1;  ///< ratio of the blob's principal second moments (sqrt): 1 for a disc
 };
 
 struct FiducialDetectionOptions {
   /// Expected apparent diameters (px, full resolution). Derive them from the geometry:
   /// D * SID / z / s for the nearest and farthest layer (the nearer layer looks larger).
+  /// A wide range costs little but admits more candidates.
   double minDiameterPx = 8, maxDiameterPx = 40;
-  double thresholdSigma = 4;   ///< candidate threshold: median + k * robust sigma of the top-hat
+  double thresholdSigma = 4;   ///< candidate threshold: median + k * robust sigma of the feature image
   double minCircularity = 0.6; ///< contour gate (digitised small discs score 0.7-0.9)
+  double maxElongation = 1.3;  ///< refined-blob gate: two merged spheres are elongated
   /// Detection level: 0 = automatic (the largest k in {1, 2, 4, 8} keeping the smallest
-  /// expected blob >= 6 px across), else the factor k.
+  /// expected blob >= 5 px across), else the factor k.
   int level = 0;
 };
 
 /// Detect sphere blobs in a line-integral image (CV_32F). `residual`, when not empty, is
-/// the decomposition's artefact image (same size, line-integral domain) and replaces the
-/// top-hat. Overlapping pairs (two blobs merged: too large, not circular) are dropped.
+/// the decomposition's artefact image (same size, line-integral domain) and is searched
+/// instead, without background removal. Overlapping pairs (two blobs merged: too large, not circular) are dropped.
 std::vector<FiducialDetection> detectFiducials(const cv::Mat& lineIntegral, const FiducialDetectionOptions& options = {},
                                                const cv::Mat& residual = cv::Mat());
 

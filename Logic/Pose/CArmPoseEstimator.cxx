@@ -40,11 +40,23 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
   FiducialMatch m;
   if (o.priorFGToSource) m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, o.matching);
   if (m.size() < std::min<size_t>(6, frame.fiducials.size())) {
-    const FiducialMatch free = matchFiducialsWithoutPrior(est.detections, frame, cam, o.matching);
-    if (free.mirrored && m.size() < 4)
-      throw ProcessingError("C-arm pose: the fiducial pattern matches only mirrored: the image looks stored "
-                            "mirrored; set \"flip\" in carm.json");
+    FiducialMatchOptions noMirror = o.matching;
+    noMirror.searchMirrored = false;
+    const FiducialMatch free = matchFiducialsWithoutPrior(est.detections, frame, cam, noMirror);
     if (free.size() > m.size() || (free.size() == m.size() && free.rmsPx < m.rmsPx)) m = free;
+  }
+  // A weak match may be a mirrored image: if the detections flipped in u are explained
+  // clearly better, stop and say so rather than return a pose of the mirror image.
+  if (o.matching.searchMirrored && (m.size() < 12 || m.rmsPx > 1.0)) {
+    std::vector<FiducialDetection> flipped = est.detections;
+    for (auto& d : flipped) d.uv.x() = cam.width() - 1 - d.uv.x();
+    FiducialMatchOptions noMirror = o.matching;
+    noMirror.searchMirrored = false;
+    const FiducialMatch f = matchFiducialsWithoutPrior(flipped, frame, cam, noMirror);
+    if (f.size() >= 6 && f.size() >= m.size() + 3 && f.rmsPx < std::max(1.0, m.rmsPx))
+      throw ProcessingError("C-arm pose: the fiducial pattern matches far better mirrored (" + std::to_string(f.size()) +
+                            " vs " + std::to_string(m.size()) + " fiducials): the image looks stored mirrored; set "
+                            "\"flip\" in carm.json");
   }
   if (m.size() < 4)
     throw ProcessingError("C-arm pose: only " + std::to_string(m.size()) + " of " +

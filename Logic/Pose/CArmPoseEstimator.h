@@ -18,7 +18,7 @@ struct CArmPoseOptions {
   /// Rough prior T_FG^Source (previous frame, nominal set-up); absent: prior-free matching.
   std::optional<Mat4> priorFGToSource;
   /// Source-to-frame distance range (mm) bounding the expected blob sizes without a prior.
-  double minDepth = 200, maxDepth = 950;
+  double minDepth = 300, maxDepth = 950;
   FiducialMatchOptions matching;
   double thresholdSigma = 4;
   int lowFiducialCount = 12;    ///< fewer matched fiducials set the flag low_fiducial_count
