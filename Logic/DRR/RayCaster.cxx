@@ -307,6 +307,13 @@ void castDrr(const AttenuationVolume& volume, const CArmCamera& camera, const Ma
     s << "ray caster: the sampling step " << *options.stepMm << " mm is not a positive number";
     throw InputError(s.str());
   }
+  // A step this fine is a mistake (units?), and would overflow the 32-bit sample counters.
+  if (options.stepMm && *options.stepMm < 1e-3 * volume.minSpacing()) {
+    std::ostringstream s;
+    s << "ray caster: the sampling step " << *options.stepMm << " mm is below 1/1000 of the smallest voxel spacing ("
+      << volume.minSpacing() << " mm)";
+    throw InputError(s.str());
+  }
   if (!simdKernelSupported(options.kernel))
     throw InputError(std::string("ray caster: this CPU cannot run the ") + simdKernelName(options.kernel) +
                      " kernel");

@@ -59,8 +59,9 @@ struct RayCastOptions {
 };
 
 /// The DRR (CV_32F, rows = v, cols = u). Throws InputError for a non-rigid pose, an empty
-/// volume, a detector without pixels, a step <= 0 or not finite, a focal spot inside the
-/// volume, a mask of the wrong type or size, a kernel this CPU cannot run.
+/// volume, a detector without pixels, a step <= 0, not finite or below 1/1000 voxel, a
+/// focal spot inside the volume, a mask of the wrong type or size, a kernel this CPU
+/// cannot run.
 cv::Mat castDrr(const AttenuationVolume& volume, const CArmCamera& camera, const Mat4& patientToSource,
                 const RayCastOptions& options = {});
 

@@ -408,7 +408,7 @@ TEST(DRRRayCaster, BadInputThrows) {
   Mat4 mirror = pose;
   mirror.row(0) *= -1; // det -1
   EXPECT_THROW(castDrr(torso(), cam, mirror), InputError);
-  for (double s : {0.0, -1.0, double(NAN), double(INFINITY)}) {
+  for (double s : {0.0, -1.0, double(NAN), double(INFINITY), 1e-6}) {
     RayCastOptions o;
     o.stepMm = s;
     EXPECT_THROW(castDrr(torso(), cam, pose, o), InputError) << s;

@@ -39,9 +39,9 @@ struct BenchDrrOptions {
   bool noPlastimatch = false;
 };
 
-double peakRssMb(int who) {
+double peakRssMb() {
   rusage u{};
-  getrusage(who, &u);
+  getrusage(RUSAGE_SELF, &u);
   return u.ru_maxrss / 1024.0; // Linux reports KiB
 }
 
@@ -78,32 +78,46 @@ bool integralInt16(const VolumeF& v) {
 
 bool havePlastimatch() { return std::system("command -v plastimatch >/dev/null 2>&1") == 0; }
 
+struct PlastimatchRun {
+  double ms = -1;     ///< its own "Total time", < 0 when it failed
+  double rssMb = -1;  ///< its peak RSS from GNU time, < 0 when /usr/bin/time is absent
+};
+
 /// One `plastimatch drr` run with our camera and pose (geometry mapping as in
-/// Testing/Cxx/TestDRRPlastimatch.cxx); returns its own render time in ms, or < 0.
-double plastimatchMs(const std::string& mha, const CArmCamera& cam, const Mat4& patientToSource,
-                     const std::string& algorithm, int threads, const std::filesystem::path& dir) {
+/// Testing/Cxx/TestDRRPlastimatch.cxx). Its peak RSS comes from /usr/bin/time when that
+/// exists: getrusage(RUSAGE_CHILDREN) would report this process's RSS, which a forked
+/// child inherits until it executes plastimatch.
+PlastimatchRun runPlastimatch(const std::string& mha, const CArmCamera& cam, const Mat4& patientToSource,
+                              const std::string& algorithm, int threads, const std::filesystem::path& dir) {
   const Mat4 toPatient = invertRigid(patientToSource);
   const Vec3 src = toPatient.topRightCorner<3, 1>();
   const Vec3 yS = toPatient.block<3, 1>(0, 1), zS = toPatient.block<3, 1>(0, 2);
   const double sad = 600.0;
   const Vec3 iso = src + sad * zS;
-  const std::string log = (dir / "plastimatch.log").string();
+  const std::string log = (dir / "plastimatch.log").string(), rss = (dir / "rss.txt").string();
+  const bool gnuTime = std::filesystem::exists("/usr/bin/time");
   std::ostringstream cmd;
   cmd.precision(12);
-  cmd << "OMP_NUM_THREADS=" << threads << " plastimatch drr -t raw -i " << algorithm << " -r \"" << cam.width()
+  cmd << "OMP_NUM_THREADS=" << threads << " ";
+  if (gnuTime) cmd << "/usr/bin/time -f %M -o '" << rss << "' ";
+  cmd << "plastimatch drr -t raw -i " << algorithm << " -r \"" << cam.width()
       << " " << cam.height() << "\" -z \"" << cam.width() * cam.pixelSpacing().x() << " "
       << cam.height() * cam.pixelSpacing().y() << "\" -c \"" << cam.principalPoint().x() << " "
       << cam.principalPoint().y() << "\" --sad " << sad << " --sid " << cam.sid() << " -o \"" << iso.x() << " "
       << iso.y() << " " << iso.z() << "\" -n \"" << -zS.x() << " " << -zS.y() << " " << -zS.z() << "\" --vup \""
       << -yS.x() << " " << -yS.y() << " " << -yS.z() << "\" -O '" << (dir / "pl").string() << "' '" << mha
       << "' > '" << log << "' 2>&1";
-  if (std::system(cmd.str().c_str()) != 0) return -1;
+  PlastimatchRun run;
+  if (std::system(cmd.str().c_str()) != 0) return run;
   std::ifstream in(log);
   std::string line;
-  double seconds = -1;
   while (std::getline(in, line))
-    if (line.rfind("Total time:", 0) == 0) seconds = std::atof(line.c_str() + 11);
-  return seconds < 0 ? -1 : 1e3 * seconds;
+    if (line.rfind("Total time:", 0) == 0) run.ms = 1e3 * std::atof(line.c_str() + 11);
+  if (gnuTime) {
+    double kb = -1;
+    if (std::ifstream(rss) >> kb) run.rssMb = kb / 1024.0;
+  }
+  return run;
 }
 
 struct Row {
@@ -112,7 +126,7 @@ struct Row {
   std::string impl, config, sampling, kernel;
   int threads = 0;
   Stats stats;
-  double stepMm = 0, rssMb = 0, ratio = 0;
+  double stepMm = 0, rssMb = 0, ratio = 0, volumesMb = 0;
   std::array<int, 3> factor{1, 1, 1};
 };
 
@@ -124,7 +138,8 @@ void emit(const Row& r, bool json) {
     j["threads"] = r.threads;
     j["median_ms"] = r.stats.median;
     j["p90_ms"] = r.stats.p90;
-    j["peak_rss_mb"] = r.rssMb;
+    if (r.rssMb >= 0) j["peak_rss_mb"] = r.rssMb;
+    else j["peak_rss_mb"] = nullptr;
     j["detector"] = {r.cam.width(), r.cam.height()};
     j["level"] = r.level;
     j["repetitions"] = r.stats.n;
@@ -135,8 +150,9 @@ void emit(const Row& r, bool json) {
       j["step_mm"] = r.stepMm;
       j["downsample"] = r.factor;
       j["per_level_volume"] = r.factor != std::array<int, 3>{1, 1, 1};
+      j["attenuation_volumes_mb"] = r.volumesMb;
     } else {
-      j["timing"] = "plastimatch's own 'Total time' for one image";
+      j["timing"] = "plastimatch's own 'Total time' for one image (volume reading excluded)";
       j["ratio_to_mtfn"] = r.ratio;
     }
     std::cout << j.dump() << std::endl;
@@ -148,9 +164,11 @@ void emit(const Row& r, bool json) {
   if (r.impl == "mtfn") std::snprintf(step, sizeof step, "%.3f", r.stepMm);
   char ratio[16] = "";
   if (r.ratio > 0) std::snprintf(ratio, sizeof ratio, "%.1fx", r.ratio);
-  std::printf("%5d  %4dx%-4d  %-19s  %-24s  %-12s  %-6s  %7s  %8s  %2d  %9.2f  %9.2f  %8.0f  %s\n", r.level,
+  char rss[16] = "?";
+  if (r.rssMb >= 0) std::snprintf(rss, sizeof rss, "%.0f", r.rssMb);
+  std::printf("%5d  %4dx%-4d  %-19s  %-24s  %-12s  %-6s  %7s  %8s  %2d  %9.2f  %9.2f  %8s  %s\n", r.level,
               r.cam.width(), r.cam.height(), r.impl.c_str(), r.config.c_str(), r.sampling.c_str(), r.kernel.c_str(),
-              step, f, r.threads, r.stats.median, r.stats.p90, r.rssMb, ratio);
+              step, f, r.threads, r.stats.median, r.stats.p90, rss, ratio);
   std::fflush(stdout);
 }
 
@@ -172,21 +190,14 @@ void runBenchDrr(const BenchDrrOptions& o) {
   const CArmCamera full(1017, 1017, 1000.0, Vec2(0.29, 0.29));
   const Mat4 pose = invertRigid(sourceToLPSFromAngles(0.0, 0.0, sod, ct.center()));
   const std::vector<int> levels{8, 4, 2, 1};
-  std::unique_ptr<LevelVolumes> lv;
-  {
-    ScopedTimer t("attenuation volumes for levels 1, 2, 4, 8 (prepared once)");
-    lv = std::make_unique<LevelVolumes>(ct, full, sod, levels);
-  }
-  log("volume: " + what + ", " + std::to_string(ct.size[0]) + "x" + std::to_string(ct.size[1]) + "x" +
-      std::to_string(ct.size[2]) + "; attenuation volumes hold " +
-      std::to_string(lv->memoryBytes() / (1024 * 1024)) + " MiB");
   const std::vector<int> threadList = o.threads >= 0 ? std::vector<int>{o.threads} : std::vector<int>{1, 2};
   auto reps = [&](int level) {
     const int r = level == 8 ? 50 : level == 4 ? 30 : level == 2 ? 10 : 5;
     return o.quick ? std::max(2, r / 5) : r;
   };
 
-  // plastimatch reads the CT from a file: an int16 MHA in a private temporary folder.
+  // plastimatch reads the CT from a file: an int16 MHA in a private temporary folder,
+  // written before the engine's volumes exist so the two do not add to the peak RSS.
   const bool withPlastimatch = !o.noPlastimatch && havePlastimatch();
   const std::filesystem::path tmp =
       std::filesystem::temp_directory_path() / ("mtfn_bench_drr_" + std::to_string(::getpid()));
@@ -200,7 +211,18 @@ void runBenchDrr(const BenchDrrOptions& o) {
   } else if (!o.noPlastimatch) {
     log("plastimatch is not on PATH: its rows are left out");
   }
+
+  std::unique_ptr<LevelVolumes> lv;
+  {
+    ScopedTimer t("attenuation volumes for levels 1, 2, 4, 8 (prepared once)");
+    lv = std::make_unique<LevelVolumes>(ct, full, sod, levels);
+  }
+  const double volumesMb = lv->memoryBytes() / (1024.0 * 1024.0);
+  log("volume: " + what + ", " + std::to_string(ct.size[0]) + "x" + std::to_string(ct.size[1]) + "x" +
+      std::to_string(ct.size[2]) + "; attenuation volumes hold " + std::to_string(static_cast<int>(volumesMb)) +
+      " MiB; peak RSS includes the CT held while they were prepared");
   ct = VolumeF(); // the engine needs only the attenuation volumes from here on
+  log("timing castDrr alone (volumes resident in memory, output buffer reused), after one warm-up call");
 
   if (!o.json)
     std::printf("level  detector   impl                 config                    sampling      kernel  step_mm  "
@@ -246,15 +268,16 @@ void runBenchDrr(const BenchDrrOptions& o) {
         row.threads = threads;
         row.stats = summarise(ms);
         row.stepMm = plan.stepMm;
-        row.rssMb = peakRssMb(RUSAGE_SELF);
+        row.rssMb = peakRssMb();
         row.factor = c.vol->downsampleFactor();
+        row.volumesMb = volumesMb;
         if (oursMs == 0) oursMs = row.stats.median; // the first configuration is the registration's
         emit(row, o.json);
       }
       if (!withPlastimatch || (o.quick && k < 4)) continue;
       for (const std::string alg : {"exact", "uniform"}) {
-        const double pms = plastimatchMs(mha, cam, pose, alg, threads, tmp);
-        if (pms < 0) {
+        const PlastimatchRun run = runPlastimatch(mha, cam, pose, alg, threads, tmp);
+        if (run.ms < 0) {
           log("plastimatch drr -i " + alg + " failed; see " + (tmp / "plastimatch.log").string());
           continue;
         }
@@ -262,11 +285,11 @@ void runBenchDrr(const BenchDrrOptions& o) {
         row.level = k;
         row.cam = cam;
         row.impl = "plastimatch-" + alg;
-        row.config = "HU->mu its own, single run";
+        row.config = "single run";
         row.threads = threads;
-        row.stats = summarise({pms});
-        row.rssMb = peakRssMb(RUSAGE_CHILDREN);
-        row.ratio = pms / oursMs;
+        row.stats = summarise({run.ms});
+        row.rssMb = run.rssMb;
+        row.ratio = run.ms / oursMs;
         emit(row, o.json);
       }
     }
