@@ -63,6 +63,12 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
                           std::to_string(frame.fiducials.size()) + " fiducials matched (" +
                           std::to_string(est.detections.size()) + " blobs detected); PnP needs 4");
 
+  // Four or five pairs fit some wrong pose too; below six, only a near-exact fit is
+  // believed (algorithms.md 3.3: do not navigate on a bad match).
+  if (m.size() < 6 && m.rmsPx > 1.0)
+    throw ProcessingError("C-arm pose: only " + std::to_string(m.size()) + " fiducials matched, at " +
+                          std::to_string(m.rmsPx) + " px RMS: not trustworthy (" +
+                          std::to_string(est.detections.size()) + " blobs detected)");
   std::vector<Vec3> X;
   for (size_t n = 0; n < m.size(); ++n) {
     est.fiducialIds.push_back(frame.fiducials[m.fiducial[n]].id);

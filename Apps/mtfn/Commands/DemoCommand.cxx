@@ -3,10 +3,12 @@
 #include "CaseSimulation.h"
 #include "CommandSupport.h"
 
+#include "Core/Error.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
 #include "IO/VolumeIO.h"
 #include "Phantom/PhantomGenerator.h"
+#include "Pose/CArmPoseEstimator.h"
 
 #include <cmath>
 #include <filesystem>
@@ -84,6 +86,28 @@ void run(const DemoOptions& o) {
             << "                     init.json, truth.json, targets.csv, simulation.json\n"
             << "   " << s.fiducialsInView << " of " << frame.fiducials.size() << " fiducials in view, " << c.targets.size()
             << " targets, line integral " << lmin << ".." << lmax << ", rendered in " << s.renderSeconds << " s\n";
+
+  std::cout << "\n3. C-arm pose from the fiducials (detect, match without prior, DLT, PnP)\n";
+  const CArmCamera cam = c.carm.camera();
+  ScopedTimer poseTimer("pose");
+  try {
+    const CArmPoseEstimate e = estimateCArmPose(c.fluoroLineIntegral, cam, c.frame);
+    const Mat4 err = e.FGToSource * invertRigid(c.truth->FGToSource);
+    const Vec3 centre(0, 0, 20); // mid-frame, FG mm
+    std::cout << "   " << e.fiducialIds.size() << " of " << c.frame.fiducials.size() << " fiducials matched ("
+              << e.detections.size() << " blobs), PnP RMS " << e.pnpRmsPx << " px; against truth.json: rotation "
+              << rotationAngle(err.topLeftCorner<3, 3>()) * 180 / M_PI << " deg, frame centre "
+              << (transformPoint(e.FGToSource, centre) - transformPoint(c.truth->FGToSource, centre)).norm()
+              << " mm (" << (cam.project(e.FGToSource, centre) - cam.project(c.truth->FGToSource, centre)).norm()
+              << " px in the image)";
+    if (!e.flags.empty()) {
+      std::cout << "; flags:";
+      for (const auto& f : e.flags) std::cout << " " << f;
+    }
+    std::cout << "\n";
+  } catch (const ProcessingError& e) {
+    std::cout << "   no pose: " << e.what() << "\n";
+  }
 }
 
 void addDemoCommand(CLI::App& app) {
