@@ -6,6 +6,7 @@
 // with the default flags and the caller picks a kernel at run time (cpuHasAVX2/512).
 #include "DRR/RayCastKernels.h"
 
+#include <cstdint>
 #include <initializer_list>
 
 #if defined(__x86_64__) || defined(_M_X64)
@@ -37,7 +38,13 @@ namespace {
 // (Docs/Benchmarks-DRR.md), and costs nothing measurable when the volume is in cache.
 constexpr int kPrefetchAhead = 16;
 
-inline void prefetch(const float* p) { _mm_prefetch(reinterpret_cast<const char*>(p), _MM_HINT_T0); }
+// The lanes' offsets may be garbage for inactive lanes: a prefetch never faults, and the
+// address is formed as an integer so no out-of-range pointer is ever made.
+inline void prefetch(const float* base, std::ptrdiff_t offset) {
+  _mm_prefetch(reinterpret_cast<const char*>(reinterpret_cast<std::uintptr_t>(base) +
+                                             static_cast<std::uintptr_t>(offset * static_cast<std::ptrdiff_t>(sizeof(float)))),
+               _MM_HINT_T0);
+}
 
 // ------------------------------------------------------------------------------ AVX2
 #define MTFN_AVX2 __attribute__((target("avx2,fma"), always_inline)) inline
@@ -132,8 +139,8 @@ __attribute__((target("avx2,fma"))) void marchAVX2(const KernelVolume& vol, cons
                            _mm256_mullo_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, iz, bz)), vsk)));
       const int first = _mm256_extract_epi32(op, 0), last = _mm256_extract_epi32(op, 7);
       for (const float* r : {r00, r10, r01, r11}) {
-        prefetch(r + first);
-        prefetch(r + last);
+        prefetch(r, first);
+        prefetch(r, last);
       }
     }
     const SplitAVX2 s = splitAVX2(o, active);
@@ -171,12 +178,12 @@ __attribute__((target("avx2,fma"))) void marchPlanesAVX2(const KernelVolume& vol
       const __m256 tp = _mm256_set1_ps(static_cast<float>(t + kPrefetchAhead));
       const __m256i op = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, ib, bb)), vsb),
                                           _mm256_mullo_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, ic, bc)), vsc));
-      const float* ahead = plane + kPrefetchAhead * g.planeStep;
+      const std::ptrdiff_t ahead = kPrefetchAhead * g.planeStep;
       const int first = _mm256_extract_epi32(op, 0), last = _mm256_extract_epi32(op, 7);
-      prefetch(ahead + first);
-      prefetch(ahead + first + sc);
-      prefetch(ahead + last);
-      prefetch(ahead + last + sc);
+      prefetch(plane, ahead + first);
+      prefetch(plane, ahead + first + sc);
+      prefetch(plane, ahead + last);
+      prefetch(plane, ahead + last + sc);
     }
     __m256 v00, v10, v01, v11;
     if (st.bIsX) {
@@ -222,8 +229,8 @@ __attribute__((target("avx512f"))) void marchAVX512(const KernelVolume& vol, con
       alignas(64) int lanes[16];
       _mm512_store_si512(lanes, op);
       for (const float* r : {r00, r10, r01, r11}) {
-        prefetch(r + lanes[0]);
-        prefetch(r + lanes[15]);
+        prefetch(r, lanes[0]);
+        prefetch(r, lanes[15]);
       }
     }
     __m512 v000, v100, v010, v110, v001, v101, v011, v111;
@@ -261,11 +268,11 @@ __attribute__((target("avx512f"))) void marchPlanesAVX512(const KernelVolume& vo
                                           _mm512_mullo_epi32(truncAVX512(_mm512_fmadd_ps(tp, ic, bc)), vsc));
       alignas(64) int lanes[16];
       _mm512_store_si512(lanes, op);
-      const float* ahead = plane + kPrefetchAhead * g.planeStep;
-      prefetch(ahead + lanes[0]);
-      prefetch(ahead + lanes[0] + sc);
-      prefetch(ahead + lanes[15]);
-      prefetch(ahead + lanes[15] + sc);
+      const std::ptrdiff_t ahead = kPrefetchAhead * g.planeStep;
+      prefetch(plane, ahead + lanes[0]);
+      prefetch(plane, ahead + lanes[0] + sc);
+      prefetch(plane, ahead + lanes[15]);
+      prefetch(plane, ahead + lanes[15] + sc);
     }
     __m512 v00, v10, v01, v11;
     if (st.bIsX) {
