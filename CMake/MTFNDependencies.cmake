@@ -9,3 +9,5 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 # ITK 5.2 bundles Eigen 3.3 which clashes with the system Eigen 3.4 (DESIGN.md §6).
 find_package(ITK REQUIRED COMPONENTS
   ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKIOPNG ITKIOTIFF ITKZLIB)
+# BOBYQA (fine registration stage).
+find_package(NLopt 2.7 REQUIRED)

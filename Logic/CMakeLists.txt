@@ -1,6 +1,6 @@
 # The engine: Slicer-free C++17, namespace mtfn.
 # Each sub-folder is one responsibility; its sources are picked up here.
-set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation Detection Pose Calibration Navigation IO)
+set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation Detection Pose Calibration Navigation Similarity Optimization Registration IO)
 
 set(_sources)
 foreach(_d ${_engine_dirs})
@@ -27,7 +27,7 @@ target_include_directories(mtfn PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/mtfluoronav>)
 target_link_libraries(mtfn
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json opencv_imgcodecs ${ITK_LIBRARIES})
+  PRIVATE nlohmann_json::nlohmann_json opencv_imgcodecs NLopt::nlopt ${ITK_LIBRARIES})
 target_compile_definitions(mtfn PUBLIC MTFN_VERSION="${PROJECT_VERSION}")
 set_target_properties(mtfn PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
