@@ -14,6 +14,7 @@
 #include "Phantom/PhantomGenerator.h"
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -127,6 +128,7 @@ struct Row {
   int threads = 0;
   Stats stats;
   double stepMm = 0, rssMb = 0, ratio = 0, volumesMb = 0;
+  double rmsVsReference = -1; ///< relative RMS against the block-averaged reference DRR
   std::array<int, 3> factor{1, 1, 1};
 };
 
@@ -151,6 +153,7 @@ void emit(const Row& r, bool json) {
       j["downsample"] = r.factor;
       j["per_level_volume"] = r.factor != std::array<int, 3>{1, 1, 1};
       j["attenuation_volumes_mb"] = r.volumesMb;
+      j["rms_vs_reference"] = r.rmsVsReference;
     } else {
       j["timing"] = "plastimatch's own 'Total time' for one image (volume reading excluded)";
       j["ratio_to_mtfn"] = r.ratio;
@@ -164,11 +167,13 @@ void emit(const Row& r, bool json) {
   if (r.impl == "mtfn") std::snprintf(step, sizeof step, "%.3f", r.stepMm);
   char ratio[16] = "";
   if (r.ratio > 0) std::snprintf(ratio, sizeof ratio, "%.1fx", r.ratio);
+  char acc[16] = "-";
+  if (r.rmsVsReference >= 0) std::snprintf(acc, sizeof acc, "%.2f%%", 100.0 * r.rmsVsReference);
   char rss[16] = "?";
   if (r.rssMb >= 0) std::snprintf(rss, sizeof rss, "%.0f", r.rssMb);
-  std::printf("%5d  %4dx%-4d  %-19s  %-24s  %-12s  %-6s  %7s  %8s  %2d  %9.2f  %9.2f  %8s  %s\n", r.level,
+  std::printf("%5d  %4dx%-4d  %-19s  %-24s  %-12s  %-6s  %7s  %8s  %2d  %9.2f  %9.2f  %8s  %7s  %s\n", r.level,
               r.cam.width(), r.cam.height(), r.impl.c_str(), r.config.c_str(), r.sampling.c_str(), r.kernel.c_str(),
-              step, f, r.threads, r.stats.median, r.stats.p90, rss, ratio);
+              step, f, r.threads, r.stats.median, r.stats.p90, rss, acc, ratio);
   std::fflush(stdout);
 }
 
@@ -224,9 +229,26 @@ void runBenchDrr(const BenchDrrOptions& o) {
   ct = VolumeF(); // the engine needs only the attenuation volumes from here on
   log("timing castDrr alone (volumes resident in memory, output buffer reused), after one warm-up call");
 
+  // Accuracy reference: the level-1 DRR through the full-resolution CT at half the default
+  // step, block-averaged to each level the way a level's fixed image is made (DESIGN.md §3).
+  cv::Mat reference;
+  {
+    ScopedTimer t("reference DRR (level 1, full resolution, step 0.25 mm)");
+    RayCastOptions r;
+    r.stepMm = 0.5 * lv->volume(1).minSpacing();
+    reference = castDrr(lv->volume(1), full, pose, r);
+  }
+  auto rmsVsReference = [&](const cv::Mat& img, int k) {
+    const cv::Mat crop = reference(cv::Rect(0, 0, img.cols * k, img.rows * k));
+    cv::Mat avg;
+    cv::resize(crop, avg, img.size(), 0, 0, cv::INTER_AREA); // exact k x k block means
+    const cv::Mat d = img - avg;
+    return std::sqrt(d.dot(d) / avg.dot(avg));
+  };
+
   if (!o.json)
     std::printf("level  detector   impl                 config                    sampling      kernel  step_mm  "
-                "downsamp  th  median_ms     p90_ms   rss_mb  plastimatch/mtfn\n");
+                "downsamp  th  median_ms     p90_ms    rss_mb  vs_ref  plastimatch/mtfn\n");
   cv::Mat out;
   for (int threads : threadList) {
     for (int k : levels) {
@@ -271,6 +293,7 @@ void runBenchDrr(const BenchDrrOptions& o) {
         row.rssMb = peakRssMb();
         row.factor = c.vol->downsampleFactor();
         row.volumesMb = volumesMb;
+        row.rmsVsReference = rmsVsReference(out, k);
         if (oursMs == 0) oursMs = row.stats.median; // the first configuration is the registration's
         emit(row, o.json);
       }
