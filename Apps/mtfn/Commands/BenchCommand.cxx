@@ -38,6 +38,7 @@ struct BenchDrrOptions {
   int threads = -1; // -1: 1 and 2
   bool quick = false;
   bool noPlastimatch = false;
+  std::string kernel = "auto";
 };
 
 double peakRssMb() {
@@ -249,6 +250,11 @@ void runBenchDrr(const BenchDrrOptions& o) {
   if (!o.json)
     std::printf("level  detector   impl                 config                    sampling      kernel  step_mm  "
                 "downsamp  th  median_ms     p90_ms    rss_mb  vs_ref  plastimatch/mtfn\n");
+  const SimdKernel kernel = o.kernel == "scalar" ? SimdKernel::Scalar
+                            : o.kernel == "avx2"  ? SimdKernel::AVX2
+                            : o.kernel == "avx512" ? SimdKernel::AVX512
+                                                   : SimdKernel::Auto;
+  if (!simdKernelSupported(kernel)) throw InputError("this CPU cannot run the " + o.kernel + " kernel");
   cv::Mat out;
   for (int threads : threadList) {
     for (int k : levels) {
@@ -270,6 +276,7 @@ void runBenchDrr(const BenchDrrOptions& o) {
       RayCastOptions d;
       d.threads = threads;
       configs.push_back({"full-res,default-step", &fine, d});
+      for (Config& c : configs) c.opt.kernel = kernel;
       double oursMs = 0;
       for (const Config& c : configs) {
         const RayCastPlan plan = planRayCast(*c.vol, cam, pose, c.opt);
@@ -336,6 +343,9 @@ void addBenchCommand(CLI::App& app) {
   drr->add_option("--threads", o->threads, "Only this thread count (default: 1 and 2)")->check(CLI::PositiveNumber);
   drr->add_flag("--quick", o->quick, "Fewer repetitions; plastimatch at levels 8 and 4 only");
   drr->add_flag("--no-plastimatch", o->noPlastimatch, "Leave plastimatch out");
+  drr->add_option("--kernel", o->kernel, "Inner loop of the ray caster")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "scalar", "avx2", "avx512"}));
   drr->callback([o] { runBenchDrr(*o); });
 }
 
