@@ -1,0 +1,55 @@
+#include "Navigation/ToolProjection.h"
+
+#include "Pose/ProjectionDlt.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace mtfn {
+
+ProjectedTool projectTool(const Mat34& P, const Mat4& trackerToFG, const Mat4& toolToTracker, const Vec3& tipInTool,
+                          const Vec3& shaftInTool) {
+  const Mat4 toolToFG = trackerToFG * toolToTracker;
+  const Vec3 tip = transformPoint(toolToFG, tipInTool), shaft = transformPoint(toolToFG, shaftInTool);
+  ProjectedTool t;
+  t.inFront = (P * tip.homogeneous()).z() > 0 && (P * shaft.homogeneous()).z() > 0;
+  t.tip = projectWith(P, tip);
+  t.shaft = projectWith(P, shaft);
+  return t;
+}
+
+RoadmapError roadmapError(const ProjectedTool& e, const ProjectedTool& t, const Vec2& s) {
+  RoadmapError r;
+  r.signedTipMm = (e.tip - t.tip).cwiseProduct(s);
+  r.tipDistanceMm = r.signedTipMm.norm();
+  const Vec2 de = (e.tip - e.shaft).cwiseProduct(s), dt = (t.tip - t.shaft).cwiseProduct(s);
+  const double c = de.dot(dt) / std::max(1e-12, de.norm() * dt.norm());
+  r.angleDeg = std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / M_PI;
+  return r;
+}
+
+cv::Mat drawRoadmap(const cv::Mat& L, const ProjectedTool& tool) {
+  cv::Mat f;
+  L.convertTo(f, CV_32F);
+  // Window between the 1st and 99th percentiles, attenuating dark as on the monitor.
+  std::vector<float> v(f.begin<float>(), f.end<float>());
+  std::nth_element(v.begin(), v.begin() + v.size() / 100, v.end());
+  const float lo = v[v.size() / 100];
+  std::nth_element(v.begin(), v.begin() + v.size() * 99 / 100, v.end());
+  const float hi = v[v.size() * 99 / 100];
+  cv::Mat grey;
+  cv::Mat((hi - f) * (255.0 / std::max(1e-6f, hi - lo))).convertTo(grey, CV_8U);
+  cv::Mat out;
+  cv::cvtColor(grey, out, cv::COLOR_GRAY2BGR);
+  if (tool.inFront) {
+    const cv::Point tip(int(std::lround(tool.tip.x())), int(std::lround(tool.tip.y())));
+    const cv::Point shaft(int(std::lround(tool.shaft.x())), int(std::lround(tool.shaft.y())));
+    cv::line(out, shaft, tip, cv::Scalar(0, 200, 255), 3, cv::LINE_AA);
+    cv::circle(out, tip, 8, cv::Scalar(0, 255, 0), 2, cv::LINE_AA);
+  }
+  return out;
+}
+
+} // namespace mtfn
