@@ -207,3 +207,24 @@ void writeImage(const cv::Mat& image, const std::string& path, ImageDepth depth)
 }
 
 } // namespace mtfn
+
+namespace mtfn {
+
+void writeColorImage(const cv::Mat& bgr, const std::string& path) {
+  const std::string what = "cannot write image " + path + ": ";
+  ImageFormat format;
+  if (!imageFormat(path, format) || format != ImageFormat::Png) throw InputError(what + "colour overlays are written as .png");
+  if (bgr.empty() || bgr.type() != CV_8UC3) throw InputError(what + "expected an 8-bit BGR image");
+  const fs::path parent = fs::path(path).parent_path();
+  std::error_code ec;
+  if (!parent.empty() && !fs::is_directory(parent, ec)) throw InputError(what + "its folder does not exist");
+  writeAtomically(path, [&](const std::string& file) {
+    try {
+      if (!cv::imwrite(file, bgr)) throw InputError(what + "the encoder failed (is the folder writable?)");
+    } catch (const cv::Exception& e) {
+      throw InputError(what + "the encoder failed (" + e.what() + ")");
+    }
+  });
+}
+
+} // namespace mtfn

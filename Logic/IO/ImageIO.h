@@ -22,4 +22,7 @@ enum class ImageDepth { UInt8, UInt16, Float32 };
 /// Written to a temporary name, then renamed.
 void writeImage(const cv::Mat& image, const std::string& path, ImageDepth depth = ImageDepth::Float32);
 
+/// Write an 8-bit BGR picture (an overlay for people, not data) as PNG, atomically.
+void writeColorImage(const cv::Mat& bgr, const std::string& path);
+
 } // namespace mtfn

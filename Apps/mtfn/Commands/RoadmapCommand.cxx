@@ -1,0 +1,88 @@
+// mtfn roadmap: the tracked tool drawn on a case's fluoroscopic frame (2D navigation).
+#include "CommandSupport.h"
+
+#include "Calibration/CalibrationFiles.h"
+#include "Core/Error.h"
+#include "IO/CaseFolder.h"
+#include "IO/CaseIO.h"
+#include "IO/ImageIO.h"
+#include "Navigation/ToolProjection.h"
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <iostream>
+
+namespace mtfn::cli {
+namespace {
+
+struct RoadmapOptions {
+  std::string caseDir, pose, calibration, toolPose, tip, out;
+  std::string tool = "NeedleToTracker";
+  double shaftMm = 50;
+};
+
+/// {"<Tool>ToTracker": 4x4} (the transform as Plus names it), validated as rigid.
+Mat4 readToolPose(const std::string& path, const std::string& name) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the file (missing or unreadable)");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(path + ": not valid JSON (" + e.what() + ")");
+  }
+  if (!j.is_object() || !j.contains(name)) throw InputError(path + ": missing field '" + name + "'");
+  const auto& m = j[name];
+  Mat4 T;
+  if (!m.is_array() || m.size() != 4) throw InputError(path + ": field '" + name + "' must be 4 rows of 4 numbers");
+  for (int r = 0; r < 4; ++r) {
+    if (!m[r].is_array() || m[r].size() != 4) throw InputError(path + ": field '" + name + "' must be 4 rows of 4 numbers");
+    for (int c = 0; c < 4; ++c) {
+      if (!m[r][c].is_number()) throw InputError(path + ": field '" + name + "' must be 4 rows of 4 numbers");
+      T(r, c) = m[r][c].get<double>();
+    }
+  }
+  const std::string problem = rigidTransformProblem(T, 1e-4);
+  if (!problem.empty()) throw InputError(path + ": field '" + name + "' is not a rigid transform: " + problem);
+  return T;
+}
+
+void run(const RoadmapOptions& o) {
+  const EvaluationCase c = readCase(o.caseDir);
+  const RegistrationResult pose = readResult(o.pose);
+  if (!pose.P && !pose.FGToSource) throw InputError(o.pose + ": has neither P nor FGToSource");
+  const Mat34 P = pose.P ? *pose.P : c.carm.camera().projectionMatrix(*pose.FGToSource);
+  const TrackerCalibrationRecord cal = readTrackerCalibration(o.calibration);
+  const Mat4 toolToTracker = readToolPose(o.toolPose, o.tool);
+  Vec3 tip = Vec3::Zero();
+  if (!o.tip.empty()) tip = readToolCalibration(o.tip).tipToTool.topRightCorner<3, 1>();
+  // The shaft point lies back along the tip's direction from the sensor origin (the
+  // needle axis of a tip-calibrated needle), or along -z when the tip is at the origin.
+  const Vec3 axis = tip.norm() > 1e-6 ? tip.normalized() : Vec3(0, 0, 1);
+  const Vec3 shaft = tip - o.shaftMm * axis;
+  const ProjectedTool t = projectTool(P, cal.trackerToFG, toolToTracker, tip, shaft);
+  if (!t.inFront) throw ProcessingError("the tool lies behind the X-ray source in this view");
+  const cv::Mat overlay = drawRoadmap(c.fluoroLineIntegral, t);
+  writeColorImage(overlay, o.out);
+  std::cout << "tip " << t.tip.x() << " " << t.tip.y() << " px, shaft " << t.shaft.x() << " " << t.shaft.y()
+            << " px -> " << o.out << "\n";
+}
+
+void addRoadmapCommand(CLI::App& app) {
+  auto o = std::make_shared<RoadmapOptions>();
+  auto* sub = app.add_subcommand("roadmap", "Draw the tracked tool on a case's fluoroscopic frame (2D navigation)");
+  sub->add_option("case", o->caseDir, "Evaluation case folder (its fluoro image)")->required()->check(CLI::ExistingDirectory);
+  sub->add_option("--pose", o->pose, "result.json of `mtfn pose` (its P)")->required();
+  sub->add_option("--calibration", o->calibration, "TrackerToFG.json of `mtfn calibrate-tracker`")->required();
+  sub->add_option("--tool-pose", o->toolPose, "JSON with the tool's transform, e.g. {\"NeedleToTracker\": 4x4}")->required();
+  sub->add_option("--tool", o->tool, "Name of that transform")->capture_default_str();
+  sub->add_option("--tip", o->tip, "Tip calibration (mtfn calibrate-pivot output); default: tip at the sensor origin");
+  sub->add_option("--shaft-mm", o->shaftMm, "Shaft point distance behind the tip, mm")->capture_default_str();
+  sub->add_option("-o,--out", o->out, "Overlay PNG")->required();
+  sub->callback([o] { run(*o); });
+}
+
+const CommandRegistration reg{"roadmap", &addRoadmapCommand};
+} // namespace
+} // namespace mtfn::cli
