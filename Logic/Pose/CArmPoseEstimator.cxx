@@ -47,7 +47,9 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
   }
   // A weak match may be a mirrored image: if the detections flipped in u are explained
   // clearly better, stop and say so rather than return a pose of the mirror image.
-  if (o.matching.searchMirrored && (m.size() < 12 || m.rmsPx > 1.0)) {
+  // With a prior that the match agrees with, the previous frame was not mirrored either.
+  const bool priorAgrees = o.priorFGToSource && m.size() >= 6 && m.rmsPx < 1.5;
+  if (o.matching.searchMirrored && !priorAgrees && (m.size() < 12 || m.rmsPx > 1.0)) {
     std::vector<FiducialDetection> flipped = est.detections;
     for (auto& d : flipped) d.uv.x() = cam.width() - 1 - d.uv.x();
     FiducialMatchOptions noMirror = o.matching;
