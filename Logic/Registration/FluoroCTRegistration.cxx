@@ -1,0 +1,194 @@
+#include "Registration/FluoroCTRegistration.h"
+
+#include "Core/Error.h"
+#include "DRR/RayCaster.h"
+#include "Detection/FiducialDetector.h"
+#include "Optimization/Bobyqa.h"
+#include "Optimization/CmaEs.h"
+#include "Similarity/ImageSimilarity.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace mtfn {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+int threadCount(int requested) {
+  if (requested > 0) return requested;
+  const unsigned n = std::thread::hardware_concurrency();
+  return n == 0 ? 1 : int(n);
+}
+
+cv::Mat maskAtLevel(const cv::Mat& mask, int level) {
+  if (mask.empty()) return cv::Mat();
+  if (mask.type() != CV_8UC1) throw InputError("registration: the mask must be CV_8UC1");
+  cv::Mat used = mask != 0, f; // 255 where used
+  used.convertTo(f, CV_32F, 1.0 / 255.0);
+  // a level pixel is used when most of its block is
+  const cv::Mat out = downsampleLevel(f, level) > 0.5;
+  return out;
+}
+
+/// One level: the fixed image, its metric, the camera and the volume.
+struct Level {
+  int k = 1;
+  CArmCamera camera;
+  const AttenuationVolume* volume = nullptr;
+  RayCastOptions cast;
+  std::unique_ptr<PatchGradNcc> metric;
+
+  Level(const cv::Mat& fixedFull, const LevelVolumes& volumes, int level, int radius, const cv::Mat& maskFull,
+        int metricThreads) {
+    k = level;
+    camera = volumes.camera(level);
+    volume = &volumes.volume(level);
+    cast = volumes.castOptions(level, 1);
+    const cv::Mat fixed = fixedImageAtLevel(fixedFull, level);
+    if (fixed.cols != camera.width() || fixed.rows != camera.height())
+      throw InputError("registration: the level-" + std::to_string(level) + " fixed image is " +
+                       std::to_string(fixed.cols) + "x" + std::to_string(fixed.rows) + ", the camera's " +
+                       std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+    PatchGradNccOptions po;
+    po.patchRadius = radius;
+    po.mask = maskAtLevel(maskFull, level);
+    po.threads = metricThreads;
+    metric = std::make_unique<PatchGradNcc>(fixed, po);
+    if (!po.mask.empty()) cast.mask = po.mask;
+  }
+
+  double cost(const Mat4& pose, cv::Mat& drr, int castThreads) const {
+    RayCastOptions o = cast;
+    o.threads = castThreads;
+    castDrr(*volume, camera, pose, o, drr);
+    return metric->cost(drr);
+  }
+};
+
+} // namespace
+
+cv::Mat fixedImageAtLevel(const cv::Mat& fullResolution, int level) {
+  if (fullResolution.empty() || fullResolution.channels() != 1)
+    throw InputError("registration: the fixed image must be a non-empty single-channel image");
+  cv::Mat f;
+  fullResolution.convertTo(f, CV_32F);
+  return level == 1 ? f : downsampleLevel(f, level);
+}
+
+FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const LevelVolumes& volumes,
+                                              const Vec3& centrePatient, const Mat4& initial,
+                                              const FluoroCTRegistrationOptions& o) {
+  const auto t0 = Clock::now();
+  const std::string why = rigidTransformProblem(initial, 1e-6);
+  if (!why.empty()) throw InputError("registration: the initial pose is not rigid: " + why);
+  const CArmCamera full = volumes.camera(1);
+  if (fixedFull.cols != full.width() || fixedFull.rows != full.height())
+    throw InputError("registration: the fixed image is " + std::to_string(fixedFull.cols) + "x" +
+                     std::to_string(fixedFull.rows) + ", the camera " + std::to_string(full.width()) + "x" +
+                     std::to_string(full.height()));
+  if (o.populationSize < 2) throw InputError("registration: populationSize must be >= 2");
+  const int threads = threadCount(o.threads);
+
+  FluoroCTRegistrationResult res;
+  res.patientToSource = initial;
+
+  // Stage 1: CMA-ES, the lambda candidates of a generation in parallel.
+  {
+    const auto t1 = Clock::now();
+    const Level L(fixedFull, volumes, o.coarseLevel, o.coarseRadius, o.mask, 1);
+    cv::Mat drr;
+    res.initialCost = L.cost(initial, drr, threads);
+    double maxv = 0;
+    cv::minMaxLoc(drr, nullptr, &maxv);
+    if (!(maxv > 0))
+      throw InputError("registration: the CT does not overlap the view at the initial pose (the DRR is zero "
+                       "everywhere); check the CT and the initial pose");
+    res.coarseCost = res.initialCost;
+    if (o.runCoarse) {
+      const PoseParameterization param(res.patientToSource, centrePatient, o.parameters, o.coarseSigma);
+      CmaEsOptions co;
+      co.populationSize = o.populationSize;
+      co.seed = o.seed;
+      co.maxEvaluations = o.coarseMaxEvaluations;
+      co.lowerBounds = Eigen::VectorXd::Constant(6, -o.boxSigmas);
+      co.upperBounds = Eigen::VectorXd::Constant(6, o.boxSigmas);
+      co.tolX = 1e-3; // in sigma units: 0.003 deg / 0.005 mm with the defaults
+      co.tolFun = 1e-6;
+      std::vector<cv::Mat> drrs(std::size_t(std::max(threads, 1)));
+      const BatchObjective objective = [&](const Eigen::MatrixXd& X, Eigen::VectorXd& values) {
+        const int n = int(X.cols());
+        std::atomic<int> next{0};
+        std::exception_ptr error;
+        std::mutex errorMutex;
+        auto worker = [&](int w) {
+          for (int i = next++; i < n; i = next++) {
+            try {
+              values[i] = L.cost(param.patientToSourceScaled(X.col(i)), drrs[std::size_t(w)], 1);
+            } catch (...) {
+              std::lock_guard<std::mutex> lock(errorMutex);
+              if (!error) error = std::current_exception();
+            }
+          }
+        };
+        const int nw = std::min(threads, n);
+        std::vector<std::thread> pool;
+        for (int w = 1; w < nw; ++w) pool.emplace_back(worker, w);
+        worker(0);
+        for (auto& t : pool) t.join();
+        if (error) std::rethrow_exception(error);
+      };
+      const CmaEsResult cr = minimizeCmaEs(objective, Eigen::VectorXd::Zero(6), Eigen::VectorXd::Ones(6), co);
+      // The distribution mean is the solution (xreg); keep the best sample if it is better.
+      Mat4 pose = param.patientToSourceScaled(cr.x);
+      double c = L.cost(pose, drr, threads);
+      long evals = cr.evaluations + 1;
+      if (cr.bestF < c) {
+        pose = param.patientToSourceScaled(cr.bestX);
+        c = cr.bestF;
+      }
+      if (c <= res.initialCost) {
+        res.patientToSource = pose;
+        res.coarseCost = c;
+      }
+      res.coarseEvaluations = evals;
+      res.coarseStop = cr.stopReason;
+    }
+    res.coarseSeconds = since(t1);
+  }
+  res.cost = res.coarseCost;
+
+  // Stage 2: BOBYQA at the fine level, the frame recomputed at the coarse result.
+  if (o.runFine) {
+    const auto t2 = Clock::now();
+    const Level L(fixedFull, volumes, o.fineLevel, o.fineRadius, o.mask, threads);
+    const PoseParameterization param(res.patientToSource, centrePatient, o.parameters, o.fineHalfWidth);
+    cv::Mat drr;
+    BobyqaOptions bo;
+    bo.lowerBounds = Eigen::VectorXd::Constant(6, -1);
+    bo.upperBounds = Eigen::VectorXd::Constant(6, 1);
+    bo.initialStep = Eigen::VectorXd::Constant(6, 0.25);
+    bo.maxEvaluations = o.fineMaxEvaluations;
+    bo.xtolRel = o.fineXtolRel;
+    bo.ftolRel = 1e-6;
+    const BobyqaResult br = minimizeBobyqa(
+        [&](const Eigen::VectorXd& u) { return L.cost(param.patientToSourceScaled(u), drr, threads); },
+        Eigen::VectorXd::Zero(6), bo);
+    res.patientToSource = param.patientToSourceScaled(br.x);
+    res.cost = br.f;
+    res.fineEvaluations = br.evaluations;
+    res.fineStop = br.codeName;
+    res.fineSeconds = since(t2);
+  }
+  res.totalSeconds = since(t0);
+  return res;
+}
+
+} // namespace mtfn

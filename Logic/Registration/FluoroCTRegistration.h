@@ -1,0 +1,67 @@
+#pragma once
+// Two-level intensity-based 2D/3D registration of one fluoroscopy image to a CT
+// (algorithms.md §12): stage 1 = CMA-ES at level 8 with PGNCC r = 5, stage 2 = BOBYQA at
+// level 4 with PGNCC r = 10, each optimising a 6-parameter correction in the Source-aligned
+// frame about the CT centre, recomputed at the start of each stage (PoseParameterization,
+// xreg's CamAlignRefFrameWithCurPose). DRRs from the fast ray caster through the
+// per-level attenuation volumes (LevelVolumes); the lambda DRRs of a CMA-ES generation are
+// rendered and scored in parallel (one thread per candidate, each DRR single-threaded:
+// at 32 x 32 px a DRR is too small to split).
+//
+// Inputs are plain values: the fixed image at full resolution in the line-integral domain,
+// the prepared level volumes (which carry the full-resolution camera), the CT centre and
+// the initial T_Patient^Source.
+#include "DRR/LevelVolumes.h"
+#include "Registration/PoseParameterization.h"
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <string>
+
+namespace mtfn {
+
+struct FluoroCTRegistrationOptions {
+  int coarseLevel = 8, fineLevel = 4;
+  int coarseRadius = 5, fineRadius = 10;
+  PoseParameterKind parameters = PoseParameterKind::Se3;
+  /// CMA-ES: initial standard deviations (rad x3, mm x3: Source x, y, depth z), sized from
+  /// the expected initial error; the search box is +-boxSigmas of them.
+  Vec6 coarseSigma = (Vec6() << 3 * M_PI / 180, 3 * M_PI / 180, 3 * M_PI / 180, 5, 5, 5).finished();
+  double boxSigmas = 4;
+  int populationSize = 16;
+  long coarseMaxEvaluations = 1600;
+  std::uint64_t seed = 1;
+  /// BOBYQA: half-widths of the box about the coarse result (rad x3, mm x3); the initial
+  /// step is a quarter of them.
+  Vec6 fineHalfWidth = (Vec6() << 2 * M_PI / 180, 2 * M_PI / 180, 2 * M_PI / 180, 4, 4, 8).finished();
+  long fineMaxEvaluations = 400;
+  double fineXtolRel = 1e-2;
+  bool runCoarse = true, runFine = true;
+  /// Optional CV_8UC1 full-resolution mask (!= 0 = used), down-sampled per level.
+  cv::Mat mask;
+  int threads = 0; ///< 0 = all cores
+};
+
+struct FluoroCTRegistrationResult {
+  Mat4 patientToSource = Mat4::Identity();
+  double initialCost = 0;  ///< PGNCC of the initial pose at the coarse level
+  double coarseCost = 0;   ///< end of stage 1 (coarse level)
+  double cost = 0;         ///< final cost (fine level when stage 2 ran)
+  long coarseEvaluations = 0, fineEvaluations = 0;
+  long evaluations() const { return coarseEvaluations + fineEvaluations; }
+  double coarseSeconds = 0, fineSeconds = 0, totalSeconds = 0;
+  std::string coarseStop, fineStop;
+};
+
+/// Throws InputError for a fixed image whose size does not fit the camera, levels not
+/// prepared in `volumes`, a non-rigid initial pose, or a CT that does not overlap the view
+/// (the initial DRR is zero everywhere).
+FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedLineIntegral, const LevelVolumes& volumes,
+                                              const Vec3& centrePatient, const Mat4& initialPatientToSource,
+                                              const FluoroCTRegistrationOptions& options = {});
+
+/// A fixed image at a level: block average (DESIGN.md §3 "Levels") as float.
+cv::Mat fixedImageAtLevel(const cv::Mat& fullResolution, int level);
+
+} // namespace mtfn
