@@ -187,3 +187,54 @@ TEST(RegistrationPipeline, RealCTFromPerturbedStart) {
 
 } // namespace
 } // namespace mtfn
+
+namespace mtfn {
+namespace {
+
+// At 256 x 256 px of 1.16 mm the frame's 4 mm spheres are too small for the fiducial
+// detector (measured: 0 of 19 matched), so PnP throws and `ours` falls back to the naive
+// start: status "fallback_naive", flag "pose_failed", exit code 4, and still a pose.
+TEST(RegistrationPipeline, OursFallsBackToNaiveWhenPoseFails) {
+  test::TempDir tmp;
+  ASSERT_EQ(runCli("phantom torso --size 92 70 100 --spacing 3.2 3.2 4 -o " + tmp.file("t.nrrd")).exitCode, 0);
+  const std::string dir = tmp.file("case");
+  ASSERT_EQ(runCli("simulate --ct " + tmp.file("t.nrrd") + " --out " + dir +
+                   " --width 256 --height 256 --pixel-spacing 1.16 --init-error-mm 4 --init-error-deg 2")
+                .exitCode,
+            0);
+  const auto r = runCli("register " + dir + " --method ours --json --out " + tmp.file("r.json"));
+  ASSERT_EQ(r.exitCode, 4) << r.err;
+  const auto j = nlohmann::json::parse(r.out); // stdout is one JSON object
+  EXPECT_EQ(j.at("status"), "fallback_naive");
+  EXPECT_EQ(j.at("flags"), nlohmann::json::array({"pose_failed"}));
+  const RegistrationResult res = readResult(tmp.file("r.json"));
+  EXPECT_EQ(res.status, "fallback_naive");
+  ASSERT_TRUE(res.PatientToSource && res.evaluations);
+  EXPECT_FALSE(res.FGToSource);
+  const auto e = runCli("evaluate " + dir + " " + tmp.file("r.json"));
+  ASSERT_EQ(e.exitCode, 0) << e.err;
+  std::cout << "fallback naive: " << e.out;
+  // the simulated patient lies at the isocentre, so the nominal start is close
+  EXPECT_TRUE(nlohmann::json::parse(e.out).at("success").get<bool>());
+}
+
+// 12.b: the same seed gives a bit-identical result.
+TEST(RegistrationPipeline, SameSeedSameResult) {
+  MTFN_REQUIRE_SHARED(path, "ct/totalseg_example_ct_sm.nii.gz");
+  const RealCTView v(path);
+  const LevelVolumes vols(v.ct, v.cam, 600, {8, 4});
+  Vec6 d;
+  d << 0.02, -0.01, 0.015, 3, -2, 1;
+  const Mat4 init = perturb(v.truth, v.ct.center(), d);
+  FluoroCTRegistrationOptions o;
+  o.seed = 7;
+  const FluoroCTRegistrationResult a = registerFluoroToCT(v.fixed, vols, v.ct.center(), init, o);
+  o.threads = 1; // thread count does not change the result either
+  const FluoroCTRegistrationResult b = registerFluoroToCT(v.fixed, vols, v.ct.center(), init, o);
+  EXPECT_EQ(a.patientToSource, b.patientToSource);
+  EXPECT_EQ(a.cost, b.cost);
+  EXPECT_EQ(a.evaluations(), b.evaluations());
+}
+
+} // namespace
+} // namespace mtfn
