@@ -109,6 +109,17 @@ TEST_F(RegistrationTorsoCase, PoseOnlyAndBadInput) {
   EXPECT_EQ(n.exitCode, 2) << n.err;
   EXPECT_NE(n.err.find("init.json"), std::string::npos) << n.err;
 
+  // init.json placing the CT 3 m to the side: the DRR is empty -> exit 2, clear message
+  writeInitPose(makeTranslation(Vec3(3000, 0, 0)) * c.initPatientToFG, bad + "/init.json");
+  const auto far = runCli("register " + bad + " --method ours --out " + tmp_->file("far.json"));
+  EXPECT_EQ(far.exitCode, 2) << far.err;
+  EXPECT_NE(far.err.find("does not overlap"), std::string::npos) << far.err;
+  // an image whose size differs from carm.json
+  CArmSpec carm = readCArm(bad + "/carm.json");
+  carm.width += 1;
+  writeCArm(carm, bad + "/carm.json");
+  EXPECT_EQ(runCli("register " + bad + " --method naive --out " + tmp_->file("size.json")).exitCode, 2);
+
   // the CT far outside the view: the engine refuses with a clear message
   const VolumeF ct = readVolume(c.ctPath);
   const CArmCamera cam = c.carm.camera();
