@@ -2,6 +2,7 @@
 
 #include "Core/Error.h"
 #include "IO/AtomicFile.h"
+#include "IO/JsonFields.h"
 
 #include <nlohmann/json.hpp>
 
@@ -13,27 +14,9 @@
 namespace mtfn {
 
 using nlohmann::json;
+using namespace jsonfields;
 
 namespace {
-
-[[noreturn]] void fail(const std::string& file, const std::string& what) { throw InputError(file + ": " + what); }
-
-json readJson(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) fail(path, "cannot open the file (missing or unreadable)");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    fail(path, std::string("not valid JSON (") + e.what() + ")");
-  }
-}
-
-const json& field(const json& j, const std::string& name, const std::string& file) {
-  if (!j.is_object()) fail(file, "expected a JSON object");
-  const auto it = j.find(name);
-  if (it == j.end()) fail(file, "missing field '" + name + "'");
-  return *it;
-}
 
 void checkFormat(const json& j, const std::string& expected, const std::string& file) {
   const json& f = field(j, "format", file);
@@ -42,7 +25,7 @@ void checkFormat(const json& j, const std::string& expected, const std::string& 
 }
 
 /// A number, or null for "not available" (written for NaN).
-double number(const json& v, const std::string& name, const std::string& file, bool nullable = false) {
+double numberOrNaN(const json& v, const std::string& name, const std::string& file, bool nullable = false) {
   if (nullable && v.is_null()) return std::numeric_limits<double>::quiet_NaN();
   if (!v.is_number()) fail(file, "field '" + name + "' must be a number");
   return v.get<double>();
@@ -53,42 +36,6 @@ int integer(const json& v, const std::string& name, const std::string& file) {
   return v.get<int>();
 }
 
-std::string text(const json& v, const std::string& name, const std::string& file) {
-  if (!v.is_string()) fail(file, "field '" + name + "' must be a string");
-  return v.get<std::string>();
-}
-
-Vec3 vec3(const json& v, const std::string& name, const std::string& file) {
-  if (!v.is_array() || v.size() != 3) fail(file, "field '" + name + "' must be an array of 3 numbers");
-  Vec3 x;
-  for (int i = 0; i < 3; ++i) {
-    if (!v[i].is_number()) fail(file, "field '" + name + "' must be an array of 3 numbers");
-    x[i] = v[i].get<double>();
-  }
-  return x;
-}
-
-Mat4 rigid(const json& v, const std::string& name, const std::string& file) {
-  if (!v.is_array() || v.size() != 4) fail(file, "field '" + name + "' must be 4 rows of 4 numbers");
-  Mat4 M;
-  for (int r = 0; r < 4; ++r) {
-    if (!v[r].is_array() || v[r].size() != 4) fail(file, "field '" + name + "' must be 4 rows of 4 numbers");
-    for (int c = 0; c < 4; ++c) {
-      if (!v[r][c].is_number()) fail(file, "field '" + name + "' must be 4 rows of 4 numbers");
-      M(r, c) = v[r][c].get<double>();
-    }
-  }
-  const std::string problem = rigidTransformProblem(M, 1e-4);
-  if (!problem.empty()) fail(file, "field '" + name + "' is not a rigid transform: " + problem);
-  return M;
-}
-
-json toJson(const Mat4& m) {
-  json rows = json::array();
-  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
-  return rows;
-}
-json toJson(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 json numberOrNull(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
 
 std::map<std::string, std::string> inputsFrom(const json& j, const std::string& file) {
@@ -130,16 +77,16 @@ void writeTrackerCalibration(const TrackerCalibrationRecord& r, const std::strin
 }
 
 TrackerCalibrationRecord readTrackerCalibration(const std::string& path) {
-  const json j = readJson(path);
+  const json j = readJsonFile(path);
   checkFormat(j, "mtfn-calibration/1", path);
   TrackerCalibrationRecord r;
   r.trackerToFG = rigid(field(j, "TrackerToFG", path), "TrackerToFG", path);
   r.date = text(field(j, "date", path), "date", path);
   r.inputs = inputsFrom(j, path);
-  r.freMm = number(field(j, "FRE_mm", path), "FRE_mm", path);
-  r.treLooMm = number(field(j, "TRE_LOO_mm", path), "TRE_LOO_mm", path, true);
+  r.freMm = numberOrNaN(field(j, "FRE_mm", path), "FRE_mm", path);
+  r.treLooMm = numberOrNaN(field(j, "TRE_LOO_mm", path), "TRE_LOO_mm", path, true);
   const int n = integer(field(j, "n_points", path), "n_points", path);
-  if (j.contains("scale")) r.scale = number(j["scale"], "scale", path, true);
+  if (j.contains("scale")) r.scale = numberOrNaN(j["scale"], "scale", path, true);
   if (j.contains("flags")) {
     if (!j["flags"].is_array()) fail(path, "field 'flags' must be an array of strings");
     for (const json& f : j["flags"]) r.flags.push_back(text(f, "flags[]", path));
@@ -154,10 +101,10 @@ TrackerCalibrationRecord readTrackerCalibration(const std::string& path) {
     TrackerCalibrationRecord::Point q;
     if (!field(p, "id", path).is_number_integer()) fail(path, "field '" + at + "id' must be an integer");
     q.id = p["id"].get<int>();
-    q.trackerMm = vec3(field(p, "tracker_mm", path), at + "tracker_mm", path);
-    q.fgMm = vec3(field(p, "fg_mm", path), at + "fg_mm", path);
-    q.residualMm = number(field(p, "residual_mm", path), at + "residual_mm", path, true);
-    q.treLooMm = number(field(p, "tre_loo_mm", path), at + "tre_loo_mm", path, true);
+    q.trackerMm = vec<3>(field(p, "tracker_mm", path), at + "tracker_mm", path);
+    q.fgMm = vec<3>(field(p, "fg_mm", path), at + "fg_mm", path);
+    q.residualMm = numberOrNaN(field(p, "residual_mm", path), at + "residual_mm", path, true);
+    q.treLooMm = numberOrNaN(field(p, "tre_loo_mm", path), at + "tre_loo_mm", path, true);
     r.points.push_back(q);
   }
   return r;
@@ -192,22 +139,22 @@ void writeToolCalibration(const ToolCalibrationRecord& r, const std::string& pat
 }
 
 ToolCalibrationRecord readToolCalibration(const std::string& path) {
-  const json j = readJson(path);
+  const json j = readJsonFile(path);
   checkFormat(j, "mtfn-tool-calibration/1", path);
   ToolCalibrationRecord r;
   r.name = text(field(j, "name", path), "name", path);
   r.tipToTool = rigid(field(j, r.name, path), r.name, path);
   if (j.contains("tool")) r.tool = text(j["tool"], "tool", path);
-  if (j.contains("pivot_point_tracker_mm")) r.pivotInTrackerMm = vec3(j["pivot_point_tracker_mm"], "pivot_point_tracker_mm", path);
-  if (j.contains("rms_error_mm")) r.rmsErrorMm = number(j["rms_error_mm"], "rms_error_mm", path);
-  if (j.contains("mean_error_mm")) r.meanErrorMm = number(j["mean_error_mm"], "mean_error_mm", path);
-  if (j.contains("max_error_mm")) r.maxErrorMm = number(j["max_error_mm"], "max_error_mm", path);
+  if (j.contains("pivot_point_tracker_mm")) r.pivotInTrackerMm = vec<3>(j["pivot_point_tracker_mm"], "pivot_point_tracker_mm", path);
+  if (j.contains("rms_error_mm")) r.rmsErrorMm = numberOrNaN(j["rms_error_mm"], "rms_error_mm", path);
+  if (j.contains("mean_error_mm")) r.meanErrorMm = numberOrNaN(j["mean_error_mm"], "mean_error_mm", path);
+  if (j.contains("max_error_mm")) r.maxErrorMm = numberOrNaN(j["max_error_mm"], "max_error_mm", path);
   if (j.contains("n_poses")) r.posesUsed = integer(j["n_poses"], "n_poses", path);
   if (j.contains("n_outliers")) r.outliers = integer(j["n_outliers"], "n_outliers", path);
   if (j.contains("n_skipped_invalid")) r.skippedInvalid = integer(j["n_skipped_invalid"], "n_skipped_invalid", path);
-  if (j.contains("rotation_spread_deg")) r.rotationSpreadDeg = number(j["rotation_spread_deg"], "rotation_spread_deg", path);
+  if (j.contains("rotation_spread_deg")) r.rotationSpreadDeg = numberOrNaN(j["rotation_spread_deg"], "rotation_spread_deg", path);
   if (j.contains("weakest_axis_spread_deg"))
-    r.weakestAxisSpreadDeg = number(j["weakest_axis_spread_deg"], "weakest_axis_spread_deg", path);
+    r.weakestAxisSpreadDeg = numberOrNaN(j["weakest_axis_spread_deg"], "weakest_axis_spread_deg", path);
   if (j.contains("flags")) {
     if (!j["flags"].is_array()) fail(path, "field 'flags' must be an array of strings");
     for (const json& f : j["flags"]) r.flags.push_back(text(f, "flags[]", path));

@@ -2,6 +2,7 @@
 
 #include "Core/Error.h"
 #include "IO/AtomicFile.h"
+#include "IO/JsonFields.h"
 
 #include <nlohmann/json.hpp>
 
@@ -14,102 +15,10 @@ namespace mtfn {
 
 using nlohmann::json;
 
+using namespace jsonfields;
+
 namespace {
 
-// ---------------------------------------------------------------- reading helpers
-// Every helper names the file and the field, so the user can find the mistake.
-
-[[noreturn]] void fail(const std::string& file, const std::string& what) {
-  throw InputError(file + ": " + what);
-}
-
-json readJsonFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) fail(path, "cannot open the file (missing or unreadable)");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    fail(path, std::string("not valid JSON (") + e.what() + ")");
-  }
-}
-
-const json& field(const json& j, const std::string& name, const std::string& file) {
-  if (!j.is_object()) fail(file, "expected a JSON object");
-  const auto it = j.find(name);
-  if (it == j.end()) fail(file, "missing field '" + name + "'");
-  return *it;
-}
-
-double number(const json& v, const std::string& name, const std::string& file) {
-  if (!v.is_number()) fail(file, "field '" + name + "' must be a number");
-  const double x = v.get<double>();
-  if (!std::isfinite(x)) fail(file, "field '" + name + "' is not finite");
-  return x;
-}
-
-double positive(const json& v, const std::string& name, const std::string& file) {
-  const double x = number(v, name, file);
-  if (x <= 0) fail(file, "field '" + name + "' must be > 0 (got " + v.dump() + ")");
-  return x;
-}
-
-template <int N>
-Eigen::Matrix<double, N, 1> vec(const json& v, const std::string& name, const std::string& file) {
-  if (!v.is_array() || v.size() != N)
-    fail(file, "field '" + name + "' must be an array of " + std::to_string(N) + " numbers");
-  Eigen::Matrix<double, N, 1> x;
-  for (int i = 0; i < N; ++i) x[i] = number(v[i], name + "[" + std::to_string(i) + "]", file);
-  return x;
-}
-
-template <int R, int C>
-Eigen::Matrix<double, R, C> matrix(const json& v, const std::string& name, const std::string& file) {
-  const std::string shape = std::to_string(R) + " rows of " + std::to_string(C) + " numbers";
-  if (!v.is_array() || v.size() != R) fail(file, "field '" + name + "' must be " + shape);
-  Eigen::Matrix<double, R, C> M;
-  for (int r = 0; r < R; ++r) {
-    if (!v[r].is_array() || v[r].size() != C) fail(file, "field '" + name + "' must be " + shape);
-    for (int c = 0; c < C; ++c) {
-      if (!v[r][c].is_number()) fail(file, "field '" + name + "' must be " + shape);
-      M(r, c) = v[r][c].get<double>();
-      if (!std::isfinite(M(r, c)))
-        fail(file, "field '" + name + "' has a non-finite entry at [" + std::to_string(r) + "][" +
-                       std::to_string(c) + "]");
-    }
-  }
-  return M;
-}
-
-Mat4 rigid(const json& j, const std::string& name, const std::string& file) {
-  const Mat4 T = matrix<4, 4>(field(j, name, file), name, file);
-  // 1e-4: JSON written by other tools often carries 6-8 significant digits.
-  const std::string problem = rigidTransformProblem(T, 1e-4);
-  if (!problem.empty()) fail(file, "field '" + name + "' is not a rigid transform: " + problem);
-  return T;
-}
-
-std::string text(const json& v, const std::string& name, const std::string& file) {
-  if (!v.is_string()) fail(file, "field '" + name + "' must be a string");
-  return v.get<std::string>();
-}
-
-// ---------------------------------------------------------------- writing helpers
-
-template <class M>
-json toJson(const M& m) {
-  json rows = json::array();
-  for (int r = 0; r < m.rows(); ++r) {
-    json row = json::array();
-    for (int c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    rows.push_back(row);
-  }
-  return rows;
-}
-
-json toJson(const Vec2& v) { return json::array({v.x(), v.y()}); }
-json toJson(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
-
-void writeJson(const json& j, const std::string& path) { writeTextAtomically(path, j.dump(2) + "\n"); }
 
 json withFormat(const std::string& format) { return json{{"format", format}}; }
 
@@ -188,7 +97,7 @@ void writeCArm(const CArmSpec& c, const std::string& path) {
   }
   static const char* flips[] = {"none", "u", "v", "rot180"};
   j["flip"] = flips[static_cast<int>(c.flip)];
-  writeJson(j, path);
+  writeJsonFile(j, path);
 }
 
 // ---------------------------------------------------------------- frame.json
@@ -251,7 +160,7 @@ void writeFrame(const FrameDefinition& f, const std::string& path) {
       ps.push_back({{"material", p.material}, {"center", toJson(p.center)}, {"size", toJson(p.size)}, {"hu", p.hu}});
     j["plates"] = ps;
   }
-  writeJson(j, path);
+  writeJsonFile(j, path);
 }
 
 // ---------------------------------------------------------------- pyramid.json
@@ -302,32 +211,32 @@ void writePyramid(const PyramidDefinition& p, const std::string& path) {
   json st = json::array();
   for (const auto& s : p.steps) st.push_back({{"center", toJson(s.center)}, {"size", toJson(s.size)}});
   j["steps"] = st;
-  writeJson(j, path);
+  writeJsonFile(j, path);
 }
 
 // ---------------------------------------------------------------- init, truth, pose
 
-Mat4 readInitPose(const std::string& path) { return rigid(readJsonFile(path), "PatientToFG", path); }
+Mat4 readInitPose(const std::string& path) { return rigidField(readJsonFile(path), "PatientToFG", path); }
 
 void writeInitPose(const Mat4& T, const std::string& path) {
   json j = withFormat("mtfn-init/1");
   j["PatientToFG"] = toJson(T);
-  writeJson(j, path);
+  writeJsonFile(j, path);
 }
 
 CaseTruth readTruth(const std::string& path) {
   const json j = readJsonFile(path);
-  return {rigid(j, "FGToSource", path), rigid(j, "PatientToSource", path)};
+  return {rigidField(j, "FGToSource", path), rigidField(j, "PatientToSource", path)};
 }
 
 void writeTruth(const CaseTruth& t, const std::string& path) {
   json j = withFormat("mtfn-truth/1");
   j["FGToSource"] = toJson(t.FGToSource);
   j["PatientToSource"] = toJson(t.PatientToSource);
-  writeJson(j, path);
+  writeJsonFile(j, path);
 }
 
-Mat4 readPatientToSource(const std::string& path) { return rigid(readJsonFile(path), "PatientToSource", path); }
+Mat4 readPatientToSource(const std::string& path) { return rigidField(readJsonFile(path), "PatientToSource", path); }
 
 // ---------------------------------------------------------------- result.json
 
@@ -343,8 +252,8 @@ RegistrationResult readResult(const std::string& path) {
     if (!j["flags"].is_array()) fail(path, "field 'flags' must be an array of strings");
     for (const auto& f : j["flags"]) r.flags.push_back(text(f, "flags[]", path));
   }
-  if (j.contains("FGToSource")) r.FGToSource = rigid(j, "FGToSource", path);
-  if (j.contains("PatientToSource")) r.PatientToSource = rigid(j, "PatientToSource", path);
+  if (j.contains("FGToSource")) r.FGToSource = rigidField(j, "FGToSource", path);
+  if (j.contains("PatientToSource")) r.PatientToSource = rigidField(j, "PatientToSource", path);
   if (j.contains("P")) r.P = matrix<3, 4>(j["P"], "P", path);
   if (j.contains("fiducials_used")) {
     if (!j["fiducials_used"].is_array()) fail(path, "field 'fiducials_used' must be an array of ids");
@@ -379,7 +288,7 @@ void writeResult(const RegistrationResult& r, const std::string& path) {
   if (r.similarityCost) j["similarity_cost"] = *r.similarityCost;
   if (r.evaluations) j["evaluations"] = *r.evaluations;
   if (!r.seconds.empty()) j["seconds"] = r.seconds;
-  writeJson(j, path);
+  writeJsonFile(j, path);
 }
 
 // ---------------------------------------------------------------- targets.csv

@@ -6,11 +6,9 @@
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
 #include "IO/ImageIO.h"
+#include "IO/JsonFields.h"
 #include "Navigation/ToolProjection.h"
 
-#include <nlohmann/json.hpp>
-
-#include <fstream>
 #include <iostream>
 
 namespace mtfn::cli {
@@ -24,28 +22,7 @@ struct RoadmapOptions {
 
 /// {"<Tool>ToTracker": 4x4} (the transform as Plus names it), validated as rigid.
 Mat4 readToolPose(const std::string& path, const std::string& name) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open the file (missing or unreadable)");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path + ": not valid JSON (" + e.what() + ")");
-  }
-  if (!j.is_object() || !j.contains(name)) throw InputError(path + ": missing field '" + name + "'");
-  const auto& m = j[name];
-  Mat4 T;
-  if (!m.is_array() || m.size() != 4) throw InputError(path + ": field '" + name + "' must be 4 rows of 4 numbers");
-  for (int r = 0; r < 4; ++r) {
-    if (!m[r].is_array() || m[r].size() != 4) throw InputError(path + ": field '" + name + "' must be 4 rows of 4 numbers");
-    for (int c = 0; c < 4; ++c) {
-      if (!m[r][c].is_number()) throw InputError(path + ": field '" + name + "' must be 4 rows of 4 numbers");
-      T(r, c) = m[r][c].get<double>();
-    }
-  }
-  const std::string problem = rigidTransformProblem(T, 1e-4);
-  if (!problem.empty()) throw InputError(path + ": field '" + name + "' is not a rigid transform: " + problem);
-  return T;
+  return jsonfields::rigidField(jsonfields::readJsonFile(path), name, path);
 }
 
 void run(const RoadmapOptions& o) {
