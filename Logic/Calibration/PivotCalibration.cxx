@@ -1,6 +1,7 @@
 #include "Calibration/PivotCalibration.h"
 
 #include "Core/Error.h"
+#include "Core/Format.h"
 
 #include <Eigen/Dense>
 
@@ -47,13 +48,8 @@ double weakestAxisSpread(const std::vector<Mat4>& poses, const std::vector<int>&
   return std::sqrt(std::max(0.0, eig.eigenvalues()[0]));
 }
 
-std::string fmt(double x, int precision = 2) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(precision);
-  s << x;
-  return s.str();
-}
+/// Numbers in messages, 2 decimals unless asked otherwise.
+std::string fmt(double x, int decimals = 2) { return formatFixed(x, decimals); }
 
 } // namespace
 

@@ -1,6 +1,7 @@
 #include "Calibration/SphereExtraction.h"
 
 #include "Core/Error.h"
+#include "Core/Format.h"
 
 #include <algorithm>
 #include <cmath>
@@ -55,13 +56,8 @@ bool isPeak(const Histogram& h, int b) {
   return true;
 }
 
-std::string fmt(double x, int precision = 1) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(precision);
-  s << x;
-  return s.str();
-}
+/// Numbers in messages, 1 decimals unless asked otherwise.
+std::string fmt(double x, int decimals = 1) { return formatFixed(x, decimals); }
 
 } // namespace
 

@@ -2,6 +2,7 @@
 
 #include "Calibration/PointMatching.h"
 #include "Core/Error.h"
+#include "Core/Format.h"
 
 #include <algorithm>
 #include <cmath>
@@ -28,13 +29,8 @@ SphereExtractionOptions windowed(double nominalHU, double diameter, const std::o
   return o;
 }
 
-std::string fmt(double x, int precision = 2) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(precision);
-  s << x;
-  return s.str();
-}
+/// Numbers in messages, 2 decimals unless asked otherwise.
+std::string fmt(double x, int decimals = 2) { return formatFixed(x, decimals); }
 
 } // namespace
 

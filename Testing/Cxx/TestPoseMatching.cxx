@@ -25,46 +25,33 @@ Score score(const FiducialMatch& m, const test::SyntheticDetections& s, const Fr
   return sc;
 }
 
+/// 1000 random views, 0.3 px noise, 2 fiducials dropped, 2 spurious blobs: every label
+/// right and none missed, from a prior 10 deg / 20 mm off (about the frame) or no prior.
+void expectAllLabelsCorrect(std::uint64_t seed, bool withPrior) {
+  std::mt19937_64 rng(seed);
+  const FrameDefinition f = test::bundledFrame();
+  const CArmCamera cam = test::paperCamera();
+  int wrong = 0, missed = 0;
+  for (int t = 0; t < 1000; ++t) {
+    const Mat4 T = test::randomView(rng);
+    const auto s = test::syntheticDetections(rng, f, cam, T, 0.3, 2, 2);
+    const FiducialMatch m = withPrior ? matchFiducials(s.detections, f, cam, T * test::perturbation(rng, 10, 20))
+                                      : matchFiducialsWithoutPrior(s.detections, f, cam);
+    const Score sc = score(m, s, f);
+    wrong += sc.wrong;
+    missed += genuine(s) - sc.correct;
+    if (sc.wrong || sc.correct != genuine(s))
+      std::cout << "trial " << t << ": " << sc.correct << " correct, " << sc.wrong << " wrong of " << genuine(s) << "\n";
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_EQ(missed, 0);
+}
+
 } // namespace
 
-TEST(Matching, AllLabelsCorrectFromAPerturbedPrior) {
-  std::mt19937_64 rng(11);
-  const FrameDefinition f = test::bundledFrame();
-  const CArmCamera cam = test::paperCamera();
-  int wrong = 0, missed = 0;
-  const int trials = 1000;
-  for (int t = 0; t < trials; ++t) {
-    const Mat4 T = test::randomView(rng);
-    const auto s = test::syntheticDetections(rng, f, cam, T, 0.3, 2, 2);
-    const Mat4 prior = T * test::perturbation(rng, 10, 20); // 10 deg / 20 mm off, about the frame
-    const FiducialMatch m = matchFiducials(s.detections, f, cam, prior);
-    const Score sc = score(m, s, f);
-    wrong += sc.wrong;
-    missed += genuine(s) - sc.correct;
-    if (sc.wrong || sc.correct != genuine(s)) std::cout << "trial " << t << ": " << sc.correct << " correct, " << sc.wrong << " wrong of " << genuine(s) << "\n";
-  }
-  EXPECT_EQ(wrong, 0);
-  EXPECT_EQ(missed, 0);
-}
+TEST(Matching, AllLabelsCorrectFromAPerturbedPrior) { expectAllLabelsCorrect(11, true); }
 
-TEST(Matching, AllLabelsCorrectWithoutPrior) {
-  std::mt19937_64 rng(12);
-  const FrameDefinition f = test::bundledFrame();
-  const CArmCamera cam = test::paperCamera();
-  int wrong = 0, missed = 0;
-  const int trials = 1000;
-  for (int t = 0; t < trials; ++t) {
-    const Mat4 T = test::randomView(rng);
-    const auto s = test::syntheticDetections(rng, f, cam, T, 0.3, 2, 2);
-    const FiducialMatch m = matchFiducialsWithoutPrior(s.detections, f, cam);
-    const Score sc = score(m, s, f);
-    wrong += sc.wrong;
-    missed += genuine(s) - sc.correct;
-    if (sc.wrong || sc.correct != genuine(s)) std::cout << "trial " << t << ": " << sc.correct << " correct, " << sc.wrong << " wrong of " << genuine(s) << "\n";
-  }
-  EXPECT_EQ(wrong, 0);
-  EXPECT_EQ(missed, 0);
-}
+TEST(Matching, AllLabelsCorrectWithoutPrior) { expectAllLabelsCorrect(12, false); }
 
 TEST(Matching, ReportsAMirroredImage) {
   std::mt19937_64 rng(13);
