@@ -72,8 +72,9 @@ void castDrr(const AttenuationVolume& volume, const CArmCamera& camera, const Ma
 
 /// What castDrr will do for these inputs, for logs and benchmarks (inputs not checked).
 struct RayCastPlan {
-  RaySampling sampling = RaySampling::Uniform; ///< VoxelPlanes falls back to Uniform when
-                                               ///< a ray is more than ~63 deg off every axis
+  /// VoxelPlanes falls back to Uniform when some ray of the image runs too obliquely to
+  /// the planes (more than about 63 degrees, in index units, from their normal).
+  RaySampling sampling = RaySampling::Uniform;
   SimdKernel kernel = SimdKernel::Scalar;      ///< the kernel that runs
   double stepMm = 0;  ///< sample spacing along the principal ray, mm
   int planeAxis = -1; ///< VoxelPlanes: the volume axis (0, 1, 2) whose planes are sampled
