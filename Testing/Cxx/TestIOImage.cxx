@@ -163,18 +163,7 @@ void expectBitExact(const cv::Mat& got, const cv::Mat& want) {
     ASSERT_EQ(0, std::memcmp(got.ptr<float>(v), want.ptr<float>(v), want.cols * sizeof(float))) << "row " << v;
 }
 
-void expectInputError(const std::function<void()>& f, const std::string& path, const std::string& what) {
-  try {
-    f();
-    ADD_FAILURE() << "no InputError for " << path << " (" << what << ")";
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(path), std::string::npos) << "message lacks the path: " << msg;
-    EXPECT_NE(msg.find(what), std::string::npos) << "message lacks '" << what << "': " << msg;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not an InputError for " << path << ": " << e.what();
-  }
-}
+using mtfn::test::expectInputError;
 
 constexpr int W = 37, H = 23; // non-square, odd: a swapped u/v or stride shows
 

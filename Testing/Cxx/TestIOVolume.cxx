@@ -83,18 +83,7 @@ std::set<std::string> listing(const fs::path& folder) {
   return names;
 }
 
-void expectInputError(const std::function<void()>& f, const std::string& path, const std::string& what) {
-  try {
-    f();
-    ADD_FAILURE() << "no InputError for " << path << " (" << what << ")";
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(path), std::string::npos) << "message lacks the path: " << msg;
-    EXPECT_NE(msg.find(what), std::string::npos) << "message lacks '" << what << "': " << msg;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not an InputError for " << path << ": " << e.what();
-  }
-}
+using mtfn::test::expectInputError;
 
 // ------------------------------------------------------------------ round trips
 

@@ -1,5 +1,7 @@
 #include "TestSupport.h"
 
+#include "Core/Error.h"
+
 #include <array>
 #include <atomic>
 #include <cstdio>
@@ -37,6 +39,19 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 } // namespace
+
+void expectInputError(const std::function<void()>& f, const std::string& path, const std::string& what) {
+  try {
+    f();
+    ADD_FAILURE() << "no InputError for " << path << " (" << what << ")";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(path), std::string::npos) << "message lacks the path: " << msg;
+    EXPECT_NE(msg.find(what), std::string::npos) << "message lacks '" << what << "': " << msg;
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not an InputError for " << path << ": " << e.what();
+  }
+}
 
 CommandResult runCli(const std::string& args) {
   TempDir tmp;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <string>
 
 namespace mtfn::test {
@@ -20,6 +21,9 @@ private:
 
 /// Path of a file under ../shared/data, or "" when it is absent.
 std::string sharedData(const std::string& relative);
+
+/// Expect f() to throw InputError whose message names `path` and contains `what`.
+void expectInputError(const std::function<void()>& f, const std::string& path, const std::string& what);
 
 /// Run the mtfn tool with arguments; returns its exit code, stdout and stderr.
 struct CommandResult { int exitCode; std::string out, err; };
