@@ -3,6 +3,7 @@
 // tutorial formulas with active (negative) weights.
 #include "Core/Error.h"
 #include "Optimization/CmaEs.h"
+#include "TestSupport.h"
 
 #include <gtest/gtest.h>
 
@@ -244,7 +245,10 @@ double pythonMedianEvaluations(const std::string& function, int runs) {
       "        es.tell(sols)\n"
       "    counts.append(evals)\n"
       "print(float(np.median(counts)))\n";
-  const std::string path = ::testing::TempDir() + "/mtfn_cmaes_reference.py";
+  // A private folder: ctest runs the sphere and ellipsoid tests at once, and a shared script
+  // path let one read the other's script.
+  const test::TempDir dir;
+  const std::string path = dir.file("cmaes_reference.py");
   FILE* fs = std::fopen(path.c_str(), "w");
   if (!fs) return -2;
   std::fputs(script.c_str(), fs);
