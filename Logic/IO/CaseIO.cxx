@@ -237,6 +237,7 @@ void writeTruth(const CaseTruth& t, const std::string& path) {
 }
 
 Mat4 readPatientToSource(const std::string& path) { return rigidField(readJsonFile(path), "PatientToSource", path); }
+Mat4 readFGToSource(const std::string& path) { return rigidField(readJsonFile(path), "FGToSource", path); }
 
 // ---------------------------------------------------------------- result.json
 

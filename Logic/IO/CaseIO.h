@@ -27,6 +27,8 @@ void writeTruth(const CaseTruth& truth, const std::string& path);
 
 /// pose.json for `mtfn drr`: {"PatientToSource": 4x4} (truth.json also qualifies).
 Mat4 readPatientToSource(const std::string& path);
+/// The "FGToSource" (T_FG^Source) of any JSON that has one (truth.json, result.json).
+Mat4 readFGToSource(const std::string& path);
 
 RegistrationResult readResult(const std::string& path);
 void writeResult(const RegistrationResult& result, const std::string& path);

@@ -7,6 +7,8 @@
 #include "Optimization/CmaEs.h"
 #include "Similarity/ImageSimilarity.h"
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -59,10 +61,17 @@ struct Level {
                        std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
     PatchGradNccOptions po;
     po.patchRadius = radius;
-    po.mask = maskAtLevel(maskFull, level);
     po.threads = metricThreads;
+    const cv::Mat used = maskAtLevel(maskFull, level);
+    if (!used.empty()) {
+      // The DRR is traced only where used (zero elsewhere); the similarity takes the used
+      // region less the 3 px its gradients reach (5x5 smoothing + 3x3 Sobel), so neither
+      // the masked content of the fixed image nor the DRR's zeros enter any gradient.
+      cast.mask = used;
+      cv::erode(used, po.mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(7, 7)), cv::Point(-1, -1), 1,
+                cv::BORDER_CONSTANT, cv::Scalar(255));
+    }
     metric = std::make_unique<PatchGradNcc>(fixed, po);
-    if (!po.mask.empty()) cast.mask = po.mask;
   }
 
   double cost(const Mat4& pose, cv::Mat& drr, int castThreads) const {
@@ -99,6 +108,7 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
 
   FluoroCTRegistrationResult res;
   res.patientToSource = initial;
+  res.mask = o.mask;
 
   // Stage 1: CMA-ES, the lambda candidates of a generation in parallel.
   {

@@ -52,6 +52,7 @@ struct FluoroCTRegistrationResult {
   long evaluations() const { return coarseEvaluations + fineEvaluations; }
   double coarseSeconds = 0, fineSeconds = 0, totalSeconds = 0;
   std::string coarseStop, fineStop;
+  cv::Mat mask; ///< the full-resolution mask used (options.mask), empty when none
 };
 
 /// Throws InputError for a fixed image whose size does not fit the camera, levels not

@@ -91,12 +91,19 @@ PatchGradNcc::PatchGradNcc(const cv::Mat& fixed, const PatchGradNccOptions& opti
 
   // Weights: fraction of used pixels per patch, skip <= 1e-6, normalise to sum 1.
   weights_ = cv::Mat(pr, pc, CV_64F, cv::Scalar(1.0));
+  count_ = cv::Mat(pr, pc, CV_64F, cv::Scalar(n));
+  const bool exclude = !options.mask.empty() && options.maskMode == PatchGradNccOptions::MaskMode::ExcludePixels;
   if (!options.mask.empty()) {
     cv::Mat used;
     cv::Mat(options.mask != 0).convertTo(used, CV_64F, 1.0 / 255.0);
     const cv::Mat s = integral(used);
     for (int i = 0; i < pr; ++i)
-      for (int j = 0; j < pc; ++j) weights_.at<double>(i, j) = boxSum(s, i, j, side) / n;
+      for (int j = 0; j < pc; ++j) {
+        const double k = boxSum(s, i, j, side);
+        weights_.at<double>(i, j) = exclude && k < 3 ? 0.0 : k / n;
+        if (exclude) count_.at<double>(i, j) = k;
+      }
+    if (exclude) used_ = used;
   }
   double total = 0;
   for (int i = 0; i < pr; ++i) {
@@ -115,6 +122,7 @@ PatchGradNcc::PatchGradNcc(const cv::Mat& fixed, const PatchGradNccOptions& opti
     centre_[c] = cv::mean(g[c])[0];
     Component& comp = comp_[c];
     comp.f = g[c] - centre_[c];
+    if (!used_.empty()) comp.f = comp.f.mul(used_); // masked pixels add nothing to any sum
     const cv::Mat sf = integral(comp.f);
     const cv::Mat sff = integral(comp.f.mul(comp.f));
     const double flat = kFlatRelative * sff.at<double>(sff.rows - 1, sff.cols - 1);
@@ -122,12 +130,18 @@ PatchGradNcc::PatchGradNcc(const cv::Mat& fixed, const PatchGradNccOptions& opti
     comp.sdFN = cv::Mat(pr, pc, CV_64F);
     for (int i = 0; i < pr; ++i)
       for (int j = 0; j < pc; ++j) {
+        const double k = count_.at<double>(i, j);
+        if (k < 2) { // skipped patch (weight 0)
+          comp.meanF.at<double>(i, j) = 0;
+          comp.sdFN.at<double>(i, j) = 0;
+          continue;
+        }
         const double s1 = boxSum(sf, i, j, side), s2 = boxSum(sff, i, j, side);
-        const double mean = s1 / n;
+        const double mean = s1 / k;
         const double ss = s2 - s1 * mean; // sum of squared deviations
         comp.meanF.at<double>(i, j) = mean;
         comp.sdFN.at<double>(i, j) =
-            ss <= flat ? 0.0 : std::max(std::sqrt(ss / (n - 1)), kSdClamp) * n;
+            ss <= flat ? 0.0 : std::max(std::sqrt(ss / (k - 1)), kSdClamp) * k;
       }
   }
 }
@@ -139,12 +153,12 @@ void PatchGradNcc::gradients(const cv::Mat& moving, cv::Mat& gx, cv::Mat& gy) co
 
 void PatchGradNcc::evaluate(const cv::Mat& mIn, int c, cv::Mat* out, std::vector<double>* rowSums) const {
   const Component& comp = comp_[c];
-  const cv::Mat m = mIn - centre_[c];
+  cv::Mat m = mIn - centre_[c];
+  if (!used_.empty()) m = m.mul(used_);
   const cv::Mat sm = integral(m);
   const cv::Mat smm = integral(m.mul(m));
   const cv::Mat smf = integral(m.mul(comp.f));
   const int side = 2 * r_ + 1;
-  const double n = double(side) * side;
   const double flat = kFlatRelative * smm.at<double>(smm.rows - 1, smm.cols - 1);
   const int pr = weights_.rows, pc = weights_.cols;
   parallelFor(pr, threads_, [&](long b, long e) {
@@ -152,6 +166,7 @@ void PatchGradNcc::evaluate(const cv::Mat& mIn, int c, cv::Mat* out, std::vector
       const double* w = weights_.ptr<double>(int(i));
       const double* mf = comp.meanF.ptr<double>(int(i));
       const double* sdf = comp.sdFN.ptr<double>(int(i));
+      const double* cnt = count_.ptr<double>(int(i));
       double* o = out ? out->ptr<double>(int(i)) : nullptr;
       double acc = 0;
       for (int j = 0; j < pc; ++j) {
@@ -162,6 +177,7 @@ void PatchGradNcc::evaluate(const cv::Mat& mIn, int c, cv::Mat* out, std::vector
         const double s1 = boxSum(sm, int(i), j, side);
         const double s2 = boxSum(smm, int(i), j, side);
         const double s12 = boxSum(smf, int(i), j, side);
+        const double n = cnt[j];
         const double ss = s2 - s1 * (s1 / n);
         double rho = 0;
         if (ss > flat && sdf[j] > 0) {

@@ -45,9 +45,16 @@ struct PatchGradNccOptions {
   /// image. xreg pelvis app: r = 5 at level 8, r = 10 at level 4.
   int patchRadius = 5;
   /// Optional CV_8UC1 mask (see file comment). A patch's weight is the fraction of its
-  /// pixels with mask != 0; patches with weight <= 1e-6 are skipped. The NCC of a
-  /// weighted patch still uses all its pixels (as xreg does).
+  /// pixels with mask != 0; patches with weight <= 1e-6 are skipped.
   cv::Mat mask;
+  /// How the mask enters a patch's NCC. ExcludePixels (default): the patch statistics use
+  /// only its used pixels (N = their count, patches with fewer than 3 skipped), so what lies
+  /// under the mask -- a fiducial in the fluoroscopy, nothing in a DRR rendered with the
+  /// mask -- cannot enter any patch. WeightPatches: xreg's reading, the NCC of a weighted
+  /// patch still uses all its pixels. The gradients of used pixels next to the mask still
+  /// see masked pixels through the 5x5 smoothing and 3x3 Sobel (3 px): erode the used
+  /// region by 3 px to keep those out too (FluoroCTRegistration does).
+  enum class MaskMode { ExcludePixels, WeightPatches } maskMode = MaskMode::ExcludePixels;
   int threads = 0; ///< 0 = all cores; the result does not depend on it (bit for bit)
 };
 
@@ -92,6 +99,10 @@ private:
     cv::Mat meanF;  ///< per patch, CV_64F (patch-centre layout)
     cv::Mat sdFN;   ///< per patch sd_f * N (clamped), CV_64F; 0 marks a flat fixed patch
   };
+  /// The used-pixel indicator (CV_64F 0/1) when masked pixels are excluded, else empty.
+  cv::Mat used_;
+  /// Per patch: its number of pixels N (the used ones when excluding), CV_64F.
+  cv::Mat count_;
   void gradients(const cv::Mat& moving, cv::Mat& gx, cv::Mat& gy) const;
   /// Per-patch cost of component c into out (patch-centre layout; NaN where skipped) and
   /// the weighted sum, per patch row, into rowSums (may be null).

@@ -77,47 +77,55 @@ void gradientsRef(const cv::Mat& image, cv::Mat& gx, cv::Mat& gy) {
   gy = filterRef(s, {1, 2, 1}, {-1, 0, 1});
 }
 
-double patchCostsRef(const cv::Mat& m, const cv::Mat& f, int r, const cv::Mat& mask) {
+/// exclude: the patch statistics use only the used pixels (MaskMode::ExcludePixels);
+/// otherwise a mask only weights the patch (xreg, MaskMode::WeightPatches).
+double patchCostsRef(const cv::Mat& m, const cv::Mat& f, int r, const cv::Mat& mask, bool exclude) {
   const int side = 2 * r + 1;
-  const double n = side * side;
+  const double full = side * side;
   double wsum = 0, csum = 0;
   for (int i = 0; i + side <= m.rows; ++i)
     for (int j = 0; j + side <= m.cols; ++j) {
+      auto in = [&](int a, int b) { return mask.empty() || !exclude || mask.at<unsigned char>(i + a, j + b) != 0; };
       double w = 1;
+      int used = int(full);
       if (!mask.empty()) {
-        int used = 0;
+        used = 0;
         for (int a = 0; a < side; ++a)
           for (int b = 0; b < side; ++b) used += mask.at<unsigned char>(i + a, j + b) != 0;
-        w = used / n;
+        w = used / full;
       }
-      if (w <= 1e-6) continue;
+      if (w <= 1e-6 || (exclude && used < 3)) continue;
+      const double n = exclude ? used : full;
       double mm = 0, fm = 0;
       for (int a = 0; a < side; ++a)
-        for (int b = 0; b < side; ++b) { mm += m.at<double>(i + a, j + b); fm += f.at<double>(i + a, j + b); }
+        for (int b = 0; b < side; ++b)
+          if (in(a, b)) { mm += m.at<double>(i + a, j + b); fm += f.at<double>(i + a, j + b); }
       mm /= n;
       fm /= n;
       double vm = 0, vf = 0;
       for (int a = 0; a < side; ++a)
-        for (int b = 0; b < side; ++b) {
-          vm += std::pow(m.at<double>(i + a, j + b) - mm, 2);
-          vf += std::pow(f.at<double>(i + a, j + b) - fm, 2);
-        }
+        for (int b = 0; b < side; ++b)
+          if (in(a, b)) {
+            vm += std::pow(m.at<double>(i + a, j + b) - mm, 2);
+            vf += std::pow(f.at<double>(i + a, j + b) - fm, 2);
+          }
       const double sm = std::max(std::sqrt(vm / (n - 1)), 1e-6), sf = std::max(std::sqrt(vf / (n - 1)), 1e-6);
       double rho = 0;
       for (int a = 0; a < side; ++a)
         for (int b = 0; b < side; ++b)
-          rho += (m.at<double>(i + a, j + b) - mm) / sm * ((f.at<double>(i + a, j + b) - fm) / (sf * n));
+          if (in(a, b)) rho += (m.at<double>(i + a, j + b) - mm) / sm * ((f.at<double>(i + a, j + b) - fm) / (sf * n));
       wsum += w;
       csum += w * (1 - rho);
     }
   return csum / wsum;
 }
 
-double pgnccRef(const cv::Mat& moving, const cv::Mat& fixed, int r, const cv::Mat& mask = cv::Mat()) {
+double pgnccRef(const cv::Mat& moving, const cv::Mat& fixed, int r, const cv::Mat& mask = cv::Mat(),
+                bool exclude = true) {
   cv::Mat mx, my, fx, fy;
   gradientsRef(moving, mx, my);
   gradientsRef(fixed, fx, fy);
-  return 0.5 * (patchCostsRef(mx, fx, r, mask) + patchCostsRef(my, fy, r, mask));
+  return 0.5 * (patchCostsRef(mx, fx, r, mask, exclude) + patchCostsRef(my, fy, r, mask, exclude));
 }
 
 // ---- tests ------------------------------------------------------------------------------
@@ -196,16 +204,20 @@ TEST(SimilarityPGNCC, Oracle8eIntegralImagesMatchBruteForce) {
   cv::Mat mask(64, 64, CV_8UC1, cv::Scalar(255));
   cv::circle(mask, {10, 50}, 14, cv::Scalar(0), cv::FILLED);
   mask(cv::Rect(40, 0, 24, 9)).setTo(0);
+  using Mode = PatchGradNccOptions::MaskMode;
   for (int r : {2, 5, 10})
-    for (bool masked : {false, true}) {
-      PatchGradNccOptions o;
-      o.patchRadius = r;
-      if (masked) o.mask = mask;
-      const double got = PatchGradNcc(fixed, o).cost(moving);
-      const double ref = pgnccRef(moving, fixed, r, masked ? mask : cv::Mat());
-      EXPECT_LT(std::abs(got - ref) / std::abs(ref), 1e-9) << "r " << r << " masked " << masked << ": " << got
-                                                           << " vs " << ref;
-    }
+    for (bool masked : {false, true})
+      for (Mode mode : {Mode::ExcludePixels, Mode::WeightPatches}) {
+        PatchGradNccOptions o;
+        o.patchRadius = r;
+        o.maskMode = mode;
+        if (masked) o.mask = mask;
+        const double got = PatchGradNcc(fixed, o).cost(moving);
+        const double ref = pgnccRef(moving, fixed, r, masked ? mask : cv::Mat(), mode == Mode::ExcludePixels);
+        EXPECT_LT(std::abs(got - ref) / std::abs(ref), 1e-9)
+            << "r " << r << " masked " << masked << " exclude " << (mode == Mode::ExcludePixels) << ": " << got
+            << " vs " << ref;
+      }
   // A natural-ish pair with large offsets (integral images grow large): still exact.
   const cv::Mat a = smoothRandomField(64, 64, 31) * 50.0f + 1000.0f, b = smoothRandomField(64, 64, 32) * 50.0f;
   EXPECT_LT(std::abs(PatchGradNcc(a).cost(b) / pgnccRef(b, a, 5) - 1.0), 1e-9);
@@ -218,6 +230,7 @@ TEST(SimilarityPGNCC, MaskZeroingHalfTheImage) {
   mask(cv::Rect(0, 0, w / 2, h)).setTo(0); // ignore the left half
   PatchGradNccOptions o;
   o.mask = mask;
+  o.maskMode = PatchGradNccOptions::MaskMode::WeightPatches; // xreg's reading first
   const PatchGradNcc metric(fixed, o);
 
   // Weights: 0 for patches entirely in the left half, the unmasked fraction otherwise.
@@ -233,7 +246,7 @@ TEST(SimilarityPGNCC, MaskZeroingHalfTheImage) {
   }
 
   const double base = metric.cost(moving);
-  EXPECT_LT(std::abs(base - pgnccRef(moving, fixed, r, mask)) / base, 1e-9);
+  EXPECT_LT(std::abs(base - pgnccRef(moving, fixed, r, mask, false)) / base, 1e-9);
   // Changing the moving image deep inside the masked half changes nothing: the gradient
   // support (3 px) plus a patch (2r+1) never reaches a patch with weight > 0.
   cv::Mat changed = moving.clone();
@@ -246,6 +259,21 @@ TEST(SimilarityPGNCC, MaskZeroingHalfTheImage) {
   cv::Mat right = moving.clone();
   right(cv::Rect(w / 2 + 5, 0, 20, h)) = smoothRandomField(20, h, 44) * 10.0f;
   EXPECT_GT(std::abs(metric.cost(right) - base), 1e-3);
+
+  // Excluding masked pixels: the same weights, and now a change anywhere in the masked half
+  // beyond the gradient support (3 px) changes nothing, even inside patches that straddle
+  // the boundary -- which does change the cost when the mask only weights the patches.
+  o.maskMode = PatchGradNccOptions::MaskMode::ExcludePixels;
+  const PatchGradNcc excluding(fixed, o);
+  for (int j = 0; j < wts.cols; ++j) EXPECT_NEAR(excluding.patchWeights().at<double>(7, j), wts.at<double>(7, j), 1e-15);
+  const double baseX = excluding.cost(moving);
+  EXPECT_LT(std::abs(baseX - pgnccRef(moving, fixed, r, mask, true)) / baseX, 1e-9);
+  cv::Mat near = moving.clone();
+  near(cv::Rect(0, 0, w / 2 - 3, h)) = smoothRandomField(w / 2 - 3, h, 45) * 10.0f;
+  EXPECT_NEAR(excluding.cost(near), baseX, 1e-12);
+  EXPECT_GT(std::abs(metric.cost(near) - base), 1e-3);
+  EXPECT_GT(std::abs(excluding.cost(right) - baseX), 1e-3);
+
   // A mask with nothing left is refused.
   o.mask = cv::Mat(h, w, CV_8UC1, cv::Scalar(0));
   EXPECT_THROW(PatchGradNcc(fixed, o), InputError);

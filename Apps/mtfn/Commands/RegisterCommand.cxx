@@ -11,17 +11,14 @@
 #include "CommandSupport.h"
 
 #include "Core/Error.h"
-#include "DRR/LevelVolumes.h"
-#include "Geometry/CArmPose.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
+#include "IO/ImageIO.h"
 #include "IO/VolumeIO.h"
 #include "JsonOutput.h"
-#include "Pose/CArmPoseEstimator.h"
-#include "Registration/FluoroCTRegistration.h"
+#include "Registration/CaseRegistration.h"
 
-#include <opencv2/imgproc.hpp>
-
+#include <chrono>
 #include <filesystem>
 #include <iostream>
 
@@ -29,119 +26,59 @@ namespace mtfn::cli {
 namespace {
 
 struct RegisterOptions {
-  std::string caseDir, out, method = "ours", correction;
-  bool json = false, keepFiducials = false;
+  std::string caseDir, out, method = "ours", correction, carmPose, maskOut;
+  bool json = false, keepFrame = false;
   int threads = 0, population = 0;
   std::uint64_t seed = 1;
 };
 
-Mat4 nominalPatientToSource(const EvaluationCase& c, const Vec3& ctCentre, std::vector<std::string>& notes) {
-  const CArmSpec::Angles a = c.carm.angles.value_or(CArmSpec::Angles{});
-  if (!c.carm.angles) notes.push_back("carm.json has no angles: AP assumed");
-  double sod = 0;
-  if (c.carm.sod) {
-    sod = *c.carm.sod;
-  } else {
-    sod = 0.6 * c.carm.sid;
-    notes.push_back("carm.json has no sod: " + std::to_string(sod) + " mm (0.6 SID) assumed");
-  }
-  return invertRigid(sourceToLPSFromAngles(a.primary * M_PI / 180, a.secondary * M_PI / 180, sod, ctCentre));
-}
-
-/// Mask (CV_8UC1, 255 = used) without the frame's fiducials, drawn where the PnP pose
-/// projects them (radius: the sphere's projected radius + 2 px): the aluminium spheres are
-/// in the image but not in the patient CT, and their strong edges would pull the DRR.
-cv::Mat fiducialMask(const FrameDefinition& frame, const CArmCamera& cam, const Mat4& FGToSource) {
-  cv::Mat mask(cam.height(), cam.width(), CV_8UC1, cv::Scalar(255));
-  for (const Fiducial& f : frame.fiducials) {
-    const Vec3 p = transformPoint(FGToSource, f.center);
-    if (!(p.z() > 0)) continue;
-    const Vec2 uv = cam.project(p);
-    const double r = 0.5 * f.diameter * cam.sid() / p.z() / std::min(cam.pixelSpacing().x(), cam.pixelSpacing().y()) + 2;
-    cv::circle(mask, cv::Point(int(std::lround(uv.x())), int(std::lround(uv.y()))), int(std::ceil(r)), cv::Scalar(0),
-               cv::FILLED);
-  }
-  return mask;
-}
-
 void run(const RegisterOptions& o) {
-  if (o.method != "ours" && o.method != "naive" && o.method != "pose-only")
-    throw CLI::ValidationError("--method", "must be ours, naive or pose-only");
-  if (o.method == "pose-only" && o.correction.empty())
+  CaseRegistrationOptions ro;
+  ro.method = parseMethod(o.method);
+  if (ro.method == RegistrationMethod::PoseOnly && o.correction.empty())
     throw CLI::ValidationError("--correction", "pose-only needs --correction correction.json");
   ScopedTimer total("register (" + o.method + ")");
   const EvaluationCase c = readCase(o.caseDir);
-  const CArmCamera cam = c.carm.camera();
   const std::string out = o.out.empty() ? (std::filesystem::path(o.caseDir) / "result.json").string() : o.out;
-  std::optional<Mat4> correction;
-  if (!o.correction.empty()) correction = readInitPose(o.correction);
+  if (!o.correction.empty()) ro.correctionPatientToFG = readInitPose(o.correction);
+  if (!o.carmPose.empty()) ro.givenFGToSource = readFGToSource(o.carmPose);
+  ro.intensity.seed = o.seed;
+  ro.intensity.threads = o.threads;
+  if (o.population > 0) ro.intensity.populationSize = ro.naivePopulation = o.population;
+  ro.maskFrame = !o.keepFrame;
 
-  RegistrationResult r;
-  r.method = o.method;
-  std::vector<std::string> notes;
-  std::optional<Mat4> init;
-  bool naive = o.method == "naive";
-  if (o.method != "naive") {
-    try {
-      const CArmPoseEstimate est = estimateCArmPose(c.fluoroLineIntegral, cam, c.frame);
-      r.FGToSource = est.FGToSource;
-      r.P = est.projection(cam);
-      r.fiducialsUsed = est.fiducialIds;
-      r.reprojectionRmsPx = est.dlt ? est.dlt->rmsPx : est.pnpRmsPx;
-      r.flags = est.flags;
-      if (!est.flags.empty()) r.status = "flagged";
-      for (const auto& n : est.notes) notes.push_back(n);
-      init = est.FGToSource * (o.method == "pose-only" ? *correction : c.initPatientToFG);
-    } catch (const ProcessingError& e) {
-      if (o.method == "pose-only") {
-        r.status = "failed";
-        r.flags = {"pose_failed"};
-        r.seconds["total"] = total.seconds();
-        writeResult(r, out);
-        throw;
-      }
-      log(std::string("C-arm pose failed, falling back to the naive start: ") + e.what());
-      r.status = "fallback_naive";
-      r.flags.push_back("pose_failed");
-      naive = true;
-    }
-  }
-
-  if (o.method == "pose-only") {
-    r.PatientToSource = *init;
-    r.seconds["total"] = total.seconds();
+  const CaseImage image{c.fluoroLineIntegral, c.carm, c.frame, c.initPatientToFG};
+  CaseRegistrationReport rep;
+  if (ro.method == RegistrationMethod::PoseOnly) {
+    // No intensity step: the CT is not read.
+    rep = registerCase(image, nullptr, Vec3::Zero(), ro);
   } else {
     const VolumeF ct = readVolume(c.ctPath);
-    const Vec3 centre = ct.center();
-    if (naive) init = nominalPatientToSource(c, centre, notes);
-    FluoroCTRegistrationOptions ro;
-    ro.seed = o.seed;
-    ro.threads = o.threads;
-    if (naive) { // the nominal pose is far less certain than PnP + init.json
-      ro.coarseSigma << 8 * M_PI / 180, 8 * M_PI / 180, 8 * M_PI / 180, 20, 20, 30;
-      ro.populationSize = 20;
-      ro.coarseMaxEvaluations = 3000;
+    const auto t = std::chrono::steady_clock::now();
+    const LevelVolumes volumes = prepareLevelVolumes(ct, c.carm, ro.intensity, o.threads);
+    const double prepare = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+    rep = registerCase(image, &volumes, ct.center(), ro);
+    rep.result.seconds["prepare"] = prepare;
+  }
+  RegistrationResult& r = rep.result;
+  if (!o.maskOut.empty()) {
+    if (rep.intensity && !rep.intensity->mask.empty()) {
+      cv::Mat m;
+      rep.intensity->mask.convertTo(m, CV_32F);
+      writeImage(m, o.maskOut, ImageDepth::UInt8);
     }
-    if (o.population > 0) ro.populationSize = o.population;
-    if (r.FGToSource && !o.keepFiducials) ro.mask = fiducialMask(c.frame, cam, *r.FGToSource);
-    const double depth = transformPoint(*init, centre).z();
-    const double sod = depth > 0 && depth < cam.sid() ? depth : c.carm.sod.value_or(0.6 * cam.sid());
-    LevelVolumes::Options lo;
-    lo.attenuation.threads = o.threads;
-    const LevelVolumes volumes(ct, cam, sod, {ro.coarseLevel, ro.fineLevel}, lo);
-    const FluoroCTRegistrationResult res = registerFluoroToCT(c.fluoroLineIntegral, volumes, centre, *init, ro);
-    r.PatientToSource = res.patientToSource;
-    r.similarityCost = res.cost;
-    r.evaluations = int(res.evaluations());
-    r.seconds["coarse"] = res.coarseSeconds;
-    r.seconds["fine"] = res.fineSeconds;
-    r.seconds["total"] = total.seconds();
+    else
+      log("note: no similarity mask was used, " + o.maskOut + " not written");
+  }
+  for (const auto& n : rep.notes) log("note: " + n);
+  if (rep.intensity) {
+    const FluoroCTRegistrationResult& res = *rep.intensity;
     log("coarse: cost " + std::to_string(res.initialCost) + " -> " + std::to_string(res.coarseCost) + ", " +
         std::to_string(res.coarseEvaluations) + " evaluations (" + res.coarseStop + "); fine: cost " +
         std::to_string(res.cost) + ", " + std::to_string(res.fineEvaluations) + " evaluations (" + res.fineStop + ")");
   }
-  for (const auto& n : notes) log("note: " + n);
   writeResult(r, out);
+  if (!r.PatientToSource) throw ProcessingError("register (" + o.method + "): no pose, " + rep.notes.back());
   if (o.json) {
     nlohmann::json j = {{"method", r.method}, {"status", r.status}, {"flags", r.flags},
                         {"PatientToSource", toJsonMatrix(*r.PatientToSource)}, {"result", out}};
@@ -168,11 +105,16 @@ void addRegisterCommand(CLI::App& app) {
   sub->add_option("-o,--out", o->out, "result.json to write (default CASE/result.json)");
   sub->add_option("--correction", o->correction, "pose-only: {\"PatientToFG\": 4x4} composed with the PnP pose")
       ->check(CLI::ExistingFile);
+  sub->add_option("--carm-pose", o->carmPose,
+                  "Use this T_FG^Source (the FGToSource of a truth.json or result.json) instead of PnP")
+      ->check(CLI::ExistingFile);
   sub->add_option("--seed", o->seed, "CMA-ES seed")->capture_default_str();
   sub->add_option("--population", o->population, "CMA-ES population (0 = the method's default)");
   sub->add_option("--threads", o->threads, "Threads (0 = all cores)");
-  sub->add_flag("--keep-fiducials", o->keepFiducials,
-                "Do not mask the frame's fiducials (projected with the PnP pose) out of the similarity");
+  sub->add_flag("--keep-frame,--keep-fiducials", o->keepFrame,
+                "Do not mask the frame (fiducials, coils, plate edges, projected with the PnP pose) out of the "
+                "similarity");
+  sub->add_option("--mask-out", o->maskOut, "Write the similarity mask used (PNG, 255 = used) for inspection");
   sub->add_flag("--json", o->json, "Print one JSON object on stdout");
   sub->callback([o] { run(*o); });
 }
