@@ -15,7 +15,21 @@ std::map<std::string, CommandAdder>& registry() {
   static std::map<std::string, CommandAdder> r;
   return r;
 }
+std::map<std::string, std::map<std::string, CommandAdder>>& subRegistry() {
+  static std::map<std::string, std::map<std::string, CommandAdder>> r;
+  return r;
+}
 } // namespace
+
+SubcommandRegistration::SubcommandRegistration(const char* parent, const char* name, CommandAdder add) {
+  subRegistry()[parent][name] = add;
+}
+
+void addRegisteredSubcommands(CLI::App& parentCommand, const std::string& parent) {
+  const auto it = subRegistry().find(parent);
+  if (it == subRegistry().end()) return;
+  for (const auto& [name, add] : it->second) add(parentCommand);
+}
 
 CommandRegistration::CommandRegistration(const char* name, CommandAdder add) { registry()[name] = add; }
 

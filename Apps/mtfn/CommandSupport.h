@@ -42,4 +42,13 @@ struct CommandRegistration {
 };
 void addRegisteredCommands(CLI::App& app);
 
+/// A command under another command, in a file of its own (e.g. the registration
+/// experiments under "experiment"): `const SubcommandRegistration reg{"experiment",
+/// "angles", &addAngles};`. The parent's adder calls addRegisteredSubcommands(*itself,
+/// "experiment") after adding its own.
+struct SubcommandRegistration {
+  SubcommandRegistration(const char* parent, const char* name, CommandAdder add);
+};
+void addRegisteredSubcommands(CLI::App& parentCommand, const std::string& parent);
+
 } // namespace mtfn::cli

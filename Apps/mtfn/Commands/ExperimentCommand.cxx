@@ -238,6 +238,7 @@ void addExperimentCommand(CLI::App& app) {
   auto* pt = cmd->add_subcommand("pose-timing", "Time detect + match + DLT + PnP on a 1017x1017 frame");
   add(pt);
   pt->callback([o] { poseTiming(*o); });
+  addRegisteredSubcommands(*cmd, "experiment"); // the registration experiments, in files of their own
 }
 
 const CommandRegistration reg{"experiment", &addExperimentCommand};
