@@ -224,6 +224,13 @@ void writeInitPose(const Mat4& T, const std::string& path) {
   writeJsonFile(j, path);
 }
 
+void writeCorrection(const Mat4& T, const std::string& reference, const std::string& path) {
+  json j = withFormat("mtfn-correction/1");
+  j["PatientToFG"] = toJson(T);
+  j["reference"] = reference;
+  writeJsonFile(j, path);
+}
+
 CaseTruth readTruth(const std::string& path) {
   const json j = readJsonFile(path);
   return {rigidField(j, "FGToSource", path), rigidField(j, "PatientToSource", path)};

@@ -22,6 +22,10 @@ void writePyramid(const PyramidDefinition& pyramid, const std::string& path);
 Mat4 readInitPose(const std::string& path);
 void writeInitPose(const Mat4& patientToFG, const std::string& path);
 
+/// correction.json for the pose-only method: {"PatientToFG": 4x4, "reference": the case and
+/// result it was estimated from}. Read with readInitPose (the same key).
+void writeCorrection(const Mat4& patientToFG, const std::string& reference, const std::string& path);
+
 CaseTruth readTruth(const std::string& path);
 void writeTruth(const CaseTruth& truth, const std::string& path);
 

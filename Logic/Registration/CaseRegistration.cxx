@@ -43,6 +43,14 @@ Mat4 nominalPatientToSource(const CArmSpec& carm, const Vec3& ctCentre, std::vec
   return invertRigid(sourceToLPSFromAngles(a.primary * M_PI / 180, a.secondary * M_PI / 180, nominalSod(carm), ctCentre));
 }
 
+Mat4 correctionFromResult(const RegistrationResult& r) {
+  if (!r.FGToSource || !r.PatientToSource)
+    throw InputError("correction: the reference result needs both FGToSource (PnP) and PatientToSource");
+  if (r.status == "fallback_naive" || r.status == "failed")
+    throw InputError("correction: the reference registration has status '" + r.status + "', not a PnP-based result");
+  return invertRigid(*r.FGToSource) * *r.PatientToSource;
+}
+
 CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* volumes, const Vec3& ctCentre,
                                     const CaseRegistrationOptions& o) {
   const auto t0 = Clock::now();

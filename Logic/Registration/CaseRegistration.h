@@ -66,6 +66,11 @@ LevelVolumes prepareLevelVolumes(const VolumeF& ctHU, const CArmSpec& carm, cons
 /// The nominal T_Patient^Source of the naive method; adds a note when angles or sod are assumed.
 Mat4 nominalPatientToSource(const CArmSpec& carm, const Vec3& ctCentre, std::vector<std::string>* notes = nullptr);
 
+/// The pose-only method's fixed correction T_Patient^FG = (T_FG^Source)^-1 T_Patient^Source
+/// from the "ours" result of a reference image. InputError when the result lacks either
+/// pose or fell back to the naive start (its FGToSource would not be PnP's).
+Mat4 correctionFromResult(const RegistrationResult& ours);
+
 /// Register one case. `volumes` must come from prepareLevelVolumes for this carm (or any
 /// LevelVolumes holding the stage levels); it may be null for PoseOnly, which needs no CT.
 /// `ctCentre` is the CT's physical centre (LPS mm).

@@ -46,7 +46,8 @@ test::TempDir* RegistrationTorsoCase::tmp_ = nullptr;
 
 TEST_F(RegistrationTorsoCase, OursRegistersTheSimulatedCase) {
   const std::string out = tmp_->file("ours.json");
-  const auto r = runCli("register " + caseDir() + " --method ours --json --out " + out);
+  const std::string corr = tmp_->file("correction.json");
+  const auto r = runCli("register " + caseDir() + " --method ours --json --out " + out + " --save-correction " + corr);
   ASSERT_TRUE(r.exitCode == 0 || r.exitCode == 4) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j.at("method"), "ours");
@@ -84,6 +85,13 @@ TEST_F(RegistrationTorsoCase, OursRegistersTheSimulatedCase) {
   EXPECT_LT(m.at("mPD_mm").get<double>(),
             0.5 * meanProjectionDistance(c.targets, c.truth->PatientToSource, start, c.carm.camera()));
   EXPECT_TRUE(m.at("success").get<bool>());
+
+  // The correction estimated from this result, applied by pose-only to the same image
+  // (the same PnP pose), gives back this result's pose.
+  const auto self = runCli("register " + caseDir() + " --method pose-only --correction " + corr + " --out " +
+                           tmp_->file("po-self.json"));
+  ASSERT_TRUE(self.exitCode == 0 || self.exitCode == 4) << self.err;
+  EXPECT_LT((*readResult(tmp_->file("po-self.json")).PatientToSource - *res.PatientToSource).norm(), 1e-9);
 }
 
 TEST_F(RegistrationTorsoCase, PoseOnlyAndBadInput) {

@@ -26,7 +26,7 @@ namespace mtfn::cli {
 namespace {
 
 struct RegisterOptions {
-  std::string caseDir, out, method = "ours", correction, carmPose, maskOut;
+  std::string caseDir, out, method = "ours", correction, carmPose, maskOut, saveCorrection;
   bool json = false, keepFrame = false;
   int threads = 0, population = 0;
   std::uint64_t seed = 1;
@@ -78,6 +78,11 @@ void run(const RegisterOptions& o) {
         std::to_string(res.cost) + ", " + std::to_string(res.fineEvaluations) + " evaluations (" + res.fineStop + ")");
   }
   writeResult(r, out);
+  if (!o.saveCorrection.empty()) {
+    writeCorrection(correctionFromResult(r), std::filesystem::absolute(o.caseDir).string() + " (" + out + ")",
+                    o.saveCorrection);
+    log("pose-only correction written to " + o.saveCorrection);
+  }
   if (!r.PatientToSource) throw ProcessingError("register (" + o.method + "): no pose, " + rep.notes.back());
   if (o.json) {
     nlohmann::json j = {{"method", r.method}, {"status", r.status}, {"flags", r.flags},
@@ -114,6 +119,8 @@ void addRegisterCommand(CLI::App& app) {
   sub->add_flag("--keep-frame,--keep-fiducials", o->keepFrame,
                 "Do not mask the frame (fiducials, coils, plate edges, projected with the PnP pose) out of the "
                 "similarity");
+  sub->add_option("--save-correction", o->saveCorrection,
+                  "ours: write correction.json (T_Patient^FG) from this result, for pose-only on later images");
   sub->add_option("--mask-out", o->maskOut, "Write the similarity mask used (PNG, 255 = used) for inspection");
   sub->add_flag("--json", o->json, "Print one JSON object on stdout");
   sub->callback([o] { run(*o); });
