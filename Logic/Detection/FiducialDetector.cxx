@@ -106,27 +106,275 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
   return std::isfinite(out.uv.x()) && out.diameterPx > 0;
 }
 
-/// refineBlob on a window around the candidate. Without a residual image the window is
-/// first top-hat filtered with a square wider than a sphere's blob can hold (side 0.8 dMax:
-/// a disc of diameter d holds no square wider than d / sqrt 2). The opening keeps step
-/// edges of bone and plate, which a background plane cannot model and which would pull
-/// the centroid by pixels, and removes the sphere.
-bool refineLocally(const cv::Mat& fine, const Vec2& c, double diameter, double maxDiameter, FiducialDetection& out) {
-  const int side = maxDiameter > 0 ? (int(std::ceil(0.8 * maxDiameter)) | 1) : 0;
-  const int reach = int(std::ceil(0.75 * 1.5 * diameter + 8)) + side;
-  const cv::Rect roi = cv::Rect(int(c.x()) - reach, int(c.y()) - reach, 2 * reach + 1, 2 * reach + 1) &
-                       cv::Rect(0, 0, fine.cols, fine.rows);
-  cv::Mat window = fine(roi);
-  if (side > 0) {
-    cv::Mat th;
-    cv::morphologyEx(window, th, cv::MORPH_TOPHAT, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)),
-                     cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-    window = th;
+/// Robust least-squares fit of one sphere's projection to a (lightly smoothed) window:
+/// model A g(|x - c| / R) + plane, g(t) = sqrt(1 - t^2 + e^2) - e inside the rim (the chord
+/// profile with its infinite rim slope softened, as the focal spot and the smoothing do),
+/// fitted by Gauss-Newton with Cauchy weights re-estimated from the residuals' robust
+/// scale (IRLS). The anatomy under a sphere is piecewise flat with sharp steps (vertebral
+/// bodies, end plates, the frame's plates): no smooth background models it, and any
+/// background filter (box mean, top-hat, openings) leaves part of a step or of the sphere
+/// beside it, which moves a centroid by pixels. Here the pixels across a step from the
+/// plane's side are outliers and lose their weight, and the sphere's known shape (sharp
+/// circular rim, chord profile) fixes its centre from the part that remains. `noise` is
+/// the window's noise sigma, which sets the weights' scale (the residuals' own spread
+/// would grow with the step they should reject). `priorR` > 0 ties the radius to it
+/// (sigma 4%: the two layers differ by ~10%), so that a band beside the sphere cannot be
+/// explained by a larger sphere. Returns false
+/// when the fit leaves the window or the blob vanishes.
+bool fitSphere(const cv::Mat& W, Vec2 c, double R, double noise, double priorR, FiducialDetection& out) {
+  constexpr double e = 0.2;
+  const Vec2 ref = c;
+  const int reach = int(std::ceil(R + 6));
+  const int x0 = int(std::floor(ref.x())) - reach, x1 = int(std::ceil(ref.x())) + reach;
+  const int y0 = int(std::floor(ref.y())) - reach, y1 = int(std::ceil(ref.y())) + reach;
+  if (x0 < 0 || y0 < 0 || x1 >= W.cols || y1 >= W.rows) return false; // touches the image edge
+  struct Px { double du, dv, v; };
+  std::vector<Px> px;
+  const double r2max = double(reach) * reach;
+  for (int y = y0; y <= y1; ++y) {
+    const float* row = W.ptr<float>(y);
+    for (int x = x0; x <= x1; ++x) {
+      const double du = x - ref.x(), dv = y - ref.y();
+      if (du * du + dv * dv <= r2max) px.push_back({du, dv, row[x]});
+    }
   }
+  // Start: plane = median of the outer ring, amplitude = centre above it.
+  std::vector<double> ring;
+  double centreSum = 0;
+  int centreN = 0;
+  for (const Px& p : px) {
+    const double rho = std::hypot(p.du, p.dv);
+    if (rho > R + 2) ring.push_back(p.v);
+    if (rho < 0.3 * R) {
+      centreSum += p.v;
+      ++centreN;
+    }
+  }
+  if (ring.empty() || centreN == 0) return false;
+  std::nth_element(ring.begin(), ring.begin() + ring.size() / 2, ring.end());
+  Eigen::Matrix<double, 7, 1> q; // cx, cy (relative to ref), R, A, b0, bu, bv
+  q << c.x() - ref.x(), c.y() - ref.y(), R, centreSum / centreN - ring[ring.size() / 2], ring[ring.size() / 2], 0, 0;
+  if (!(q[3] > 0)) q[3] = 1e-3;
+  std::vector<double> res(px.size()), w(px.size(), 1.0);
+  for (int iter = 0; iter < 20; ++iter) {
+    // Residuals and their robust scale; Cauchy weights at 2.4 scales.
+    for (size_t i = 0; i < px.size(); ++i) {
+      const double du = px[i].du - q[0], dv = px[i].dv - q[1], t2 = (du * du + dv * dv) / (q[2] * q[2]);
+      const double g = t2 < 1 ? std::sqrt(1 - t2 + e * e) - e : 0.0;
+      res[i] = px[i].v - (q[3] * g + q[4] + q[5] * px[i].du + q[6] * px[i].dv);
+    }
+    // Cauchy weights first (they forgive a poor start), then Tukey's biweight, which gives
+    // the pixels across a step no weight at all.
+    const bool tukey = iter >= 8;
+    const double cs = (tukey ? 4.685 : 2.4) * std::max(noise, 0.02 * std::abs(q[3]) + 1e-9);
+    Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
+    Eigen::Matrix<double, 7, 1> b = Eigen::Matrix<double, 7, 1>::Zero();
+    for (size_t i = 0; i < px.size(); ++i) {
+      const double du = px[i].du - q[0], dv = px[i].dv - q[1], R2 = q[2] * q[2], t2 = (du * du + dv * dv) / R2;
+      Eigen::Matrix<double, 7, 1> J = Eigen::Matrix<double, 7, 1>::Zero();
+      if (t2 < 1) {
+        const double s = std::sqrt(1 - t2 + e * e);
+        // d g / d t2 = -1 / (2 s); t2 depends on cx, cy, R.
+        const double dg = -0.5 / s;
+        J[0] = q[3] * dg * (-2 * du / R2);
+        J[1] = q[3] * dg * (-2 * dv / R2);
+        J[2] = q[3] * dg * (-2 * t2 / q[2]);
+        J[3] = s - e;
+      }
+      J[4] = 1;
+      J[5] = px[i].du;
+      J[6] = px[i].dv;
+      const double r = res[i] / cs;
+      w[i] = tukey ? (std::abs(r) < 1 ? (1 - r * r) * (1 - r * r) : 0.0) : 1 / (1 + r * r);
+      H += w[i] * J * J.transpose();
+      b += w[i] * J * res[i];
+    }
+    if (priorR > 0) {
+      // Prior in the units of the weighted squared residuals: noise^2 / sigma_R^2.
+      const double sR = 0.04 * priorR, lam = 30 * std::pow(std::max(noise, 0.02 * std::abs(q[3])), 2) / (sR * sR);
+      H(2, 2) += lam;
+      b[2] += lam * (priorR - q[2]);
+    }
+    H.diagonal() *= 1.0 + 1e-6;
+    const Eigen::Matrix<double, 7, 1> step = H.ldlt().solve(b);
+    if (!step.allFinite()) return false;
+    // Damped: never more than a quarter radius per step in position or size.
+    const double lim = 0.25 * q[2], mv = std::max({std::abs(step[0]), std::abs(step[1]), std::abs(step[2])});
+    q += mv > lim ? (lim / mv) * step : step;
+    if (!(q[2] > 0.5 * R && q[2] < 1.6 * R) || !(q[3] > 0) || std::hypot(q[0], q[1]) > R) return false;
+    if (mv < 1e-3 && iter >= 12) break;
+  }
+  out.uv = ref + Vec2(q[0], q[1]);
+  out.diameterPx = 2 * q[2];
+  // The sphere's integral above the plane: A times the volume under g (2/3 pi R^2 for e = 0).
+  out.strength = q[3] * (2.0 / 3.0) * M_PI * q[2] * q[2];
+  // Elongation from the robustly weighted, profile-weighted second moments of the data
+  // above the plane: two merged spheres fit one disc badly and leave an elongated excess.
+  double suu = 0, svv = 0, suv = 0, sw = 0;
+  for (size_t i = 0; i < px.size(); ++i) {
+    const double du = px[i].du - q[0], dv = px[i].dv - q[1], t2 = (du * du + dv * dv) / (q[2] * q[2]);
+    if (t2 >= 1) continue;
+    const double v = w[i] * std::sqrt(1 - t2) * (px[i].v - (q[4] + q[5] * px[i].du + q[6] * px[i].dv));
+    suu += v * du * du;
+    svv += v * dv * dv;
+    suv += v * du * dv;
+    sw += v;
+  }
+  if (!(sw > 0)) return false;
+  Eigen::Matrix2d cov;
+  cov << suu / sw, suv / sw, suv / sw, svv / sw;
+  const Eigen::Vector2d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov).eigenvalues();
+  out.elongation = ev[0] > 0 ? std::sqrt(ev[1] / ev[0]) : 1e9;
+  return std::isfinite(out.uv.x());
+}
+
+/// Background under a disc from the pixels around it, as a sum f(u) + h(v) of a function
+/// of the column and one of the row, fitted by alternating means (backfitting) on the
+/// window's pixels outside the disc of radius `r` about `c` and outside the `others`
+/// discs (neighbouring spheres). The anatomy behind the frame is piecewise flat with
+/// straight steps along the image axes (vertebral bodies and end plates of a supine
+/// patient under the C-arm's two rotations, the frame's plates): a horizontal band is an
+/// h(v), a vertical edge an f(u), a slope both. Every row and every column through the
+/// disc has pixels outside it on both sides, so the background under the sphere is
+/// interpolated from its own row and column rather than from a plane or a filter that the
+/// sphere or a step beside it distorts.
+cv::Mat separableBackground(const cv::Mat& W, const Vec2& c, double r, const std::vector<std::pair<Vec2, double>>& others) {
+  cv::Mat use(W.size(), CV_8U, cv::Scalar(1));
+  auto carve = [&](const Vec2& p, double radius) {
+    cv::circle(use, cv::Point(int(std::lround(p.x())), int(std::lround(p.y()))), int(std::ceil(radius)), cv::Scalar(0),
+               cv::FILLED);
+  };
+  for (const auto& [p, radius] : others) carve(p, radius);
+  carve(c, r);
+  std::vector<double> f(W.cols, 0.0), h(W.rows, 0.0);
+  for (int it = 0; it < 8; ++it) {
+    std::vector<double> sum(W.rows, 0.0);
+    std::vector<int> cnt(W.rows, 0);
+    for (int y = 0; y < W.rows; ++y) {
+      const float* row = W.ptr<float>(y);
+      const uchar* m = use.ptr<uchar>(y);
+      for (int x = 0; x < W.cols; ++x)
+        if (m[x]) {
+          sum[y] += row[x] - f[x];
+          ++cnt[y];
+        }
+    }
+    for (int y = 0; y < W.rows; ++y) h[y] = cnt[y] ? sum[y] / cnt[y] : (y > 0 ? h[y - 1] : 0.0);
+    std::vector<double> sc(W.cols, 0.0);
+    std::vector<int> cc(W.cols, 0);
+    for (int y = 0; y < W.rows; ++y) {
+      const float* row = W.ptr<float>(y);
+      const uchar* m = use.ptr<uchar>(y);
+      for (int x = 0; x < W.cols; ++x)
+        if (m[x]) {
+          sc[x] += row[x] - h[y];
+          ++cc[x];
+        }
+    }
+    for (int x = 0; x < W.cols; ++x) f[x] = cc[x] ? sc[x] / cc[x] : (x > 0 ? f[x - 1] : 0.0);
+  }
+  cv::Mat B(W.size(), CV_32F);
+  for (int y = 0; y < W.rows; ++y) {
+    float* row = B.ptr<float>(y);
+    for (int x = 0; x < W.cols; ++x) row[x] = static_cast<float>(f[x] + h[y]);
+  }
+  return B;
+}
+
+/// Refinement of one candidate at full resolution on a window around it, lightly smoothed
+/// (a symmetric kernel moves no centre) so that noise neither jitters the fit nor biases
+/// the size. The profile-weighted centroid (refineBlob) gives the start. Without a
+/// residual image, the anatomy is then removed by the separable background about the
+/// current centre and the robust sphere fit gives the answer (twice: the second
+/// background is carved about the first fit's centre). `others`: neighbouring
+/// candidates (full-resolution centre, radius to leave out).
+bool refineLocally(const cv::Mat& image, const Vec2& c, double diameter, bool robust, double priorDiameter,
+                   const std::vector<std::pair<Vec2, double>>& others, FiducialDetection& out) {
+  const int reach = int(std::ceil(0.75 * 1.5 * diameter + 12));
+  const cv::Rect roi = cv::Rect(int(c.x()) - reach, int(c.y()) - reach, 2 * reach + 1, 2 * reach + 1) &
+                       cv::Rect(0, 0, image.cols, image.rows);
+  cv::Mat window;
+  cv::GaussianBlur(image(roi), window, cv::Size(0, 0), 1.5, 1.5, cv::BORDER_REPLICATE);
   const Vec2 offset(roi.x, roi.y);
-  if (!refineBlob(window, c - offset, diameter, out)) return false;
+  FiducialDetection start;
+  if (!refineBlob(window, c - offset, diameter, start)) return false;
+  if (!robust) {
+    out = start;
+    out.uv += offset;
+    return true;
+  }
+  // The centroid may be pulled by pixels, its size estimate by more: start the fit from
+  // it, at the candidate's size where the two disagree badly.
+  double R = 0.5 * start.diameterPx;
+  if (!(R > 0.35 * diameter && R < 0.65 * diameter)) R = 0.5 * diameter;
+  if (priorDiameter > 0) R = 0.5 * priorDiameter;
+  // Noise sigma of the smoothed window, from the raw window's second differences (a step
+  // or a sphere's rim touches few of them; the median ignores those): var(d2) = 6 sigma^2
+  // for white noise, and a Gaussian of sigma s divides sigma by 2 sqrt(pi) s.
+  std::vector<float> d2;
+  const cv::Mat raw = image(roi);
+  for (int y = 0; y < raw.rows; y += 2) {
+    const float* r = raw.ptr<float>(y);
+    for (int x = 1; x + 1 < raw.cols; x += 2) d2.push_back(std::abs(r[x - 1] - 2 * r[x] + r[x + 1]));
+  }
+  std::nth_element(d2.begin(), d2.begin() + d2.size() / 2, d2.end());
+  const double noise = 1.4826 * d2[d2.size() / 2] / std::sqrt(6.0) / (2 * std::sqrt(M_PI) * 1.5);
+  std::vector<std::pair<Vec2, double>> near;
+  for (const auto& [p, r] : others)
+    if ((p - c).norm() > 0.25 * diameter && (p - c).norm() < reach + r + R) near.push_back({p - offset, r});
+  const double circ = out.circularity;
+  Vec2 centre = start.uv;
+  // The start may be off by a few pixels: carve generously first, then about the fit.
+  for (double margin : {5.0, 3.0}) {
+    const cv::Mat flat = window - separableBackground(window, centre, R + margin, near);
+    if (!fitSphere(flat, centre, R, noise, 0.5 * priorDiameter, out)) return false;
+    centre = out.uv;
+    R = 0.5 * out.diameterPx;
+  }
+  out.circularity = circ;
   out.uv += offset;
   return true;
+}
+
+/// One blob candidate from the scale space: full-resolution centre, the diameter of the
+/// scale that responded best, and that response in robust noise sigmas.
+struct Candidate {
+  Vec2 uv;
+  double diameter, score;
+  int level;        ///< index of the scale it was found at
+  Vec2 coarse;      ///< its pixel on that scale's level
+};
+
+/// Circularity (4 pi A / P^2) of the region around coarse pixel `p` of a smoothed feature
+/// image that stays above half the value at `p`: a round blob's half-maximum contour is a
+/// disc, an edge's or a ridge's is not.
+double halfMaxCircularity(const cv::Mat& g, cv::Point p, double diameter) {
+  const int reach = int(std::ceil(diameter)) + 2;
+  const cv::Rect roi = cv::Rect(p.x - reach, p.y - reach, 2 * reach + 1, 2 * reach + 1) & cv::Rect(0, 0, g.cols, g.rows);
+  const float peak = g.at<float>(p);
+  if (!(peak > 0)) return 0;
+  cv::Mat mask;
+  cv::threshold(g(roi), mask, 0.5 * peak, 255, cv::THRESH_BINARY);
+  mask.convertTo(mask, CV_8U);
+  // Only within 0.7 diameters of the peak: a neighbouring sphere or a bone edge that
+  // joins the region further out says nothing about this blob's shape.
+  cv::Mat disc(mask.size(), CV_8U, cv::Scalar(0));
+  cv::circle(disc, cv::Point(p.x - roi.x, p.y - roi.y), int(std::ceil(0.7 * diameter)), cv::Scalar(255), cv::FILLED);
+  mask &= disc;
+  cv::Mat labels;
+  cv::connectedComponents(mask, labels, 8, CV_32S);
+  const int own = labels.at<int>(p.y - roi.y, p.x - roi.x);
+  if (own <= 0) return 0;
+  mask = labels == own;
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  if (contours.empty()) return 0;
+  const auto& c = *std::max_element(contours.begin(), contours.end(),
+                                     [](const auto& a, const auto& b) { return a.size() < b.size(); });
+  // A few-pixel contour's polygon area misses half a pixel along the boundary.
+  const double area = cv::contourArea(c) + 0.5 * cv::arcLength(c, true) / 2;
+  const double perim = cv::arcLength(c, true);
+  return perim > 0 ? std::min(1.0, 4 * M_PI * area / (perim * perim)) : 0;
 }
 
 } // namespace
@@ -139,86 +387,172 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
   if (!(o.minDiameterPx > 0) || !(o.maxDiameterPx >= o.minDiameterPx))
     throw InputError("fiducial detection: expected diameters must satisfy 0 < min <= max");
 
-  int k = o.level;
-  if (k <= 0) {
-    k = 1;
+  int k0 = o.level;
+  if (k0 <= 0) {
+    k0 = 1;
     for (int c : {2, 4, 8})
-      if (o.minDiameterPx / c >= 5.0) k = c;
+      if (o.minDiameterPx / c >= 5.0) k0 = c;
   }
   const cv::Mat source = residual.empty() ? L : residual;
-  const cv::Mat coarse = downsampleLevel(source, k);
-  const double dMin = o.minDiameterPx / k, dMax = o.maxDiameterPx / k;
+  const cv::Mat coarse = downsampleLevel(source, k0);
 
-  // Matched smoothing (a Gaussian a fifth of the smallest blob) lifts the spheres out of
-  // the quantum noise; the background is a box mean over twice the largest blob (O(1) per
-  // pixel, unlike a top-hat with a blob-sized disc), so anatomy broader than a sphere
-  // drops out. The residual image has no background to remove.
-  cv::Mat smooth;
-  const double sigmaS = std::max(0.8, 0.2 * dMin);
-  cv::GaussianBlur(coarse, smooth, cv::Size(0, 0), sigmaS, sigmaS, cv::BORDER_REPLICATE);
-  cv::Mat feature = smooth;
+  // Feature image: the spheres above a background that keeps the anatomy's step edges.
+  // A grey opening with a square wider than any sphere's blob can hold (side 0.8 d_max: a
+  // disc of diameter d holds no square wider than d / sqrt 2) removes the spheres and
+  // keeps every broader structure, steps included: the top-hat leaves the spheres, thin
+  // ridges and noise. A box mean instead leaves a vertebra's edge as a band of the
+  // sphere's contrast. A light smoothing first keeps the opening (a min then max filter)
+  // from following the noise. The residual image has no background to remove.
+  cv::Mat feature;
   if (residual.empty()) {
-    const int box = 2 * int(std::ceil(dMax)) + 1;
-    cv::Mat background;
-    cv::blur(smooth, background, cv::Size(box, box), cv::Point(-1, -1), cv::BORDER_REPLICATE);
-    feature = smooth - background;
+    cv::Mat smooth;
+    cv::GaussianBlur(coarse, smooth, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REPLICATE);
+    const int side = int(std::ceil(0.8 * o.maxDiameterPx / k0)) | 1;
+    cv::morphologyEx(smooth, feature, cv::MORPH_TOPHAT, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)),
+                     cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  } else {
+    feature = coarse;
   }
-  // Threshold: k robust sigmas above the median, and at least a quarter of the way to the
-  // brightest blobs (a clean image has almost no noise to set a threshold by).
-  double median, sigma, high;
-  robustStats(feature, median, sigma, high);
-  const double threshold = std::max(median + o.thresholdSigma * sigma, median + 0.25 * (high - median));
-  cv::Mat mask;
-  cv::threshold(feature, mask, threshold, 255, cv::THRESH_BINARY);
-  mask.convertTo(mask, CV_8U);
-  cv::morphologyEx(mask, mask, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
+
+  // Scale space of a blob measure: at scales matched to diameters from d_min to d_max
+  // (steps of 25%), the Hessian of the Gaussian-smoothed feature image; the score is the
+  // weaker of the two curvatures (-lambda_max, both must be negative), so a straight edge
+  // or a ridge, curved across but not along, scores nothing however strong it is. Each
+  // scale is computed on the coarsest level that keeps its blob >= 5 px across (the
+  // smoothing there is a few pixels wide: cheap), and scored in robust sigmas of its own
+  // Laplacian's noise, which makes scales and images comparable.
+  const int nScales = o.maxDiameterPx > 1.05 * o.minDiameterPx
+                          ? 1 + int(std::ceil(std::log(o.maxDiameterPx / o.minDiameterPx) / std::log(1.25)))
+                          : 1;
+  std::vector<std::pair<int, cv::Mat>> levels{{k0, feature}};
+  auto featureAt = [&](int k) -> const cv::Mat& {
+    while (levels.back().first < k) levels.push_back({2 * levels.back().first, downsampleLevel(levels.back().second, 2)});
+    for (const auto& l : levels)
+      if (l.first == k) return l.second;
+    return levels.back().second;
+  };
+  std::vector<Candidate> candidates;
+  std::vector<std::pair<int, cv::Mat>> smoothed; // per scale: level and smoothed feature (for circularity)
+  struct Scale {
+    int k;
+    double d, sigma, noise, maxScore; ///< diameter (full res), smoothing and LoG noise (level px)
+    cv::Mat score;
+  };
+  std::vector<Scale> scales;
+  for (int j = 0; j < nScales; ++j) {
+    const double d = nScales == 1 ? o.minDiameterPx
+                                  : o.minDiameterPx * std::pow(o.maxDiameterPx / o.minDiameterPx, double(j) / (nScales - 1));
+    int k = k0;
+    while (2 * k <= 8 * k0 && d / (2 * k) >= 5.0 && 2 * k <= 16) k *= 2;
+    const cv::Mat& F = featureAt(k);
+    const double dk = d / k, sigma = 0.3 * dk;
+    cv::Mat g;
+    cv::GaussianBlur(F, g, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+    cv::Mat score(g.size(), CV_32F, cv::Scalar(0)), lap(g.size(), CV_32F, cv::Scalar(0));
+    for (int y = 1; y + 1 < g.rows; ++y) {
+      const float* a = g.ptr<float>(y - 1);
+      const float* b = g.ptr<float>(y);
+      const float* c = g.ptr<float>(y + 1);
+      float* s = score.ptr<float>(y);
+      float* l = lap.ptr<float>(y);
+      for (int x = 1; x + 1 < g.cols; ++x) {
+        const float dxx = b[x - 1] - 2 * b[x] + b[x + 1];
+        const float dyy = a[x] - 2 * b[x] + c[x];
+        const float dxy = 0.25f * (c[x + 1] - c[x - 1] - a[x + 1] + a[x - 1]);
+        const float lmax = 0.5f * (dxx + dyy + std::sqrt((dxx - dyy) * (dxx - dyy) + 4 * dxy * dxy));
+        s[x] = lmax < 0 ? -lmax : 0.0f;
+        l[x] = dxx + dyy;
+      }
+    }
+    double med, sig, high, maxScore;
+    robustStats(lap, med, sig, high);
+    cv::minMaxLoc(score, nullptr, &maxScore);
+    scales.push_back({k, d, sigma, sig, maxScore, score});
+    smoothed.push_back({k, g});
+  }
+  // Scores in noise sigmas of each scale. The strongest scale-normalised response
+  // (sigma^2 |lambda|, comparable across scales) bounds them from below: a noiseless
+  // image has no sigma to go by, and a twentieth of the strongest blob is no blob.
+  double strongest = 0;
+  for (const Scale& sc : scales) strongest = std::max(strongest, sc.sigma * sc.sigma * sc.maxScore);
+  for (size_t j = 0; j < scales.size(); ++j) {
+    const Scale& sc = scales[j];
+    const int k = sc.k;
+    const double floor = strongest / (sc.sigma * sc.sigma);
+    const double norm = std::max(sc.noise, 1e-3 * floor);
+    const double threshold = std::max(o.thresholdSigma * sc.noise, 0.05 * floor);
+    if (!(threshold > 0)) continue;
+    const cv::Mat& score = sc.score;
+    for (int y = 1; y + 1 < score.rows; ++y) {
+      const float* s0 = score.ptr<float>(y - 1);
+      const float* s1 = score.ptr<float>(y);
+      const float* s2 = score.ptr<float>(y + 1);
+      for (int x = 1; x + 1 < score.cols; ++x) {
+        const float v = s1[x];
+        if (v <= threshold) continue;
+        // Local maximum (ties broken toward the first pixel in scan order).
+        if (!(v > s0[x - 1] && v > s0[x] && v > s0[x + 1] && v > s1[x - 1] && v >= s1[x + 1] && v >= s2[x - 1] &&
+              v >= s2[x] && v >= s2[x + 1]))
+          continue;
+        // Coarse pixel (x, y) covers full-resolution pixels k x .. k x + k - 1: centre k x + (k-1)/2.
+        candidates.push_back({Vec2(k * x + (k - 1) / 2.0, k * y + (k - 1) / 2.0), sc.d, v / norm, int(j), Vec2(x, y)});
+      }
+    }
+  }
+  // Across scales one blob responds at several: keep the strongest within half a diameter.
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  std::vector<Candidate> kept;
+  for (const Candidate& c : candidates) {
+    bool taken = false;
+    for (const Candidate& k : kept)
+      if ((c.uv - k.uv).norm() < 0.5 * std::max(c.diameter, k.diameter)) taken = true;
+    if (!taken) kept.push_back(c);
+    if (static_cast<int>(kept.size()) >= o.maxCandidates) break;
+  }
 
   // Refinement works on the full-resolution image, lightly smoothed (a symmetric kernel
   // moves no centroid) so that noise neither jitters the centroid nor biases the size.
-  cv::Mat fine;
-  cv::GaussianBlur(residual.empty() ? L : residual, fine, cv::Size(0, 0), 1.5, 1.5, cv::BORDER_REPLICATE);
-
-  // Outer boundaries of every component, also those lying inside another's hole (a
-  // plate's edge response rings the whole frame): RETR_EXTERNAL would drop those.
-  std::vector<std::vector<cv::Point>> all;
-  std::vector<cv::Vec4i> hierarchy;
-  cv::findContours(mask, all, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
-  std::vector<std::vector<cv::Point>> contours;
-  for (size_t i = 0; i < all.size(); ++i)
-    if (hierarchy[i][3] < 0) contours.push_back(all[i]);
-  const double expectedAreaMax = M_PI / 4 * dMax * dMax;
-  std::vector<FiducialDetection> out;
-  for (const auto& contour : contours) {
-    const double area = std::max(cv::contourArea(contour), static_cast<double>(contour.size()) / 2);
-    const double perim = cv::arcLength(contour, true);
-    const double d = std::sqrt(4 * area / M_PI);
-    const double circ = perim > 0 ? std::min(1.0, 4 * M_PI * area / (perim * perim)) : 0;
-    // The thresholded core of a noisy blob can be much smaller than the blob; the
-    // refinement measures the real size.
-    if (d < 0.25 * dMin || d > 1.6 * dMax) continue;
-    // A merged pair: about twice the area of a blob and clearly not round.
-    if (area > 1.6 * expectedAreaMax && circ < 0.8) continue;
-    if (circ < o.minCircularity) continue;
-    const cv::Moments m = cv::moments(contour);
-    if (m.m00 <= 0) continue;
-    // Coarse pixel (x, y) covers full-resolution pixels k x .. k x + k - 1: centre k x + (k-1)/2.
-    const Vec2 c(k * (m.m10 / m.m00) + (k - 1) / 2.0, k * (m.m01 / m.m00) + (k - 1) / 2.0);
-    FiducialDetection det;
-    det.circularity = circ;
-    if (!refineLocally(fine, c, d * k, residual.empty() ? o.maxDiameterPx : 0.0, det)) continue;
-    if (det.diameterPx < 0.75 * o.minDiameterPx || det.diameterPx > 1.25 * o.maxDiameterPx) continue;
-    if (det.elongation > o.maxElongation) continue; // a merged pair
-    out.push_back(det);
+  // Only the windows around candidates are needed.
+  // Two passes: each candidate is fitted with a free radius; then, since every sphere has
+  // the same size and the two layers' blobs differ by only ~10%, each is fitted again
+  // with its radius tied to the median of the first pass. A sphere beside a bright band
+  // otherwise grows into the band and moves by pixels.
+  std::vector<std::pair<Vec2, double>> others; // every candidate, to be left out of its neighbours' backgrounds
+  for (const Candidate& c : kept) others.push_back({c.uv, 0.6 * c.diameter + 3});
+  auto refineAll = [&](double priorDiameter) {
+    std::vector<FiducialDetection> out;
+    for (const Candidate& c : kept) {
+      FiducialDetection det;
+      const auto& [k, g] = smoothed[c.level];
+      det.circularity = halfMaxCircularity(g, cv::Point(int(c.coarse.x()), int(c.coarse.y())), c.diameter / k);
+      if (det.circularity < o.minCircularity) continue;
+      if (!refineLocally(source, c.uv, c.diameter, residual.empty(), priorDiameter, others, det)) continue;
+      if (det.diameterPx < 0.75 * o.minDiameterPx || det.diameterPx > 1.25 * o.maxDiameterPx) continue;
+      if (det.elongation > o.maxElongation) continue; // a merged pair
+      // Two candidates of one blob (an elongated response) refine onto one centre.
+      bool duplicate = false;
+      for (const auto& e : out)
+        if ((e.uv - det.uv).norm() < 0.25 * (e.diameterPx + det.diameterPx)) duplicate = true;
+      if (!duplicate) out.push_back(det);
+    }
+    return out;
+  };
+  std::vector<FiducialDetection> out = refineAll(0.0);
+  if (residual.empty() && out.size() >= 5) {
+    std::vector<double> d;
+    for (const auto& e : out) d.push_back(e.diameterPx);
+    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+    out = refineAll(d[d.size() / 2]);
   }
   // Two candidates that refined onto overlapping discs are one merged blob: drop both.
   std::vector<char> drop(out.size(), 0);
   for (size_t i = 0; i < out.size(); ++i)
     for (size_t j = i + 1; j < out.size(); ++j)
       if ((out[i].uv - out[j].uv).norm() < 0.5 * (out[i].diameterPx + out[j].diameterPx)) drop[i] = drop[j] = 1;
-  std::vector<FiducialDetection> kept;
+  std::vector<FiducialDetection> result;
   for (size_t i = 0; i < out.size(); ++i)
-    if (!drop[i]) kept.push_back(out[i]);
-  return kept;
+    if (!drop[i]) result.push_back(out[i]);
+  return result;
 }
 
 } // namespace mtfn

@@ -1,10 +1,11 @@
 #pragma once
 // 2D detection of the mounting frame's aluminium spheres in a fluoroscopic image, in the
 // line-integral domain where a sphere is a positive bump (algorithms.md §2). Candidates
-// come from a down-sampled, smoothed copy with the background removed (a box mean; or the
-// decomposition's residual when one exists), are gated by size, circularity and
-// elongation, and are refined at full resolution with an intensity-weighted centroid
-// above a locally fitted background plane.
+// come from a scale-space blob measure (the weaker Hessian curvature at scales matched to
+// the expected diameters, on down-sampled copies) of the image with its background
+// removed by a grey top-hat (or of the decomposition's residual when one exists), are
+// gated by size, circularity and elongation, and are refined at full resolution with a
+// profile-weighted centroid above a locally fitted background plane.
 #include "Geometry/RigidTransform.h"
 
 #include <opencv2/core.hpp>
@@ -26,8 +27,13 @@ struct FiducialDetectionOptions {
   /// D * SID / z / s for the nearest and farthest layer (the nearer layer looks larger).
   /// A wide range costs little but admits more candidates.
   double minDiameterPx = 8, maxDiameterPx = 40;
-  double thresholdSigma = 4;   ///< candidate threshold: median + k * robust sigma of the feature image
-  double minCircularity = 0.6; ///< contour gate (digitised small discs score 0.7-0.9)
+  /// Candidate threshold: the blob measure must exceed k robust sigmas of its scale's
+  /// Laplacian-of-Gaussian noise (and a twentieth of the image's strongest response).
+  double thresholdSigma = 4;
+  double minCircularity = 0.6; ///< half-maximum contour gate (digitised small discs score 0.7-0.9)
+  /// Strongest candidates refined, at most: bounds the time and what the matcher must sort
+  /// out when the anatomy is busy (19 fiducials plus spurious blobs).
+  int maxCandidates = 60;
   double maxElongation = 1.3;  ///< refined-blob gate: two merged spheres are elongated
   /// Detection level: 0 = automatic (the largest k in {1, 2, 4, 8} keeping the smallest
   /// expected blob >= 5 px across), else the factor k.
