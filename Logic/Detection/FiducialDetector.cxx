@@ -22,13 +22,13 @@ cv::Mat downsampleLevel(const cv::Mat& image, int k) {
 namespace {
 
 /// Median, robust sigma (1.4826 MAD) and 99th percentile of an image, from a
-/// subsample for speed.
-void robustStats(const cv::Mat& img, double& median, double& sigma, double& high) {
+/// subsample (every `stride`-th pixel in each direction) for speed.
+void robustStats(const cv::Mat& img, double& median, double& sigma, double& high, int stride = 2) {
   std::vector<float> v;
-  v.reserve(img.total() / 4 + 1);
-  for (int r = 0; r < img.rows; r += 2) {
+  v.reserve(img.total() / (stride * stride) + 1);
+  for (int r = 0; r < img.rows; r += stride) {
     const float* p = img.ptr<float>(r);
-    for (int c = 0; c < img.cols; c += 2) v.push_back(p[c]);
+    for (int c = 0; c < img.cols; c += stride) v.push_back(p[c]);
   }
   auto top = v.begin() + static_cast<long>(v.size() * 0.99);
   std::nth_element(v.begin(), top, v.end());
@@ -131,9 +131,12 @@ bool fitSphere(const cv::Mat& W, Vec2 c, double R, double noise, double priorR, 
   struct Px { double du, dv, v; };
   std::vector<Px> px;
   const double r2max = double(reach) * reach;
-  for (int y = y0; y <= y1; ++y) {
+  // Every pixel: sampling the smoothed window every second pixel biases the centre of a
+  // sharp-rimmed blob by a tenth of a pixel (aliasing).
+  const int stride = 1;
+  for (int y = y0; y <= y1; y += stride) {
     const float* row = W.ptr<float>(y);
-    for (int x = x0; x <= x1; ++x) {
+    for (int x = x0; x <= x1; x += stride) {
       const double du = x - ref.x(), dv = y - ref.y();
       if (du * du + dv * dv <= r2max) px.push_back({du, dv, row[x]});
     }
@@ -186,7 +189,7 @@ bool fitSphere(const cv::Mat& W, Vec2 c, double R, double noise, double priorR, 
       J[6] = px[i].dv;
       const double r = res[i] / cs;
       w[i] = tukey ? (std::abs(r) < 1 ? (1 - r * r) * (1 - r * r) : 0.0) : 1 / (1 + r * r);
-      H += w[i] * J * J.transpose();
+      H.selfadjointView<Eigen::Upper>().rankUpdate(J, w[i]);
       b += w[i] * J * res[i];
     }
     if (priorR > 0) {
@@ -195,6 +198,7 @@ bool fitSphere(const cv::Mat& W, Vec2 c, double R, double noise, double priorR, 
       H(2, 2) += lam;
       b[2] += lam * (priorR - q[2]);
     }
+    H = H.selfadjointView<Eigen::Upper>();
     H.diagonal() *= 1.0 + 1e-6;
     const Eigen::Matrix<double, 7, 1> step = H.ldlt().solve(b);
     if (!step.allFinite()) return false;
@@ -202,7 +206,7 @@ bool fitSphere(const cv::Mat& W, Vec2 c, double R, double noise, double priorR, 
     const double lim = 0.25 * q[2], mv = std::max({std::abs(step[0]), std::abs(step[1]), std::abs(step[2])});
     q += mv > lim ? (lim / mv) * step : step;
     if (!(q[2] > 0.5 * R && q[2] < 1.6 * R) || !(q[3] > 0) || std::hypot(q[0], q[1]) > R) return false;
-    if (mv < 1e-3 && iter >= 12) break;
+    if (mv < 1e-3 && iter >= 10) break;
   }
   out.uv = ref + Vec2(q[0], q[1]);
   out.diameterPx = 2 * q[2];
@@ -290,7 +294,9 @@ cv::Mat separableBackground(const cv::Mat& W, const Vec2& c, double r, const std
 /// candidates (full-resolution centre, radius to leave out).
 bool refineLocally(const cv::Mat& image, const Vec2& c, double diameter, bool robust, double priorDiameter,
                    const std::vector<std::pair<Vec2, double>>& others, FiducialDetection& out) {
-  const int reach = int(std::ceil(0.75 * 1.5 * diameter + 12));
+  // Room for the centroid's ring at up to 1.5 times the candidate's size, and for a dozen
+  // background pixels on each side of the disc in every row and column.
+  const int reach = int(std::ceil(0.75 * std::max(diameter, priorDiameter) + 12));
   const cv::Rect roi = cv::Rect(int(c.x()) - reach, int(c.y()) - reach, 2 * reach + 1, 2 * reach + 1) &
                        cv::Rect(0, 0, image.cols, image.rows);
   cv::Mat window;
@@ -415,14 +421,14 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
   }
 
   // Scale space of a blob measure: at scales matched to diameters from d_min to d_max
-  // (steps of 25%), the Hessian of the Gaussian-smoothed feature image; the score is the
+  // (steps of at most 40%: the response of a blob falls little across one), the Hessian of the Gaussian-smoothed feature image; the score is the
   // weaker of the two curvatures (-lambda_max, both must be negative), so a straight edge
   // or a ridge, curved across but not along, scores nothing however strong it is. Each
   // scale is computed on the coarsest level that keeps its blob >= 5 px across (the
   // smoothing there is a few pixels wide: cheap), and scored in robust sigmas of its own
   // Laplacian's noise, which makes scales and images comparable.
   const int nScales = o.maxDiameterPx > 1.05 * o.minDiameterPx
-                          ? 1 + int(std::ceil(std::log(o.maxDiameterPx / o.minDiameterPx) / std::log(1.25)))
+                          ? 1 + int(std::ceil(std::log(o.maxDiameterPx / o.minDiameterPx) / std::log(1.4)))
                           : 1;
   std::vector<std::pair<int, cv::Mat>> levels{{k0, feature}};
   auto featureAt = [&](int k) -> const cv::Mat& {
@@ -465,7 +471,7 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
       }
     }
     double med, sig, high, maxScore;
-    robustStats(lap, med, sig, high);
+    robustStats(lap, med, sig, high, g.total() > 100000 ? 4 : 2);
     cv::minMaxLoc(score, nullptr, &maxScore);
     scales.push_back({k, d, sigma, sig, maxScore, score});
     smoothed.push_back({k, g});
@@ -505,7 +511,7 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
   for (const Candidate& c : candidates) {
     bool taken = false;
     for (const Candidate& k : kept)
-      if ((c.uv - k.uv).norm() < 0.5 * std::max(c.diameter, k.diameter)) taken = true;
+      if ((c.uv - k.uv).norm() < 0.4 * std::max(c.diameter, k.diameter)) taken = true;
     if (!taken) kept.push_back(c);
     if (static_cast<int>(kept.size()) >= o.maxCandidates) break;
   }
@@ -513,42 +519,59 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
   // Refinement works on the full-resolution image, lightly smoothed (a symmetric kernel
   // moves no centroid) so that noise neither jitters the centroid nor biases the size.
   // Only the windows around candidates are needed.
-  // Two passes: each candidate is fitted with a free radius; then, since every sphere has
-  // the same size and the two layers' blobs differ by only ~10%, each is fitted again
-  // with its radius tied to the median of the first pass. A sphere beside a bright band
-  // otherwise grows into the band and moves by pixels.
+  // Every sphere has the same size and the two layers' blobs differ by only ~10%: the
+  // fits tie their radius to the median of the candidates' (a sphere beside a bright
+  // band otherwise grows into the band and moves by pixels).
   std::vector<std::pair<Vec2, double>> others; // every candidate, to be left out of its neighbours' backgrounds
   for (const Candidate& c : kept) others.push_back({c.uv, 0.6 * c.diameter + 3});
-  auto refineAll = [&](double priorDiameter) {
-    std::vector<FiducialDetection> out;
-    for (const Candidate& c : kept) {
-      FiducialDetection det;
-      const auto& [k, g] = smoothed[c.level];
-      det.circularity = halfMaxCircularity(g, cv::Point(int(c.coarse.x()), int(c.coarse.y())), c.diameter / k);
-      if (det.circularity < o.minCircularity) continue;
-      if (!refineLocally(source, c.uv, c.diameter, residual.empty(), priorDiameter, others, det)) continue;
-      if (det.diameterPx < 0.75 * o.minDiameterPx || det.diameterPx > 1.25 * o.maxDiameterPx) continue;
-      if (det.elongation > o.maxElongation) continue; // a merged pair
-      // Two candidates of one blob (an elongated response) refine onto one centre.
-      bool duplicate = false;
-      for (const auto& e : out)
-        if ((e.uv - det.uv).norm() < 0.25 * (e.diameterPx + det.diameterPx)) duplicate = true;
-      if (!duplicate) out.push_back(det);
-    }
-    return out;
-  };
-  std::vector<FiducialDetection> out = refineAll(0.0);
-  if (residual.empty() && out.size() >= 5) {
-    std::vector<double> d;
-    for (const auto& e : out) d.push_back(e.diameterPx);
-    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-    out = refineAll(d[d.size() / 2]);
+  // Circularity first: it is cheap and rejects edges' and ridges' responses.
+  std::vector<const Candidate*> round;
+  std::vector<double> circularity;
+  for (const Candidate& c : kept) {
+    const auto& [k, g] = smoothed[c.level];
+    const double circ = halfMaxCircularity(g, cv::Point(int(c.coarse.x()), int(c.coarse.y())), c.diameter / k);
+    if (circ < o.minCircularity) continue;
+    round.push_back(&c);
+    circularity.push_back(circ);
   }
-  // Two candidates that refined onto overlapping discs are one merged blob: drop both.
+  // The prior diameter for the fits: the median of the candidates' centroid sizes (the
+  // spheres outnumber whatever else passes; a size pulled by the anatomy does not move a
+  // median), for the raw image only.
+  double priorDiameter = 0;
+  if (residual.empty() && round.size() >= 5) {
+    std::vector<double> d;
+    for (const Candidate* c : round) {
+      FiducialDetection det;
+      if (refineLocally(source, c->uv, c->diameter, false, 0.0, others, det) && det.diameterPx >= 0.75 * o.minDiameterPx &&
+          det.diameterPx <= 1.25 * o.maxDiameterPx)
+        d.push_back(det.diameterPx);
+    }
+    if (d.size() >= 5) {
+      std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+      priorDiameter = d[d.size() / 2];
+    }
+  }
+  std::vector<FiducialDetection> out;
+  for (size_t n = 0; n < round.size(); ++n) {
+    const Candidate& c = *round[n];
+    FiducialDetection det;
+    det.circularity = circularity[n];
+    if (!refineLocally(source, c.uv, c.diameter, residual.empty(), priorDiameter, others, det)) continue;
+    if (det.diameterPx < 0.75 * o.minDiameterPx || det.diameterPx > 1.25 * o.maxDiameterPx) continue;
+    if (det.elongation > o.maxElongation) continue; // a merged pair
+    // Two candidates of one blob (an elongated response) refine onto one centre.
+    bool duplicate = false;
+    for (const auto& e : out)
+      if ((e.uv - det.uv).norm() < 0.25 * (e.diameterPx + det.diameterPx)) duplicate = true;
+    if (!duplicate) out.push_back(det);
+  }
+  // Two candidates that refined onto clearly overlapping discs (centres closer than 0.8
+  // diameters) are one merged blob: drop both. Touching spheres are kept: each fit leaves
+  // its neighbours' discs out of its background and barely reaches into them.
   std::vector<char> drop(out.size(), 0);
   for (size_t i = 0; i < out.size(); ++i)
     for (size_t j = i + 1; j < out.size(); ++j)
-      if ((out[i].uv - out[j].uv).norm() < 0.5 * (out[i].diameterPx + out[j].diameterPx)) drop[i] = drop[j] = 1;
+      if ((out[i].uv - out[j].uv).norm() < 0.4 * (out[i].diameterPx + out[j].diameterPx)) drop[i] = drop[j] = 1;
   std::vector<FiducialDetection> result;
   for (size_t i = 0; i < out.size(); ++i)
     if (!drop[i]) result.push_back(out[i]);
