@@ -565,6 +565,23 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
       if ((e.uv - det.uv).norm() < 0.25 * (e.diameterPx + det.diameterPx)) duplicate = true;
     if (!duplicate) out.push_back(det);
   }
+  // Every sphere is the same 4 mm of aluminium: in the line-integral domain, where the
+  // anatomy only adds, its peak contrast is the same for all, whatever lies behind it.
+  // Anatomy and noise that pass the shape gates are fainter: drop detections whose fitted
+  // peak (strength / d^2) is below 55% of the reference, the 80th percentile (the spheres
+  // are most of the strongest detections even when spurious blobs outnumber them).
+  if (residual.empty() && out.size() >= 5) {
+    std::vector<double> peak;
+    for (const auto& e : out) peak.push_back(e.strength / (e.diameterPx * e.diameterPx));
+    std::vector<double> sorted = peak;
+    const size_t q = std::min(sorted.size() - 1, size_t(0.8 * sorted.size()));
+    std::nth_element(sorted.begin(), sorted.begin() + q, sorted.end());
+    const double ref = sorted[q];
+    std::vector<FiducialDetection> strong;
+    for (size_t i = 0; i < out.size(); ++i)
+      if (peak[i] >= 0.55 * ref) strong.push_back(out[i]);
+    out = strong;
+  }
   // Two candidates that refined onto clearly overlapping discs (centres closer than 0.8
   // diameters) are one merged blob: drop both. Touching spheres are kept: each fit leaves
   // its neighbours' discs out of its background and barely reaches into them.

@@ -40,10 +40,9 @@ SimulatedView simulate(const CaseScenario& s, const CArmCamera& cam) {
 
 } // namespace
 
-// Measured with the raw-image detector (no decomposition residual) on this phantom at 2000
-// photons: the sharp-edged digital vertebrae behind the frame bias some blob centroids by
-// 1-3 px and overlapping blobs are dropped, so 7-19 fiducials are matched with 1-3 px RMS.
-// The tolerances below are those of that regime (Docs/Pose.md); the synthetic oracles of
+// The raw-image detector (no decomposition residual) on this coarse phantom at 2000
+// photons: 15-19 fiducials matched at about 1 px PnP RMS (the robust sphere fit's noise and
+// what remains of the anatomy's steps; Docs/Pose.md). The synthetic oracles of
 // TestPoseMatching and TestPoseDlt hold the algorithms to the exact bounds.
 TEST(PoseEstimator, SimulatedViewsGiveTheTruePose) {
   const CArmCamera cam = test::paperCamera();
@@ -54,9 +53,8 @@ TEST(PoseEstimator, SimulatedViewsGiveTheTruePose) {
     s.secondaryDeg = secondary;
     const SimulatedView v = simulate(s, cam);
     const CArmPoseEstimate e = estimateCArmPose(v.L, cam, frame);
-    std::cout << "view " << primary << "/" << secondary << ": " << e.fiducialIds.size() << " matched, rms " << e.pnpRmsPx << " rot err " << rotationAngle((e.FGToSource * invertRigid(v.poses.FGToSource)).topLeftCorner<3, 3>()) * 180 / M_PI << "\n";
-    EXPECT_GE(e.fiducialIds.size(), 6u) << primary << "/" << secondary;
-    EXPECT_LT(e.pnpRmsPx, 3.5);
+    EXPECT_GE(e.fiducialIds.size(), 12u) << primary << "/" << secondary;
+    EXPECT_LT(e.pnpRmsPx, 2.0);
     const Mat4 err = e.FGToSource * invertRigid(v.poses.FGToSource);
     EXPECT_LT(rotationAngle(err.topLeftCorner<3, 3>()) * 180 / M_PI, 1.5) << primary << "/" << secondary;
     // In-plane error at the frame's centre (px): what 2D navigation sees.
@@ -68,6 +66,63 @@ TEST(PoseEstimator, SimulatedViewsGiveTheTruePose) {
                                       [&](const Fiducial& f) { return f.id == e.fiducialIds[n]; });
       EXPECT_LT((e.uv[n] - cam.project(v.poses.FGToSource, fid.center)).norm(), 8.0) << "id " << fid.id;
     }
+  }
+}
+
+/// The torso at the paper's CT spacing (0.8 x 0.8 x 0.5 mm, full 292 x 224 mm cross-section)
+/// but only 120 mm long: the vertebral bodies, end plates and discs behind the frame have
+/// the sharp edges of the paper-size phantom, in a volume that builds in about a second.
+const VolumeF& paperSpacingTorso() {
+  static const VolumeF v = [] {
+    PhantomGrid g;
+    g.size = {365, 280, 240};
+    g.spacing = Vec3(0.8, 0.8, 0.5);
+    g.supersampling = 2;
+    return generateTorsoPhantom(g);
+  }();
+  return v;
+}
+
+// Issue #4: on the RAW image (no decomposition residual) at 2000 photons, the frame's
+// spheres in front of the paper-spacing torso give >= 12 correctly labelled fiducials and
+// a pose close to the truth. Oracles: the truth projections of the fiducial centres and
+// the true T_FG^Source. Views: AP at SID 1000 and LAO 10 at SID 1250 (all 19 spheres in
+// the image; beyond +-15 deg the frame 170 mm below the isocentre leaves the field of
+// view); measured values for the wider sweep are in Docs/Pose.md.
+TEST(PoseEstimator, RawTorsoImageGivesTwelveCorrectLabels) {
+  const FrameDefinition frame = test::bundledFrame();
+  struct Case {
+    double primary, sid;
+  };
+  for (const Case& k : {Case{0, 1000}, Case{10, 1250}}) {
+    const CArmCamera cam(1017, 1017, k.sid, Vec2(0.29, 0.29));
+    CaseScenario s;
+    s.primaryDeg = k.primary;
+    const CasePoses poses = makeCasePoses(s, paperSpacingTorso().center());
+    const cv::Mat L =
+        simulateFluoro(paperSpacingTorso(), frame, cam, poses.patientToSource, poses.FGToSource).lineIntegral;
+    const CArmPoseEstimate e = estimateCArmPose(L, cam, frame);
+    const std::string view = "primary " + std::to_string(k.primary) + ", SID " + std::to_string(k.sid);
+    EXPECT_GE(e.fiducialIds.size(), 12u) << view;
+    const double f = cam.focalLengthPx().x();
+    int correct = 0;
+    for (size_t n = 0; n < e.fiducialIds.size(); ++n) {
+      const auto& fid = *std::find_if(frame.fiducials.begin(), frame.fiducials.end(),
+                                      [&](const Fiducial& x) { return x.id == e.fiducialIds[n]; });
+      const Vec3 x = transformPoint(poses.FGToSource, fid.center);
+      // Right label: the detection lies within a quarter of its blob's diameter of the
+      // truth projection of that id (neighbouring spheres are >= 0.9 diameters apart).
+      if ((e.uv[n] - cam.project(x)).norm() < 0.25 * fid.diameter * f / x.z()) ++correct;
+    }
+    EXPECT_EQ(correct, static_cast<int>(e.fiducialIds.size())) << view;
+    const Mat4 err = e.FGToSource * invertRigid(poses.FGToSource);
+    EXPECT_LT(rotationAngle(err.topLeftCorner<3, 3>()) * 180 / M_PI, 0.5) << view;
+    // Sub-pixel where navigation needs it: the pose reprojects every fiducial, matched or
+    // not, within a pixel RMS of its truth projection (measured 0.3-0.7 px).
+    double sq = 0;
+    for (const Fiducial& fid : frame.fiducials)
+      sq += (cam.project(e.FGToSource, fid.center) - cam.project(poses.FGToSource, fid.center)).squaredNorm();
+    EXPECT_LT(std::sqrt(sq / frame.fiducials.size()), 1.0) << view;
   }
 }
 
