@@ -49,7 +49,9 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
   // clearly better, stop and say so rather than return a pose of the mirror image.
   // With a prior that the match agrees with, the previous frame was not mirrored either.
   const bool priorAgrees = o.priorFGToSource && m.size() >= 6 && m.rmsPx < 1.5;
-  if (o.matching.searchMirrored && !priorAgrees && (m.size() < 12 || m.rmsPx > 1.0)) {
+  // "Weak": fewer than 12 pairs or more than 1.5 px RMS (raw-image detections with anatomy
+  // scatter by about a pixel; a good match is not weak).
+  if (o.matching.searchMirrored && !priorAgrees && (m.size() < 12 || m.rmsPx > 1.5)) {
     std::vector<FiducialDetection> flipped = est.detections;
     for (auto& d : flipped) d.uv.x() = cam.width() - 1 - d.uv.x();
     FiducialMatchOptions noMirror = o.matching;

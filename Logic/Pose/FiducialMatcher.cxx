@@ -259,10 +259,12 @@ bool better(const FiducialMatch& a, const FiducialMatch& b) {
 
 namespace {
 
-/// Twelve or more spheres explained to a pixel, or nearly every detection when fewer are
-/// seen, cannot be a coincidence; anything less is worth a wider search.
+/// Twelve or more spheres explained to a pixel and a half, or nearly every detection when
+/// fewer are seen, cannot be a coincidence; anything less is worth a wider search. (On raw
+/// images with anatomy the detections scatter by about a pixel, so a 1 px bound sent every
+/// good match through the whole hypothesis list and the mirrored search: 100+ ms.)
 bool convincing(const FiducialMatch& m, size_t detections) {
-  if (m.rmsPx >= 1.0) return false;
+  if (m.rmsPx >= 1.5) return false;
   return m.size() >= 12 || (m.size() >= 6 && m.size() + 3 >= detections);
 }
 
