@@ -16,9 +16,11 @@ namespace mtfn {
 
 struct FiducialDetection {
   Vec2 uv;                ///< sub-pixel centre, full-resolution pixels
-  double diameterPx = 0;  ///< apparent diameter from the weighted second moment (px)
-  double circularity = 0; ///< 4 pi A / P^2 of the candidate's contour (1 for a disc)
-  double strength = 0;    ///< summed line integral above background (px)
+  /// Apparent diameter (px): the fitted sphere's (raw image; tied to the median of the
+  /// image's blobs within ~4%) or from the weighted second moment (residual image).
+  double diameterPx = 0;
+  double circularity = 0; ///< 4 pi A / P^2 of the candidate's half-maximum contour (1 for a disc)
+  double strength = 0;    ///< line integral above background summed over the blob (px)
   double elongation = 1;  ///< ratio of the blob's principal second moments (sqrt): 1 for a disc
 };
 
