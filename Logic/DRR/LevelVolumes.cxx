@@ -34,7 +34,9 @@ LevelVolumes::LevelVolumes(const VolumeF& ctHU, const CArmCamera& fullResolution
   std::map<std::array<int, 3>, std::shared_ptr<const AttenuationVolume>> byFactor;
   for (int k : levels) {
     const CArmCamera cam = full_.atLevel(k); // checks k
-    const auto f = downsampleForFootprint(ctHU.spacing, pixelFootprintMm(cam, sodMm), options.ratio);
+    const auto r = options.levelRatio.find(k);
+    const double ratio = r == options.levelRatio.end() ? options.ratio : r->second;
+    const auto f = downsampleForFootprint(ctHU.spacing, pixelFootprintMm(cam, sodMm), ratio);
     auto& shared = byFactor[f];
     if (!shared) {
       AttenuationOptions a = options.attenuation;

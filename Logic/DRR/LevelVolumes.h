@@ -30,6 +30,7 @@ public:
   struct Options {
     AttenuationOptions attenuation; ///< HU -> mu and threads; its downsample is ignored
     double ratio = 1.0;             ///< aimed-at coarse voxel side / pixel footprint
+    std::map<int, double> levelRatio; ///< per level, overriding `ratio` (e.g. a cheaper fine level)
   };
 
   /// Prepares the volumes of `levels` (each >= 1) for `fullResolution` (the level-1

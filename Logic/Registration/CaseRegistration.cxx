@@ -32,6 +32,8 @@ LevelVolumes prepareLevelVolumes(const VolumeF& ctHU, const CArmSpec& carm, cons
                                  int threads) {
   LevelVolumes::Options lo;
   lo.attenuation.threads = threads;
+  lo.levelRatio[o.coarseLevel] = o.coarseVolumeRatio;
+  lo.levelRatio[o.fineLevel] = o.fineVolumeRatio;
   return LevelVolumes(ctHU, carm.camera(), nominalSod(carm), {o.coarseLevel, o.fineLevel}, lo);
 }
 

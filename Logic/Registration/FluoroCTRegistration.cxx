@@ -130,8 +130,8 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
       co.maxEvaluations = o.coarseMaxEvaluations;
       co.lowerBounds = Eigen::VectorXd::Constant(6, -o.boxSigmas);
       co.upperBounds = Eigen::VectorXd::Constant(6, o.boxSigmas);
-      co.tolX = 1e-3; // in sigma units: 0.003 deg / 0.005 mm with the defaults
-      co.tolFun = 1e-6;
+      co.tolX = o.coarseTolX; // in sigma units
+      co.tolFun = o.coarseTolFun;
       std::vector<cv::Mat> drrs(std::size_t(std::max(threads, 1)));
       const BatchObjective objective = [&](const Eigen::MatrixXd& X, Eigen::VectorXd& values) {
         const int n = int(X.cols());

@@ -29,8 +29,17 @@ struct FluoroCTRegistrationOptions {
   /// the expected initial error; the search box is +-boxSigmas of them.
   Vec6 coarseSigma = (Vec6() << 3 * M_PI / 180, 3 * M_PI / 180, 3 * M_PI / 180, 5, 5, 5).finished();
   double boxSigmas = 4;
-  int populationSize = 16;
+  int populationSize = 10; ///< even, so the two cores of a generation share it evenly
   long coarseMaxEvaluations = 1600;
+  /// CMA-ES stops when every coordinate's spread is below this many sigmas (tolX) or the
+  /// generation's costs vary less than coarseTolFun. The coarse stage only has to bring the
+  /// pose into the fine stage's reach: a level-8 pixel is 1.5 mm at the isocentre.
+  double coarseTolX = 0.1, coarseTolFun = 1e-6;
+  /// Level volumes (LevelVolumes::Options::ratio): coarse voxel side / pixel footprint per
+  /// stage. Used by prepareLevelVolumes; registerFluoroToCT takes the volumes it is given.
+  /// 1.5 and 2 (measured, Docs/Registration.md): 3-4x cheaper DRRs, 35 MB instead of the
+  /// full-resolution float CT, and the same mPD on the paper-sized torso.
+  double coarseVolumeRatio = 1.5, fineVolumeRatio = 2;
   std::uint64_t seed = 1;
   /// BOBYQA: half-widths of the box about the coarse result (rad x3, mm x3); the initial
   /// step is a quarter of them.

@@ -4,6 +4,7 @@
 // What is timed: castDrr on data resident in memory (the attenuation volumes are prepared
 // once beforehand, as the registration does); plastimatch's figure is its own "Total time"
 // line for one image, which excludes reading the volume.
+#include "BenchSupport.h"
 #include "CommandSupport.h"
 
 #include "Core/Error.h"
@@ -11,12 +12,10 @@
 #include "DRR/RayCaster.h"
 #include "Geometry/CArmPose.h"
 #include "IO/VolumeIO.h"
-#include "Phantom/PhantomGenerator.h"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -40,38 +39,6 @@ struct BenchDrrOptions {
   bool noPlastimatch = false;
   std::string kernel = "auto";
 };
-
-double peakRssMb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss / 1024.0; // Linux reports KiB
-}
-
-struct Stats {
-  double median = 0, p90 = 0;
-  int n = 0;
-};
-
-Stats summarise(std::vector<double> ms) {
-  std::sort(ms.begin(), ms.end());
-  Stats s;
-  s.n = static_cast<int>(ms.size());
-  s.median = ms.size() % 2 ? ms[ms.size() / 2] : 0.5 * (ms[ms.size() / 2 - 1] + ms[ms.size() / 2]);
-  s.p90 = ms[std::min(ms.size() - 1, static_cast<size_t>(std::ceil(0.9 * ms.size())) - 1)];
-  return s;
-}
-
-/// The benchmark CT when none is given: the project's torso phantom on the paper's grid
-/// (365 x 280 x 797 voxels of 0.8 x 0.8 x 0.5 mm), rounded to integral HU (int16 range).
-VolumeF paperPhantom() {
-  PhantomGrid g;
-  g.size = {365, 280, 797};
-  g.spacing = Vec3(0.8, 0.8, 0.5);
-  g.supersampling = 2;
-  VolumeF v = generateTorsoPhantom(g);
-  for (float& x : v.voxels) x = std::round(std::clamp(x, -32768.0f, 32767.0f));
-  return v;
-}
 
 bool integralInt16(const VolumeF& v) {
   return std::all_of(v.voxels.begin(), v.voxels.end(),
@@ -347,6 +314,7 @@ void addBenchCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "scalar", "avx2", "avx512"}));
   drr->callback([o] { runBenchDrr(*o); });
+  addRegisteredSubcommands(*bench, "bench"); // benchmarks in files of their own
 }
 
 const CommandRegistration reg{"bench", &addBenchCommand};
