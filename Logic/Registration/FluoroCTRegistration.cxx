@@ -174,6 +174,7 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
     res.coarseSeconds = since(t1);
   }
   res.cost = res.coarseCost;
+  res.coarsePatientToSource = res.patientToSource;
 
   // Stage 2: BOBYQA at the fine level, the frame recomputed at the coarse result.
   if (o.runFine) {
@@ -188,9 +189,18 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
     bo.maxEvaluations = o.fineMaxEvaluations;
     bo.xtolRel = o.fineXtolRel;
     bo.ftolRel = 1e-6;
+    bool haveStart = false; // NLopt evaluates the start first; keep that value for 12.c
     const BobyqaResult br = minimizeBobyqa(
-        [&](const Eigen::VectorXd& u) { return L.cost(param.patientToSourceScaled(u), drr, threads); },
+        [&](const Eigen::VectorXd& u) {
+          const double c = L.cost(param.patientToSourceScaled(u), drr, threads);
+          if (!haveStart && u.isZero(0)) {
+            res.fineStartCost = c;
+            haveStart = true;
+          }
+          return c;
+        },
         Eigen::VectorXd::Zero(6), bo);
+    if (!haveStart) res.fineStartCost = L.cost(res.patientToSource, drr, threads);
     res.patientToSource = param.patientToSourceScaled(br.x);
     res.cost = br.f;
     res.fineEvaluations = br.evaluations;

@@ -57,6 +57,8 @@ struct FluoroCTRegistrationResult {
   double initialCost = 0;  ///< PGNCC of the initial pose at the coarse level
   double coarseCost = 0;   ///< end of stage 1 (coarse level)
   double cost = 0;         ///< final cost (fine level when stage 2 ran)
+  Mat4 coarsePatientToSource = Mat4::Identity(); ///< the pose stage 1 handed to stage 2
+  double fineStartCost = 0; ///< stage 2's cost at its start, i.e. at coarsePatientToSource (oracle 12.c)
   long coarseEvaluations = 0, fineEvaluations = 0;
   long evaluations() const { return coarseEvaluations + fineEvaluations; }
   double coarseSeconds = 0, fineSeconds = 0, totalSeconds = 0;

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <fstream>
@@ -253,6 +254,33 @@ TEST(RegistrationPipeline, SameSeedSameResult) {
   EXPECT_EQ(a.patientToSource, b.patientToSource);
   EXPECT_EQ(a.cost, b.cost);
   EXPECT_EQ(a.evaluations(), b.evaluations());
+}
+
+// Oracle 12.c: stage 2 starts exactly where stage 1 ended. Its first cost (in the frame
+// recomputed at the stage-1 pose) equals that pose's level-4 cost evaluated on its own,
+// with the same mask, to 1e-12: a frame-recomputation error would move the start.
+TEST(RegistrationPipeline, Oracle12cLevelHandoff) {
+  MTFN_REQUIRE_SHARED(path, "ct/totalseg_example_ct_sm.nii.gz");
+  const RealCTView v(path);
+  const LevelVolumes vols(v.ct, v.cam, 600, {8, 4});
+  Vec6 d;
+  d << 0.03, 0.01, -0.02, -2, 3, 4;
+  const Mat4 init = perturb(v.truth, v.ct.center(), d);
+  FluoroCTRegistrationOptions o;
+  o.mask = cv::Mat(v.fixed.size(), CV_8UC1, cv::Scalar(255));
+  cv::circle(o.mask, {v.fixed.cols / 3, v.fixed.rows / 2}, v.fixed.cols / 8, cv::Scalar(0), cv::FILLED);
+  o.fineMaxEvaluations = 20;
+  const FluoroCTRegistrationResult r = registerFluoroToCT(v.fixed, vols, v.ct.center(), init, o);
+  ASSERT_NE(r.coarsePatientToSource, init) << "stage 1 did not move: the handoff would be trivial";
+
+  FluoroCTRegistrationOptions at = o; // the fine level's cost at a pose, nothing optimised
+  at.coarseLevel = o.fineLevel;
+  at.coarseRadius = o.fineRadius;
+  at.runCoarse = at.runFine = false;
+  const double independent = registerFluoroToCT(v.fixed, vols, v.ct.center(), r.coarsePatientToSource, at).initialCost;
+  EXPECT_NEAR(r.fineStartCost, independent, 1e-12);
+  // The recorded final pose is where the final cost was measured.
+  EXPECT_NEAR(registerFluoroToCT(v.fixed, vols, v.ct.center(), r.patientToSource, at).initialCost, r.cost, 1e-12);
 }
 
 } // namespace
