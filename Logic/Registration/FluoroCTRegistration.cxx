@@ -130,8 +130,8 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
       co.maxEvaluations = o.coarseMaxEvaluations;
       co.lowerBounds = Eigen::VectorXd::Constant(6, -o.boxSigmas);
       co.upperBounds = Eigen::VectorXd::Constant(6, o.boxSigmas);
-      co.tolX = 1e-3; // in sigma units: 0.003 deg / 0.005 mm with the defaults
-      co.tolFun = 1e-6;
+      co.tolX = o.coarseTolX; // in sigma units
+      co.tolFun = o.coarseTolFun;
       std::vector<cv::Mat> drrs(std::size_t(std::max(threads, 1)));
       const BatchObjective objective = [&](const Eigen::MatrixXd& X, Eigen::VectorXd& values) {
         const int n = int(X.cols());
@@ -174,6 +174,7 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
     res.coarseSeconds = since(t1);
   }
   res.cost = res.coarseCost;
+  res.coarsePatientToSource = res.patientToSource;
 
   // Stage 2: BOBYQA at the fine level, the frame recomputed at the coarse result.
   if (o.runFine) {
@@ -188,9 +189,18 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
     bo.maxEvaluations = o.fineMaxEvaluations;
     bo.xtolRel = o.fineXtolRel;
     bo.ftolRel = 1e-6;
+    bool haveStart = false; // NLopt evaluates the start first; keep that value for 12.c
     const BobyqaResult br = minimizeBobyqa(
-        [&](const Eigen::VectorXd& u) { return L.cost(param.patientToSourceScaled(u), drr, threads); },
+        [&](const Eigen::VectorXd& u) {
+          const double c = L.cost(param.patientToSourceScaled(u), drr, threads);
+          if (!haveStart && u.isZero(0)) {
+            res.fineStartCost = c;
+            haveStart = true;
+          }
+          return c;
+        },
         Eigen::VectorXd::Zero(6), bo);
+    if (!haveStart) res.fineStartCost = L.cost(res.patientToSource, drr, threads);
     res.patientToSource = param.patientToSourceScaled(br.x);
     res.cost = br.f;
     res.fineEvaluations = br.evaluations;
