@@ -1,6 +1,6 @@
 # The engine: Slicer-free C++17, namespace mtfn.
 # Each sub-folder is one responsibility; its sources are picked up here.
-set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation Detection Pose Calibration Navigation Similarity Optimization Registration IO)
+set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation Detection Pose Calibration Navigation Similarity Optimization Registration Evaluation IO)
 
 set(_sources)
 foreach(_d ${_engine_dirs})

@@ -1,0 +1,649 @@
+// mtfn experiment angles | sid | movement | capture-range | deepfluoro: the paper's
+// fluoro-CT registration experiments (Table III, Fig. 6, Table IV) on cases simulated in
+// memory from shared CTs (Evaluation/RegistrationStudy.h), for the three methods (ours,
+// naive, pose-only). Tables on stdout; --csv FILE keeps one row per case and method and
+// makes a run resumable (rows already in the file are not run again). Results are recorded
+// in Docs/Experiments-Registration.md, plots by Utilities/Plots/registration_experiments.py.
+#include "CommandSupport.h"
+
+#include "Core/Error.h"
+#include "Evaluation/RegistrationStudy.h"
+#include "IO/AtomicFile.h"
+#include "IO/CaseIO.h"
+#include "IO/ImageIO.h"
+#include "IO/VolumeIO.h"
+#include "Phantom/PhantomGenerator.h"
+
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <random>
+#include <set>
+#include <sstream>
+
+namespace mtfn::cli {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kDeg = M_PI / 180;
+
+struct ExperimentOptions {
+  std::vector<std::string> cts;        ///< "phantom" (generated in memory) or CT paths
+  std::vector<int> phantomSize;        ///< voxels; default the paper's 365 x 280 x 797
+  std::vector<double> phantomSpacing;  ///< mm; default 0.8 x 0.8 x 0.5
+  bool full = false;
+  std::string csv, keepCases, methods, targetsFile;
+  std::vector<double> range;           ///< angles (deg) or SID (mm): LO HI STEP
+  int seeds = 0;                       ///< cases per grid point (0: 1 quick, the experiment's full count)
+  std::uint64_t seed = 1;
+  double initErrorMm = 5, initErrorDeg = 3;
+  double photons = 2000;
+  int width = 1017, height = 1017;
+  double pixelSpacing = 0.29, sid = 1000, sod = 600;
+  int threads = 0, population = 0, nTargets = 20;
+  int count = 0;                       ///< movement / deepfluoro cases (0: the mode's default)
+  std::string axis = "both";           ///< angles: lao-rao | cra-cau | both
+  std::vector<double> extent{30, 50};  ///< movement: X (left-right) and Z (head-feet) extent, mm
+  double maxRotationDeg = 5;
+  std::string initFrom = "unmoved";    ///< movement: the start before or after the movement
+  std::vector<double> maxError{20, 10}; ///< capture range: largest init error, mm and deg
+  int levels = 0;                      ///< capture range: error levels from 0 to maxError
+  double angleRange = 25;              ///< deepfluoro: +- deg on both axes
+  std::vector<double> sidRange{900, 1250}; ///< deepfluoro: mm
+};
+
+std::string fmt(double v, int digits = 4) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*g", digits, v);
+  return b;
+}
+
+/// LO..HI in STEP steps (inclusive of HI within rounding); InputError naming the option.
+std::vector<double> grid(const std::vector<double>& r, const std::string& option) {
+  if (r.size() != 3) throw InputError(option + ": expected LO HI STEP");
+  const double lo = r[0], hi = r[1], step = r[2];
+  if (!std::isfinite(lo) || !std::isfinite(hi) || !std::isfinite(step))
+    throw InputError(option + ": values must be finite");
+  if (hi < lo) throw InputError(option + ": HI " + fmt(hi) + " is below LO " + fmt(lo));
+  if (!(step > 0)) throw InputError(option + ": STEP must be > 0");
+  const double n = std::floor((hi - lo) / step + 1e-9);
+  if (n > 1000) throw InputError(option + ": more than 1000 grid points");
+  std::vector<double> v;
+  for (int i = 0; i <= int(n); ++i) v.push_back(std::round((lo + i * step) * 1e9) / 1e9);
+  return v;
+}
+
+double round2(double v) { return std::round(v * 100) / 100; }
+
+/// The common part of every case: detector, SID/SOD, init error, photons.
+StudyCase baseCase(const ExperimentOptions& o, const std::string& experiment, const std::string& ct) {
+  StudyCase c;
+  c.experiment = experiment;
+  c.ct = ct;
+  c.sid = o.sid;
+  c.photons = o.photons;
+  c.detector = {o.width, o.height, o.pixelSpacing};
+  c.scenario.sod = o.sod;
+  c.scenario.initErrorMm = o.initErrorMm;
+  c.scenario.initErrorDeg = o.initErrorDeg;
+  c.scenario.seed = o.seed;
+  return c;
+}
+
+int seedsOr(const ExperimentOptions& o, int full) {
+  if (o.seeds < 0) throw InputError("--seeds must be >= 1");
+  return o.seeds > 0 ? o.seeds : (o.full ? full : 1);
+}
+
+// ---- The experiments' case lists (the stated seeds and perturbations) ----
+
+/// LAO-RAO (secondary 0) and CRA-CAU (primary 0) sweeps; the AP case of the LAO-RAO sweep
+/// with the first seed is pose-only's reference. Full: -30..30 step 5, 4 seeds (the paper
+/// had 54 and 64 images); quick: step 15, 1 seed.
+std::vector<StudyCase> angleCases(const ExperimentOptions& o, const std::string& ct) {
+  const std::vector<double> angles = grid(o.range.empty() ? std::vector<double>{-30, 30, o.full ? 5.0 : 15.0} : o.range,
+                                          "--range");
+  for (double a : angles)
+    if (std::abs(a) > 90) throw InputError("--range: C-arm angles must be within -90..90 deg");
+  if (o.axis != "lao-rao" && o.axis != "cra-cau" && o.axis != "both")
+    throw InputError("--axis '" + o.axis + "': must be lao-rao, cra-cau or both");
+  const int seeds = seedsOr(o, 4);
+  std::vector<StudyCase> cases;
+  for (const std::string sweep : {"lao-rao", "cra-cau"}) {
+    if (o.axis != "both" && o.axis != sweep) continue;
+    for (double a : angles)
+      for (int k = 0; k < seeds; ++k) {
+        StudyCase c = baseCase(o, sweep, ct);
+        (sweep == "lao-rao" ? c.scenario.primaryDeg : c.scenario.secondaryDeg) = a;
+        c.scenario.seed = o.seed + k;
+        cases.push_back(c);
+      }
+  }
+  // Reference: the AP view (or the angle nearest it) with the first seed, first sweep.
+  size_t best = 0;
+  for (size_t i = 0; i < cases.size(); ++i) {
+    const auto& s = cases[i].scenario;
+    const auto& b = cases[best].scenario;
+    if (cases[i].experiment == cases[0].experiment && s.seed == o.seed &&
+        std::abs(s.primaryDeg) + std::abs(s.secondaryDeg) < std::abs(b.primaryDeg) + std::abs(b.secondaryDeg))
+      best = i;
+  }
+  cases[best].reference = true;
+  return cases;
+}
+
+/// SID sweep at AP (SOD fixed: the detector moves); reference: the SID nearest the middle
+/// of the range. Full: 900..1250 step 50 mm, 5 seeds (the paper had 38 images); quick: step 150.
+std::vector<StudyCase> sidCases(const ExperimentOptions& o, const std::string& ct) {
+  const std::vector<double> sids = grid(o.range.empty() ? std::vector<double>{900, 1250, o.full ? 50.0 : 150.0} : o.range,
+                                        "--range");
+  for (double s : sids)
+    if (s <= o.sod) throw InputError("--range: SID " + fmt(s) + " mm must be above the SOD " + fmt(o.sod) + " mm");
+  const int seeds = seedsOr(o, 5);
+  std::vector<StudyCase> cases;
+  const double middle = 0.5 * (sids.front() + sids.back());
+  size_t best = 0;
+  for (double sid : sids)
+    for (int k = 0; k < seeds; ++k) {
+      StudyCase c = baseCase(o, "sid", ct);
+      c.sid = sid;
+      c.scenario.seed = o.seed + k;
+      if (k == 0 && std::abs(sid - middle) < std::abs(cases.empty() ? 1e300 : cases[best].sid - middle))
+        best = cases.size();
+      cases.push_back(c);
+    }
+  cases[best].reference = true;
+  return cases;
+}
+
+/// Patient movements at AP: a shift uniform in the X (left-right) x Z (head-feet) extent
+/// on the table, and a rotation of 0..max deg (uniform) about a uniformly random axis
+/// through the CT centre, drawn from --seed; values rounded to 0.01 mm / 0.01 deg. The
+/// unmoved patient is the reference ("movement-reference", not in the movement table).
+/// By default (--init-from unmoved) the start is the alignment from before the movement,
+/// perturbed by the init error, as in the paper. Full: 31 movements (as the paper); quick: 5.
+std::vector<StudyCase> movementCases(const ExperimentOptions& o, const std::string& ct) {
+  if (o.extent.size() != 2 || !(o.extent[0] >= 0) || !(o.extent[1] >= 0))
+    throw InputError("--extent: expected two sizes >= 0 (mm)");
+  if (!(o.maxRotationDeg >= 0) || o.maxRotationDeg > 45) throw InputError("--max-rotation must be within 0..45 deg");
+  if (o.initFrom != "unmoved" && o.initFrom != "moved")
+    throw InputError("--init-from '" + o.initFrom + "': must be unmoved or moved");
+  const int n = o.count > 0 ? o.count : (o.full ? 31 : 5);
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> U(-0.5, 0.5), A(0, 1);
+  std::normal_distribution<double> N;
+  std::vector<StudyCase> cases;
+  StudyCase ref = baseCase(o, "movement-reference", ct);
+  ref.reference = true;
+  cases.push_back(ref);
+  for (int i = 0; i < n; ++i) {
+    StudyCase c = baseCase(o, "movement", ct);
+    c.initBeforeMovement = o.initFrom == "unmoved";
+    c.scenario.seed = o.seed + 1 + i;
+    c.scenario.patientShift = Vec3(round2(o.extent[0] * U(rng)), 0, round2(o.extent[1] * U(rng)));
+    Vec3 axis(N(rng), N(rng), N(rng));
+    if (axis.norm() < 1e-9) axis = Vec3::UnitY();
+    const double angle = o.maxRotationDeg * A(rng);
+    const Vec3 e = eulerXYZFromRotation(Eigen::AngleAxisd(angle * kDeg, axis.normalized()).toRotationMatrix()) / kDeg;
+    c.scenario.patientRotationDeg = Vec3(round2(e.x()), round2(e.y()), round2(e.z()));
+    cases.push_back(c);
+  }
+  return cases;
+}
+
+/// Init-error levels 0..max (mm and deg together) at AP, --seeds directions each (the
+/// scenario seed draws the direction). Full: 11 levels x 10 seeds; quick: 6 levels x 1.
+/// Reference: level 0, first seed.
+std::vector<StudyCase> captureCases(const ExperimentOptions& o, const std::string& ct) {
+  if (o.maxError.size() != 2 || !(o.maxError[0] >= 0) || !(o.maxError[1] >= 0) || o.maxError[1] > 90)
+    throw InputError("--max-error: expected MM >= 0 and DEG within 0..90");
+  const int levels = o.levels > 0 ? o.levels : (o.full ? 11 : 6);
+  if (o.levels < 0 || levels > 200) throw InputError("--levels must be within 1..200");
+  const int seeds = seedsOr(o, 10);
+  std::vector<StudyCase> cases;
+  for (int l = 0; l < levels; ++l)
+    for (int k = 0; k < seeds; ++k) {
+      StudyCase c = baseCase(o, "capture-range", ct);
+      const double f = levels > 1 ? double(l) / (levels - 1) : 1.0;
+      c.scenario.initErrorMm = round2(f * o.maxError[0]);
+      c.scenario.initErrorDeg = round2(f * o.maxError[1]);
+      c.scenario.seed = o.seed + k;
+      c.reference = l == 0 && k == 0;
+      cases.push_back(c);
+    }
+  return cases;
+}
+
+/// DeepFluoro-style (Grupp et al.): primary and secondary uniform in +-angleRange, SID
+/// uniform in sidRange (rounded to 1 mm / 0.01 deg), drawn from --seed, 2000 photons by
+/// default. Full: 30 images per CT (as the dataset); quick: 4. Reference: the first image.
+std::vector<StudyCase> deepFluoroCases(const ExperimentOptions& o, const std::string& ct) {
+  if (!(o.angleRange >= 0) || o.angleRange > 90) throw InputError("--angle-range must be within 0..90 deg");
+  if (o.sidRange.size() != 2 || !(o.sidRange[0] > o.sod) || !(o.sidRange[1] >= o.sidRange[0]))
+    throw InputError("--sid-range: expected LO HI with SOD " + fmt(o.sod) + " mm < LO <= HI");
+  const int n = o.count > 0 ? o.count : (o.full ? 30 : 4);
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> U(-1, 1), S(o.sidRange[0], o.sidRange[1]);
+  std::vector<StudyCase> cases;
+  for (int i = 0; i < n; ++i) {
+    StudyCase c = baseCase(o, "deepfluoro", ct);
+    c.scenario.primaryDeg = round2(o.angleRange * U(rng));
+    c.scenario.secondaryDeg = round2(o.angleRange * U(rng));
+    c.sid = std::round(S(rng));
+    c.scenario.seed = o.seed + i;
+    c.reference = i == 0;
+    cases.push_back(c);
+  }
+  return cases;
+}
+
+// ---- The CSV: one row per line, appended with one write() each; resume reads it back ----
+
+class StudyCsv {
+public:
+  explicit StudyCsv(std::string path) : path_(std::move(path)) {
+    if (path_.empty()) return;
+    const fs::path p(path_);
+    if (p.has_parent_path() && !fs::is_directory(p.parent_path()))
+      throw InputError("--csv " + path_ + ": folder " + p.parent_path().string() + " does not exist");
+    if (!fs::exists(p)) {
+      writeTextAtomically(path_, studyCsvHeader() + "\n");
+      return;
+    }
+    std::ifstream in(path_, std::ios::binary);
+    if (!in) throw InputError("--csv " + path_ + ": cannot read it");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string text = ss.str();
+    size_t pos = 0;
+    int lineNo = 0, dropped = 0;
+    std::string kept;
+    while (pos < text.size()) {
+      const size_t nl = text.find('\n', pos);
+      const bool complete = nl != std::string::npos;
+      const std::string line = text.substr(pos, complete ? nl - pos : std::string::npos);
+      pos = complete ? nl + 1 : text.size();
+      ++lineNo;
+      if (lineNo == 1) {
+        if (line != studyCsvHeader())
+          throw InputError("--csv " + path_ + ": its header is not this version's registration-experiment header; "
+                           "use another file");
+        kept += line + "\n";
+        continue;
+      }
+      // A line without its newline was cut short by an interrupted run: redo that row.
+      std::optional<StudyRow> row = complete ? parseStudyCsvLine(line) : std::nullopt;
+      if (!row) {
+        log("--csv " + path_ + ": line " + std::to_string(lineNo) +
+            (complete ? " does not parse" : " is half-written") + ", its row will be run again");
+        ++dropped;
+        continue;
+      }
+      kept += line + "\n";
+      rows_.push_back(*row);
+    }
+    if (lineNo == 0) kept = studyCsvHeader() + "\n";
+    // Drop the bad lines before appending, so the file stays one row per line.
+    if (dropped || lineNo == 0) writeTextAtomically(path_, kept);
+    for (const StudyRow& r : rows_) done_.insert(r.c.key() + "\n" + r.method);
+    log("--csv " + path_ + ": " + std::to_string(rows_.size()) + " rows already done");
+  }
+
+  bool done(const StudyCase& c, const std::string& method) const { return done_.count(c.key() + "\n" + method) > 0; }
+  const std::vector<StudyRow>& rows() const { return rows_; }
+
+  /// The pose-only correction stored with one of these cases' 'ours' row, and that case's key.
+  std::optional<std::pair<Mat4, std::string>> correction(const std::vector<StudyCase>& cases) const {
+    std::set<std::string> keys;
+    for (const StudyCase& c : cases) keys.insert(c.key());
+    for (const StudyRow& r : rows_)
+      if (r.method == "ours" && r.correction && keys.count(r.c.key())) return std::make_pair(*r.correction, r.c.key());
+    return std::nullopt;
+  }
+
+  /// Append one line with a single write(): a crash leaves at most a half-written last
+  /// line, which the next run drops and redoes.
+  void append(const StudyRow& row) {
+    rows_.push_back(row);
+    done_.insert(row.c.key() + "\n" + row.method);
+    if (path_.empty()) return;
+    const std::string line = studyCsvLine(row) + "\n";
+    const int fd = ::open(path_.c_str(), O_WRONLY | O_APPEND);
+    if (fd < 0) throw ProcessingError("--csv " + path_ + ": cannot open for appending: " + std::strerror(errno));
+    const ssize_t n = ::write(fd, line.data(), line.size());
+    ::fsync(fd);
+    ::close(fd);
+    if (n != static_cast<ssize_t>(line.size())) throw ProcessingError("--csv " + path_ + ": write failed");
+  }
+
+private:
+  std::string path_;
+  std::vector<StudyRow> rows_;
+  std::set<std::string> done_;
+};
+
+// ---- CTs: generated or read once, shared by every case ----
+
+struct LoadedCT {
+  std::string label, path; ///< path empty for the phantom generated in memory
+  VolumeF volume;
+  std::vector<Vec3> targets; ///< fixed targets (the phantom's stent crossings), else empty
+};
+
+/// The CT's name in tables, CSV and case keys: "phantom", or the file name without its extension.
+std::string ctLabel(const std::string& spec) {
+  if (spec == "phantom") return spec;
+  std::string stem = fs::path(spec).filename().string();
+  if (stem.empty()) stem = fs::path(spec).parent_path().filename().string(); // "folder/"
+  for (const char* ext : {".nii.gz", ".nii", ".nrrd", ".nhdr", ".mha", ".mhd"})
+    if (stem.size() > std::strlen(ext) && stem.compare(stem.size() - std::strlen(ext), std::string::npos, ext) == 0) {
+      stem.resize(stem.size() - std::strlen(ext));
+      break;
+    }
+  return stem.empty() ? "ct" : stem;
+}
+
+LoadedCT loadCT(const std::string& spec, const ExperimentOptions& o) {
+  LoadedCT ct;
+  if (spec == "phantom") {
+    PhantomGrid g;
+    if (o.full) { // the paper's endoleak phantom CT
+      g.size = {365, 280, 797};
+      g.spacing = Vec3(0.8, 0.8, 0.5);
+    } else { // the same extent at twice the voxel side: ~6x faster to render and register
+      g.size = {183, 140, 399};
+      g.spacing = Vec3(1.6, 1.6, 1.0);
+    }
+    g.threads = o.threads;
+    if (!o.phantomSize.empty()) {
+      for (int n : o.phantomSize)
+        if (n < 8 || n > 2048) throw InputError("--phantom-size: each dimension must be in 8..2048 voxels");
+      g.size = {o.phantomSize[0], o.phantomSize[1], o.phantomSize[2]};
+    }
+    if (!o.phantomSpacing.empty()) {
+      for (double s : o.phantomSpacing)
+        if (!(s > 0) || !std::isfinite(s)) throw InputError("--phantom-spacing: each spacing must be > 0 mm");
+      g.spacing = Vec3(o.phantomSpacing[0], o.phantomSpacing[1], o.phantomSpacing[2]);
+    }
+    TorsoPhantomInfo info;
+    ScopedTimer t("generated the torso phantom " + std::to_string(g.size[0]) + "x" + std::to_string(g.size[1]) + "x" +
+                  std::to_string(g.size[2]) + " in memory");
+    ct.volume = generateTorsoPhantom(g, &info);
+    ct.label = "phantom";
+    ct.targets = info.stentCrossings; // the paper's targets: stent intersection points
+    return ct;
+  }
+  if (!fs::exists(spec)) throw InputError("--ct " + spec + ": no such file or folder");
+  ct.path = fs::absolute(spec).string();
+  {
+    ScopedTimer t("read CT " + spec);
+    ct.volume = readVolume(spec);
+  }
+  ct.label = ctLabel(spec);
+  return ct;
+}
+
+// ---- --keep-cases: case folders (DESIGN.md §4) for inspection and independent checks ----
+
+std::string caseFolderName(const StudyCase& c) {
+  // Readable parameters plus a hash of the full key (unique whatever the parameters).
+  std::uint64_t h = 1469598103934665603ull;
+  for (char ch : c.key()) h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ull;
+  char b[256];
+  std::snprintf(b, sizeof b, "%s-p%g-s%g-sid%g-seed%llu-%08llx", c.experiment.c_str(), c.scenario.primaryDeg,
+                c.scenario.secondaryDeg, c.sid, static_cast<unsigned long long>(c.scenario.seed),
+                static_cast<unsigned long long>(h & 0xffffffffull));
+  return b;
+}
+
+void keepCase(const SimulatedCase& sc, const LoadedCT& ct, const std::string& root) {
+  const fs::path dir = fs::path(root) / ct.label / caseFolderName(*sc.c);
+  fs::create_directories(dir);
+  // The CT once per run folder (the in-memory phantom) or the given file, linked, never copied.
+  fs::path ctFile;
+  if (ct.path.empty()) {
+    ctFile = fs::path(root) / (ct.label + "_ct.nrrd");
+    if (!fs::exists(ctFile)) {
+      ScopedTimer t("wrote the phantom CT once for the kept cases: " + ctFile.string());
+      writeVolume(ct.volume, ctFile.string());
+    }
+  } else {
+    ctFile = ct.path;
+  }
+  const std::string name = ctFile.filename().string();
+  const auto dot = name.find('.');
+  const fs::path link = dir / ("ct" + (dot == std::string::npos ? std::string() : name.substr(dot)));
+  std::error_code ec;
+  fs::remove(link, ec);
+  fs::create_symlink(fs::relative(fs::absolute(ctFile), fs::absolute(dir)), link);
+  // Line-integral domain as float: registering the kept case sees exactly the study's image.
+  writeImage(sc.image.fluoroLineIntegral, (dir / "fluoro.mha").string(), ImageDepth::Float32);
+  writeCArm(sc.image.carm, (dir / "carm.json").string());
+  writeFrame(sc.image.frame, (dir / "frame.json").string());
+  writeInitPose(sc.image.initPatientToFG, (dir / "init.json").string());
+  writeTruth({sc.poses.FGToSource, sc.poses.patientToSource}, (dir / "truth.json").string());
+  writeTargets(sc.targets, (dir / "targets.csv").string());
+  for (const auto& [method, r] : sc.results) writeResult(r, (dir / ("result_" + method + ".json")).string());
+  const auto& s = sc.c->scenario;
+  nlohmann::json j = {{"format", "mtfn-study-case/1"}, {"key", sc.c->key()}, {"experiment", sc.c->experiment},
+                      {"ct", ct.path.empty() ? ctFile.string() : ct.path}, {"primary_deg", s.primaryDeg},
+                      {"secondary_deg", s.secondaryDeg}, {"sid", sc.c->sid}, {"sod", s.sod},
+                      {"patient_shift", {s.patientShift.x(), s.patientShift.y(), s.patientShift.z()}},
+                      {"patient_rotation_deg", {s.patientRotationDeg.x(), s.patientRotationDeg.y(), s.patientRotationDeg.z()}},
+                      {"init_before_movement", sc.c->initBeforeMovement}, {"init_error_mm", s.initErrorMm},
+                      {"init_error_deg", s.initErrorDeg}, {"seed", s.seed}, {"photons", sc.c->photons},
+                      {"reference", sc.c->reference}, {"projector", "siddon"}};
+  writeTextAtomically((dir / "study.json").string(), j.dump(2) + "\n");
+}
+
+// ---- Tables ----
+
+void printTables(const std::vector<StudyRow>& rows, const std::vector<std::string>& referenceNotes) {
+  std::vector<std::string> groups; // experiment x CT, in order of appearance
+  for (const StudyRow& r : rows) {
+    const std::string g = r.c.experiment + " on " + r.c.ct;
+    if (std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
+  }
+  for (const std::string& g : groups) {
+    std::vector<StudyRow> sel;
+    for (const StudyRow& r : rows)
+      if (r.c.experiment + " on " + r.c.ct == g) sel.push_back(r);
+    std::printf("\n%s: %zu rows\n", g.c_str(), sel.size());
+    std::printf("%-10s %4s %9s %20s %11s %18s %18s %8s %8s\n", "method", "n", "success", "mPD mm (successes)",
+                "mPD median", "mRPD mm", "mTRE mm", "s/case", "evals");
+    for (const StudySummary& s : summarizeStudy(sel))
+      std::printf("%-10s %4d %8.1f%% %11.3f +- %5.3f %11.3f %9.3f +- %5.3f %9.3f +- %5.3f %8.2f %8.0f\n",
+                  s.method.c_str(), s.n, 100 * s.successRate(), s.mpdMean, s.mpdSd, s.mpdMedianAll, s.mrpdMean,
+                  s.mrpdSd, s.mtreMean, s.mtreSd, s.secondsMean, s.evaluationsMean);
+  }
+  for (const std::string& n : referenceNotes) std::printf("%s\n", n.c_str());
+}
+
+// ---- Running one experiment ----
+
+using CaseMaker = std::vector<StudyCase> (*)(const ExperimentOptions&, const std::string&);
+
+void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string& name,
+                   const std::string& defaultMethods) {
+  // Validate everything cheap before generating or reading any CT.
+  std::vector<RegistrationMethod> methods;
+  {
+    std::stringstream ss(o.methods.empty() ? defaultMethods : o.methods);
+    std::string m;
+    while (std::getline(ss, m, ','))
+      if (!m.empty()) methods.push_back(parseMethod(m));
+    if (methods.empty()) throw InputError("--methods: no method given");
+  }
+  if (!(o.photons > 0)) throw InputError("--photons must be > 0");
+  if (o.width < 8 || o.height < 8 || o.width > 8192 || o.height > 8192)
+    throw InputError("--width/--height must be within 8..8192 px");
+  if (!(o.pixelSpacing > 0)) throw InputError("--pixel-spacing must be > 0 mm");
+  if (!(o.sod > 0) || !(o.sid > o.sod)) throw InputError("--sod must be > 0 and below --sid");
+  if (!(o.initErrorMm >= 0) || !(o.initErrorDeg >= 0)) throw InputError("--init-error-mm/-deg must be >= 0");
+  if (o.nTargets < 1) throw InputError("--n-targets must be >= 1");
+  const std::vector<std::string> cts = o.cts.empty() ? std::vector<std::string>{"phantom"} : o.cts;
+  for (const std::string& c : cts)
+    if (c != "phantom" && !fs::exists(c)) throw InputError("--ct " + c + ": no such file or folder");
+  for (const std::string& c : cts) (void)make(o, c); // bad ranges fail here, before any work
+  std::vector<Vec3> fixedTargets;
+  if (!o.targetsFile.empty()) fixedTargets = readTargets(o.targetsFile);
+  const FrameDefinition frame = readFrame(resourcesDir() + "/Frames/MountingFrame19.frame.json");
+  if (!o.keepCases.empty()) fs::create_directories(o.keepCases);
+
+  StudyCsv csv(o.csv);
+  std::vector<StudyRow> runRows; // this run's cases only (done earlier or now)
+  std::vector<std::string> referenceNotes;
+  for (const std::string& spec : cts) {
+    // Skip generating or reading a CT when all its rows are in the CSV already.
+    const std::string label = ctLabel(spec);
+    const std::vector<StudyCase> cases = make(o, label);
+    bool allDone = true;
+    for (const StudyCase& c : cases)
+      for (RegistrationMethod m : methods) allDone = allDone && csv.done(c, methodName(m));
+
+    StudyOptions so;
+    so.methods = methods;
+    so.simulation.threads = o.threads;
+    so.registration.intensity.threads = o.threads;
+    so.registration.intensity.seed = o.seed;
+    if (o.population > 0) so.registration.intensity.populationSize = so.registration.naivePopulation = o.population;
+    so.targetCount = o.nTargets;
+    const bool poseOnly = std::find(methods.begin(), methods.end(), RegistrationMethod::PoseOnly) != methods.end();
+    std::string correctionCase;
+    if (const auto stored = csv.correction(cases)) {
+      so.correctionPatientToFG = stored->first;
+      correctionCase = stored->second;
+    }
+    if (!allDone) {
+      LoadedCT ct = loadCT(spec, o);
+      so.targets = fixedTargets.empty() ? ct.targets : fixedTargets;
+      StudyCallbacks cb;
+      cb.done = [&](const StudyCase& c, const std::string& m) { return csv.done(c, m); };
+      cb.row = [&](const StudyRow& r) { csv.append(r); };
+      cb.log = [](const std::string& m) { log(m); };
+      if (!o.keepCases.empty()) cb.simulated = [&](const SimulatedCase& sc) { keepCase(sc, ct, o.keepCases); };
+      ScopedTimer t(name + " on " + label + ": " + std::to_string(cases.size()) + " cases");
+      const StudyOutcome out = runRegistrationStudy(ct.volume, frame, cases, so, cb);
+      if (correctionCase.empty()) correctionCase = out.correctionCase;
+    } else {
+      log(name + " on " + label + ": every row is in " + o.csv + " already");
+    }
+    if (poseOnly) {
+      std::string designated;
+      for (const StudyCase& c : cases)
+        if (c.reference) designated = c.key();
+      referenceNotes.push_back(
+          "pose-only (" + label + "): designated reference " + designated + "; correction T_Patient^FG " +
+          (correctionCase.empty() ? std::string("not available (no 'ours' result with a PnP pose)")
+                                  : "from the 'ours' result of " +
+                                        (correctionCase == designated ? std::string("the reference") : correctionCase)));
+    }
+    std::set<std::string> keys;
+    for (const StudyCase& c : cases) keys.insert(c.key());
+    for (const StudyRow& r : csv.rows())
+      if (keys.count(r.c.key()) &&
+          std::any_of(methods.begin(), methods.end(), [&](RegistrationMethod m) { return methodName(m) == r.method; }))
+        runRows.push_back(r);
+  }
+  // Print in the case order (the CSV holds the reference first and rows of earlier runs).
+  std::printf("mtfn experiment %s%s: %zu rows%s\n", name.c_str(), o.full ? " --full" : " (quick)", runRows.size(),
+              o.csv.empty() ? "" : (", CSV " + o.csv).c_str());
+  printTables(runRows, referenceNotes);
+}
+
+void addCommon(CLI::App* sub, ExperimentOptions& o) {
+  sub->add_option("--ct", o.cts,
+                  "CT(s) to simulate from (repeatable): a CT file/DICOM folder, or 'phantom' = the endoleak-like torso "
+                  "generated in memory (default)");
+  sub->add_option("--phantom-size", o.phantomSize, "Phantom grid NX NY NZ (default 183 140 399; --full: the paper's 365 280 797)")->expected(3);
+  sub->add_option("--phantom-spacing", o.phantomSpacing, "Phantom spacing SX SY SZ, mm (default 1.6 1.6 1.0; --full: 0.8 0.8 0.5)")->expected(3);
+  sub->add_flag("--full", o.full, "The paper-sized grid (long; resumable with --csv)");
+  sub->add_option("--csv", o.csv, "CSV of rows (one per case and method); rows already in it are not run again");
+  sub->add_option("--keep-cases", o.keepCases, "Write each case folder (fluoro, truth, result_<method>.json) here");
+  sub->add_option("--methods", o.methods, "Comma-separated: ours,naive,pose-only");
+  sub->add_option("--seeds", o.seeds, "Cases per grid point (default 1; --full: the experiment's count)");
+  sub->add_option("--seed", o.seed, "First seed (noise, init perturbation, drawn parameters)")->capture_default_str();
+  sub->add_option("--init-error-mm", o.initErrorMm, "Init perturbation (translation), mm")->capture_default_str();
+  sub->add_option("--init-error-deg", o.initErrorDeg, "Init perturbation (rotation), deg")->capture_default_str();
+  sub->add_option("--photons", o.photons, "Photons per pixel without attenuation")->capture_default_str();
+  sub->add_option("--width", o.width, "Detector width, px")->capture_default_str();
+  sub->add_option("--height", o.height, "Detector height, px")->capture_default_str();
+  sub->add_option("--pixel-spacing", o.pixelSpacing, "Detector pixel spacing, mm")->capture_default_str();
+  sub->add_option("--sid", o.sid, "SID, mm (where not swept)")->capture_default_str();
+  sub->add_option("--sod", o.sod, "Source-isocentre distance, mm")->capture_default_str();
+  sub->add_option("--targets", o.targetsFile, "targets.csv (Patient mm) instead of the stent crossings / bone samples");
+  sub->add_option("--n-targets", o.nTargets, "Bone targets sampled per case (real CTs)")->capture_default_str();
+  sub->add_option("--population", o.population, "CMA-ES population (0 = the methods' defaults)");
+  sub->add_option("--threads", o.threads, "Threads (0 = all cores)");
+}
+
+void addAngles(CLI::App& parent) {
+  auto o = std::make_shared<ExperimentOptions>();
+  auto* sub = parent.add_subcommand("angles", "Registration over LAO-RAO and CRA-CAU angles (paper Table III, Fig. 6)");
+  addCommon(sub, *o);
+  sub->add_option("--range", o->range, "Angles LO HI STEP, deg (default -30 30 15; --full: step 5)")->expected(3);
+  sub->add_option("--axis", o->axis, "lao-rao | cra-cau | both")->capture_default_str();
+  sub->callback([o] { runExperiment(*o, &angleCases, "angles", "ours,naive,pose-only"); });
+}
+
+void addSid(CLI::App& parent) {
+  auto o = std::make_shared<ExperimentOptions>();
+  auto* sub = parent.add_subcommand("sid", "Registration over SIDs at AP (paper Table III)");
+  addCommon(sub, *o);
+  sub->add_option("--range", o->range, "SIDs LO HI STEP, mm (default 900 1250 150; --full: step 50)")->expected(3);
+  sub->callback([o] { runExperiment(*o, &sidCases, "sid", "ours,naive,pose-only"); });
+}
+
+void addMovement(CLI::App& parent) {
+  auto o = std::make_shared<ExperimentOptions>();
+  auto* sub = parent.add_subcommand("movement", "Registration after patient movement on the table (paper Table III)");
+  addCommon(sub, *o);
+  sub->add_option("--count", o->count, "Movements (default 5; --full: 31)");
+  sub->add_option("--extent", o->extent, "Shift extent X (left-right) Z (head-feet), mm")->expected(2)->capture_default_str();
+  sub->add_option("--max-rotation", o->maxRotationDeg, "Largest rotation, deg")->capture_default_str();
+  sub->add_option("--init-from", o->initFrom,
+                  "unmoved: start from the alignment before the movement (paper); moved: from the moved truth")
+      ->capture_default_str();
+  sub->callback([o] { runExperiment(*o, &movementCases, "movement", "ours,naive,pose-only"); });
+}
+
+void addCapture(CLI::App& parent) {
+  auto o = std::make_shared<ExperimentOptions>();
+  auto* sub = parent.add_subcommand("capture-range", "Success rate and mPD against the initial error (paper Fig. 6)");
+  addCommon(sub, *o);
+  sub->add_option("--max-error", o->maxError, "Largest init error MM DEG")->expected(2)->capture_default_str();
+  sub->add_option("--levels", o->levels, "Error levels from 0 to the largest (default 6; --full: 11)");
+  sub->callback([o] { runExperiment(*o, &captureCases, "capture-range", "ours"); });
+}
+
+void addDeepFluoro(CLI::App& parent) {
+  auto o = std::make_shared<ExperimentOptions>();
+  auto* sub = parent.add_subcommand("deepfluoro", "DeepFluoro-style set on real CTs: mPD, mRPD, mTRE (paper Table IV)");
+  addCommon(sub, *o);
+  sub->add_option("--count", o->count, "Images per CT (default 4; --full: 30)");
+  sub->add_option("--angle-range", o->angleRange, "Primary and secondary within +- this, deg")->capture_default_str();
+  sub->add_option("--sid-range", o->sidRange, "SID LO HI, mm")->expected(2)->capture_default_str();
+  sub->callback([o] {
+    if (o->cts.empty()) throw InputError("deepfluoro: give the real CT(s) with --ct");
+    runExperiment(*o, &deepFluoroCases, "deepfluoro", "ours");
+  });
+}
+
+const SubcommandRegistration regAngles{"experiment", "angles", &addAngles};
+const SubcommandRegistration regSid{"experiment", "sid", &addSid};
+const SubcommandRegistration regMovement{"experiment", "movement", &addMovement};
+const SubcommandRegistration regCapture{"experiment", "capture-range", &addCapture};
+const SubcommandRegistration regDeepFluoro{"experiment", "deepfluoro", &addDeepFluoro};
+
+} // namespace
+} // namespace mtfn::cli

@@ -1,0 +1,481 @@
+#include "Evaluation/RegistrationStudy.h"
+
+#include "Core/Error.h"
+#include "Simulation/TargetSampler.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <set>
+#include <sstream>
+
+namespace mtfn {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string num(double v, int digits = 12) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*g", digits, v);
+  return b;
+}
+
+std::string opt(const std::optional<double>& v) { return v ? num(*v) : std::string(); }
+
+/// The C-arm spec of a simulated case: what carm.json of a kept case holds.
+CArmSpec carmOf(const StudyCase& c) {
+  CArmSpec carm;
+  carm.width = c.detector.width;
+  carm.height = c.detector.height;
+  carm.pixelSpacing = Vec2(c.detector.pixelSpacing, c.detector.pixelSpacing);
+  carm.sid = c.sid;
+  carm.sod = c.scenario.sod;
+  carm.angles = CArmSpec::Angles{c.scenario.primaryDeg, c.scenario.secondaryDeg};
+  carm.intensity = CArmSpec::Intensity::LineIntegral;
+  return carm;
+}
+
+bool inView(const CArmCamera& cam, const Mat4& patientToSource, const Vec3& p) {
+  const Vec3 s = transformPoint(patientToSource, p);
+  if (s.z() <= 0) return false;
+  const Vec2 uv = cam.project(s);
+  const double mu = 0.05 * cam.width(), mv = 0.05 * cam.height();
+  return uv.x() >= mu && uv.y() >= mv && uv.x() <= cam.width() - 1 - mu && uv.y() <= cam.height() - 1 - mv;
+}
+
+/// mTRE and mPD of a start pose against the truth (the "initial error" of the capture range).
+void startError(StudyRow& row, const std::vector<Vec3>& targets, const CArmCamera& cam, const Mat4& truth,
+                const Mat4& start) {
+  if (targets.empty()) return;
+  row.startMtre = meanTargetRegistrationError(targets, truth, start);
+  try {
+    row.startMpd = meanProjectionDistance(targets, truth, start, cam);
+  } catch (const InputError&) { // a start so wrong that a target lies behind the source
+  }
+}
+
+} // namespace
+
+std::string StudyCase::key() const {
+  // Written with a fixed number of digits, so the same case always gives the same key;
+  // '|' and ';' only, never ',' (the key is one CSV field).
+  const auto& s = scenario;
+  std::ostringstream k;
+  auto v3 = [&](const Vec3& v) { return num(v.x(), 10) + ";" + num(v.y(), 10) + ";" + num(v.z(), 10); };
+  k << experiment << "|ct=" << ct << "|p=" << num(s.primaryDeg, 10) << "|s=" << num(s.secondaryDeg, 10)
+    << "|sid=" << num(sid, 10) << "|sod=" << num(s.sod, 10) << "|iso=" << v3(s.isocentreOffset)
+    << "|fg=" << num(s.fgDepth, 10) << "|move=" << v3(s.patientShift) << "|rot=" << v3(s.patientRotationDeg)
+    << "|init=" << (initBeforeMovement ? "unmoved" : "moved") << "|err=" << num(s.initErrorMm, 10) << ";" << num(s.initErrorDeg, 10) << "|seed=" << s.seed
+    << "|photons=" << num(photons, 10) << "|det=" << detector.width << "x" << detector.height << "@"
+    << num(detector.pixelSpacing, 10);
+  return k.str();
+}
+
+StudyOutcome runRegistrationStudy(const VolumeF& ct, const FrameDefinition& frame, const std::vector<StudyCase>& cases,
+                                  const StudyOptions& o, const StudyCallbacks& cb) {
+  if (cases.empty()) throw InputError("registration study: no cases");
+  if (o.methods.empty()) throw InputError("registration study: no methods");
+  std::set<std::string> keys;
+  const StudyCase* reference = nullptr;
+  for (const StudyCase& c : cases) {
+    if (!keys.insert(c.key()).second) throw InputError("registration study: case " + c.key() + " appears twice");
+    if (c.scenario.sod >= c.sid)
+      throw InputError("registration study: SOD " + num(c.scenario.sod) + " mm must be below the SID " + num(c.sid) +
+                       " mm");
+    if (c.detector.width < 8 || c.detector.height < 8 || !(c.detector.pixelSpacing > 0))
+      throw InputError("registration study: detector must be at least 8 x 8 px with a pixel spacing > 0");
+    if (!(c.photons > 0)) throw InputError("registration study: photons must be > 0");
+    if (c.reference) {
+      if (reference) throw InputError("registration study: more than one reference case");
+      reference = &c;
+    }
+  }
+  auto wants = [&](RegistrationMethod m) { return std::find(o.methods.begin(), o.methods.end(), m) != o.methods.end(); };
+  const bool wantPoseOnly = wants(RegistrationMethod::PoseOnly);
+  auto say = [&](const std::string& m) {
+    if (cb.log) cb.log(m);
+  };
+  auto isDone = [&](const StudyCase& c, RegistrationMethod m) { return cb.done && cb.done(c, methodName(m)); };
+
+  // The reference first: the other cases' pose-only rows need its correction.
+  std::vector<const StudyCase*> order;
+  if (reference) order.push_back(reference);
+  for (const StudyCase& c : cases)
+    if (&c != reference) order.push_back(&c);
+
+  const Vec3 centre = ct.center();
+  StudyOutcome outcome;
+  outcome.correctionPatientToFG = o.correctionPatientToFG;
+  if (o.correctionPatientToFG) outcome.correctionCase = "(given)";
+  std::string correctionNote = "no case's 'ours' result had a PnP pose yet";
+  // Level volumes depend on the camera and the SOD only: one set per (SID, SOD, detector).
+  std::map<std::string, std::unique_ptr<LevelVolumes>> volumes;
+  // Cases whose pose-only row waits for the correction (the reference's PnP failed): their
+  // images stay in memory until a later case's 'ours' result gives one.
+  std::vector<SimulatedCase> pending;
+
+  auto registerRow = [&](SimulatedCase& sc, RegistrationMethod m, bool report) {
+    const StudyCase& c = *sc.c;
+    const CArmCamera cam = sc.image.carm.camera();
+    StudyRow row;
+    row.c = c;
+    row.method = methodName(m);
+    row.nTargets = static_cast<int>(sc.targets.size());
+    CaseRegistrationOptions ro = o.registration;
+    ro.method = m;
+    if (m == RegistrationMethod::PoseOnly) {
+      if (!outcome.correctionPatientToFG) {
+        row.status = "failed";
+        row.flags = {"no_correction"};
+        say("  pose-only: no correction (" + correctionNote + ")");
+        if (report && cb.row) cb.row(row);
+        return;
+      }
+      ro.correctionPatientToFG = outcome.correctionPatientToFG;
+    }
+    const auto t0 = Clock::now();
+    CaseRegistrationReport rep;
+    try {
+      const LevelVolumes* lv = nullptr;
+      if (m != RegistrationMethod::PoseOnly) {
+        const std::string vkey = num(c.sid) + "/" + num(c.scenario.sod) + "/" + std::to_string(c.detector.width) +
+                                 "x" + std::to_string(c.detector.height) + "@" + num(c.detector.pixelSpacing);
+        auto& v = volumes[vkey];
+        if (!v)
+          v = std::make_unique<LevelVolumes>(
+              prepareLevelVolumes(ct, sc.image.carm, o.registration.intensity, o.registration.intensity.threads));
+        lv = v.get();
+      }
+      rep = registerCase(sc.image, lv, centre, ro);
+    } catch (const InputError& e) {
+      // E.g. a start pose whose DRR misses the CT: this method failed on this case, the
+      // study goes on (the row says so).
+      row.status = "failed";
+      row.flags = {"input_error"};
+      say("  " + row.method + ": " + e.what());
+      row.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+      if (report && cb.row) cb.row(row);
+      return;
+    }
+    row.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    const RegistrationResult& r = rep.result;
+    row.status = r.status;
+    row.flags = r.flags;
+    row.fiducialsUsed = static_cast<int>(r.fiducialsUsed.size());
+    row.similarityCost = r.similarityCost;
+    row.evaluations = r.evaluations;
+    // The start pose the method used.
+    if (m == RegistrationMethod::PoseOnly) {
+      if (r.PatientToSource) startError(row, sc.targets, cam, sc.poses.patientToSource, *r.PatientToSource);
+    } else if (m == RegistrationMethod::Ours && r.FGToSource && r.status != "fallback_naive") {
+      startError(row, sc.targets, cam, sc.poses.patientToSource, *r.FGToSource * sc.image.initPatientToFG);
+    } else {
+      startError(row, sc.targets, cam, sc.poses.patientToSource, nominalPatientToSource(sc.image.carm, centre));
+    }
+    const RegistrationMetrics met = evaluateRegistration(sc.targets, cam, sc.poses.patientToSource,
+                                                         sc.poses.FGToSource, r.PatientToSource, r.FGToSource);
+    row.mTRE = met.mTRE;
+    row.mPD = met.mPD;
+    row.mRPD = met.mRPD;
+    row.success = met.success;
+    row.carmRotationErrorDeg = met.carmRotationErrorDeg;
+    row.carmTranslationErrorMm = met.carmTranslationErrorMm;
+    if (m == RegistrationMethod::Ours && wantPoseOnly && !outcome.correctionPatientToFG) {
+      try {
+        row.correction = correctionFromResult(r);
+        outcome.correctionPatientToFG = row.correction;
+        outcome.correctionCase = c.key();
+        if (&c != reference)
+          say("  the reference case gave no pose-only correction; this case's 'ours' result gives it");
+      } catch (const InputError& e) {
+        correctionNote = std::string("'ours' of ") + c.key() + " gives none: " + e.what();
+      }
+    }
+    std::string notes;
+    if (r.status != "ok")
+      for (const auto& n : rep.notes) notes += "; " + n;
+    say("  " + row.method + ": " + row.status + (row.mPD ? ", mPD " + num(*row.mPD, 3) + " mm" : std::string()) +
+        (row.mTRE ? ", mTRE " + num(*row.mTRE, 3) + " mm" : std::string()) + ", " + num(row.seconds, 3) + " s" +
+        (report ? "" : " (re-run for the pose-only correction, not reported again)") + notes);
+    sc.results[row.method] = r;
+    if (report && cb.row) cb.row(row);
+  };
+
+  int index = 0;
+  for (const StudyCase* cp : order) {
+    const StudyCase& c = *cp;
+    ++index;
+    std::vector<RegistrationMethod> todo;
+    for (RegistrationMethod m : o.methods)
+      if (!isDone(c, m)) todo.push_back(m);
+    if (todo.empty()) continue;
+    const bool poseOnlyTodo = std::find(todo.begin(), todo.end(), RegistrationMethod::PoseOnly) != todo.end();
+    // Without a correction yet, this case's 'ours' must run now (again, unreported, when
+    // its row exists already) to give one.
+    const bool needCorrection = poseOnlyTodo && !outcome.correctionPatientToFG;
+    if (needCorrection && std::find(todo.begin(), todo.end(), RegistrationMethod::Ours) == todo.end())
+      todo.insert(todo.begin(), RegistrationMethod::Ours);
+    std::stable_sort(todo.begin(), todo.end(), [](RegistrationMethod a, RegistrationMethod b) {
+      return a == RegistrationMethod::Ours && b != RegistrationMethod::Ours;
+    });
+
+    // 1. Render the case in memory.
+    const CArmSpec carm = carmOf(c);
+    const CArmCamera cam = carm.camera();
+    CasePoses poses = makeCasePoses(c.scenario, centre);
+    if (c.initBeforeMovement) {
+      // Same seed, so the same perturbation, applied to the unmoved patient.
+      CaseScenario unmoved = c.scenario;
+      unmoved.patientShift = Vec3::Zero();
+      unmoved.patientRotationDeg = Vec3::Zero();
+      poses.initPatientToFG = makeCasePoses(unmoved, centre).initPatientToFG;
+    }
+    SimulationOptions so = o.simulation;
+    so.photons = c.photons;
+    so.seed = c.scenario.seed;
+    const auto tr = Clock::now();
+    SimulatedCase sc;
+    sc.c = &c;
+    sc.poses = poses;
+    sc.image = CaseImage{simulateFluoro(ct, frame, cam, poses.patientToSource, poses.FGToSource, so).lineIntegral, carm,
+                         frame, poses.initPatientToFG};
+    for (const Vec3& p : o.targets)
+      if (inView(cam, poses.patientToSource, p)) sc.targets.push_back(p);
+    if (sc.targets.empty())
+      sc.targets = sampleBoneTargets(ct, cam, poses.patientToSource, o.targetCount, o.targetMinHU, c.scenario.seed);
+    say("case " + std::to_string(index) + "/" + std::to_string(order.size()) + " " + c.key() + ": rendered in " +
+        num(std::chrono::duration<double>(Clock::now() - tr).count(), 3) + " s, " +
+        std::to_string(sc.targets.size()) + " targets");
+
+    // 2. Register with each method still to do, evaluate.
+    bool waits = false;
+    for (RegistrationMethod m : todo) {
+      if (m == RegistrationMethod::PoseOnly && !outcome.correctionPatientToFG) {
+        waits = true; // until a later case gives the correction
+        continue;
+      }
+      registerRow(sc, m, wants(m) && !isDone(c, m));
+    }
+    if (cb.simulated) cb.simulated(sc);
+    if (waits) {
+      say("  pose-only: waits for a correction (" + correctionNote + ")");
+      pending.push_back(std::move(sc));
+    }
+    if (outcome.correctionPatientToFG && !pending.empty()) {
+      for (SimulatedCase& p : pending) {
+        say("pose-only of the waiting case " + p.c->key());
+        registerRow(p, RegistrationMethod::PoseOnly, true);
+        if (cb.simulated) cb.simulated(p);
+      }
+      pending.clear();
+    }
+  }
+  for (SimulatedCase& p : pending) registerRow(p, RegistrationMethod::PoseOnly, true); // "failed", no_correction
+  return outcome;
+}
+
+// ---- CSV ----
+
+namespace {
+const std::vector<std::string>& columns() {
+  static const std::vector<std::string> c = {
+      "experiment", "ct", "key", "method", "reference", "primary_deg", "secondary_deg", "sid_mm", "sod_mm",
+      "fg_depth_mm", "iso_offset_x_mm", "iso_offset_y_mm", "iso_offset_z_mm", "shift_x_mm", "shift_y_mm",
+      "shift_z_mm", "rot_x_deg", "rot_y_deg", "rot_z_deg", "init_before_movement", "init_error_mm", "init_error_deg", "seed", "photons",
+      "width_px", "height_px", "pixel_spacing_mm", "status", "flags", "n_targets", "fiducials_used",
+      "start_mTRE_mm", "start_mPD_mm", "mTRE_mm", "mPD_mm", "mRPD_mm", "success", "carm_rotation_error_deg",
+      "carm_translation_error_mm", "similarity_cost", "evaluations", "seconds", "correction_PatientToFG"};
+  return c;
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char ch : s) {
+    if (ch == sep) {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += ch;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+bool toDouble(const std::string& s, double& v) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  v = std::strtod(s.c_str(), &end);
+  return end == s.c_str() + s.size();
+}
+
+std::string clean(std::string s) { // no separators inside a field
+  for (char& ch : s)
+    if (ch == ',' || ch == '\n' || ch == '\r') ch = '_';
+  return s;
+}
+} // namespace
+
+std::string studyCsvHeader() {
+  std::string h;
+  for (const auto& c : columns()) h += (h.empty() ? "" : ",") + c;
+  return h;
+}
+
+std::string studyCsvLine(const StudyRow& r) {
+  const auto& s = r.c.scenario;
+  std::string flags;
+  for (const auto& f : r.flags) flags += (flags.empty() ? "" : ";") + clean(f);
+  std::string corr;
+  if (r.correction)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 4; ++j) corr += (corr.empty() ? "" : " ") + num((*r.correction)(i, j), 17);
+  const std::vector<std::string> f = {
+      clean(r.c.experiment), clean(r.c.ct), clean(r.c.key()), r.method, r.c.reference ? "1" : "0",
+      num(s.primaryDeg), num(s.secondaryDeg), num(r.c.sid), num(s.sod), num(s.fgDepth),
+      num(s.isocentreOffset.x()), num(s.isocentreOffset.y()), num(s.isocentreOffset.z()), num(s.patientShift.x()),
+      num(s.patientShift.y()), num(s.patientShift.z()), num(s.patientRotationDeg.x()),
+      num(s.patientRotationDeg.y()), num(s.patientRotationDeg.z()), r.c.initBeforeMovement ? "1" : "0", num(s.initErrorMm), num(s.initErrorDeg),
+      std::to_string(s.seed), num(r.c.photons), std::to_string(r.c.detector.width),
+      std::to_string(r.c.detector.height), num(r.c.detector.pixelSpacing), clean(r.status), flags,
+      std::to_string(r.nTargets), std::to_string(r.fiducialsUsed), opt(r.startMtre), opt(r.startMpd), opt(r.mTRE),
+      opt(r.mPD), opt(r.mRPD), r.success ? (*r.success ? "1" : "0") : "", opt(r.carmRotationErrorDeg),
+      opt(r.carmTranslationErrorMm), opt(r.similarityCost), r.evaluations ? std::to_string(*r.evaluations) : "",
+      num(r.seconds), corr};
+  std::string line;
+  for (size_t i = 0; i < f.size(); ++i) line += (i ? "," : "") + f[i];
+  return line;
+}
+
+std::optional<StudyRow> parseStudyCsvLine(const std::string& line) {
+  const std::vector<std::string> f = split(line, ',');
+  if (f.size() != columns().size()) return std::nullopt;
+  auto at = [&](const char* name) -> const std::string& {
+    const auto it = std::find(columns().begin(), columns().end(), name);
+    return f[static_cast<size_t>(it - columns().begin())];
+  };
+  bool ok = true;
+  auto req = [&](const char* name) {
+    double v = 0;
+    ok = ok && toDouble(at(name), v);
+    return v;
+  };
+  auto optional = [&](const char* name, std::optional<double>& out) {
+    if (at(name).empty()) return;
+    double v = 0;
+    ok = ok && toDouble(at(name), v);
+    out = v;
+  };
+  auto flag = [&](const char* name) {
+    ok = ok && (at(name) == "0" || at(name) == "1");
+    return at(name) == "1";
+  };
+  StudyRow r;
+  r.c.experiment = at("experiment");
+  r.c.ct = at("ct");
+  r.method = at("method");
+  r.status = at("status");
+  if (r.c.experiment.empty() || at("key").empty() || r.method.empty() || r.status.empty()) return std::nullopt;
+  r.c.reference = flag("reference");
+  auto& s = r.c.scenario;
+  s.primaryDeg = req("primary_deg");
+  s.secondaryDeg = req("secondary_deg");
+  r.c.sid = req("sid_mm");
+  s.sod = req("sod_mm");
+  s.fgDepth = req("fg_depth_mm");
+  s.isocentreOffset = Vec3(req("iso_offset_x_mm"), req("iso_offset_y_mm"), req("iso_offset_z_mm"));
+  s.patientShift = Vec3(req("shift_x_mm"), req("shift_y_mm"), req("shift_z_mm"));
+  s.patientRotationDeg = Vec3(req("rot_x_deg"), req("rot_y_deg"), req("rot_z_deg"));
+  r.c.initBeforeMovement = flag("init_before_movement");
+  s.initErrorMm = req("init_error_mm");
+  s.initErrorDeg = req("init_error_deg");
+  {
+    const std::string& seed = at("seed");
+    ok = ok && !seed.empty() && seed.find_first_not_of("0123456789") == std::string::npos;
+    if (ok) s.seed = static_cast<std::uint64_t>(std::stoull(seed));
+  }
+  r.c.photons = req("photons");
+  r.c.detector.width = static_cast<int>(req("width_px"));
+  r.c.detector.height = static_cast<int>(req("height_px"));
+  r.c.detector.pixelSpacing = req("pixel_spacing_mm");
+  if (!at("flags").empty()) r.flags = split(at("flags"), ';');
+  r.nTargets = static_cast<int>(req("n_targets"));
+  r.fiducialsUsed = static_cast<int>(req("fiducials_used"));
+  optional("start_mTRE_mm", r.startMtre);
+  optional("start_mPD_mm", r.startMpd);
+  optional("mTRE_mm", r.mTRE);
+  optional("mPD_mm", r.mPD);
+  optional("mRPD_mm", r.mRPD);
+  optional("carm_rotation_error_deg", r.carmRotationErrorDeg);
+  optional("carm_translation_error_mm", r.carmTranslationErrorMm);
+  optional("similarity_cost", r.similarityCost);
+  if (!at("success").empty()) r.success = flag("success");
+  if (!at("evaluations").empty()) r.evaluations = static_cast<int>(req("evaluations"));
+  r.seconds = req("seconds");
+  if (!at("correction_PatientToFG").empty()) {
+    const std::vector<std::string> c = split(at("correction_PatientToFG"), ' ');
+    if (c.size() != 12) return std::nullopt;
+    Mat4 T = Mat4::Identity();
+    for (int i = 0; i < 12; ++i) ok = ok && toDouble(c[i], T(i / 4, i % 4));
+    r.correction = T;
+  }
+  if (!ok) return std::nullopt;
+  // The stored key must be the one these values give: a line from another version, or
+  // one whose digits were damaged, is not trusted.
+  if (r.c.key() != at("key")) return std::nullopt;
+  return r;
+}
+
+std::vector<StudySummary> summarizeStudy(const std::vector<StudyRow>& rows) {
+  std::vector<StudySummary> out;
+  for (const StudyRow& r : rows)
+    if (std::none_of(out.begin(), out.end(), [&](const StudySummary& s) { return s.method == r.method; }))
+      out.push_back(StudySummary{r.method});
+  auto meanSd = [](const std::vector<double>& v, double& mean, double& sd) {
+    mean = sd = 0;
+    if (v.empty()) return;
+    for (double x : v) mean += x;
+    mean /= v.size();
+    if (v.size() > 1) {
+      for (double x : v) sd += (x - mean) * (x - mean);
+      sd = std::sqrt(sd / (v.size() - 1));
+    }
+  };
+  for (StudySummary& s : out) {
+    std::vector<double> mpdOk, mrpdOk, mtreOk, mpdAll;
+    double sec = 0, ev = 0;
+    int nev = 0;
+    for (const StudyRow& r : rows) {
+      if (r.method != s.method) continue;
+      ++s.n;
+      sec += r.seconds;
+      if (r.evaluations) {
+        ev += *r.evaluations;
+        ++nev;
+      }
+      if (r.mPD) mpdAll.push_back(*r.mPD);
+      if (r.success && *r.success) {
+        ++s.successes;
+        if (r.mPD) mpdOk.push_back(*r.mPD);
+        if (r.mRPD) mrpdOk.push_back(*r.mRPD);
+        if (r.mTRE) mtreOk.push_back(*r.mTRE);
+      }
+    }
+    meanSd(mpdOk, s.mpdMean, s.mpdSd);
+    meanSd(mrpdOk, s.mrpdMean, s.mrpdSd);
+    meanSd(mtreOk, s.mtreMean, s.mtreSd);
+    if (!mpdAll.empty()) {
+      std::sort(mpdAll.begin(), mpdAll.end());
+      const size_t n = mpdAll.size();
+      s.mpdMedianAll = n % 2 ? mpdAll[n / 2] : 0.5 * (mpdAll[n / 2 - 1] + mpdAll[n / 2]);
+    }
+    s.secondsMean = s.n ? sec / s.n : 0;
+    s.evaluationsMean = nev ? ev / nev : 0;
+  }
+  return out;
+}
+
+} // namespace mtfn
