@@ -32,7 +32,10 @@ CArmSpec carmOf(const StudyCase& c) {
   carm.pixelSpacing = Vec2(c.detector.pixelSpacing, c.detector.pixelSpacing);
   carm.sid = c.sid;
   carm.sod = c.scenario.sod;
-  carm.angles = CArmSpec::Angles{c.scenario.primaryDeg, c.scenario.secondaryDeg};
+  // No angles: the naive baseline starts from the default AP view, as in the paper. With
+  // the true angles it would start exactly at the truth, since the simulated CT centre
+  // sits at the isocentre.
+  carm.angles.reset();
   carm.intensity = CArmSpec::Intensity::LineIntegral;
   return carm;
 }
@@ -183,7 +186,14 @@ StudyOutcome runRegistrationStudy(const VolumeF& ct, const FrameDefinition& fram
     row.carmRotationErrorDeg = met.carmRotationErrorDeg;
     row.carmTranslationErrorMm = met.carmTranslationErrorMm;
     if (m == RegistrationMethod::Ours && wantPoseOnly && !outcome.correctionPatientToFG) {
-      try {
+      // Only a clean result: a flagged PnP (few fiducials, no DLT, an SID mismatch) or a
+      // suspect registration would bias every pose-only row (seen: 4 fiducials matched at
+      // LAO 30 gave a correction 20 mm off).
+      if (r.status != "ok") {
+        std::string flags;
+        for (const auto& f : r.flags) flags += (flags.empty() ? "" : ", ") + f;
+        correctionNote = "'ours' of " + c.key() + " has status " + r.status + " (" + flags + "), not trusted";
+      } else try {
         row.correction = correctionFromResult(r);
         outcome.correctionPatientToFG = row.correction;
         outcome.correctionCase = c.key();

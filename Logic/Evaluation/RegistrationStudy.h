@@ -116,8 +116,8 @@ struct StudyOutcome {
 
 /// Run the study on one CT (HU, LPS). Cases are rendered one at a time, the reference case
 /// first; level volumes are built once per (SID, SOD, detector). The pose-only correction
-/// comes from the reference's 'ours' result; when that has no PnP pose (the frame was not
-/// found), from the next case whose 'ours' result has one, and the pose-only rows of the
+/// comes from the reference's 'ours' result when its status is "ok" (PnP unflagged, the
+/// registration not suspect); otherwise from the next case whose 'ours' result is, and the pose-only rows of the
 /// cases before it are done then (their images kept in memory meanwhile). The row that
 /// gave the correction carries it (StudyRow::correction). When pose-only is requested, no
 /// correction is known and a case's 'ours' row is done already, that 'ours' registration
