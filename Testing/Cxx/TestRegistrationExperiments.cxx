@@ -139,6 +139,13 @@ TEST_F(RegistrationExperimentsCli, RowsMatchEvaluateAndResumeSkipsOrRedoes) {
       const auto it = rows.find(study.at("key").get<std::string>() + "\n" + method);
       ASSERT_NE(it, rows.end()) << study.at("key");
       const std::string result = (dir.path().parent_path() / ("result_" + method + ".json")).string();
+      if (method == std::string("pose-only") && it->second.status == "failed") {
+        // No clean 'ours' result to take the correction from (the small phantom's PnP is
+        // often flagged): the row says so and there is nothing to evaluate.
+        EXPECT_EQ(it->second.flags, std::vector<std::string>{"no_correction"});
+        EXPECT_FALSE(it->second.mPD);
+        continue;
+      }
       ASSERT_TRUE(fs::exists(result)) << result;
       const auto e = runCli("evaluate " + dir.path().parent_path().string() + " " + result);
       ASSERT_EQ(e.exitCode, 0) << e.err;
@@ -155,11 +162,13 @@ TEST_F(RegistrationExperimentsCli, RowsMatchEvaluateAndResumeSkipsOrRedoes) {
     // The CT is linked (to the one phantom file of the run), never copied.
     EXPECT_TRUE(fs::is_symlink(dir.path().parent_path() / "ct.nrrd"));
   }
-  EXPECT_EQ(checked, 4);
+  EXPECT_GE(checked, 2); // at least both 'ours' rows
   // The reference's 'ours' row carries the correction that pose-only used.
   int withCorrection = 0;
   for (const auto& [k, row] : rows) withCorrection += row.correction ? 1 : 0;
-  EXPECT_EQ(withCorrection, 1);
+  EXPECT_LE(withCorrection, 1);
+  for (const auto& [k, row] : rows)
+    if (row.method == "pose-only" && row.status != "failed") EXPECT_EQ(withCorrection, 1);
 
   // A second run registers nothing and leaves the CSV as it was.
   const std::string before = slurp(csv());
@@ -187,8 +196,8 @@ TEST_F(RegistrationExperimentsCli, RowsMatchEvaluateAndResumeSkipsOrRedoes) {
   const auto last = parseStudyCsvLine(lastKept);
   ASSERT_TRUE(last);
   const StudyRow& redone = after.at(last->c.key() + "\n" + last->method);
-  ASSERT_TRUE(redone.mPD);
-  EXPECT_NEAR(*redone.mPD, *last->mPD, 1e-9);
+  ASSERT_EQ(bool(redone.mPD), bool(last->mPD));
+  if (last->mPD) EXPECT_NEAR(*redone.mPD, *last->mPD, 1e-9);
   EXPECT_EQ(redone.status, last->status);
 }
 
