@@ -147,7 +147,9 @@ TEST(PoseEstimator, FewFiducialsInViewAreFlagged) {
       const bool flagged = std::find(e.flags.begin(), e.flags.end(), "low_fiducial_count") != e.flags.end();
       EXPECT_EQ(flagged, e.fiducialIds.size() < 12) << "shift " << shift;
       EXPECT_LT(rotationAngle((e.FGToSource * invertRigid(T)).topLeftCorner<3, 3>()) * 180 / M_PI, 0.5);
-      if (shift == 0.0) EXPECT_EQ(e.fiducialIds.size(), 19u);
+      if (shift == 0.0) {
+        EXPECT_EQ(e.fiducialIds.size(), 19u);
+      }
     } catch (const ProcessingError& e) {
       EXPECT_NE(std::string(e.what()).find("fiducials matched"), std::string::npos) << e.what();
       EXPECT_GT(shift, 0.0);
