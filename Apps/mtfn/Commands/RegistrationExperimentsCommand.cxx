@@ -50,6 +50,10 @@ struct ExperimentOptions {
   double photons = 2000;
   int width = 1017, height = 1017;
   double pixelSpacing = 0.29, sid = 1000, sod = 600;
+  /// FG below the isocentre, mm. 120 (table top ~100 mm under a supine patient's aorta, the
+  /// FG just beneath it) keeps the whole frame in the 1017^2 view up to +-30 deg; at the
+  /// simulator's 170 mm default it leaves the field beyond +-20 deg (5 of 19 in view at 30).
+  double fgDepth = 120;
   int threads = 0, population = 0, nTargets = 20;
   int count = 0;                       ///< movement / deepfluoro cases (0: the mode's default)
   std::string axis = "both";           ///< angles: lao-rao | cra-cau | both
@@ -94,6 +98,7 @@ StudyCase baseCase(const ExperimentOptions& o, const std::string& experiment, co
   c.photons = o.photons;
   c.detector = {o.width, o.height, o.pixelSpacing};
   c.scenario.sod = o.sod;
+  c.scenario.fgDepth = o.fgDepth;
   c.scenario.initErrorMm = o.initErrorMm;
   c.scenario.initErrorDeg = o.initErrorDeg;
   c.scenario.seed = o.seed;
@@ -489,6 +494,8 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
     throw InputError("--width/--height must be within 8..8192 px");
   if (!(o.pixelSpacing > 0)) throw InputError("--pixel-spacing must be > 0 mm");
   if (!(o.sod > 0) || !(o.sid > o.sod)) throw InputError("--sod must be > 0 and below --sid");
+  if (!std::isfinite(o.fgDepth) || !(o.sod + o.fgDepth < o.sid) || !(o.sod + o.fgDepth > 0))
+    throw InputError("--fg-depth: the FG must lie between the source and the detector");
   if (!(o.initErrorMm >= 0) || !(o.initErrorDeg >= 0)) throw InputError("--init-error-mm/-deg must be >= 0");
   if (o.nTargets < 1) throw InputError("--n-targets must be >= 1");
   const std::vector<std::string> cts = o.cts.empty() ? std::vector<std::string>{"phantom"} : o.cts;
@@ -581,6 +588,7 @@ void addCommon(CLI::App* sub, ExperimentOptions& o) {
   sub->add_option("--pixel-spacing", o.pixelSpacing, "Detector pixel spacing, mm")->capture_default_str();
   sub->add_option("--sid", o.sid, "SID, mm (where not swept)")->capture_default_str();
   sub->add_option("--sod", o.sod, "Source-isocentre distance, mm")->capture_default_str();
+  sub->add_option("--fg-depth", o.fgDepth, "FG origin below (posterior of) the isocentre, mm")->capture_default_str();
   sub->add_option("--targets", o.targetsFile, "targets.csv (Patient mm) instead of the stent crossings / bone samples");
   sub->add_option("--n-targets", o.nTargets, "Bone targets sampled per case (real CTs)")->capture_default_str();
   sub->add_option("--population", o.population, "CMA-ES population (0 = the methods' defaults)");
