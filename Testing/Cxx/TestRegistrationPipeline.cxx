@@ -74,14 +74,11 @@ TEST_F(RegistrationTorsoCase, OursRegistersTheSimulatedCase) {
   };
   const double atTruth = cost(c.truth->PatientToSource), atResult = cost(*res.PatientToSource);
   std::cout << "level-4 PGNCC (unmasked) at the truth " << atTruth << ", at the result " << atResult << "\n";
-  // Measured: mPD 7.9 mm at the start (pose-only with init.json), 1.35 mm after ours, in ~3 s
-  // and ~1700 evaluations (2 cores, Release). The 0.5 mm of the brief is not reached on
-  // this simulated image: its Poisson noise (2000 photons), focal-spot blur, Siddon
-  // rendering and the frame's plates and coil (in the image, not in the CT) move the
-  // similarity's optimum off the truth (the cost at the truth is not lower than at the
-  // result); on a clean DRR of the real CT the same pipeline reaches 0.04 mm
-  // (RegistrationPipeline.RealCTFromPerturbedStart). Hence the honest bound here:
-  EXPECT_LT(m.at("mPD_mm").get<double>(), 2.5);
+  // Measured (2026-12-13): mPD 7.9 mm at the start (pose-only with init.json), 0.32 mm after
+  // ours with the frame masked (1.35 mm before masked pixels were kept out of the PGNCC
+  // patches); on this coarse 3.2 mm CT the similarity's optimum itself lies ~0.3 mm off (the
+  // cost at the truth is not lower than at the result), so the bound leaves room for that.
+  EXPECT_LT(m.at("mPD_mm").get<double>(), 1.0);
   const Mat4 start = *res.FGToSource * c.initPatientToFG; // ours' initial pose
   EXPECT_LT(m.at("mPD_mm").get<double>(),
             0.5 * meanProjectionDistance(c.targets, c.truth->PatientToSource, start, c.carm.camera()));
