@@ -20,13 +20,14 @@
 
 #include <chrono>
 #include <filesystem>
+#include <sstream>
 #include <iostream>
 
 namespace mtfn::cli {
 namespace {
 
 struct RegisterOptions {
-  std::string caseDir, out, method = "ours", correction, carmPose, maskOut, saveCorrection;
+  std::string caseDir, out, method = "ours", correction, carmPose, maskOut, saveCorrection, maskParts = "fiducials,coils";
   bool json = false, keepFrame = false;
   int threads = 0, population = 0;
   std::uint64_t seed = 1;
@@ -45,7 +46,10 @@ void run(const RegisterOptions& o) {
   ro.intensity.seed = o.seed;
   ro.intensity.threads = o.threads;
   if (o.population > 0) ro.intensity.populationSize = ro.naivePopulation = o.population;
-  ro.maskFrame = !o.keepFrame;
+  ro.maskFrame = !o.keepFrame && o.maskParts != "none";
+  ro.mask.fiducials = o.maskParts.find("fiducials") != std::string::npos;
+  ro.mask.coils = o.maskParts.find("coils") != std::string::npos;
+  ro.mask.plateEdges = o.maskParts.find("plates") != std::string::npos;
 
   const CaseImage image{c.fluoroLineIntegral, c.carm, c.frame, c.initPatientToFG};
   CaseRegistrationReport rep;
@@ -121,6 +125,17 @@ void addRegisterCommand(CLI::App& app) {
                 "similarity");
   sub->add_option("--save-correction", o->saveCorrection,
                   "ours: write correction.json (T_Patient^FG) from this result, for pose-only on later images");
+  sub->add_option("--mask", o->maskParts,
+                  "Frame parts masked out of the similarity: comma-separated fiducials,coils,plates, or none")
+      ->capture_default_str()
+      ->check([](const std::string& v) {
+        if (v == "none") return std::string();
+        std::stringstream ss(v);
+        std::string part;
+        while (std::getline(ss, part, ','))
+          if (part != "fiducials" && part != "coils" && part != "plates") return "unknown frame part '" + part + "'";
+        return std::string();
+      });
   sub->add_option("--mask-out", o->maskOut, "Write the similarity mask used (PNG, 255 = used) for inspection");
   sub->add_flag("--json", o->json, "Print one JSON object on stdout");
   sub->callback([o] { run(*o); });
