@@ -1,6 +1,7 @@
 #include "Detection/FiducialDetector.h"
 
 #include "Core/Error.h"
+#include "Core/Parallel.h"
 
 #include <opencv2/imgproc.hpp>
 
@@ -121,36 +122,45 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
 /// (sigma 4%: the two layers differ by ~10%), so that a band beside the sphere cannot be
 /// explained by a larger sphere. Returns false
 /// when the fit leaves the window or the blob vanishes.
-bool fitSphere(const cv::Mat& W, Vec2 c, double R, double noise, double priorR, FiducialDetection& out) {
-  constexpr double e = 0.2;
+bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vector<double>& bgV, Vec2 c, double R,
+               double noise, double priorR, FiducialDetection& out) {
+  constexpr double e = 0.2, e2 = e * e;
   const Vec2 ref = c;
   const int reach = int(std::ceil(R + 6));
   const int x0 = int(std::floor(ref.x())) - reach, x1 = int(std::ceil(ref.x())) + reach;
   const int y0 = int(std::floor(ref.y())) - reach, y1 = int(std::ceil(ref.y())) + reach;
   if (x0 < 0 || y0 < 0 || x1 >= W.cols || y1 >= W.rows) return false; // touches the image edge
-  struct Px { double du, dv, v; };
-  std::vector<Px> px;
+  // The window's pixels within `reach`, above the background f(u) + h(v), in flat arrays
+  // (the loops below run over them ~20 times per fit).
+  std::vector<double> pu, pv, pval;
+  const size_t cap = size_t(x1 - x0 + 1) * size_t(y1 - y0 + 1);
+  pu.reserve(cap);
+  pv.reserve(cap);
+  pval.reserve(cap);
   const double r2max = double(reach) * reach;
   // Every pixel: sampling the smoothed window every second pixel biases the centre of a
   // sharp-rimmed blob by a tenth of a pixel (aliasing).
-  const int stride = 1;
-  for (int y = y0; y <= y1; y += stride) {
-    const float* row = W.ptr<float>(y);
-    for (int x = x0; x <= x1; x += stride) {
-      const double du = x - ref.x(), dv = y - ref.y();
-      if (du * du + dv * dv <= r2max) px.push_back({du, dv, row[x]});
-    }
-  }
   // Start: plane = median of the outer ring, amplitude = centre above it.
   std::vector<double> ring;
+  ring.reserve(cap);
   double centreSum = 0;
   int centreN = 0;
-  for (const Px& p : px) {
-    const double rho = std::hypot(p.du, p.dv);
-    if (rho > R + 2) ring.push_back(p.v);
-    if (rho < 0.3 * R) {
-      centreSum += p.v;
-      ++centreN;
+  const double ring2 = (R + 2) * (R + 2), centre2 = 0.09 * R * R;
+  for (int y = y0; y <= y1; ++y) {
+    const float* row = W.ptr<float>(y);
+    const double dv = y - ref.y(), hv = bgV[y];
+    for (int x = x0; x <= x1; ++x) {
+      const double du = x - ref.x(), r2 = du * du + dv * dv;
+      if (r2 > r2max) continue;
+      const double v = double(row[x]) - (bgU[x] + hv);
+      pu.push_back(du);
+      pv.push_back(dv);
+      pval.push_back(v);
+      if (r2 > ring2) ring.push_back(v);
+      if (r2 < centre2) {
+        centreSum += v;
+        ++centreN;
+      }
     }
   }
   if (ring.empty() || centreN == 0) return false;
@@ -158,54 +168,73 @@ bool fitSphere(const cv::Mat& W, Vec2 c, double R, double noise, double priorR, 
   Eigen::Matrix<double, 7, 1> q; // cx, cy (relative to ref), R, A, b0, bu, bv
   q << c.x() - ref.x(), c.y() - ref.y(), R, centreSum / centreN - ring[ring.size() / 2], ring[ring.size() / 2], 0, 0;
   if (!(q[3] > 0)) q[3] = 1e-3;
-  std::vector<double> res(px.size()), w(px.size(), 1.0);
+  const size_t n = pval.size();
+  std::vector<double> w(n, 1.0);
   for (int iter = 0; iter < 20; ++iter) {
-    // Residuals and their robust scale; Cauchy weights at 2.4 scales.
-    for (size_t i = 0; i < px.size(); ++i) {
-      const double du = px[i].du - q[0], dv = px[i].dv - q[1], t2 = (du * du + dv * dv) / (q[2] * q[2]);
-      const double g = t2 < 1 ? std::sqrt(1 - t2 + e * e) - e : 0.0;
-      res[i] = px[i].v - (q[3] * g + q[4] + q[5] * px[i].du + q[6] * px[i].dv);
-    }
     // Cauchy weights first (they forgive a poor start), then Tukey's biweight, which gives
-    // the pixels across a step no weight at all.
+    // the pixels across a step no weight at all. Their scale is the noise's, not the
+    // residuals' own spread (which would grow with the step they should reject).
     const bool tukey = iter >= 8;
-    const double cs = (tukey ? 4.685 : 2.4) * std::max(noise, 0.02 * std::abs(q[3]) + 1e-9);
-    Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
-    Eigen::Matrix<double, 7, 1> b = Eigen::Matrix<double, 7, 1>::Zero();
-    for (size_t i = 0; i < px.size(); ++i) {
-      const double du = px[i].du - q[0], dv = px[i].dv - q[1], R2 = q[2] * q[2], t2 = (du * du + dv * dv) / R2;
-      Eigen::Matrix<double, 7, 1> J = Eigen::Matrix<double, 7, 1>::Zero();
-      if (t2 < 1) {
-        const double s = std::sqrt(1 - t2 + e * e);
-        // d g / d t2 = -1 / (2 s); t2 depends on cx, cy, R.
-        const double dg = -0.5 / s;
-        J[0] = q[3] * dg * (-2 * du / R2);
-        J[1] = q[3] * dg * (-2 * dv / R2);
-        J[2] = q[3] * dg * (-2 * t2 / q[2]);
-        J[3] = s - e;
+    const double cs = (tukey ? 4.685 : 2.4) * std::max(noise, 0.02 * std::abs(q[3]) + 1e-9), ics = 1 / cs;
+    const double cx = q[0], cy = q[1], R2 = q[2] * q[2], iR2 = 1 / R2, A = q[3];
+    // Normal equations J^T W J, J^T W r, upper triangle by hand: outside the disc only the
+    // plane's three columns of J are non-zero.
+    double h[7][7] = {}, g[7] = {};
+    double p00 = 0, p01 = 0, p02 = 0, p11 = 0, p12 = 0, p22 = 0, g4 = 0, g5 = 0, g6 = 0; // plane block
+    for (size_t i = 0; i < n; ++i) {
+      const double ou = pu[i], ov = pv[i];
+      const double du = ou - cx, dv = ov - cy, t2 = (du * du + dv * dv) * iR2;
+      const bool inside = t2 < 1;
+      const double s = inside ? std::sqrt(1 - t2 + e2) : 0.0;
+      const double model = (inside ? A * (s - e) : 0.0) + q[4] + q[5] * ou + q[6] * ov;
+      const double res = pval[i] - model, r = res * ics;
+      const double wi = tukey ? (std::abs(r) < 1 ? (1 - r * r) * (1 - r * r) : 0.0) : 1 / (1 + r * r);
+      w[i] = wi;
+      if (wi == 0) continue;
+      const double wu = wi * ou, wv = wi * ov;
+      p00 += wi;
+      p01 += wu;
+      p02 += wv;
+      p11 += wu * ou;
+      p12 += wu * ov;
+      p22 += wv * ov;
+      g4 += wi * res;
+      g5 += wu * res;
+      g6 += wv * res;
+      if (!inside) continue;
+      // d g / d t2 = -1 / (2 s); t2 depends on cx, cy, R.
+      const double k = A * (-0.5 / s);
+      const double J[7] = {k * (-2 * du * iR2), k * (-2 * dv * iR2), k * (-2 * t2 / q[2]), s - e, 1, ou, ov};
+      for (int a = 0; a < 4; ++a) {
+        const double wa = wi * J[a];
+        for (int bb = a; bb < 7; ++bb) h[a][bb] += wa * J[bb];
+        g[a] += wa * res;
       }
-      J[4] = 1;
-      J[5] = px[i].du;
-      J[6] = px[i].dv;
-      const double r = res[i] / cs;
-      w[i] = tukey ? (std::abs(r) < 1 ? (1 - r * r) * (1 - r * r) : 0.0) : 1 / (1 + r * r);
-      H.selfadjointView<Eigen::Upper>().rankUpdate(J, w[i]);
-      b += w[i] * J * res[i];
     }
+    Eigen::Matrix<double, 7, 7> H;
+    Eigen::Matrix<double, 7, 1> b;
+    for (int a = 0; a < 4; ++a)
+      for (int bb = a; bb < 7; ++bb) H(a, bb) = H(bb, a) = h[a][bb];
+    H(4, 4) = p00;
+    H(4, 5) = H(5, 4) = p01;
+    H(4, 6) = H(6, 4) = p02;
+    H(5, 5) = p11;
+    H(5, 6) = H(6, 5) = p12;
+    H(6, 6) = p22;
+    b << g[0], g[1], g[2], g[3], g4, g5, g6;
     if (priorR > 0) {
       // Prior in the units of the weighted squared residuals: noise^2 / sigma_R^2.
       const double sR = 0.04 * priorR, lam = 30 * std::pow(std::max(noise, 0.02 * std::abs(q[3])), 2) / (sR * sR);
       H(2, 2) += lam;
       b[2] += lam * (priorR - q[2]);
     }
-    H = H.selfadjointView<Eigen::Upper>();
     H.diagonal() *= 1.0 + 1e-6;
     const Eigen::Matrix<double, 7, 1> step = H.ldlt().solve(b);
     if (!step.allFinite()) return false;
     // Damped: never more than a quarter radius per step in position or size.
     const double lim = 0.25 * q[2], mv = std::max({std::abs(step[0]), std::abs(step[1]), std::abs(step[2])});
     q += mv > lim ? (lim / mv) * step : step;
-    if (!(q[2] > 0.5 * R && q[2] < 1.6 * R) || !(q[3] > 0) || std::hypot(q[0], q[1]) > R) return false;
+    if (!(q[2] > 0.5 * R && q[2] < 1.6 * R) || !(q[3] > 0) || q[0] * q[0] + q[1] * q[1] > R * R) return false;
     if (mv < 1e-3 && iter >= 10) break;
   }
   out.uv = ref + Vec2(q[0], q[1]);
@@ -215,10 +244,11 @@ bool fitSphere(const cv::Mat& W, Vec2 c, double R, double noise, double priorR, 
   // Elongation from the robustly weighted, profile-weighted second moments of the data
   // above the plane: two merged spheres fit one disc badly and leave an elongated excess.
   double suu = 0, svv = 0, suv = 0, sw = 0;
-  for (size_t i = 0; i < px.size(); ++i) {
-    const double du = px[i].du - q[0], dv = px[i].dv - q[1], t2 = (du * du + dv * dv) / (q[2] * q[2]);
+  const double iR2 = 1 / (q[2] * q[2]);
+  for (size_t i = 0; i < n; ++i) {
+    const double du = pu[i] - q[0], dv = pv[i] - q[1], t2 = (du * du + dv * dv) * iR2;
     if (t2 >= 1) continue;
-    const double v = w[i] * std::sqrt(1 - t2) * (px[i].v - (q[4] + q[5] * px[i].du + q[6] * px[i].dv));
+    const double v = w[i] * std::sqrt(1 - t2) * (pval[i] - (q[4] + q[5] * pu[i] + q[6] * pv[i]));
     suu += v * du * du;
     svv += v * dv * dv;
     suv += v * du * dv;
@@ -242,7 +272,12 @@ bool fitSphere(const cv::Mat& W, Vec2 c, double R, double noise, double priorR, 
 /// disc has pixels outside it on both sides, so the background under the sphere is
 /// interpolated from its own row and column rather than from a plane or a filter that the
 /// sphere or a step beside it distorts.
-cv::Mat separableBackground(const cv::Mat& W, const Vec2& c, double r, const std::vector<std::pair<Vec2, double>>& others) {
+///
+/// The masked means need no pass over the window per iteration: with the row sums and
+/// counts of the used pixels fixed, a row's sum of f over its used pixels is the total of
+/// f less its carved runs (prefix sums), and likewise for the columns.
+void separableBackground(const cv::Mat& W, const Vec2& c, double r, const std::vector<std::pair<Vec2, double>>& others,
+                         std::vector<double>& f, std::vector<double>& h) {
   cv::Mat use(W.size(), CV_8U, cv::Scalar(1));
   auto carve = [&](const Vec2& p, double radius) {
     cv::circle(use, cv::Point(int(std::lround(p.x())), int(std::lround(p.y()))), int(std::ceil(radius)), cv::Scalar(0),
@@ -250,65 +285,95 @@ cv::Mat separableBackground(const cv::Mat& W, const Vec2& c, double r, const std
   };
   for (const auto& [p, radius] : others) carve(p, radius);
   carve(c, r);
-  std::vector<double> f(W.cols, 0.0), h(W.rows, 0.0);
+  const int nx = W.cols, ny = W.rows;
+  std::vector<double> rowSum(ny, 0.0), colSum(nx, 0.0);
+  std::vector<int> rowCnt(ny, 0), colCnt(nx, 0);
+  // Carved runs [begin, end) of each row and of each column.
+  struct Run { int line, begin, end; };
+  std::vector<Run> rowRuns, colRuns;
+  std::vector<int> colStart(nx, -1);
+  for (int y = 0; y < ny; ++y) {
+    const float* row = W.ptr<float>(y);
+    const uchar* m = use.ptr<uchar>(y);
+    int start = -1;
+    double sum = 0;
+    int cnt = 0;
+    for (int x = 0; x < nx; ++x) {
+      if (m[x]) {
+        sum += row[x];
+        ++cnt;
+        colSum[x] += row[x];
+        ++colCnt[x];
+        if (start >= 0) rowRuns.push_back({y, start, x}), start = -1;
+        if (colStart[x] >= 0) colRuns.push_back({x, colStart[x], y}), colStart[x] = -1;
+      } else {
+        if (start < 0) start = x;
+        if (colStart[x] < 0) colStart[x] = y;
+      }
+    }
+    if (start >= 0) rowRuns.push_back({y, start, nx});
+    rowSum[y] = sum;
+    rowCnt[y] = cnt;
+  }
+  for (int x = 0; x < nx; ++x)
+    if (colStart[x] >= 0) colRuns.push_back({x, colStart[x], ny});
+  f.assign(nx, 0.0);
+  h.assign(ny, 0.0);
+  std::vector<double> prefix(std::max(nx, ny) + 1, 0.0), used(std::max(nx, ny), 0.0);
   for (int it = 0; it < 8; ++it) {
-    std::vector<double> sum(W.rows, 0.0);
-    std::vector<int> cnt(W.rows, 0);
-    for (int y = 0; y < W.rows; ++y) {
-      const float* row = W.ptr<float>(y);
-      const uchar* m = use.ptr<uchar>(y);
-      for (int x = 0; x < W.cols; ++x)
-        if (m[x]) {
-          sum[y] += row[x] - f[x];
-          ++cnt[y];
-        }
-    }
-    for (int y = 0; y < W.rows; ++y) h[y] = cnt[y] ? sum[y] / cnt[y] : (y > 0 ? h[y - 1] : 0.0);
-    std::vector<double> sc(W.cols, 0.0);
-    std::vector<int> cc(W.cols, 0);
-    for (int y = 0; y < W.rows; ++y) {
-      const float* row = W.ptr<float>(y);
-      const uchar* m = use.ptr<uchar>(y);
-      for (int x = 0; x < W.cols; ++x)
-        if (m[x]) {
-          sc[x] += row[x] - h[y];
-          ++cc[x];
-        }
-    }
-    for (int x = 0; x < W.cols; ++x) f[x] = cc[x] ? sc[x] / cc[x] : (x > 0 ? f[x - 1] : 0.0);
+    // h(v): mean over each row's used pixels of W - f.
+    for (int x = 0; x < nx; ++x) prefix[x + 1] = prefix[x] + f[x];
+    std::fill(used.begin(), used.begin() + ny, prefix[nx]);
+    for (const Run& run : rowRuns) used[run.line] -= prefix[run.end] - prefix[run.begin];
+    for (int y = 0; y < ny; ++y) h[y] = rowCnt[y] ? (rowSum[y] - used[y]) / rowCnt[y] : (y > 0 ? h[y - 1] : 0.0);
+    // f(u): mean over each column's used pixels of W - h.
+    for (int y = 0; y < ny; ++y) prefix[y + 1] = prefix[y] + h[y];
+    std::fill(used.begin(), used.begin() + nx, prefix[ny]);
+    for (const Run& run : colRuns) used[run.line] -= prefix[run.end] - prefix[run.begin];
+    for (int x = 0; x < nx; ++x) f[x] = colCnt[x] ? (colSum[x] - used[x]) / colCnt[x] : (x > 0 ? f[x - 1] : 0.0);
   }
-  cv::Mat B(W.size(), CV_32F);
-  for (int y = 0; y < W.rows; ++y) {
-    float* row = B.ptr<float>(y);
-    for (int x = 0; x < W.cols; ++x) row[x] = static_cast<float>(f[x] + h[y]);
-  }
-  return B;
 }
 
-/// Refinement of one candidate at full resolution on a window around it, lightly smoothed
-/// (a symmetric kernel moves no centre) so that noise neither jitters the fit nor biases
-/// the size. The profile-weighted centroid (refineBlob) gives the start. Without a
-/// residual image, the anatomy is then removed by the separable background about the
-/// current centre and the robust sphere fit gives the answer (twice: the second
-/// background is carved about the first fit's centre). `others`: neighbouring
-/// candidates (full-resolution centre, radius to leave out).
-bool refineLocally(const cv::Mat& image, const Vec2& c, double diameter, bool robust, double priorDiameter,
-                   const std::vector<std::pair<Vec2, double>>& others, FiducialDetection& out) {
-  // Room for the centroid's ring at up to 1.5 times the candidate's size, and for a dozen
-  // background pixels on each side of the disc in every row and column.
-  const int reach = int(std::ceil(0.75 * std::max(diameter, priorDiameter) + 12));
-  const cv::Rect roi = cv::Rect(int(c.x()) - reach, int(c.y()) - reach, 2 * reach + 1, 2 * reach + 1) &
-                       cv::Rect(0, 0, image.cols, image.rows);
-  cv::Mat window;
-  cv::GaussianBlur(image(roi), window, cv::Size(0, 0), 1.5, 1.5, cv::BORDER_REPLICATE);
-  const Vec2 offset(roi.x, roi.y);
-  FiducialDetection start;
-  if (!refineBlob(window, c - offset, diameter, start)) return false;
-  if (!robust) {
-    out = start;
-    out.uv += offset;
-    return true;
-  }
+/// A candidate's full-resolution window, lightly smoothed (a symmetric kernel moves no
+/// centre) so that noise neither jitters the fit nor biases the size. The smoothing reads
+/// the image beyond the window where there is one, so a window's pixels do not depend on
+/// its size.
+struct BlobWindow {
+  cv::Mat smooth, raw;
+  Vec2 offset;
+  int reach = 0;
+};
+
+BlobWindow makeWindow(const cv::Mat& image, const Vec2& c, int reach) {
+  constexpr double sigma = 1.5;
+  constexpr int pad = 6; // OpenCV's kernel radius for sigma 1.5 (13 taps)
+  const cv::Rect all(0, 0, image.cols, image.rows);
+  const cv::Rect roi = cv::Rect(int(c.x()) - reach, int(c.y()) - reach, 2 * reach + 1, 2 * reach + 1) & all;
+  const cv::Rect padded = cv::Rect(roi.x - pad, roi.y - pad, roi.width + 2 * pad, roi.height + 2 * pad) & all;
+  cv::Mat blurred;
+  cv::GaussianBlur(image(padded), blurred, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+  BlobWindow w;
+  w.smooth = blurred(cv::Rect(roi.x - padded.x, roi.y - padded.y, roi.width, roi.height));
+  w.raw = image(roi);
+  w.offset = Vec2(roi.x, roi.y);
+  w.reach = reach;
+  return w;
+}
+
+/// Room for the centroid's ring at up to 1.5 times the candidate's size, and for a dozen
+/// background pixels on each side of the disc in every row and column.
+int windowReach(double diameter, double priorDiameter) {
+  return int(std::ceil(0.75 * std::max(diameter, priorDiameter) + 12));
+}
+
+/// Refinement of one candidate on its window. The profile-weighted centroid (refineBlob,
+/// `start`, window coordinates) gives the start. Without a residual image, the anatomy is
+/// then removed by the separable background about the current centre and the robust
+/// sphere fit gives the answer (twice: the second background is carved about the first
+/// fit's centre). `others`: neighbouring candidates (full-resolution centre, radius to
+/// leave out).
+bool fitCandidate(const BlobWindow& win, const Vec2& c, double diameter, const FiducialDetection& start,
+                  double priorDiameter, const std::vector<std::pair<Vec2, double>>& others, FiducialDetection& out) {
   // The centroid may be pulled by pixels, its size estimate by more: start the fit from
   // it, at the candidate's size where the two disagree badly.
   double R = 0.5 * start.diameterPx;
@@ -318,27 +383,30 @@ bool refineLocally(const cv::Mat& image, const Vec2& c, double diameter, bool ro
   // or a sphere's rim touches few of them; the median ignores those): var(d2) = 6 sigma^2
   // for white noise, and a Gaussian of sigma s divides sigma by 2 sqrt(pi) s.
   std::vector<float> d2;
-  const cv::Mat raw = image(roi);
+  const cv::Mat& raw = win.raw;
+  d2.reserve(size_t(raw.rows / 2 + 1) * size_t(raw.cols / 2 + 1));
   for (int y = 0; y < raw.rows; y += 2) {
     const float* r = raw.ptr<float>(y);
     for (int x = 1; x + 1 < raw.cols; x += 2) d2.push_back(std::abs(r[x - 1] - 2 * r[x] + r[x + 1]));
   }
+  if (d2.empty()) return false;
   std::nth_element(d2.begin(), d2.begin() + d2.size() / 2, d2.end());
   const double noise = 1.4826 * d2[d2.size() / 2] / std::sqrt(6.0) / (2 * std::sqrt(M_PI) * 1.5);
   std::vector<std::pair<Vec2, double>> near;
   for (const auto& [p, r] : others)
-    if ((p - c).norm() > 0.25 * diameter && (p - c).norm() < reach + r + R) near.push_back({p - offset, r});
+    if ((p - c).norm() > 0.25 * diameter && (p - c).norm() < win.reach + r + R) near.push_back({p - win.offset, r});
   const double circ = out.circularity;
   Vec2 centre = start.uv;
+  std::vector<double> bgU, bgV;
   // The start may be off by a few pixels: carve generously first, then about the fit.
   for (double margin : {5.0, 3.0}) {
-    const cv::Mat flat = window - separableBackground(window, centre, R + margin, near);
-    if (!fitSphere(flat, centre, R, noise, 0.5 * priorDiameter, out)) return false;
+    separableBackground(win.smooth, centre, R + margin, near, bgU, bgV);
+    if (!fitSphere(win.smooth, bgU, bgV, centre, R, noise, 0.5 * priorDiameter, out)) return false;
     centre = out.uv;
     R = 0.5 * out.diameterPx;
   }
   out.circularity = circ;
-  out.uv += offset;
+  out.uv += win.offset;
   return true;
 }
 
@@ -534,29 +602,69 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
     round.push_back(&c);
     circularity.push_back(circ);
   }
+  // Each round candidate's window and centroid, then (raw image) its robust fit: every
+  // candidate on its own, so on the available cores (results do not depend on the split).
+  struct Work {
+    BlobWindow win;
+    FiducialDetection start, det;
+    bool started = false, fitted = false;
+  };
+  std::vector<Work> work(round.size());
+  const long nRound = static_cast<long>(round.size());
+  const int threads = std::max(1, std::min(o.threads > 0 ? o.threads : defaultThreadCount(), int(nRound / 4)));
+  parallelFor(nRound, threads, [&](long b, long e) {
+    for (long i = b; i < e; ++i) {
+      const Candidate& c = *round[i];
+      Work& w = work[i];
+      w.win = makeWindow(source, c.uv, windowReach(c.diameter, 0.0));
+      w.started = refineBlob(w.win.smooth, c.uv - w.win.offset, c.diameter, w.start);
+    }
+  });
   // The prior diameter for the fits: the median of the candidates' centroid sizes (the
   // spheres outnumber whatever else passes; a size pulled by the anatomy does not move a
   // median), for the raw image only.
   double priorDiameter = 0;
   if (residual.empty() && round.size() >= 5) {
     std::vector<double> d;
-    for (const Candidate* c : round) {
-      FiducialDetection det;
-      if (refineLocally(source, c->uv, c->diameter, false, 0.0, others, det) && det.diameterPx >= 0.75 * o.minDiameterPx &&
-          det.diameterPx <= 1.25 * o.maxDiameterPx)
-        d.push_back(det.diameterPx);
-    }
+    for (const Work& w : work)
+      if (w.started && w.start.diameterPx >= 0.75 * o.minDiameterPx && w.start.diameterPx <= 1.25 * o.maxDiameterPx)
+        d.push_back(w.start.diameterPx);
     if (d.size() >= 5) {
       std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
       priorDiameter = d[d.size() / 2];
     }
   }
+  parallelFor(nRound, threads, [&](long b, long e) {
+    for (long i = b; i < e; ++i) {
+      const Candidate& c = *round[i];
+      Work& w = work[i];
+      w.det.circularity = circularity[i];
+      if (!residual.empty()) {
+        // The residual image has no background: the centroid is the answer.
+        if (!w.started) continue;
+        const double circ = w.det.circularity;
+        w.det = w.start;
+        w.det.circularity = circ;
+        w.det.uv += w.win.offset;
+        w.fitted = true;
+        continue;
+      }
+      const int reach = windowReach(c.diameter, priorDiameter);
+      if (reach != w.win.reach) {
+        // The fit's window is sized from the prior diameter; the centroid's pixels are the
+        // same in either window (the smoothing reads beyond it).
+        const Vec2 old = w.win.offset;
+        w.win = makeWindow(source, c.uv, reach);
+        if (w.started) w.start.uv += old - w.win.offset;
+        else w.started = refineBlob(w.win.smooth, c.uv - w.win.offset, c.diameter, w.start);
+      }
+      if (w.started) w.fitted = fitCandidate(w.win, c.uv, c.diameter, w.start, priorDiameter, others, w.det);
+    }
+  });
   std::vector<FiducialDetection> out;
   for (size_t n = 0; n < round.size(); ++n) {
-    const Candidate& c = *round[n];
-    FiducialDetection det;
-    det.circularity = circularity[n];
-    if (!refineLocally(source, c.uv, c.diameter, residual.empty(), priorDiameter, others, det)) continue;
+    if (!work[n].fitted) continue;
+    const FiducialDetection& det = work[n].det;
     if (det.diameterPx < 0.75 * o.minDiameterPx || det.diameterPx > 1.25 * o.maxDiameterPx) continue;
     if (det.elongation > o.maxElongation) continue; // a merged pair
     // Two candidates of one blob (an elongated response) refine onto one centre.

@@ -40,6 +40,8 @@ struct FiducialDetectionOptions {
   /// Detection level: 0 = automatic (the largest k in {1, 2, 4, 8} keeping the smallest
   /// expected blob >= 5 px across), else the factor k.
   int level = 0;
+  /// Threads for the per-candidate refinement (0 = all cores). The result does not depend on it.
+  int threads = 0;
 };
 
 /// Detect sphere blobs in a line-integral image (CV_32F). `residual`, when not empty, is

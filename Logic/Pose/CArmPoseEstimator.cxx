@@ -35,6 +35,7 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
   det.minDiameterPx = dMin;
   det.maxDiameterPx = dMax;
   det.thresholdSigma = o.thresholdSigma;
+  det.threads = o.threads;
   est.detections = detectFiducials(L, det, residual);
 
   FiducialMatch m;

@@ -23,6 +23,7 @@ struct CArmPoseOptions {
   double thresholdSigma = 4;
   int lowFiducialCount = 12;    ///< fewer matched fiducials set the flag low_fiducial_count
   double sidTolerance = 0.05;   ///< relative SID disagreement of the DLT that sets sid_mismatch
+  int threads = 0;              ///< threads for the detection's per-blob fits (0 = all cores)
 };
 
 struct CArmPoseEstimate {

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <iostream>
 #include <random>
@@ -205,17 +206,23 @@ void poseTiming(const ExperimentOptions& o) {
   for (bool withPrior : {false, true}) {
     CArmPoseOptions opts;
     if (withPrior) opts.priorFGToSource = v.poses.FGToSource * makeRigid(Eigen::AngleAxisd(2 * kDeg, Vec3::UnitX()).toRotationMatrix(), Vec3(3, -2, 5));
-    std::vector<double> ms;
+    std::vector<double> ms, cpu;
     size_t matched = 0;
     for (int r = 0; r < std::max(3, o.trials); ++r) {
       const auto t0 = std::chrono::steady_clock::now();
+      const std::clock_t c0 = std::clock(); // process CPU time: every thread's
       const CArmPoseEstimate e = estimateCArmPose(v.L, v.cam, frame, opts);
+      cpu.push_back(1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC);
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       matched = e.fiducialIds.size();
     }
     std::sort(ms.begin(), ms.end());
-    std::printf("  %-14s median %7.2f ms, p90 %7.2f ms, %zu fiducials\n", withPrior ? "with prior" : "without prior",
-                ms[ms.size() / 2], ms[std::min(ms.size() - 1, ms.size() * 9 / 10)], matched);
+    std::sort(cpu.begin(), cpu.end());
+    // Wall time is what the goal is about; CPU time (all threads) says how much of it the
+    // shared box's load added.
+    std::printf("  %-14s wall median %7.2f ms, p90 %7.2f ms, min %7.2f ms; CPU median %7.2f ms; %zu fiducials\n",
+                withPrior ? "with prior" : "without prior", ms[ms.size() / 2],
+                ms[std::min(ms.size() - 1, ms.size() * 9 / 10)], ms.front(), cpu[cpu.size() / 2], matched);
   }
 }
 

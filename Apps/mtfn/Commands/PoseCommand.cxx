@@ -51,10 +51,13 @@ void run(const PoseOptions& o) {
   writeResult(r, out);
   for (const auto& note : est.notes) log("flag: " + note);
   if (o.json) {
+    nlohmann::json uvs = nlohmann::json::array(); // detected centres of the matched fiducials, in fiducials_used order
+    for (const Vec2& p : est.uv) uvs.push_back({p.x(), p.y()});
     nlohmann::json j = {{"status", r.status},
                         {"flags", r.flags},
                         {"fiducials_detected", est.detections.size()},
                         {"fiducials_used", r.fiducialsUsed},
+                        {"fiducials_uv", uvs},
                         {"pnp_rms_px", est.pnpRmsPx},
                         {"FGToSource", toJsonMatrix(est.FGToSource)},
                         {"P", toJsonMatrix(r.P.value())},
