@@ -170,7 +170,10 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
   if (!(q[3] > 0)) q[3] = 1e-3;
   const size_t n = pval.size();
   std::vector<double> w(n, 1.0);
-  for (int iter = 0; iter < 20; ++iter) {
+  // At most 12 iterations (8 Cauchy, then Tukey): beyond that the Tukey steps mostly
+  // swap pixels in and out at the weights' edge, moving the centre by under 0.01 px; with
+  // 20 the per-view matched counts and pose RMS (Docs/Pose.md) were the same.
+  for (int iter = 0; iter < 12; ++iter) {
     // Cauchy weights first (they forgive a poor start), then Tukey's biweight, which gives
     // the pixels across a step no weight at all. Their scale is the noise's, not the
     // residuals' own spread (which would grow with the step they should reject).
@@ -513,12 +516,27 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
     cv::Mat score;
   };
   std::vector<Scale> scales;
+  // Each scale's level first (the levels are shared), then the scales on the available
+  // cores: they are independent.
+  scales.resize(nScales);
+  smoothed.resize(nScales);
+  std::vector<const cv::Mat*> scaleFeature(nScales);
   for (int j = 0; j < nScales; ++j) {
     const double d = nScales == 1 ? o.minDiameterPx
                                   : o.minDiameterPx * std::pow(o.maxDiameterPx / o.minDiameterPx, double(j) / (nScales - 1));
     int k = k0;
     while (2 * k <= 8 * k0 && d / (2 * k) >= 5.0 && 2 * k <= 16) k *= 2;
-    const cv::Mat& F = featureAt(k);
+    featureAt(k);
+    scales[j].k = k;
+    scales[j].d = d;
+  }
+  for (int j = 0; j < nScales; ++j) scaleFeature[j] = &featureAt(scales[j].k); // levels no longer grow
+  const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
+  parallelFor(nScales, std::min(threads, nScales), [&](long jb, long je) {
+  for (long j = jb; j < je; ++j) {
+    const int k = scales[j].k;
+    const double d = scales[j].d;
+    const cv::Mat& F = *scaleFeature[j];
     const double dk = d / k, sigma = 0.3 * dk;
     cv::Mat g;
     cv::GaussianBlur(F, g, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
@@ -541,9 +559,10 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
     double med, sig, high, maxScore;
     robustStats(lap, med, sig, high, g.total() > 100000 ? 4 : 2);
     cv::minMaxLoc(score, nullptr, &maxScore);
-    scales.push_back({k, d, sigma, sig, maxScore, score});
-    smoothed.push_back({k, g});
+    scales[j] = {k, d, sigma, sig, maxScore, score};
+    smoothed[j] = {k, g};
   }
+  }, 1);
   // Scores in noise sigmas of each scale. The strongest scale-normalised response
   // (sigma^2 |lambda|, comparable across scales) bounds them from below: a noiseless
   // image has no sigma to go by, and a twentieth of the strongest blob is no blob.
@@ -611,8 +630,8 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
   };
   std::vector<Work> work(round.size());
   const long nRound = static_cast<long>(round.size());
-  const int threads = std::max(1, std::min(o.threads > 0 ? o.threads : defaultThreadCount(), int(nRound / 4)));
-  parallelFor(nRound, threads, [&](long b, long e) {
+  const int fitThreads = std::max(1, std::min(threads, int(nRound / 4)));
+  parallelFor(nRound, fitThreads, [&](long b, long e) {
     for (long i = b; i < e; ++i) {
       const Candidate& c = *round[i];
       Work& w = work[i];
@@ -634,7 +653,7 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
       priorDiameter = d[d.size() / 2];
     }
   }
-  parallelFor(nRound, threads, [&](long b, long e) {
+  parallelFor(nRound, fitThreads, [&](long b, long e) {
     for (long i = b; i < e; ++i) {
       const Candidate& c = *round[i];
       Work& w = work[i];
