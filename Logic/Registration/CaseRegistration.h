@@ -38,14 +38,10 @@ struct CaseRegistrationOptions {
   std::optional<Mat4> givenFGToSource;
   CArmPoseOptions pose;
   bool maskFrame = true; ///< leave the frame (FrameMask) out of the similarity
-  /// Fiducials and coil traces, not the plates' side faces: at oblique views those project
-  /// as wide bands, and the level-8 erosion (3 px) then takes most of the image (measured:
-  /// CAU 15 on the half-resolution phantom 0.16 mm -> 0.67 mm with them, AP 0.20 -> 0.18).
-  FrameMaskOptions mask = [] {
-    FrameMaskOptions m;
-    m.plateEdges = false;
-    return m;
-  }();
+  /// All parts. Measured on the quick angle sweeps (half-resolution phantom, mPD mean
+  /// LAO-RAO / CRA-CAU): all parts 0.37 / 0.75 mm; without the plates' side faces 1.43 /
+  /// 0.55 mm (unmasked, they pull LAO-RAO views); Docs/Experiments-Registration.md.
+  FrameMaskOptions mask;
   /// Stage options for Ours; Naive widens the CMA-ES search (naiveSigma, ...).
   FluoroCTRegistrationOptions intensity;
   Vec6 naiveSigma = (Vec6() << 8 * M_PI / 180, 8 * M_PI / 180, 8 * M_PI / 180, 20, 20, 30).finished();

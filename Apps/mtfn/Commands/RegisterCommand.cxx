@@ -27,7 +27,7 @@ namespace mtfn::cli {
 namespace {
 
 struct RegisterOptions {
-  std::string caseDir, out, method = "ours", correction, carmPose, maskOut, saveCorrection, maskParts = "fiducials,coils";
+  std::string caseDir, out, method = "ours", correction, carmPose, maskOut, saveCorrection, maskParts = "fiducials,coils,plates";
   bool json = false, keepFrame = false;
   int threads = 0, population = 0;
   std::uint64_t seed = 1;
