@@ -1,5 +1,6 @@
-// mtfn demo: the main job on built-in data. Generates the digital phantoms and simulates
-// an evaluation case of the endoleak-like torso seen through the mounting frame.
+// mtfn demo: the main job on built-in data. Generates the digital phantoms, simulates an
+// evaluation case of the endoleak-like torso seen through the mounting frame, estimates the
+// C-arm pose from the fiducials and registers the image to the CT ('ours').
 #include "CaseSimulation.h"
 #include "CommandSupport.h"
 
@@ -9,6 +10,8 @@
 #include "IO/VolumeIO.h"
 #include "Phantom/PhantomGenerator.h"
 #include "Pose/CArmPoseEstimator.h"
+#include "Registration/CaseRegistration.h"
+#include "Registration/Metrics.h"
 
 #include <cmath>
 #include <filesystem>
@@ -89,30 +92,51 @@ void run(const DemoOptions& o) {
 
   std::cout << "\n3. C-arm pose from the fiducials (detect, match without prior, DLT, PnP)\n";
   const CArmCamera cam = c.carm.camera();
-  ScopedTimer poseTimer("pose");
-  try {
-    const CArmPoseEstimate e = estimateCArmPose(c.fluoroLineIntegral, cam, c.frame);
-    const Mat4 err = e.FGToSource * invertRigid(c.truth->FGToSource);
-    const Vec3 centre(0, 0, 20); // mid-frame, FG mm
-    std::cout << "   " << e.fiducialIds.size() << " of " << c.frame.fiducials.size() << " fiducials matched ("
-              << e.detections.size() << " blobs), PnP RMS " << e.pnpRmsPx << " px; against truth.json: rotation "
-              << rotationAngle(err.topLeftCorner<3, 3>()) * 180 / M_PI << " deg, frame centre "
-              << (transformPoint(e.FGToSource, centre) - transformPoint(c.truth->FGToSource, centre)).norm()
-              << " mm (" << (cam.project(e.FGToSource, centre) - cam.project(c.truth->FGToSource, centre)).norm()
-              << " px in the image)";
-    if (!e.flags.empty()) {
-      std::cout << "; flags:";
-      for (const auto& f : e.flags) std::cout << " " << f;
+  { // the pose step alone is timed
+    ScopedTimer poseTimer("pose");
+    try {
+      const CArmPoseEstimate e = estimateCArmPose(c.fluoroLineIntegral, cam, c.frame);
+      const Mat4 err = e.FGToSource * invertRigid(c.truth->FGToSource);
+      const Vec3 centre(0, 0, 20); // mid-frame, FG mm
+      std::cout << "   " << e.fiducialIds.size() << " of " << c.frame.fiducials.size() << " fiducials matched ("
+                << e.detections.size() << " blobs), PnP RMS " << e.pnpRmsPx << " px; against truth.json: rotation "
+                << rotationAngle(err.topLeftCorner<3, 3>()) * 180 / M_PI << " deg, frame centre "
+                << (transformPoint(e.FGToSource, centre) - transformPoint(c.truth->FGToSource, centre)).norm()
+                << " mm (" << (cam.project(e.FGToSource, centre) - cam.project(c.truth->FGToSource, centre)).norm()
+                << " px in the image)";
+      if (!e.flags.empty()) {
+        std::cout << "; flags:";
+        for (const auto& f : e.flags) std::cout << " " << f;
+      }
+      std::cout << "\n";
+    } catch (const ProcessingError& e) {
+      std::cout << "   no pose: " << e.what() << "\n";
     }
-    std::cout << "\n";
-  } catch (const ProcessingError& e) {
-    std::cout << "   no pose: " << e.what() << "\n";
   }
+
+  std::cout << "\n4. Fluoro-CT registration, 'ours' (PnP pose x init.json, CMA-ES at level 8, BOBYQA at level 4)\n";
+  CaseRegistrationOptions ro;
+  ro.intensity.threads = o.threads;
+  const LevelVolumes volumes = prepareLevelVolumes(torso, c.carm, ro.intensity, o.threads);
+  const CaseRegistrationReport rep =
+      registerCase(CaseImage{c.fluoroLineIntegral, c.carm, c.frame, c.initPatientToFG}, &volumes, torso.center(), ro);
+  const RegistrationResult& res = rep.result;
+  writeResult(res, (fs::path(r.outDir) / "result.json").string());
+  const RegistrationMetrics m = evaluateRegistration(c.targets, cam, c.truth->PatientToSource, c.truth->FGToSource,
+                                                     res.PatientToSource, res.FGToSource);
+  std::cout << "   status " << res.status << ", " << (res.evaluations ? *res.evaluations : 0) << " evaluations in "
+            << res.seconds.at("total") << " s; mPD ";
+  if (res.FGToSource) // the start: PnP pose x init.json
+    std::cout << meanProjectionDistance(c.targets, c.truth->PatientToSource, *res.FGToSource * c.initPatientToFG, cam)
+              << " mm at the start -> ";
+  std::cout << m.mPD.value_or(-1) << " mm, mTRE " << m.mTRE.value_or(-1)
+            << " mm over the stent crossings (case_ap/result.json; `mtfn evaluate` gives the same)\n";
+  for (const auto& n : rep.notes) std::cout << "   note: " << n << "\n";
 }
 
 void addDemoCommand(CLI::App& app) {
   auto o = std::make_shared<DemoOptions>();
-  auto* sub = app.add_subcommand("demo", "Run the demo on built-in data: phantoms and a simulated case");
+  auto* sub = app.add_subcommand("demo", "Run the demo on built-in data: phantoms, a simulated case, its C-arm pose and registration");
   sub->add_option("-o,--out", o->out, "Output folder")->capture_default_str();
   sub->add_flag("--full", o->full, "Torso at the paper's full size (365x280x797)");
   sub->add_option("--threads", o->threads, "Threads (0 = all cores)");
