@@ -36,10 +36,41 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
   det.maxDiameterPx = dMax;
   det.thresholdSigma = o.thresholdSigma;
   det.threads = o.threads;
-  est.detections = detectFiducials(L, det, residual);
+  const cv::Rect full(0, 0, L.cols, L.rows);
+  auto detectIn = [&](const cv::Rect& roi) {
+    std::vector<FiducialDetection> d =
+        roi == full ? detectFiducials(L, det, residual) : detectFiducials(L(roi), det, residual.empty() ? residual : residual(roi));
+    for (auto& e : d) e.uv += Vec2(roi.x, roi.y);
+    return d;
+  };
+  // With a prior (the previous frame's pose in live navigation) only the neighbourhood of
+  // its predicted pattern is searched: the box around the predicted centres widened by
+  // o.priorSearchDiameters of the largest expected blob (the matcher's registration
+  // absorbs a prior that far off). When that finds no match, the whole image is searched.
+  cv::Rect roi = full;
+  if (o.priorFGToSource && o.priorSearchDiameters > 0) {
+    double u0 = 1e300, v0 = 1e300, u1 = -1e300, v1 = -1e300;
+    for (const Fiducial& fid : frame.fiducials) {
+      const Vec3 p = transformPoint(*o.priorFGToSource, fid.center);
+      if (p.z() <= 0) continue;
+      const Vec2 uv = cam.project(p);
+      u0 = std::min(u0, uv.x()), u1 = std::max(u1, uv.x()), v0 = std::min(v0, uv.y()), v1 = std::max(v1, uv.y());
+    }
+    const double m = o.priorSearchDiameters * dMax;
+    if (u1 >= u0) {
+      const int x0 = int(std::floor(u0 - m)), y0 = int(std::floor(v0 - m));
+      roi = cv::Rect(x0, y0, int(std::ceil(u1 + m)) - x0 + 1, int(std::ceil(v1 + m)) - y0 + 1) & full;
+      if (roi.width < 4 * dMax || roi.height < 4 * dMax) roi = full; // the prior sees the frame outside the image
+    }
+  }
+  est.detections = detectIn(roi);
 
   FiducialMatch m;
   if (o.priorFGToSource) m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, o.matching);
+  if (roi != full && m.size() < std::min<size_t>(6, frame.fiducials.size())) {
+    est.detections = detectIn(full);
+    m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, o.matching);
+  }
   if (m.size() < std::min<size_t>(6, frame.fiducials.size())) {
     FiducialMatchOptions noMirror = o.matching;
     noMirror.searchMirrored = false;
