@@ -67,7 +67,23 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
 
   FiducialMatch m;
   if (o.priorFGToSource) m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, o.matching);
-  if (roi != full && m.size() < std::min<size_t>(6, frame.fiducials.size())) {
+  // The search box missed part of the pattern when the pose found puts a fiducial's blob
+  // that is inside the image outside the box (or when it found none): search it all.
+  auto boxMissesPattern = [&] {
+    if (m.size() < std::min<size_t>(6, frame.fiducials.size())) return true;
+    const double r = 0.5 * dMax;
+    for (const Fiducial& fid : frame.fiducials) {
+      const Vec3 p = transformPoint(m.FGToSource, fid.center);
+      if (p.z() <= 0) continue;
+      const Vec2 uv = cam.project(p);
+      const bool inImage = uv.x() >= r && uv.y() >= r && uv.x() <= L.cols - 1 - r && uv.y() <= L.rows - 1 - r;
+      const bool inBox = uv.x() >= roi.x + r && uv.y() >= roi.y + r && uv.x() <= roi.x + roi.width - 1 - r &&
+                         uv.y() <= roi.y + roi.height - 1 - r;
+      if (inImage && !inBox) return true;
+    }
+    return false;
+  };
+  if (roi != full && boxMissesPattern()) {
     est.detections = detectIn(full);
     m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, o.matching);
   }

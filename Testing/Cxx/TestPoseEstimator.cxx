@@ -69,6 +69,34 @@ TEST(PoseEstimator, SimulatedViewsGiveTheTruePose) {
   }
 }
 
+// With a prior (the previous frame's pose), detection searches only around the prior's
+// predicted pattern; a prior whose pattern lies far from the frame's (here 60 mm off, so
+// the search box misses the spheres) falls back to the whole image. Oracle: the truth
+// pose and projections, as above, and the prior-free result's matched count.
+TEST(PoseEstimator, PriorSearchesNearItsPredictionAndFallsBack) {
+  const CArmCamera cam = test::paperCamera();
+  const FrameDefinition frame = test::bundledFrame();
+  CaseScenario s;
+  s.primaryDeg = 10;
+  s.secondaryDeg = 1;
+  const SimulatedView v = simulate(s, cam);
+  const size_t free = estimateCArmPose(v.L, cam, frame).fiducialIds.size();
+  for (const Vec3 shift : {Vec3(3, -2, 5), Vec3(60, 0, 0)}) {
+    CArmPoseOptions o;
+    o.priorFGToSource = v.poses.FGToSource * makeRigid(Eigen::AngleAxisd(2 * M_PI / 180, Vec3::UnitX()).toRotationMatrix(), shift);
+    const CArmPoseEstimate e = estimateCArmPose(v.L, cam, frame, o);
+    EXPECT_GE(e.fiducialIds.size() + 2, free) << shift.transpose();
+    EXPECT_GE(e.fiducialIds.size(), 12u) << shift.transpose();
+    const Mat4 err = e.FGToSource * invertRigid(v.poses.FGToSource);
+    EXPECT_LT(rotationAngle(err.topLeftCorner<3, 3>()) * 180 / M_PI, 1.5) << shift.transpose();
+    for (size_t n = 0; n < e.fiducialIds.size(); ++n) {
+      const auto& fid = *std::find_if(frame.fiducials.begin(), frame.fiducials.end(),
+                                      [&](const Fiducial& f) { return f.id == e.fiducialIds[n]; });
+      EXPECT_LT((e.uv[n] - cam.project(v.poses.FGToSource, fid.center)).norm(), 8.0) << "id " << fid.id;
+    }
+  }
+}
+
 /// The torso at the paper's CT spacing (0.8 x 0.8 x 0.5 mm, full 292 x 224 mm cross-section)
 /// but only 120 mm long: the vertebral bodies, end plates and discs behind the frame have
 /// the sharp edges of the paper-size phantom, in a volume that builds in about a second.
