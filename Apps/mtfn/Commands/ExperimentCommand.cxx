@@ -3,6 +3,7 @@
 #include "CommandSupport.h"
 
 #include "Core/Error.h"
+#include "Core/Parallel.h"
 #include "IO/CaseIO.h"
 #include "Navigation/ToolProjection.h"
 #include "Phantom/PhantomGenerator.h"
@@ -201,8 +202,8 @@ void poseTiming(const ExperimentOptions& o) {
   const FrameDefinition frame = readFrame(resourcesDir() + "/Frames/MountingFrame19.frame.json");
   const VolumeF ct = patient(o);
   const View v = makeView("AP", 10, 1, 1000, ct, frame, o, o.seed);
-  std::printf("pose timing on one 1017x1017 frame (LAO10/CRA1, %s, %g photons), %d repeats, 1 thread\n",
-              o.anatomy ? "with the torso" : "residual-like", o.photons, o.trials);
+  std::printf("pose timing on one 1017x1017 frame (LAO10/CRA1, %s, %g photons), %d repeats, %d threads\n",
+              o.anatomy ? "with the torso" : "residual-like", o.photons, std::max(3, o.trials), defaultThreadCount());
   for (bool withPrior : {false, true}) {
     CArmPoseOptions opts;
     if (withPrior) opts.priorFGToSource = v.poses.FGToSource * makeRigid(Eigen::AngleAxisd(2 * kDeg, Vec3::UnitX()).toRotationMatrix(), Vec3(3, -2, 5));
