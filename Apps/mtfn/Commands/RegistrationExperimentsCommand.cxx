@@ -55,6 +55,9 @@ struct ExperimentOptions {
   /// simulator's 170 mm default it leaves the field beyond +-20 deg (5 of 19 in view at 30).
   double fgDepth = 120;
   int threads = 0, population = 0, nTargets = 20;
+  /// ours' CMA-ES spread per axis (deg, mm; depth twice the mm); 0 = the default (3 deg, 5 mm).
+  /// Size it from the expected error: the box is +-4 of it.
+  double coarseSigmaDeg = 0, coarseSigmaMm = 0;
   int count = 0;                       ///< movement / deepfluoro cases (0: the mode's default)
   std::string axis = "both";           ///< angles: lao-rao | cra-cau | both
   std::vector<double> extent{30, 50};  ///< movement: X (left-right) and Z (head-feet) extent, mm
@@ -524,6 +527,11 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
     so.registration.intensity.threads = o.threads;
     so.registration.intensity.seed = o.seed;
     if (o.population > 0) so.registration.intensity.populationSize = so.registration.naivePopulation = o.population;
+    if (o.coarseSigmaDeg > 0) so.registration.intensity.coarseSigma.head<3>().setConstant(o.coarseSigmaDeg * M_PI / 180);
+    if (o.coarseSigmaMm > 0) {
+      so.registration.intensity.coarseSigma.segment<2>(3).setConstant(o.coarseSigmaMm);
+      so.registration.intensity.coarseSigma[5] = 2 * o.coarseSigmaMm;
+    }
     so.targetCount = o.nTargets;
     const bool poseOnly = std::find(methods.begin(), methods.end(), RegistrationMethod::PoseOnly) != methods.end();
     std::string correctionCase;
@@ -592,6 +600,11 @@ void addCommon(CLI::App* sub, ExperimentOptions& o) {
   sub->add_option("--targets", o.targetsFile, "targets.csv (Patient mm) instead of the stent crossings / bone samples");
   sub->add_option("--n-targets", o.nTargets, "Bone targets sampled per case (real CTs)")->capture_default_str();
   sub->add_option("--population", o.population, "CMA-ES population (0 = the methods' defaults)");
+  sub->add_option("--coarse-sigma-deg", o.coarseSigmaDeg, "ours: CMA-ES spread per rotation axis, deg (default 3)")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--coarse-sigma-mm", o.coarseSigmaMm,
+                  "ours: CMA-ES spread per in-plane axis, mm, twice that in depth (default 5, 5, 5)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--threads", o.threads, "Threads (0 = all cores)");
 }
 
