@@ -92,6 +92,22 @@ TEST_F(RegistrationTorsoCase, OursRegistersTheSimulatedCase) {
   EXPECT_LT((*readResult(tmp_->file("po-self.json")).PatientToSource - *res.PatientToSource).norm(), 1e-9);
 }
 
+// mtfn bench register --json prints one line with the keys of DESIGN.md §4 (figures are
+// not checked, only that the run registered: mPD well inside success).
+TEST_F(RegistrationTorsoCase, BenchRegisterJsonLine) {
+  const auto b = runCli("bench register --json --runs 1 --ct " + tmp_->file("torso.nrrd"));
+  ASSERT_EQ(b.exitCode, 0) << b.err;
+  const auto j = nlohmann::json::parse(b.out);
+  for (const char* k : {"name", "impl", "threads", "median_ms", "p90_ms", "peak_rss_mb", "detector", "evaluations",
+                        "mPD_mm", "coarse_ms", "fine_ms", "pose_ms", "prepare_ms"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j.at("name"), "register");
+  EXPECT_EQ(j.at("detector"), nlohmann::json::array({1017, 1017}));
+  EXPECT_GT(j.at("evaluations").get<double>(), 0);
+  EXPECT_LT(j.at("mPD_mm").get<double>(), 2.0) << b.err;
+  EXPECT_EQ(runCli("bench register --runs 0 --ct " + tmp_->file("torso.nrrd")).exitCode, 2);
+}
+
 TEST_F(RegistrationTorsoCase, PoseOnlyAndBadInput) {
   const EvaluationCase c = readCase(caseDir());
   // pose-only with the case's own init as the correction: PnP pose x init, no intensity step
