@@ -10,6 +10,10 @@ namespace mtfn::cli {
 /// Peak resident set size of this process so far, MB.
 double peakRssMb();
 
+/// CPU time of the whole process so far (all threads), ms: on a loaded machine it moves far
+/// less than the wall clock, so benchmarks print it beside wall times.
+double processCpuMs();
+
 struct Stats {
   double median = 0, p90 = 0;
   int n = 0;

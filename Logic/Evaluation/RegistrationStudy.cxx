@@ -217,17 +217,17 @@ StudyOutcome runRegistrationStudy(const VolumeF& ct, const FrameDefinition& fram
   for (const StudyCase* cp : order) {
     const StudyCase& c = *cp;
     ++index;
-    std::vector<RegistrationMethod> todo;
+    std::vector<RegistrationMethod> methodsToRun;
     for (RegistrationMethod m : o.methods)
-      if (!isDone(c, m)) todo.push_back(m);
-    if (todo.empty()) continue;
-    const bool poseOnlyTodo = std::find(todo.begin(), todo.end(), RegistrationMethod::PoseOnly) != todo.end();
+      if (!isDone(c, m)) methodsToRun.push_back(m);
+    if (methodsToRun.empty()) continue;
+    const bool poseOnlyToRun = std::find(methodsToRun.begin(), methodsToRun.end(), RegistrationMethod::PoseOnly) != methodsToRun.end();
     // Without a correction yet, this case's 'ours' must run now (again, unreported, when
     // its row exists already) to give one.
-    const bool needCorrection = poseOnlyTodo && !outcome.correctionPatientToFG;
-    if (needCorrection && std::find(todo.begin(), todo.end(), RegistrationMethod::Ours) == todo.end())
-      todo.insert(todo.begin(), RegistrationMethod::Ours);
-    std::stable_sort(todo.begin(), todo.end(), [](RegistrationMethod a, RegistrationMethod b) {
+    const bool needCorrection = poseOnlyToRun && !outcome.correctionPatientToFG;
+    if (needCorrection && std::find(methodsToRun.begin(), methodsToRun.end(), RegistrationMethod::Ours) == methodsToRun.end())
+      methodsToRun.insert(methodsToRun.begin(), RegistrationMethod::Ours);
+    std::stable_sort(methodsToRun.begin(), methodsToRun.end(), [](RegistrationMethod a, RegistrationMethod b) {
       return a == RegistrationMethod::Ours && b != RegistrationMethod::Ours;
     });
 
@@ -261,7 +261,7 @@ StudyOutcome runRegistrationStudy(const VolumeF& ct, const FrameDefinition& fram
 
     // 2. Register with each method still to do, evaluate.
     bool waits = false;
-    for (RegistrationMethod m : todo) {
+    for (RegistrationMethod m : methodsToRun) {
       if (m == RegistrationMethod::PoseOnly && !outcome.correctionPatientToFG) {
         waits = true; // until a later case gives the correction
         continue;

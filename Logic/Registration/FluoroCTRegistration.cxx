@@ -92,6 +92,16 @@ cv::Mat fixedImageAtLevel(const cv::Mat& fullResolution, int level) {
   return level == 1 ? f : downsampleLevel(f, level);
 }
 
+double registrationCostAt(const cv::Mat& fixedFull, const LevelVolumes& volumes, const Mat4& pose, int level,
+                          int radius, const FluoroCTRegistrationOptions& o) {
+  const std::string why = rigidTransformProblem(pose, 1e-6);
+  if (!why.empty()) throw InputError("registration: the pose is not rigid: " + why);
+  const int threads = threadCount(o.threads);
+  const Level L(fixedFull, volumes, level, radius, o.mask, threads);
+  cv::Mat drr;
+  return L.cost(pose, drr, threads);
+}
+
 FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const LevelVolumes& volumes,
                                               const Vec3& centrePatient, const Mat4& initial,
                                               const FluoroCTRegistrationOptions& o) {

@@ -73,6 +73,13 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedLineIntegral, 
                                               const Vec3& centrePatient, const Mat4& initialPatientToSource,
                                               const FluoroCTRegistrationOptions& options = {});
 
+/// The cost the stage at `level` (PGNCC with patch radius `radius`, the options' mask and
+/// mask handling) gives the pose T_Patient^Source, nothing optimised: what a stage sees, for
+/// diagnostics (truth vs result) and oracle 12.c. Same input checks as registerFluoroToCT.
+double registrationCostAt(const cv::Mat& fixedLineIntegral, const LevelVolumes& volumes,
+                          const Mat4& patientToSource, int level, int radius,
+                          const FluoroCTRegistrationOptions& options = {});
+
 /// A fixed image at a level: block average (DESIGN.md §3 "Levels") as float.
 cv::Mat fixedImageAtLevel(const cv::Mat& fullResolution, int level);
 

@@ -81,7 +81,7 @@ TEST(PoseEstimator, PriorSearchesNearItsPredictionAndFallsBack) {
   s.secondaryDeg = 1;
   const SimulatedView v = simulate(s, cam);
   const size_t free = estimateCArmPose(v.L, cam, frame).fiducialIds.size();
-  for (const Vec3 shift : {Vec3(3, -2, 5), Vec3(60, 0, 0)}) {
+  for (const Vec3& shift : {Vec3(3, -2, 5), Vec3(60, 0, 0)}) {
     CArmPoseOptions o;
     o.priorFGToSource = v.poses.FGToSource * makeRigid(Eigen::AngleAxisd(2 * M_PI / 180, Vec3::UnitX()).toRotationMatrix(), shift);
     const CArmPoseEstimate e = estimateCArmPose(v.L, cam, frame, o);

@@ -286,14 +286,14 @@ TEST(RegistrationPipeline, Oracle12cLevelHandoff) {
   const FluoroCTRegistrationResult r = registerFluoroToCT(v.fixed, vols, v.ct.center(), init, o);
   ASSERT_NE(r.coarsePatientToSource, init) << "stage 1 did not move: the handoff would be trivial";
 
-  FluoroCTRegistrationOptions at = o; // the fine level's cost at a pose, nothing optimised
-  at.coarseLevel = o.fineLevel;
-  at.coarseRadius = o.fineRadius;
-  at.runCoarse = at.runFine = false;
-  const double independent = registerFluoroToCT(v.fixed, vols, v.ct.center(), r.coarsePatientToSource, at).initialCost;
+  // The fine level's cost at a pose, nothing optimised.
+  const auto costAt = [&](const Mat4& pose) {
+    return registrationCostAt(v.fixed, vols, pose, o.fineLevel, o.fineRadius, o);
+  };
+  const double independent = costAt(r.coarsePatientToSource);
   EXPECT_NEAR(r.fineStartCost, independent, 1e-12);
   // The recorded final pose is where the final cost was measured.
-  EXPECT_NEAR(registerFluoroToCT(v.fixed, vols, v.ct.center(), r.patientToSource, at).initialCost, r.cost, 1e-12);
+  EXPECT_NEAR(costAt(r.patientToSource), r.cost, 1e-12);
 }
 
 } // namespace

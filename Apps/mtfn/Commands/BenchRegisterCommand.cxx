@@ -22,7 +22,6 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
-#include <ctime>
 #include <cstdio>
 #include <iostream>
 
@@ -36,14 +35,6 @@ struct BenchRegisterOptions {
   double initErrorMm = 5, initErrorDeg = 3, primary = 0, secondary = 0;
   FluoroCTRegistrationOptions stages; ///< the knobs a user may turn; defaults as registerCase
 };
-
-/// CPU time of the whole process (all threads), ms: on a loaded machine this moves far less
-/// than the wall clock, so it is printed beside it.
-double processCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return 1e3 * double(ts.tv_sec) + 1e-6 * double(ts.tv_nsec);
-}
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -138,12 +129,9 @@ void runBenchRegister(const BenchRegisterOptions& o) {
       // Is the error the optimiser's or the similarity's? The fine-level cost (same mask) at
       // the truth: lower than the result's means the optimiser stopped short of it.
       FluoroCTRegistrationOptions at = ro.intensity;
-      at.coarseLevel = at.fineLevel;
-      at.coarseRadius = at.fineRadius;
-      at.runCoarse = at.runFine = false;
       at.mask = rep.intensity->mask;
-      const double truthCost =
-          registerFluoroToCT(img.lineIntegral, volumes, ct.center(), poses.patientToSource, at).initialCost;
+      const double truthCost = registrationCostAt(img.lineIntegral, volumes, poses.patientToSource, at.fineLevel,
+                                                  at.fineRadius, at);
       log("  fine-level cost: result " + std::to_string(rep.intensity->cost) + ", truth " + std::to_string(truthCost));
     }
     log("run " + std::to_string(run) + ": " + std::to_string(total.back()) + " ms (CPU " +

@@ -1,5 +1,6 @@
 // mtfn experiment fiducial-count | roadmap: the paper's C-arm pose experiments on
 // simulated images, printed as tables (results recorded in Docs/Experiments-Pose.md).
+#include "BenchSupport.h"
 #include "CommandSupport.h"
 
 #include "Core/Error.h"
@@ -14,7 +15,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cstdio>
 #include <iostream>
 #include <random>
@@ -211,9 +211,9 @@ void poseTiming(const ExperimentOptions& o) {
     size_t matched = 0;
     for (int r = 0; r < std::max(3, o.trials); ++r) {
       const auto t0 = std::chrono::steady_clock::now();
-      const std::clock_t c0 = std::clock(); // process CPU time: every thread's
+      const double c0 = processCpuMs(); // every thread's
       const CArmPoseEstimate e = estimateCArmPose(v.L, v.cam, frame, opts);
-      cpu.push_back(1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC);
+      cpu.push_back(processCpuMs() - c0);
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       matched = e.fiducialIds.size();
     }
