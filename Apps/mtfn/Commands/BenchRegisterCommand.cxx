@@ -24,6 +24,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 
 namespace mtfn::cli {
 namespace {
@@ -107,6 +108,7 @@ void runBenchRegister(const BenchRegisterOptions& o) {
   const CaseImage image{img.lineIntegral, carm, frame, poses.initPatientToFG};
   std::vector<double> total, cpu, pose, coarse, fine, evals, coarseEvals, fineEvals, mpd;
   std::string status;
+  std::optional<double> truthCost;
   for (int run = 1; run <= o.runs; ++run) {
     ro.intensity.seed = std::uint64_t(run);
     t = Clock::now();
@@ -128,11 +130,13 @@ void runBenchRegister(const BenchRegisterOptions& o) {
     if (rep.intensity) {
       // Is the error the optimiser's or the similarity's? The fine-level cost (same mask) at
       // the truth: lower than the result's means the optimiser stopped short of it.
-      FluoroCTRegistrationOptions at = ro.intensity;
-      at.mask = rep.intensity->mask;
-      const double truthCost = registrationCostAt(img.lineIntegral, volumes, poses.patientToSource, at.fineLevel,
-                                                  at.fineRadius, at);
-      log("  fine-level cost: result " + std::to_string(rep.intensity->cost) + ", truth " + std::to_string(truthCost));
+      // The same every run: PnP, and so the mask, do not depend on the CMA-ES seed.
+      if (!truthCost) {
+        FluoroCTRegistrationOptions at = ro.intensity;
+        at.mask = rep.intensity->mask;
+        truthCost = registrationCostAt(img.lineIntegral, volumes, poses.patientToSource, at.fineLevel, at.fineRadius, at);
+      }
+      log("  fine-level cost: result " + std::to_string(rep.intensity->cost) + ", truth " + std::to_string(*truthCost));
     }
     log("run " + std::to_string(run) + ": " + std::to_string(total.back()) + " ms (CPU " +
         std::to_string(cpu.back()) + " ms), status " + r.status + ", mPD " +
