@@ -45,6 +45,26 @@ TEST(CLI, RoadmapDrawsTheToolAtItsProjection) {
   EXPECT_NEAR(u, expected.x(), 1e-3);
   EXPECT_NEAR(v, expected.y(), 1e-3);
   EXPECT_TRUE(std::filesystem::exists(tmp.file("overlay.png")));
+  // --projection pnp takes K [R|t] of FGToSource instead of P: give it a P shifted by 7 px in
+  // u so the two choices land apart, and only pnp on the truth.
+  RegistrationResult both = pose;
+  both.FGToSource = c.truth->FGToSource;
+  Mat3 shift = Mat3::Identity();
+  shift(0, 2) = 7;
+  both.P = shift * *pose.P;
+  writeResult(both, tmp.file("both.json"));
+  const std::string rest = " --calibration " + tmp.file("cal.json") + " --tool-pose " + tmp.file("needle.json") + " -o " +
+                           tmp.file("o3.png");
+  for (const std::string proj : {"dlt", "pnp"}) {
+    const auto rp = runCli("roadmap " + dir + " --pose " + tmp.file("both.json") + " --projection " + proj + rest);
+    ASSERT_EQ(rp.exitCode, 0) << rp.err;
+    std::stringstream sp(rp.out);
+    sp >> word >> u >> v;
+    EXPECT_NEAR(u, expected.x() + (proj == "dlt" ? 7 : 0), 1e-3) << proj;
+    EXPECT_NEAR(v, expected.y(), 1e-3) << proj;
+  }
+  // pnp needs FGToSource: result.json holding P alone is refused (exit 2).
+  EXPECT_EQ(runCli("roadmap " + dir + " --pose " + tmp.file("result.json") + " --projection pnp" + rest).exitCode, 2);
   // A non-rigid tool pose is refused with exit code 2.
   std::ofstream(tmp.file("bad.json")) << "{\"NeedleToTracker\": [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}";
   EXPECT_EQ(runCli("roadmap " + dir + " --pose " + tmp.file("result.json") + " --calibration " + tmp.file("cal.json") +

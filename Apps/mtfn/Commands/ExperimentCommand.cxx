@@ -29,6 +29,7 @@ struct ExperimentOptions {
   bool anatomy = false;
   std::uint64_t seed = 1;
   int trials = 20;
+  int images = 5; ///< roadmap: noise realisations per view
 };
 
 /// One simulated view: the image the detector sees and the true poses. Without anatomy
@@ -158,41 +159,55 @@ void roadmapStudy(const ExperimentOptions& o) {
   std::uniform_real_distribution<double> U(-1, 1);
   const Mat4 trackerToFG = makeRigid(Eigen::AngleAxisd(0.4, Vec3(0.2, 0.3, 1).normalized()).toRotationMatrix(),
                                      Vec3(40, -25, 120));
-  std::printf("virtual augmentation (2D navigation): needle tip and a point 50 mm up its shaft, %d poses per view, "
-              "tracker noise 0.1 mm per axis, %s, %g photons\n",
-              o.trials, o.anatomy ? "with the torso" : "residual-like images (frame only)", o.photons);
-  std::printf("%-12s %9s %24s %26s %26s %20s\n", "view", "fiducials", "tip distance (mm)", "signed x (mm)", "signed y (mm)",
-              "angle (deg)");
+  const Mat4 fgToTracker = invertRigid(trackerToFG);
+  std::printf("virtual augmentation (2D navigation): %d images per view (own quantum noise), %d needle poses each "
+              "(tip and a point 50 mm up its shaft), tracker noise 0.1 mm per axis, %s, %g photons\n",
+              o.images, o.trials, o.anatomy ? "with the torso" : "residual-like images (frame only)", o.photons);
+  std::printf("%-12s %-4s %9s %24s %26s %26s %20s\n", "view", "P", "fiducials", "tip distance (mm)", "signed x (mm)",
+              "signed y (mm)", "angle (deg)");
   for (auto [name, primary, secondary] : {std::tuple{"AP", 0.0, 0.0}, {"LAO10/CRA1", 10.0, 1.0}, {"RAO10/CAU1", -10.0, -1.0}}) {
-    const View v = makeView(name, primary, secondary, 1000, ct, frame, o, rng());
-    CArmPoseEstimate e;
-    try {
-      e = estimateCArmPose(v.L, v.cam, frame);
-    } catch (const ProcessingError& err) {
-      std::printf("%-12s no pose: %s\n", name, err.what());
-      continue;
+    // Both projections on the same needle poses: the DLT's P (the paper's 2D navigation) and
+    // K [R|t] of the PnP pose with the nominal K (the 3D navigation's pose).
+    Stats dist[2], sx[2], sy[2], ang[2], fiducials;
+    int refused = 0;
+    for (int image = 0; image < o.images; ++image) {
+      const View v = makeView(name, primary, secondary, 1000, ct, frame, o, rng());
+      CArmPoseEstimate e;
+      try {
+        e = estimateCArmPose(v.L, v.cam, frame);
+      } catch (const ProcessingError& err) {
+        log(std::string(name) + " image " + std::to_string(image) + ": no pose: " + err.what());
+        ++refused;
+        continue;
+      }
+      fiducials.add(static_cast<double>(e.fiducialIds.size()));
+      const Mat34 Ptrue = v.cam.projectionMatrix(v.poses.FGToSource);
+      const Mat34 P[2] = {e.projection(v.cam), v.cam.projectionMatrix(e.FGToSource)};
+      for (int t = 0; t < o.trials; ++t) {
+        // A needle above the frame, where the patient lies: tip 40-140 mm up, within +-40 mm.
+        const Vec3 tipFG(40 * U(rng), 40 * U(rng), 90 + 50 * U(rng));
+        const Vec3 dir = Vec3(0.5 * U(rng), 0.5 * U(rng), 1).normalized();
+        const Vec3 shaftFG = tipFG + 50 * dir;
+        // Tracked positions (MT) with noise, mapped through the calibration.
+        const Vec3 tipMT = transformPoint(fgToTracker, tipFG) + 0.1 * Vec3(N(rng), N(rng), N(rng));
+        const Vec3 shaftMT = transformPoint(fgToTracker, shaftFG) + 0.1 * Vec3(N(rng), N(rng), N(rng));
+        const ProjectedTool truth = projectTool(Ptrue, Mat4::Identity(), Mat4::Identity(), tipFG, shaftFG);
+        for (int k = 0; k < 2; ++k) {
+          const ProjectedTool est = projectTool(P[k], trackerToFG, Mat4::Identity(), tipMT, shaftMT);
+          const RoadmapError r = roadmapError(est, truth, v.cam.pixelSpacing());
+          dist[k].add(r.tipDistanceMm);
+          sx[k].add(r.signedTipMm.x());
+          sy[k].add(r.signedTipMm.y());
+          ang[k].add(r.angleDeg);
+        }
+      }
     }
-    const Mat34 P = e.projection(v.cam), Ptrue = v.cam.projectionMatrix(v.poses.FGToSource);
-    Stats dist, sx, sy, ang;
-    for (int t = 0; t < o.trials; ++t) {
-      // A needle above the frame, where the patient lies: tip 40-140 mm up, within +-40 mm.
-      const Vec3 tipFG(40 * U(rng), 40 * U(rng), 90 + 50 * U(rng));
-      const Vec3 dir = Vec3(0.5 * U(rng), 0.5 * U(rng), 1).normalized();
-      const Vec3 shaftFG = tipFG + 50 * dir;
-      // Tracked positions (MT) with noise, mapped through the calibration.
-      const Mat4 fgToTracker = invertRigid(trackerToFG);
-      const Vec3 tipMT = transformPoint(fgToTracker, tipFG) + 0.1 * Vec3(N(rng), N(rng), N(rng));
-      const Vec3 shaftMT = transformPoint(fgToTracker, shaftFG) + 0.1 * Vec3(N(rng), N(rng), N(rng));
-      const ProjectedTool est = projectTool(P, trackerToFG, Mat4::Identity(), tipMT, shaftMT);
-      const ProjectedTool truth = projectTool(Ptrue, Mat4::Identity(), Mat4::Identity(), tipFG, shaftFG);
-      const RoadmapError r = roadmapError(est, truth, v.cam.pixelSpacing());
-      dist.add(r.tipDistanceMm);
-      sx.add(r.signedTipMm.x());
-      sy.add(r.signedTipMm.y());
-      ang.add(r.angleDeg);
-    }
-    std::printf("%-12s %9zu %14.2f +- %5.2f %16.2f +- %5.2f %16.2f +- %5.2f %12.2f +- %5.2f\n", name, e.fiducialIds.size(),
-                dist.mean(), dist.sd(), sx.mean(), sx.sd(), sy.mean(), sy.sd(), ang.mean(), ang.sd());
+    if (refused) std::printf("%-12s %d of %d images gave no pose (see the log)\n", name, refused, o.images);
+    for (int k = 0; k < 2; ++k)
+      if (dist[k].n)
+        std::printf("%-12s %-4s %9.1f %14.2f +- %5.2f %16.2f +- %5.2f %16.2f +- %5.2f %12.2f +- %5.2f\n", name,
+                    k == 0 ? "DLT" : "PnP", fiducials.mean(), dist[k].mean(), dist[k].sd(), sx[k].mean(), sx[k].sd(),
+                    sy[k].mean(), sy[k].sd(), ang[k].mean(), ang[k].sd());
   }
 }
 
@@ -242,6 +257,7 @@ void addExperimentCommand(CLI::App& app) {
   fc->callback([o] { fiducialCount(*o); });
   auto* rm = cmd->add_subcommand("roadmap", "Virtual augmentation error of 2D navigation (paper Table II)");
   add(rm);
+  rm->add_option("--images", o->images, "Images per view, each with its own noise")->capture_default_str()->check(CLI::PositiveNumber);
   rm->callback([o] { roadmapStudy(*o); });
   auto* pt = cmd->add_subcommand("pose-timing", "Time detect + match + DLT + PnP on a 1017x1017 frame");
   add(pt);

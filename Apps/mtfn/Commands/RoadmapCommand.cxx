@@ -18,6 +18,7 @@ struct RoadmapOptions {
   std::string caseDir, pose, calibration, toolPose, tip, out;
   std::string tool = "NeedleToTracker";
   double shaftMm = 50;
+  std::string projection = "dlt";
 };
 
 /// {"<Tool>ToTracker": 4x4} (the transform as Plus names it), validated as rigid.
@@ -29,7 +30,11 @@ void run(const RoadmapOptions& o) {
   const EvaluationCase c = readCase(o.caseDir);
   const RegistrationResult pose = readResult(o.pose);
   if (!pose.P && !pose.FGToSource) throw InputError(o.pose + ": has neither P nor FGToSource");
-  const Mat34 P = pose.P ? *pose.P : c.carm.camera().projectionMatrix(*pose.FGToSource);
+  if (o.projection == "pnp" && !pose.FGToSource) throw InputError(o.pose + ": --projection pnp needs FGToSource");
+  // dlt: the image's own P (immune to a wrong SID reading, which the paper found its largest
+  // error); pnp: K [R|t] from carm.json's SID and the PnP pose (6 parameters instead of 11:
+  // 25-35 % less tip error on raw images at 2000 photons, Docs/Experiments-Pose.md).
+  const Mat34 P = (o.projection == "pnp" || !pose.P) ? c.carm.camera().projectionMatrix(*pose.FGToSource) : *pose.P;
   const TrackerCalibrationRecord cal = readTrackerCalibration(o.calibration);
   const Mat4 toolToTracker = readToolPose(o.toolPose, o.tool);
   Vec3 tip = Vec3::Zero();
@@ -56,6 +61,10 @@ void addRoadmapCommand(CLI::App& app) {
   sub->add_option("--tool", o->tool, "Name of that transform")->capture_default_str();
   sub->add_option("--tip", o->tip, "Tip calibration (mtfn calibrate-pivot output); default: tip at the sensor origin");
   sub->add_option("--shaft-mm", o->shaftMm, "Shaft point distance behind the tip, mm")->capture_default_str();
+  sub->add_option("--projection", o->projection,
+                  "dlt: result.json's P (the DLT's); pnp: K [R|t] of its FGToSource with carm.json's SID")
+      ->check(CLI::IsMember({"dlt", "pnp"}))
+      ->capture_default_str();
   sub->add_option("-o,--out", o->out, "Overlay PNG")->required();
   sub->callback([o] { run(*o); });
 }
