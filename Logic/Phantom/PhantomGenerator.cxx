@@ -3,8 +3,11 @@
 #include "Core/Error.h"
 #include "Phantom/Voxelizer.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <sstream>
+#include <vector>
 
 namespace mtfn {
 
@@ -116,20 +119,56 @@ VolumeF generateTorsoPhantom(const PhantomGrid& grid, TorsoPhantomInfo* info) {
   vox.paint(EllipticCylinder(0, 2 * s, 120 * s, 86 * s, z0, z1), 45.0f);
 
   // Spine: vertebral bodies (cortical shell, cancellous core) separated by discs, plus
-  // posterior elements. Centre line at y = +45 mm (posterior), x = 0.
-  const double spineY = 45 * s, period = 32 * s, bodyH = 24 * s;
-  const int nv = static_cast<int>(std::ceil(ext.z() / period)) + 2;
-  for (int n = -nv / 2; n <= nv / 2; ++n) {
-    const double zc = n * period;
-    vox.paint(EllipticCylinder(0, spineY, 21 * s, 16 * s, zc - bodyH / 2, zc + bodyH / 2), 700.0f);
-    vox.paint(EllipticCylinder(0, spineY, 18.5 * s, 13.5 * s, zc - bodyH / 2 + 1.5 * s, zc + bodyH / 2 - 1.5 * s),
-              220.0f);
-    vox.paint(EllipticCylinder(0, spineY, 20 * s, 15 * s, zc + bodyH / 2, zc + period - bodyH / 2), 80.0f);
-    // Pedicles, laminae and the spinous process.
+  // posterior elements. Centre line at y = +45 mm (posterior), x = 0. Identical vertebrae
+  // would make the spine exactly periodic, and a registration one vertebra (32 mm) off
+  // would cost as little as the right one. So, as in a real spine, each vertebra is 2.5 %
+  // larger than the one above it, and its body height, disc, spinous process and
+  // transverse processes vary irregularly (a fixed hash of its index: the same phantom on
+  // every machine). The growth alone is not enough: a vertebra 2.5 % larger looks like
+  // its neighbour moved 2.5 % nearer the source.
+  const double spineY = 45 * s, period = 32 * s, bodyH = 24 * s, growth = 0.025;
+  const auto irregular = [](int n, int k) { // in [-1, 1), splitmix64 of (vertebra, property)
+    std::uint64_t z = static_cast<std::uint64_t>(n + 1000) * 16 + static_cast<std::uint64_t>(k) + 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return static_cast<double>(z >> 11) / 4503599627370496.0 - 1; // 2^52
+  };
+  struct Vertebra {
+    double z, g, height, spinousX, transverse;
+  };
+  const auto vertebra = [&](int id) { // id 0 at z = 0, > 0 cranial
+    const double g = 1 - growth * id;
+    return Vertebra{0, g, bodyH * g * (1 + 0.08 * irregular(id, 0)), 2.5 * s * irregular(id, 2),
+                    30 * g * s * (1 + 0.12 * irregular(id, 3))};
+  };
+  const int perSide = static_cast<int>(std::ceil(ext.z() / period)) / 2 + 2;
+  std::vector<Vertebra> vertebrae{vertebra(0)};
+  for (int dir : {1, -1}) {
+    Vertebra previous = vertebrae.front();
+    for (int n = 1; n <= perSide; ++n) {
+      Vertebra v = vertebra(dir * n);
+      const double disc = (period - bodyH) * v.g * (1 + 0.3 * irregular(dir * n, 1)); // towards the centre
+      v.z = previous.z + dir * (previous.height / 2 + disc + v.height / 2);
+      vertebrae.push_back(v);
+      previous = v;
+    }
+  }
+  std::sort(vertebrae.begin(), vertebrae.end(), [](const Vertebra& a, const Vertebra& b) { return a.z < b.z; });
+  for (size_t k = 0; k + 1 < vertebrae.size(); ++k) { // discs between neighbours, then the bones over them
+    const Vertebra &lo = vertebrae[k], &hi = vertebrae[k + 1];
+    const double gd = 0.5 * (lo.g + hi.g) * s;
+    vox.paint(EllipticCylinder(0, spineY, 20 * gd, 15 * gd, lo.z + lo.height / 2, hi.z - hi.height / 2), 80.0f);
+  }
+  for (const Vertebra& v : vertebrae) {
+    const double gs = v.g * s, zc = v.z, h = v.height;
+    vox.paint(EllipticCylinder(0, spineY, 21 * gs, 16 * gs, zc - h / 2, zc + h / 2), 700.0f);
+    vox.paint(EllipticCylinder(0, spineY, 18.5 * gs, 13.5 * gs, zc - h / 2 + 1.5 * s, zc + h / 2 - 1.5 * s), 220.0f);
+    // Pedicles, laminae (with the transverse processes) and the spinous process.
     for (double side : {-1.0, 1.0})
-      vox.paint(Block(Vec3(side * 12 * s, spineY + 20 * s, zc), Vec3(7 * s, 14 * s, 12 * s)), 650.0f);
-    vox.paint(Block(Vec3(0, spineY + 30 * s, zc), Vec3(30 * s, 7 * s, 14 * s)), 650.0f);
-    vox.paint(Block(Vec3(0, spineY + 42 * s, zc - 3 * s), Vec3(7 * s, 20 * s, 10 * s)), 650.0f);
+      vox.paint(Block(Vec3(side * 12 * gs, spineY + 20 * s, zc), Vec3(7 * gs, 14 * s, 12 * gs)), 650.0f);
+    vox.paint(Block(Vec3(0, spineY + 30 * s, zc), Vec3(v.transverse, 7 * s, 14 * gs)), 650.0f);
+    vox.paint(Block(Vec3(v.spinousX, spineY + 42 * s, zc - 3 * gs), Vec3(7 * s, 20 * s, 10 * gs)), 650.0f);
     if (info && std::abs(zc) < ext.z() / 2 - period / 2) info->boneTargets.push_back(Vec3(0, spineY, zc));
   }
 
