@@ -7,8 +7,10 @@
 #include "IO/CaseIO.h"
 #include "IO/VolumeIO.h"
 #include "Registration/FluoroCTRegistration.h"
+#include "Phantom/PhantomGenerator.h"
 #include "Registration/Metrics.h"
 #include "Similarity/ImageSimilarity.h"
+#include "Simulation/FluoroSimulator.h"
 #include "TestSupport.h"
 
 #include <nlohmann/json.hpp>
@@ -16,9 +18,11 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <random>
 
 namespace mtfn {
 namespace {
@@ -294,6 +298,78 @@ TEST(RegistrationPipeline, Oracle12cLevelHandoff) {
   EXPECT_NEAR(r.fineStartCost, independent, 1e-12);
   // The recorded final pose is where the final cost was measured.
   EXPECT_NEAR(costAt(r.patientToSource), r.cost, 1e-12);
+}
+
+} // namespace
+} // namespace mtfn
+
+namespace mtfn {
+namespace {
+
+// Oracle 12.a: self-registration over 100 trials. Fixed = the torso phantom projected at a
+// pose G with Poisson noise at N0 = 2000 (the simulator's Siddon projection without the
+// frame and the focal spot: a stricter fixed image than the ray caster's own DRR); start =
+// G moved by a uniform random rotation of up to 10 deg and translation of up to 20 mm (each
+// direction uniform on the sphere, each size uniform). Success (mPD < 5 mm) in >= 95 of
+// 100, median mTRE < 1 mm. The CMA-ES spread is sized from that initial error as the
+// pipeline sizes it from PnP's: 4 deg and 6 mm (the box, +-4 sigma, covers 10 deg / 20 mm;
+// 10 mm and a population of 20 reach the neighbouring vertebrae more often: 94 of 100).
+// Kept small (256^2 px of 1.16 mm, a 3.2 mm CT) so 100 trials take ~20 s of CPU.
+// Measured 2026-12-13: 97 of 100, median mTRE 0.88 mm; every failure one vertebra off,
+// from a start 9-20 mm along the spine (its cost 0.13-0.15 against 0.10-0.11 for the
+// successes: a wrong-level result is visible in the cost, not yet flagged).
+TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrials) {
+  PhantomGrid g;
+  g.size = {92, 70, 100};
+  g.spacing = Vec3(3.2, 3.2, 4);
+  const VolumeF ct = generateTorsoPhantom(g);
+  const CArmCamera cam(256, 256, 1000, Vec2(1.16, 1.16));
+  const Mat4 G = invertRigid(sourceToLPSFromAngles(0, 0, 600, ct.center()));
+  const LevelVolumes vols(ct, cam, 600, {8, 4});
+  std::vector<Vec3> targets; // spread over the spine and the aorta
+  for (int dx : {-40, 40})
+    for (int dz : {-60, 60}) targets.push_back(ct.center() + Vec3(dx, 0, dz));
+  targets.push_back(ct.center());
+
+  FluoroCTRegistrationOptions o;
+  o.coarseSigma << 4 * M_PI / 180, 4 * M_PI / 180, 4 * M_PI / 180, 6, 6, 6;
+  o.populationSize = 16;
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::normal_distribution<double> N;
+  const auto direction = [&] {
+    Vec3 v(N(rng), N(rng), N(rng));
+    return Vec3(v.normalized());
+  };
+  int successes = 0;
+  std::vector<double> mtre;
+  const int trials = 100;
+  for (int t = 0; t < trials; ++t) {
+    SimulationOptions so;
+    so.includeFrame = false;
+    so.focalSpot = 0;
+    so.seed = 100 + t;
+    so.threads = 1;
+    const cv::Mat fixed = simulateFluoro(ct, FrameDefinition{}, cam, G, Mat4::Identity(), so).lineIntegral;
+    Vec6 d;
+    d.head<3>() = direction() * (10 * M_PI / 180 * U(rng));
+    d.tail<3>() = direction() * (20 * U(rng));
+    const Mat4 init = perturb(G, ct.center(), d);
+    o.seed = 1 + t;
+    const FluoroCTRegistrationResult r = registerFluoroToCT(fixed, vols, ct.center(), init, o);
+    const double mpd = meanProjectionDistance(targets, G, r.patientToSource, cam);
+    successes += mpd < 5;
+    if (mpd >= 5) // measured: the failures end one vertebra (~32 mm) off, from starts nearer it
+      std::cout << "trial " << t << ": start " << d.head<3>().norm() * 180 / M_PI << " deg, " << d.tail<3>().norm()
+                << " mm, mPD " << mpd << " mm, evaluations " << r.evaluations() << " err rot "
+                << rotationAngle((r.patientToSource * invertRigid(G)).topLeftCorner<3, 3>()) * 180 / M_PI << " deg, centre "
+                << (transformPoint(r.patientToSource, ct.center()) - transformPoint(G, ct.center())).transpose() << " cost " << r.cost << "\n";
+    mtre.push_back(meanTargetRegistrationError(targets, G, r.patientToSource));
+  }
+  std::nth_element(mtre.begin(), mtre.begin() + trials / 2, mtre.end());
+  std::cout << "12.a: " << successes << " of " << trials << " succeeded, median mTRE " << mtre[trials / 2] << " mm\n";
+  EXPECT_GE(successes, 95);
+  EXPECT_LT(mtre[trials / 2], 1.0);
 }
 
 } // namespace
