@@ -34,7 +34,10 @@ struct FluoroCTRegistrationOptions {
   /// CMA-ES stops when every coordinate's spread is below this many sigmas (tolX) or the
   /// generation's costs vary less than coarseTolFun. The coarse stage only has to bring the
   /// pose into the fine stage's reach: a level-8 pixel is 1.5 mm at the isocentre.
-  double coarseTolX = 0.1, coarseTolFun = 1e-6;
+  /// 0.15 rather than 0.1: 12 % fewer evaluations, and over 30 paired quick-sweep cases the
+  /// mPD mean 0.63 mm against 0.67 (Docs/Experiments-Registration.md): the stop costs no
+  /// accuracy the noise does not already take.
+  double coarseTolX = 0.15, coarseTolFun = 1e-6;
   /// Level volumes (LevelVolumes::Options::ratio): coarse voxel side / pixel footprint per
   /// stage. Used by prepareLevelVolumes; registerFluoroToCT takes the volumes it is given.
   /// 1.5 and 2 (measured, Docs/Registration.md): 3-4x cheaper DRRs, 35 MB instead of the

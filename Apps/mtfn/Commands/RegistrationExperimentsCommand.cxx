@@ -58,6 +58,8 @@ struct ExperimentOptions {
   /// ours' CMA-ES spread per axis (deg, mm; depth twice the mm); 0 = the default (3 deg, 5 mm).
   /// Size it from the expected error: the box is +-4 of it.
   double coarseSigmaDeg = 0, coarseSigmaMm = 0;
+  int fineLevel = 0, fineRadius = 0; ///< stage 2's level and PGNCC patch radius (0: the defaults, 4 and 10)
+  double coarseTolX = 0;             ///< CMA-ES tolX in sigmas (0: the default)
   int count = 0;                       ///< movement / deepfluoro cases (0: the mode's default)
   std::string axis = "both";           ///< angles: lao-rao | cra-cau | both
   std::vector<double> extent{30, 50};  ///< movement: X (left-right) and Z (head-feet) extent, mm
@@ -532,6 +534,9 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
       so.registration.intensity.coarseSigma.segment<2>(3).setConstant(o.coarseSigmaMm);
       so.registration.intensity.coarseSigma[5] = 2 * o.coarseSigmaMm;
     }
+    if (o.fineLevel > 0) so.registration.intensity.fineLevel = o.fineLevel;
+    if (o.coarseTolX > 0) so.registration.intensity.coarseTolX = o.coarseTolX;
+    if (o.fineRadius > 0) so.registration.intensity.fineRadius = o.fineRadius;
     so.targetCount = o.nTargets;
     const bool poseOnly = std::find(methods.begin(), methods.end(), RegistrationMethod::PoseOnly) != methods.end();
     std::string correctionCase;
@@ -605,6 +610,11 @@ void addCommon(CLI::App* sub, ExperimentOptions& o) {
   sub->add_option("--coarse-sigma-mm", o.coarseSigmaMm,
                   "ours: CMA-ES spread per in-plane axis, mm, twice that in depth (default 5, 5, 5)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--coarse-tolx", o.coarseTolX, "ours: CMA-ES stops when every spread is below this many sigmas (default 0.15)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--fine-level", o.fineLevel, "Stage 2 (BOBYQA) level (default 4)")->check(CLI::Range(1, 16));
+  sub->add_option("--fine-radius", o.fineRadius, "Stage 2 PGNCC patch radius, px at its level (default 10)")
+      ->check(CLI::Range(1, 64));
   sub->add_option("--threads", o.threads, "Threads (0 = all cores)");
 }
 
