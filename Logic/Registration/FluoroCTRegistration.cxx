@@ -82,6 +82,33 @@ struct Level {
   }
 };
 
+/// Costs of many poses at one level, one pose per thread at a time (each DRR single-threaded:
+/// at level 8 a DRR is too small to split). `drrs` holds one buffer per thread.
+void costsInParallel(const Level& L, const std::vector<Mat4>& poses, std::vector<cv::Mat>& drrs, int threads,
+                     Eigen::VectorXd& values) {
+  const int n = int(poses.size());
+  values.resize(n);
+  std::atomic<int> next{0};
+  std::exception_ptr error;
+  std::mutex errorMutex;
+  auto worker = [&](int w) {
+    for (int i = next++; i < n; i = next++) {
+      try {
+        values[i] = L.cost(poses[std::size_t(i)], drrs[std::size_t(w)], 1);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(errorMutex);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  const int nw = std::max(1, std::min({threads, n, int(drrs.size())}));
+  std::vector<std::thread> pool;
+  for (int w = 1; w < nw; ++w) pool.emplace_back(worker, w);
+  worker(0);
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
 } // namespace
 
 cv::Mat fixedImageAtLevel(const cv::Mat& fullResolution, int level) {
@@ -132,54 +159,82 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
       throw InputError("registration: the CT does not overlap the view at the initial pose (the DRR is zero "
                        "everywhere); check the CT and the initial pose");
     res.coarseCost = res.initialCost;
-    if (o.runCoarse) {
-      const PoseParameterization param(res.patientToSource, centrePatient, o.parameters, o.coarseSigma);
-      CmaEsOptions co;
-      co.populationSize = o.populationSize;
-      co.seed = o.seed;
-      co.maxEvaluations = o.coarseMaxEvaluations;
-      co.lowerBounds = Eigen::VectorXd::Constant(6, -o.boxSigmas);
-      co.upperBounds = Eigen::VectorXd::Constant(6, o.boxSigmas);
-      co.tolX = o.coarseTolX; // in sigma units
-      co.tolFun = o.coarseTolFun;
-      std::vector<cv::Mat> drrs(std::size_t(std::max(threads, 1)));
-      const BatchObjective objective = [&](const Eigen::MatrixXd& X, Eigen::VectorXd& values) {
-        const int n = int(X.cols());
-        std::atomic<int> next{0};
-        std::exception_ptr error;
-        std::mutex errorMutex;
-        auto worker = [&](int w) {
-          for (int i = next++; i < n; i = next++) {
-            try {
-              values[i] = L.cost(param.patientToSourceScaled(X.col(i)), drrs[std::size_t(w)], 1);
-            } catch (...) {
-              std::lock_guard<std::mutex> lock(errorMutex);
-              if (!error) error = std::current_exception();
+    std::vector<cv::Mat> drrs(std::size_t(std::max(threads, 1)));
+    // Where CMA-ES starts: the initial pose, or stage 0's best local minima.
+    std::vector<Mat4> starts{res.patientToSource};
+    if (o.runCoarse && (o.searchHalfWidthMm.array() > 0).any()) {
+      // Stage 0: the coarse cost over a grid of in-plane translations (Source x, y at the CT
+      // centre). Its best few local minima each start a CMA-ES (the best alone was measured
+      // to be a neighbouring vertebra at times: a rotated start can misalign the right one).
+      if (!(o.searchStepMm > 0)) throw InputError("registration: searchStepMm must be > 0");
+      if (o.searchStarts < 1) throw InputError("registration: searchStarts must be >= 1");
+      const PoseParameterization grid(res.patientToSource, centrePatient, PoseParameterKind::RotationVector);
+      const int nx = int(std::floor(o.searchHalfWidthMm.x() / o.searchStepMm));
+      const int ny = int(std::floor(o.searchHalfWidthMm.y() / o.searchStepMm));
+      const int w = 2 * nx + 1, h = 2 * ny + 1;
+      std::vector<Mat4> poses;
+      for (int j = -ny; j <= ny; ++j)
+        for (int i = -nx; i <= nx; ++i) {
+          Vec6 d = Vec6::Zero();
+          d[3] = i * o.searchStepMm;
+          d[4] = j * o.searchStepMm;
+          poses.push_back(grid.patientToSource(d));
+        }
+      Eigen::VectorXd costs;
+      costsInParallel(L, poses, drrs, threads, costs);
+      res.searchEvaluations = long(poses.size());
+      std::vector<int> minima; // grid points no 8-neighbour undercuts
+      for (int j = 0; j < h; ++j)
+        for (int i = 0; i < w; ++i) {
+          bool isMin = true;
+          for (int dj = -1; dj <= 1 && isMin; ++dj)
+            for (int di = -1; di <= 1 && isMin; ++di) {
+              const int ii = i + di, jj = j + dj;
+              if ((di || dj) && ii >= 0 && jj >= 0 && ii < w && jj < h && costs[jj * w + ii] < costs[j * w + i])
+                isMin = false;
             }
-          }
+          if (isMin) minima.push_back(j * w + i);
+        }
+      std::sort(minima.begin(), minima.end(), [&](int x, int y) { return costs[x] < costs[y]; });
+      minima.resize(std::min<size_t>(minima.size(), size_t(o.searchStarts)));
+      starts.clear();
+      for (int m : minima) starts.push_back(poses[std::size_t(m)]);
+    }
+    if (o.runCoarse) {
+      long evals = res.searchEvaluations;
+      for (size_t k = 0; k < starts.size(); ++k) {
+        const PoseParameterization param(starts[k], centrePatient, o.parameters, o.coarseSigma);
+        CmaEsOptions co;
+        co.populationSize = o.populationSize;
+        co.seed = o.seed + k;
+        co.maxEvaluations = o.coarseMaxEvaluations;
+        co.lowerBounds = Eigen::VectorXd::Constant(6, -o.boxSigmas);
+        co.upperBounds = Eigen::VectorXd::Constant(6, o.boxSigmas);
+        co.tolX = o.coarseTolX; // in sigma units
+        co.tolFun = o.coarseTolFun;
+        const BatchObjective objective = [&](const Eigen::MatrixXd& X, Eigen::VectorXd& values) {
+          std::vector<Mat4> ps;
+          for (int i = 0; i < X.cols(); ++i) ps.push_back(param.patientToSourceScaled(X.col(i)));
+          costsInParallel(L, ps, drrs, threads, values);
         };
-        const int nw = std::min(threads, n);
-        std::vector<std::thread> pool;
-        for (int w = 1; w < nw; ++w) pool.emplace_back(worker, w);
-        worker(0);
-        for (auto& t : pool) t.join();
-        if (error) std::rethrow_exception(error);
-      };
-      const CmaEsResult cr = minimizeCmaEs(objective, Eigen::VectorXd::Zero(6), Eigen::VectorXd::Ones(6), co);
-      // The distribution mean is the solution (xreg); keep the best sample if it is better.
-      Mat4 pose = param.patientToSourceScaled(cr.x);
-      double c = L.cost(pose, drr, threads);
-      long evals = cr.evaluations + 1;
-      if (cr.bestF < c) {
-        pose = param.patientToSourceScaled(cr.bestX);
-        c = cr.bestF;
-      }
-      if (c <= res.initialCost) {
-        res.patientToSource = pose;
-        res.coarseCost = c;
+        const CmaEsResult cr = minimizeCmaEs(objective, Eigen::VectorXd::Zero(6), Eigen::VectorXd::Ones(6), co);
+        // The distribution mean is the solution (xreg); keep the best sample if it is better.
+        Mat4 pose = param.patientToSourceScaled(cr.x);
+        double c = L.cost(pose, drr, threads);
+        evals += cr.evaluations + 1;
+        if (cr.bestF < c) {
+          pose = param.patientToSourceScaled(cr.bestX);
+          c = cr.bestF;
+        }
+        if (c <= res.coarseCost) { // never worse than the initial pose, and the best of the starts
+          res.patientToSource = pose;
+          res.coarseCost = c;
+          res.coarseStop = cr.stopReason;
+        } else if (k == 0) {
+          res.coarseStop = cr.stopReason;
+        }
       }
       res.coarseEvaluations = evals;
-      res.coarseStop = cr.stopReason;
     }
     res.coarseSeconds = since(t1);
   }

@@ -1,6 +1,6 @@
 #pragma once
 // Two-level intensity-based 2D/3D registration of one fluoroscopy image to a CT
-// (algorithms.md §12): stage 1 = CMA-ES at level 8 with PGNCC r = 5, stage 2 = BOBYQA at
+// (algorithms.md §12), after an optional translation grid search (stage 0): stage 1 = CMA-ES at level 8 with PGNCC r = 5, stage 2 = BOBYQA at
 // level 4 with PGNCC r = 10, each optimising a 6-parameter correction in the Source-aligned
 // frame about the CT centre, recomputed at the start of each stage (PoseParameterization,
 // xreg's CamAlignRefFrameWithCurPose). DRRs from the fast ray caster through the
@@ -29,6 +29,15 @@ struct FluoroCTRegistrationOptions {
   /// the expected initial error; the search box is +-boxSigmas of them.
   Vec6 coarseSigma = (Vec6() << 3 * M_PI / 180, 3 * M_PI / 180, 3 * M_PI / 180, 5, 5, 5).finished();
   double boxSigmas = 4;
+  /// Stage 0, off by default: before CMA-ES, the coarse cost at a grid of in-plane
+  /// translations of the patient (Source x, y at the CT centre, mm) within +-searchHalfWidthMm
+  /// in steps of searchStepMm; a CMA-ES starts from each of the searchStarts lowest local
+  /// minima of the grid (seeds seed, seed + 1, ...) and the lowest result goes on. For
+  /// starts further off than PnP's error (patient movement since init.json): widening
+  /// coarseSigma instead lets CMA-ES settle on a neighbouring vertebra.
+  Vec2 searchHalfWidthMm = Vec2::Zero();
+  double searchStepMm = 5;
+  int searchStarts = 3;
   int populationSize = 10; ///< even, so the two cores of a generation share it evenly
   long coarseMaxEvaluations = 1600;
   /// CMA-ES stops when every coordinate's spread is below this many sigmas (tolX) or the
@@ -62,7 +71,8 @@ struct FluoroCTRegistrationResult {
   double cost = 0;         ///< final cost (fine level when stage 2 ran)
   Mat4 coarsePatientToSource = Mat4::Identity(); ///< the pose stage 1 handed to stage 2
   double fineStartCost = 0; ///< stage 2's cost at its start, i.e. at coarsePatientToSource (oracle 12.c)
-  long coarseEvaluations = 0, fineEvaluations = 0;
+  long coarseEvaluations = 0, fineEvaluations = 0; ///< coarse: stage 0 and 1 together
+  long searchEvaluations = 0; ///< of coarseEvaluations, stage 0's grid
   long evaluations() const { return coarseEvaluations + fineEvaluations; }
   double coarseSeconds = 0, fineSeconds = 0, totalSeconds = 0;
   std::string coarseStop, fineStop;

@@ -374,3 +374,50 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrials) {
 
 } // namespace
 } // namespace mtfn
+
+namespace mtfn {
+namespace {
+
+// Stage 0 (translation grid, then a CMA-ES from each of its best local minima): a start
+// 28 mm off along the spine and 10 mm across, beyond CMA-ES's box (+-4 sigma = +-20 mm), is
+// recovered with the grid and not without it. Same small set-up as 12.a.
+TEST(RegistrationPipeline, TranslationSearchRecoversAStartBeyondTheCmaEsBox) {
+  PhantomGrid g;
+  g.size = {92, 70, 100};
+  g.spacing = Vec3(3.2, 3.2, 4);
+  const VolumeF ct = generateTorsoPhantom(g);
+  const CArmCamera cam(256, 256, 1000, Vec2(1.16, 1.16));
+  const Mat4 G = invertRigid(sourceToLPSFromAngles(0, 0, 600, ct.center()));
+  const LevelVolumes vols(ct, cam, 600, {8, 4});
+  SimulationOptions so;
+  so.includeFrame = false;
+  so.focalSpot = 0;
+  so.seed = 5;
+  const cv::Mat fixed = simulateFluoro(ct, FrameDefinition{}, cam, G, Mat4::Identity(), so).lineIntegral;
+  std::vector<Vec3> targets{ct.center()};
+  for (int dz : {-60, 60}) targets.push_back(ct.center() + Vec3(0, 0, dz));
+  Vec6 d;
+  d << 1.5 * M_PI / 180, -1 * M_PI / 180, 1 * M_PI / 180, 10, 28, 3; // Source x, y (along the spine), depth
+  const Mat4 init = perturb(G, ct.center(), d);
+
+  FluoroCTRegistrationOptions o;
+  const FluoroCTRegistrationResult plain = registerFluoroToCT(fixed, vols, ct.center(), init, o);
+  o.searchHalfWidthMm = Vec2(20, 35);
+  const FluoroCTRegistrationResult searched = registerFluoroToCT(fixed, vols, ct.center(), init, o);
+  const double mpdPlain = meanProjectionDistance(targets, G, plain.patientToSource, cam);
+  const double mpdSearched = meanProjectionDistance(targets, G, searched.patientToSource, cam);
+  std::cout << "start mPD " << meanProjectionDistance(targets, G, init, cam) << " mm; without the grid " << mpdPlain
+            << " mm (cost " << plain.cost << "), with it " << mpdSearched << " mm (cost " << searched.cost << ", "
+            << searched.searchEvaluations << " grid + " << searched.coarseEvaluations - searched.searchEvaluations
+            << " CMA-ES evaluations)\n";
+  EXPECT_EQ(searched.searchEvaluations, 9 * 15); // +-20 / 5 -> 9 columns, +-35 / 5 -> 15 rows
+  EXPECT_LT(mpdSearched, 1.5);
+  EXPECT_GT(mpdPlain, 5.0);
+  EXPECT_LT(searched.cost, plain.cost);
+  // Bad options are refused, not looped on.
+  o.searchStepMm = 0;
+  EXPECT_THROW(registerFluoroToCT(fixed, vols, ct.center(), init, o), InputError);
+}
+
+} // namespace
+} // namespace mtfn

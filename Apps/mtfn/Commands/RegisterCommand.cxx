@@ -30,6 +30,7 @@ struct RegisterOptions {
   std::string caseDir, out, method = "ours", correction, carmPose, maskOut, saveCorrection, maskParts = "fiducials,coils,plates";
   bool json = false, keepFrame = false;
   int threads = 0, population = 0;
+  std::vector<double> searchMm; ///< stage 0 half-widths (Source x, y; mm); empty = off
   std::uint64_t seed = 1;
 };
 
@@ -46,6 +47,7 @@ void run(const RegisterOptions& o) {
   ro.intensity.seed = o.seed;
   ro.intensity.threads = o.threads;
   if (o.population > 0) ro.intensity.populationSize = ro.naivePopulation = o.population;
+  if (!o.searchMm.empty()) ro.intensity.searchHalfWidthMm = Vec2(o.searchMm[0], o.searchMm[1]);
   ro.maskFrame = !o.keepFrame && o.maskParts != "none";
   ro.mask.fiducials = o.maskParts.find("fiducials") != std::string::npos;
   ro.mask.coils = o.maskParts.find("coils") != std::string::npos;
@@ -119,6 +121,11 @@ void addRegisterCommand(CLI::App& app) {
       ->check(CLI::ExistingFile);
   sub->add_option("--seed", o->seed, "CMA-ES seed")->capture_default_str();
   sub->add_option("--population", o->population, "CMA-ES population (0 = the method's default)");
+  sub->add_option("--search-mm", o->searchMm,
+                  "Translation grid before CMA-ES: half-widths along the image's x and y at the CT centre, mm "
+                  "(for a patient that may have moved further than the init's error; ~3x slower)")
+      ->expected(2)
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--threads", o->threads, "Threads (0 = all cores)");
   sub->add_flag("--keep-frame,--keep-fiducials", o->keepFrame,
                 "Do not mask the frame (fiducials, coils, plate edges, projected with the PnP pose) out of the "

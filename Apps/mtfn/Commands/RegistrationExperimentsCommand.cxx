@@ -60,6 +60,9 @@ struct ExperimentOptions {
   double coarseSigmaDeg = 0, coarseSigmaMm = 0;
   int fineLevel = 0, fineRadius = 0; ///< stage 2's level and PGNCC patch radius (0: the defaults, 4 and 10)
   double coarseTolX = 0;             ///< CMA-ES tolX in sigmas (0: the default)
+  /// ours: stage 0's translation grid half-widths (Source x, y; mm). Empty: off, except for
+  /// movement, where it covers the movement: half the extent plus the init error.
+  std::vector<double> searchMm;
   int count = 0;                       ///< movement / deepfluoro cases (0: the mode's default)
   std::string axis = "both";           ///< angles: lao-rao | cra-cau | both
   std::vector<double> extent{30, 50};  ///< movement: X (left-right) and Z (head-feet) extent, mm
@@ -536,6 +539,10 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
     }
     if (o.fineLevel > 0) so.registration.intensity.fineLevel = o.fineLevel;
     if (o.coarseTolX > 0) so.registration.intensity.coarseTolX = o.coarseTolX;
+    if (!o.searchMm.empty()) so.registration.intensity.searchHalfWidthMm = Vec2(o.searchMm[0], o.searchMm[1]);
+    else if (name == "movement") // at AP: patient X is Source x, patient Z (head-feet) Source y
+      so.registration.intensity.searchHalfWidthMm =
+          Vec2(o.extent[0] / 2 + o.initErrorMm, o.extent[1] / 2 + o.initErrorMm);
     if (o.fineRadius > 0) so.registration.intensity.fineRadius = o.fineRadius;
     so.targetCount = o.nTargets;
     const bool poseOnly = std::find(methods.begin(), methods.end(), RegistrationMethod::PoseOnly) != methods.end();
@@ -612,6 +619,11 @@ void addCommon(CLI::App* sub, ExperimentOptions& o) {
       ->check(CLI::NonNegativeNumber);
   sub->add_option("--coarse-tolx", o.coarseTolX, "ours: CMA-ES stops when every spread is below this many sigmas (default 0.15)")
       ->check(CLI::PositiveNumber);
+  sub->add_option("--search-mm", o.searchMm,
+                  "ours: translation grid before CMA-ES, half-widths Source x y, mm (0 0 = off; default off, "
+                  "movement: half the extent plus the init error)")
+      ->expected(2)
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--fine-level", o.fineLevel, "Stage 2 (BOBYQA) level (default 4)")->check(CLI::Range(1, 16));
   sub->add_option("--fine-radius", o.fineRadius, "Stage 2 PGNCC patch radius, px at its level (default 10)")
       ->check(CLI::Range(1, 64));
