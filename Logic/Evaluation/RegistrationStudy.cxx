@@ -73,6 +73,7 @@ std::string StudyCase::key() const {
     << "|init=" << (initBeforeMovement ? "unmoved" : "moved") << "|err=" << num(s.initErrorMm, 10) << ";" << num(s.initErrorDeg, 10) << "|seed=" << s.seed
     << "|photons=" << num(photons, 10) << "|det=" << detector.width << "x" << detector.height << "@"
     << num(detector.pixelSpacing, 10);
+  if (!variant.empty()) k << "|reg=" << variant;
   return k.str();
 }
 
@@ -185,7 +186,13 @@ StudyOutcome runRegistrationStudy(const VolumeF& ct, const FrameDefinition& fram
     row.success = met.success;
     row.carmRotationErrorDeg = met.carmRotationErrorDeg;
     row.carmTranslationErrorMm = met.carmTranslationErrorMm;
-    if (m == RegistrationMethod::Ours && wantPoseOnly && !outcome.correctionPatientToFG) {
+    // Another case may stand in for a flagged reference only with the patient where the
+    // reference has it: a correction from a moved patient would carry that movement into
+    // every pose-only row (seen in the movement experiment: pose-only 3 % instead of 0 %
+    // for the right reason).
+    const bool samePatient = !reference || (c.scenario.patientShift == reference->scenario.patientShift &&
+                                            c.scenario.patientRotationDeg == reference->scenario.patientRotationDeg);
+    if (m == RegistrationMethod::Ours && wantPoseOnly && !outcome.correctionPatientToFG && samePatient) {
       // Only a clean result: a flagged PnP (few fiducials, no DLT, an SID mismatch) or a
       // suspect registration would bias every pose-only row (seen: 4 fiducials matched at
       // LAO 30 gave a correction 20 mm off).

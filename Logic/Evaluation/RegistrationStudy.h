@@ -47,6 +47,9 @@ struct StudyCase {
   /// perturbed (CaseScenario's init).
   bool initBeforeMovement = false;
   bool reference = false;   ///< pose-only's correction comes from this case's 'ours' result
+  /// Registration settings that differ from the defaults (empty: none), part of the key so
+  /// rows registered otherwise are not taken for these.
+  std::string variant;
   /// Stable key of the case (with the method, the resume key): every parameter that
   /// changes the image or the start, written out (caseKey()).
   std::string key() const;
@@ -117,7 +120,8 @@ struct StudyOutcome {
 /// Run the study on one CT (HU, LPS). Cases are rendered one at a time, the reference case
 /// first; level volumes are built once per (SID, SOD, detector). The pose-only correction
 /// comes from the reference's 'ours' result when its status is "ok" (PnP unflagged, the
-/// registration not suspect); otherwise from the next case whose 'ours' result is, and the pose-only rows of the
+/// registration not suspect); otherwise from the next case whose 'ours' result is and whose
+/// patient lies as the reference's (same shift and rotation), and the pose-only rows of the
 /// cases before it are done then (their images kept in memory meanwhile). The row that
 /// gave the correction carries it (StudyRow::correction). When pose-only is requested, no
 /// correction is known and a case's 'ours' row is done already, that 'ours' registration

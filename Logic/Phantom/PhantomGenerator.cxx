@@ -121,8 +121,9 @@ VolumeF generateTorsoPhantom(const PhantomGrid& grid, TorsoPhantomInfo* info) {
   // Spine: vertebral bodies (cortical shell, cancellous core) separated by discs, plus
   // posterior elements. Centre line at y = +45 mm (posterior), x = 0. Identical vertebrae
   // would make the spine exactly periodic, and a registration one vertebra (32 mm) off
-  // would cost as little as the right one. So, as in a real spine, each vertebra is 2.5 %
-  // larger than the one above it, and its body height, disc, spinous process and
+  // would cost as little as the right one. So, as in a real spine, the vertebrae grow
+  // caudally (size factor 1 - 0.025 n for vertebra n above the centre, linear, at least
+  // 0.5), and each one's body height, disc, spinous process and
   // transverse processes vary irregularly (a fixed hash of its index: the same phantom on
   // every machine). The growth alone is not enough: a vertebra 2.5 % larger looks like
   // its neighbour moved 2.5 % nearer the source.
@@ -138,15 +139,14 @@ VolumeF generateTorsoPhantom(const PhantomGrid& grid, TorsoPhantomInfo* info) {
     double z, g, height, spinousX, transverse;
   };
   const auto vertebra = [&](int id) { // id 0 at z = 0, > 0 cranial
-    const double g = 1 - growth * id;
+    const double g = std::max(0.5, 1 - growth * id); // a grid metres long must not shrink them to nothing
     return Vertebra{0, g, bodyH * g * (1 + 0.08 * irregular(id, 0)), 2.5 * s * irregular(id, 2),
                     30 * g * s * (1 + 0.12 * irregular(id, 3))};
   };
-  const int perSide = static_cast<int>(std::ceil(ext.z() / period)) / 2 + 2;
   std::vector<Vertebra> vertebrae{vertebra(0)};
-  for (int dir : {1, -1}) {
+  for (int dir : {1, -1}) { // outwards until a vertebra, processes included, lies wholly beyond the grid
     Vertebra previous = vertebrae.front();
-    for (int n = 1; n <= perSide; ++n) {
+    for (int n = 1; std::abs(previous.z) - previous.height / 2 - 15 * s <= ext.z() / 2; ++n) {
       Vertebra v = vertebra(dir * n);
       const double disc = (period - bodyH) * v.g * (1 + 0.3 * irregular(dir * n, 1)); // towards the centre
       v.z = previous.z + dir * (previous.height / 2 + disc + v.height / 2);

@@ -34,4 +34,8 @@ struct TorsoPhantomInfo {
 };
 VolumeF generateTorsoPhantom(const PhantomGrid& grid, TorsoPhantomInfo* info = nullptr);
 
+/// The torso's anatomy version, raised when it changes (2: the irregular spine), so stored
+/// results (experiment CSV rows) of another anatomy are told apart.
+constexpr int kTorsoPhantomVersion = 2;
+
 } // namespace mtfn

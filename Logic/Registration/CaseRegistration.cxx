@@ -114,6 +114,7 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
     ro.coarseSigma = o.naiveSigma;
     ro.populationSize = o.naivePopulation;
     ro.coarseMaxEvaluations = o.naiveMaxEvaluations;
+    ro.searchHalfWidthMm.setZero(); // the paper's baseline: its wider CMA-ES, no grid
   }
   if (r.FGToSource && o.maskFrame && ro.mask.empty()) ro.mask = frameMask(image.frame, cam, *r.FGToSource, o.mask);
   const FluoroCTRegistrationResult res = registerFluoroToCT(image.fluoroLineIntegral, *volumes, ctCentre, init, ro);

@@ -42,7 +42,8 @@ struct CaseRegistrationOptions {
   /// LAO-RAO / CRA-CAU): all parts 0.37 / 0.75 mm; without the plates' side faces 1.43 /
   /// 0.55 mm (unmasked, they pull LAO-RAO views); Docs/Experiments-Registration.md.
   FrameMaskOptions mask;
-  /// Stage options for Ours; Naive widens the CMA-ES search (naiveSigma, ...).
+  /// Stage options for Ours; Naive widens the CMA-ES search (naiveSigma, ...) and never
+  /// runs stage 0 (the paper's baseline).
   FluoroCTRegistrationOptions intensity;
   Vec6 naiveSigma = (Vec6() << 8 * M_PI / 180, 8 * M_PI / 180, 8 * M_PI / 180, 20, 20, 30).finished();
   int naivePopulation = 20;

@@ -141,6 +141,19 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
                      std::to_string(fixedFull.rows) + ", the camera " + std::to_string(full.width()) + "x" +
                      std::to_string(full.height()));
   if (o.populationSize < 2) throw InputError("registration: populationSize must be >= 2");
+  const bool search = (o.searchHalfWidthMm.array() > 0).any();
+  if (!o.searchHalfWidthMm.allFinite() || (o.searchHalfWidthMm.array() < 0).any())
+    throw InputError("registration: searchHalfWidthMm must be finite and >= 0 (mm)");
+  if (search) {
+    if (!(o.searchStepMm > 0) || !std::isfinite(o.searchStepMm))
+      throw InputError("registration: searchStepMm must be > 0 (mm)");
+    if (o.searchStarts < 1) throw InputError("registration: searchStarts must be >= 1");
+    const double points = (2 * std::floor(o.searchHalfWidthMm.x() / o.searchStepMm) + 1) *
+                          (2 * std::floor(o.searchHalfWidthMm.y() / o.searchStepMm) + 1);
+    if (points > 10000)
+      throw InputError("registration: the translation grid would have " + std::to_string(long(points)) +
+                       " points (at most 10000): widen searchStepMm or narrow searchHalfWidthMm");
+  }
   const int threads = threadCount(o.threads);
 
   FluoroCTRegistrationResult res;
@@ -160,18 +173,17 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
                        "everywhere); check the CT and the initial pose");
     res.coarseCost = res.initialCost;
     std::vector<cv::Mat> drrs(std::size_t(std::max(threads, 1)));
-    // Where CMA-ES starts: the initial pose, or stage 0's best local minima.
-    std::vector<Mat4> starts{res.patientToSource};
-    if (o.runCoarse && (o.searchHalfWidthMm.array() > 0).any()) {
+    // Where CMA-ES starts: the initial pose, or stage 0's best local minima (with their costs).
+    std::vector<std::pair<Mat4, double>> starts{{res.patientToSource, res.initialCost}};
+    if (o.runCoarse && search) {
       // Stage 0: the coarse cost over a grid of in-plane translations (Source x, y at the CT
-      // centre). Its best few local minima each start a CMA-ES (the best alone was measured
-      // to be a neighbouring vertebra at times: a rotated start can misalign the right one).
-      if (!(o.searchStepMm > 0)) throw InputError("registration: searchStepMm must be > 0");
-      if (o.searchStarts < 1) throw InputError("registration: searchStarts must be >= 1");
+      // centre). Its best few local minima, at least searchMinSeparationMm apart, each start a
+      // CMA-ES (the best alone was measured to be a neighbouring vertebra at times: a rotated
+      // start can misalign the right one).
       const PoseParameterization grid(res.patientToSource, centrePatient, PoseParameterKind::RotationVector);
       const int nx = int(std::floor(o.searchHalfWidthMm.x() / o.searchStepMm));
       const int ny = int(std::floor(o.searchHalfWidthMm.y() / o.searchStepMm));
-      const int w = 2 * nx + 1, h = 2 * ny + 1;
+      const int w = 2 * nx + 1;
       std::vector<Mat4> poses;
       for (int j = -ny; j <= ny; ++j)
         for (int i = -nx; i <= nx; ++i) {
@@ -183,27 +195,25 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
       Eigen::VectorXd costs;
       costsInParallel(L, poses, drrs, threads, costs);
       res.searchEvaluations = long(poses.size());
-      std::vector<int> minima; // grid points no 8-neighbour undercuts
-      for (int j = 0; j < h; ++j)
-        for (int i = 0; i < w; ++i) {
-          bool isMin = true;
-          for (int dj = -1; dj <= 1 && isMin; ++dj)
-            for (int di = -1; di <= 1 && isMin; ++di) {
-              const int ii = i + di, jj = j + dj;
-              if ((di || dj) && ii >= 0 && jj >= 0 && ii < w && jj < h && costs[jj * w + ii] < costs[j * w + i])
-                isMin = false;
-            }
-          if (isMin) minima.push_back(j * w + i);
-        }
-      std::sort(minima.begin(), minima.end(), [&](int x, int y) { return costs[x] < costs[y]; });
-      minima.resize(std::min<size_t>(minima.size(), size_t(o.searchStarts)));
+      std::vector<int> order(poses.size()); // grid points, cheapest first
+      for (size_t k = 0; k < order.size(); ++k) order[k] = int(k);
+      std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return costs[x] < costs[y]; });
+      std::vector<int> chosen; // greedy: the cheapest not within the separation of a chosen one
+      const double sep = o.searchMinSeparationMm / o.searchStepMm;
+      for (int k : order) {
+        if (int(chosen.size()) == o.searchStarts) break;
+        bool apart = true;
+        for (int c : chosen) apart = apart && std::hypot(k % w - c % w, k / w - c / w) >= sep;
+        if (apart) chosen.push_back(k);
+      }
       starts.clear();
-      for (int m : minima) starts.push_back(poses[std::size_t(m)]);
+      for (int k : chosen) starts.emplace_back(poses[std::size_t(k)], costs[k]);
     }
     if (o.runCoarse) {
       long evals = res.searchEvaluations;
+      res.coarseStop = "no start improved on the initial pose";
       for (size_t k = 0; k < starts.size(); ++k) {
-        const PoseParameterization param(starts[k], centrePatient, o.parameters, o.coarseSigma);
+        const PoseParameterization param(starts[k].first, centrePatient, o.parameters, o.coarseSigma);
         CmaEsOptions co;
         co.populationSize = o.populationSize;
         co.seed = o.seed + k;
@@ -218,20 +228,27 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
           costsInParallel(L, ps, drrs, threads, values);
         };
         const CmaEsResult cr = minimizeCmaEs(objective, Eigen::VectorXd::Zero(6), Eigen::VectorXd::Ones(6), co);
-        // The distribution mean is the solution (xreg); keep the best sample if it is better.
+        // The distribution mean is the solution (xreg); the best sample, or the start itself,
+        // when that is cheaper.
         Mat4 pose = param.patientToSourceScaled(cr.x);
         double c = L.cost(pose, drr, threads);
         evals += cr.evaluations + 1;
+        std::string stop = cr.stopReason;
         if (cr.bestF < c) {
           pose = param.patientToSourceScaled(cr.bestX);
           c = cr.bestF;
         }
-        if (c <= res.coarseCost) { // never worse than the initial pose, and the best of the starts
+        if (starts[k].second < c) {
+          pose = starts[k].first;
+          c = starts[k].second;
+          stop += " (its start kept)";
+        }
+        if (c <= res.coarseCost) { // never worse than the initial pose; the cheapest start's result wins
           res.patientToSource = pose;
           res.coarseCost = c;
-          res.coarseStop = cr.stopReason;
-        } else if (k == 0) {
-          res.coarseStop = cr.stopReason;
+          res.coarseStop = starts.size() > 1 ? "start " + std::to_string(k + 1) + " of " +
+                                                   std::to_string(starts.size()) + ": " + stop
+                                             : stop;
         }
       }
       res.coarseEvaluations = evals;

@@ -31,12 +31,13 @@ struct FluoroCTRegistrationOptions {
   double boxSigmas = 4;
   /// Stage 0, off by default: before CMA-ES, the coarse cost at a grid of in-plane
   /// translations of the patient (Source x, y at the CT centre, mm) within +-searchHalfWidthMm
-  /// in steps of searchStepMm; a CMA-ES starts from each of the searchStarts lowest local
-  /// minima of the grid (seeds seed, seed + 1, ...) and the lowest result goes on. For
-  /// starts further off than PnP's error (patient movement since init.json): widening
-  /// coarseSigma instead lets CMA-ES settle on a neighbouring vertebra.
+  /// in steps of searchStepMm (at most 10000 points); a CMA-ES (each with coarseMaxEvaluations,
+  /// seeds seed, seed + 1, ...) starts from each of the searchStarts cheapest grid points at
+  /// least searchMinSeparationMm apart (half a vertebra: distinct basins) and the cheapest
+  /// result goes on. For starts further off than PnP's error (patient movement since
+  /// init.json): widening coarseSigma instead lets CMA-ES settle on a neighbouring vertebra.
   Vec2 searchHalfWidthMm = Vec2::Zero();
-  double searchStepMm = 5;
+  double searchStepMm = 5, searchMinSeparationMm = 15;
   int searchStarts = 3;
   int populationSize = 10; ///< even, so the two cores of a generation share it evenly
   long coarseMaxEvaluations = 1600;
@@ -44,8 +45,8 @@ struct FluoroCTRegistrationOptions {
   /// generation's costs vary less than coarseTolFun. The coarse stage only has to bring the
   /// pose into the fine stage's reach: a level-8 pixel is 1.5 mm at the isocentre.
   /// 0.15 rather than 0.1: 12 % fewer evaluations, and over 30 paired quick-sweep cases the
-  /// mPD mean 0.63 mm against 0.67 (Docs/Experiments-Registration.md): the stop costs no
-  /// accuracy the noise does not already take.
+  /// mPD mean 0.63 mm against 0.67 (LAO-RAO 0.49 vs 0.42, CRA-CAU 0.76 vs 0.92;
+  /// Docs/Registration.md): within what the quantum noise moves the result anyway.
   double coarseTolX = 0.15, coarseTolFun = 1e-6;
   /// Level volumes (LevelVolumes::Options::ratio): coarse voxel side / pixel footprint per
   /// stage. Used by prepareLevelVolumes; registerFluoroToCT takes the volumes it is given.
@@ -80,8 +81,9 @@ struct FluoroCTRegistrationResult {
 };
 
 /// Throws InputError for a fixed image whose size does not fit the camera, levels not
-/// prepared in `volumes`, a non-rigid initial pose, or a CT that does not overlap the view
-/// (the initial DRR is zero everywhere).
+/// prepared in `volumes`, a non-rigid initial pose, a CT that does not overlap the view
+/// (the initial DRR is zero everywhere), or bad options (population < 2; stage 0's
+/// half-widths negative or not finite, step <= 0, starts < 1, more than 10000 grid points).
 FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedLineIntegral, const LevelVolumes& volumes,
                                               const Vec3& centrePatient, const Mat4& initialPatientToSource,
                                               const FluoroCTRegistrationOptions& options = {});

@@ -64,7 +64,9 @@ TEST(CLI, RoadmapDrawsTheToolAtItsProjection) {
     EXPECT_NEAR(v, expected.y(), 1e-3) << proj;
   }
   // pnp needs FGToSource: result.json holding P alone is refused (exit 2).
-  EXPECT_EQ(runCli("roadmap " + dir + " --pose " + tmp.file("result.json") + " --projection pnp" + rest).exitCode, 2);
+  const auto noPose = runCli("roadmap " + dir + " --pose " + tmp.file("result.json") + " --projection pnp" + rest);
+  EXPECT_EQ(noPose.exitCode, 2);
+  EXPECT_NE(noPose.err.find("FGToSource"), std::string::npos) << noPose.err;
   // A non-rigid tool pose is refused with exit code 2.
   std::ofstream(tmp.file("bad.json")) << "{\"NeedleToTracker\": [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}";
   EXPECT_EQ(runCli("roadmap " + dir + " --pose " + tmp.file("result.json") + " --calibration " + tmp.file("cal.json") +

@@ -306,30 +306,45 @@ TEST(RegistrationPipeline, Oracle12cLevelHandoff) {
 namespace mtfn {
 namespace {
 
-// Oracle 12.a: self-registration over 100 trials. Fixed = the torso phantom projected at a
-// pose G with Poisson noise at N0 = 2000 (the simulator's Siddon projection without the
-// frame and the focal spot: a stricter fixed image than the ray caster's own DRR); start =
-// G moved by a uniform random rotation of up to 10 deg and translation of up to 20 mm (each
-// direction uniform on the sphere, each size uniform). Success (mPD < 5 mm) in >= 95 of
-// 100, median mTRE < 1 mm. The CMA-ES spread is sized from that initial error as the
-// pipeline sizes it from PnP's: 4 deg and 6 mm (the box, +-4 sigma, covers 10 deg / 20 mm;
+/// The small torso of the tests below, AP at SOD 600: 256^2 px of 1.16 mm, a 3.2 mm CT, so
+/// a registration takes a fraction of a second. Fixed images: the simulator's Siddon
+/// projection with Poisson noise at N0 = 2000, no frame, no focal spot (a stricter fixed
+/// image than the ray caster's own DRR).
+struct SmallTorsoAP {
+  VolumeF ct = generateTorsoPhantom([] {
+    PhantomGrid g;
+    g.size = {92, 70, 100};
+    g.spacing = Vec3(3.2, 3.2, 4);
+    return g;
+  }());
+  CArmCamera cam{256, 256, 1000, Vec2(1.16, 1.16)};
+  Mat4 G = invertRigid(sourceToLPSFromAngles(0, 0, 600, ct.center())); ///< the true T_Patient^Source
+  LevelVolumes vols{ct, cam, 600, {8, 4}};
+  cv::Mat fixed(std::uint64_t seed) const {
+    SimulationOptions so;
+    so.includeFrame = false;
+    so.focalSpot = 0;
+    so.seed = seed;
+    so.threads = 1;
+    return simulateFluoro(ct, FrameDefinition{}, cam, G, Mat4::Identity(), so).lineIntegral;
+  }
+};
+
+// Oracle 12.a: self-registration over 100 trials. Start = G moved by a uniform random
+// rotation of up to 10 deg and translation of up to 20 mm (each direction uniform on the
+// sphere, each size uniform). Success (mPD < 5 mm) in >= 95 of 100, median mTRE < 1 mm.
+// Not the defaults: the CMA-ES spread is sized from that initial error, as the pipeline sizes
+// it from PnP's: 4 deg and 6 mm, population 16 (the box, +-4 sigma, covers 10 deg / 20 mm;
 // 10 mm and a population of 20 reach the neighbouring vertebrae more often: 94 of 100).
-// Kept small (256^2 px of 1.16 mm, a 3.2 mm CT) so 100 trials take ~20 s of CPU.
-// Measured 2026-12-13: 97 of 100, median mTRE 0.88 mm; every failure one vertebra off,
-// from a start 9-20 mm along the spine (its cost 0.13-0.15 against 0.10-0.11 for the
-// successes: a wrong-level result is visible in the cost, not yet flagged).
-TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrials) {
-  PhantomGrid g;
-  g.size = {92, 70, 100};
-  g.spacing = Vec3(3.2, 3.2, 4);
-  const VolumeF ct = generateTorsoPhantom(g);
-  const CArmCamera cam(256, 256, 1000, Vec2(1.16, 1.16));
-  const Mat4 G = invertRigid(sourceToLPSFromAngles(0, 0, 600, ct.center()));
-  const LevelVolumes vols(ct, cam, 600, {8, 4});
-  std::vector<Vec3> targets; // spread over the spine and the aorta
+// ~20 s of CPU. Measured 2026-12-13: 97 of 100, median mTRE 0.94 mm; every failure one
+// vertebra off, from a start 9-20 mm along the spine (its cost 0.13-0.15 against 0.10-0.11
+// for the successes: a wrong-level result is visible in the cost, not yet flagged).
+TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheStartError) {
+  const SmallTorsoAP v;
+  std::vector<Vec3> targets; // a box 80 x 120 mm about the CT centre, and the centre
   for (int dx : {-40, 40})
-    for (int dz : {-60, 60}) targets.push_back(ct.center() + Vec3(dx, 0, dz));
-  targets.push_back(ct.center());
+    for (int dz : {-60, 60}) targets.push_back(v.ct.center() + Vec3(dx, 0, dz));
+  targets.push_back(v.ct.center());
 
   FluoroCTRegistrationOptions o;
   o.coarseSigma << 4 * M_PI / 180, 4 * M_PI / 180, 4 * M_PI / 180, 6, 6, 6;
@@ -338,33 +353,26 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrials) {
   std::uniform_real_distribution<double> U(0, 1);
   std::normal_distribution<double> N;
   const auto direction = [&] {
-    Vec3 v(N(rng), N(rng), N(rng));
-    return Vec3(v.normalized());
+    Vec3 d(N(rng), N(rng), N(rng));
+    return Vec3(d.normalized());
   };
   int successes = 0;
   std::vector<double> mtre;
   const int trials = 100;
   for (int t = 0; t < trials; ++t) {
-    SimulationOptions so;
-    so.includeFrame = false;
-    so.focalSpot = 0;
-    so.seed = 100 + t;
-    so.threads = 1;
-    const cv::Mat fixed = simulateFluoro(ct, FrameDefinition{}, cam, G, Mat4::Identity(), so).lineIntegral;
+    const cv::Mat fixed = v.fixed(100 + t);
     Vec6 d;
     d.head<3>() = direction() * (10 * M_PI / 180 * U(rng));
     d.tail<3>() = direction() * (20 * U(rng));
-    const Mat4 init = perturb(G, ct.center(), d);
+    const Mat4 init = perturb(v.G, v.ct.center(), d);
     o.seed = 1 + t;
-    const FluoroCTRegistrationResult r = registerFluoroToCT(fixed, vols, ct.center(), init, o);
-    const double mpd = meanProjectionDistance(targets, G, r.patientToSource, cam);
+    const FluoroCTRegistrationResult r = registerFluoroToCT(fixed, v.vols, v.ct.center(), init, o);
+    const double mpd = meanProjectionDistance(targets, v.G, r.patientToSource, v.cam);
     successes += mpd < 5;
-    if (mpd >= 5) // measured: the failures end one vertebra (~32 mm) off, from starts nearer it
-      std::cout << "trial " << t << ": start " << d.head<3>().norm() * 180 / M_PI << " deg, " << d.tail<3>().norm()
-                << " mm, mPD " << mpd << " mm, evaluations " << r.evaluations() << " err rot "
-                << rotationAngle((r.patientToSource * invertRigid(G)).topLeftCorner<3, 3>()) * 180 / M_PI << " deg, centre "
-                << (transformPoint(r.patientToSource, ct.center()) - transformPoint(G, ct.center())).transpose() << " cost " << r.cost << "\n";
-    mtre.push_back(meanTargetRegistrationError(targets, G, r.patientToSource));
+    if (mpd >= 5) // measured: one vertebra (~32 mm) off, from starts nearer it
+      std::cout << "trial " << t << " failed: start " << d.head<3>().norm() * 180 / M_PI << " deg / "
+                << d.tail<3>().norm() << " mm, mPD " << mpd << " mm, cost " << r.cost << "\n";
+    mtre.push_back(meanTargetRegistrationError(targets, v.G, r.patientToSource));
   }
   std::nth_element(mtre.begin(), mtre.begin() + trials / 2, mtre.end());
   std::cout << "12.a: " << successes << " of " << trials << " succeeded, median mTRE " << mtre[trials / 2] << " mm\n";
@@ -372,51 +380,46 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrials) {
   EXPECT_LT(mtre[trials / 2], 1.0);
 }
 
-} // namespace
-} // namespace mtfn
-
-namespace mtfn {
-namespace {
-
-// Stage 0 (translation grid, then a CMA-ES from each of its best local minima): a start
-// 28 mm off along the spine and 10 mm across, beyond CMA-ES's box (+-4 sigma = +-20 mm), is
-// recovered with the grid and not without it. Same small set-up as 12.a.
+// Stage 0 (translation grid, then a CMA-ES from each of its best, separated points): a
+// start 28 mm off along the spine and 10 mm across, beyond CMA-ES's box (+-4 sigma = +-20
+// mm), is recovered with the grid and not without it; bad grid options are refused.
 TEST(RegistrationPipeline, TranslationSearchRecoversAStartBeyondTheCmaEsBox) {
-  PhantomGrid g;
-  g.size = {92, 70, 100};
-  g.spacing = Vec3(3.2, 3.2, 4);
-  const VolumeF ct = generateTorsoPhantom(g);
-  const CArmCamera cam(256, 256, 1000, Vec2(1.16, 1.16));
-  const Mat4 G = invertRigid(sourceToLPSFromAngles(0, 0, 600, ct.center()));
-  const LevelVolumes vols(ct, cam, 600, {8, 4});
-  SimulationOptions so;
-  so.includeFrame = false;
-  so.focalSpot = 0;
-  so.seed = 5;
-  const cv::Mat fixed = simulateFluoro(ct, FrameDefinition{}, cam, G, Mat4::Identity(), so).lineIntegral;
-  std::vector<Vec3> targets{ct.center()};
-  for (int dz : {-60, 60}) targets.push_back(ct.center() + Vec3(0, 0, dz));
+  const SmallTorsoAP v;
+  const cv::Mat fixed = v.fixed(5);
+  const std::vector<Vec3> targets{v.ct.center(), v.ct.center() + Vec3(0, 0, -60), v.ct.center() + Vec3(0, 0, 60)};
   Vec6 d;
   d << 1.5 * M_PI / 180, -1 * M_PI / 180, 1 * M_PI / 180, 10, 28, 3; // Source x, y (along the spine), depth
-  const Mat4 init = perturb(G, ct.center(), d);
+  const Mat4 init = perturb(v.G, v.ct.center(), d);
 
   FluoroCTRegistrationOptions o;
-  const FluoroCTRegistrationResult plain = registerFluoroToCT(fixed, vols, ct.center(), init, o);
+  const FluoroCTRegistrationResult plain = registerFluoroToCT(fixed, v.vols, v.ct.center(), init, o);
   o.searchHalfWidthMm = Vec2(20, 35);
-  const FluoroCTRegistrationResult searched = registerFluoroToCT(fixed, vols, ct.center(), init, o);
-  const double mpdPlain = meanProjectionDistance(targets, G, plain.patientToSource, cam);
-  const double mpdSearched = meanProjectionDistance(targets, G, searched.patientToSource, cam);
-  std::cout << "start mPD " << meanProjectionDistance(targets, G, init, cam) << " mm; without the grid " << mpdPlain
-            << " mm (cost " << plain.cost << "), with it " << mpdSearched << " mm (cost " << searched.cost << ", "
-            << searched.searchEvaluations << " grid + " << searched.coarseEvaluations - searched.searchEvaluations
-            << " CMA-ES evaluations)\n";
+  const FluoroCTRegistrationResult searched = registerFluoroToCT(fixed, v.vols, v.ct.center(), init, o);
+  const double mpdPlain = meanProjectionDistance(targets, v.G, plain.patientToSource, v.cam);
+  const double mpdSearched = meanProjectionDistance(targets, v.G, searched.patientToSource, v.cam);
+  std::cout << "start mPD " << meanProjectionDistance(targets, v.G, init, v.cam) << " mm; without the grid "
+            << mpdPlain << " mm (cost " << plain.cost << "), with it " << mpdSearched << " mm (cost " << searched.cost
+            << ", " << searched.searchEvaluations << " grid + " << searched.coarseEvaluations - searched.searchEvaluations
+            << " CMA-ES evaluations, " << searched.coarseStop << ")\n";
   EXPECT_EQ(searched.searchEvaluations, 9 * 15); // +-20 / 5 -> 9 columns, +-35 / 5 -> 15 rows
   EXPECT_LT(mpdSearched, 1.5);
   EXPECT_GT(mpdPlain, 5.0);
   EXPECT_LT(searched.cost, plain.cost);
-  // Bad options are refused, not looped on.
-  o.searchStepMm = 0;
-  EXPECT_THROW(registerFluoroToCT(fixed, vols, ct.center(), init, o), InputError);
+  // The same seed gives the same result whatever the thread count (12.b with stage 0).
+  FluoroCTRegistrationOptions one = o;
+  one.threads = 1;
+  EXPECT_EQ(registerFluoroToCT(fixed, v.vols, v.ct.center(), init, one).patientToSource, searched.patientToSource);
+  // Bad options are refused before any work, not looped on.
+  const auto refused = [&](auto edit) {
+    FluoroCTRegistrationOptions bad = o;
+    edit(bad);
+    EXPECT_THROW(registerFluoroToCT(fixed, v.vols, v.ct.center(), init, bad), InputError);
+  };
+  refused([](FluoroCTRegistrationOptions& b) { b.searchStepMm = 0; });
+  refused([](FluoroCTRegistrationOptions& b) { b.searchStarts = 0; });
+  refused([](FluoroCTRegistrationOptions& b) { b.searchHalfWidthMm = Vec2(-5, 30); });
+  refused([](FluoroCTRegistrationOptions& b) { b.searchHalfWidthMm = Vec2(std::nan(""), 30); });
+  refused([](FluoroCTRegistrationOptions& b) { b.searchHalfWidthMm = Vec2(1e6, 1e6); }); // ~1.6e11 grid points
 }
 
 } // namespace

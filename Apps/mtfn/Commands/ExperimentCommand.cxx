@@ -169,7 +169,7 @@ void roadmapStudy(const ExperimentOptions& o) {
     // Both projections on the same needle poses: the DLT's P (the paper's 2D navigation) and
     // K [R|t] of the PnP pose with the nominal K (the 3D navigation's pose).
     Stats dist[2], sx[2], sy[2], ang[2], fiducials;
-    int refused = 0;
+    int refused = 0, noDlt = 0;
     for (int image = 0; image < o.images; ++image) {
       const View v = makeView(name, primary, secondary, 1000, ct, frame, o, rng());
       CArmPoseEstimate e;
@@ -181,8 +181,9 @@ void roadmapStudy(const ExperimentOptions& o) {
         continue;
       }
       fiducials.add(static_cast<double>(e.fiducialIds.size()));
+      if (!e.dlt) ++noDlt; // (< 6 pairs or one layer): no DLT row for this image
       const Mat34 Ptrue = v.cam.projectionMatrix(v.poses.FGToSource);
-      const Mat34 P[2] = {e.projection(v.cam), v.cam.projectionMatrix(e.FGToSource)};
+      const Mat34 P[2] = {e.dlt ? e.dlt->P : Mat34::Zero(), v.cam.projectionMatrix(e.FGToSource)};
       for (int t = 0; t < o.trials; ++t) {
         // A needle above the frame, where the patient lies: tip 40-140 mm up, within +-40 mm.
         const Vec3 tipFG(40 * U(rng), 40 * U(rng), 90 + 50 * U(rng));
@@ -192,7 +193,7 @@ void roadmapStudy(const ExperimentOptions& o) {
         const Vec3 tipMT = transformPoint(fgToTracker, tipFG) + 0.1 * Vec3(N(rng), N(rng), N(rng));
         const Vec3 shaftMT = transformPoint(fgToTracker, shaftFG) + 0.1 * Vec3(N(rng), N(rng), N(rng));
         const ProjectedTool truth = projectTool(Ptrue, Mat4::Identity(), Mat4::Identity(), tipFG, shaftFG);
-        for (int k = 0; k < 2; ++k) {
+        for (int k = e.dlt ? 0 : 1; k < 2; ++k) {
           const ProjectedTool est = projectTool(P[k], trackerToFG, Mat4::Identity(), tipMT, shaftMT);
           const RoadmapError r = roadmapError(est, truth, v.cam.pixelSpacing());
           dist[k].add(r.tipDistanceMm);
@@ -203,6 +204,7 @@ void roadmapStudy(const ExperimentOptions& o) {
       }
     }
     if (refused) std::printf("%-12s %d of %d images gave no pose (see the log)\n", name, refused, o.images);
+    if (noDlt) std::printf("%-12s %d of %d images gave no DLT (PnP row only)\n", name, noDlt, o.images);
     for (int k = 0; k < 2; ++k)
       if (dist[k].n)
         std::printf("%-12s %-4s %9.1f %14.2f +- %5.2f %16.2f +- %5.2f %16.2f +- %5.2f %12.2f +- %5.2f\n", name,

@@ -122,7 +122,7 @@ void addRegisterCommand(CLI::App& app) {
   sub->add_option("--seed", o->seed, "CMA-ES seed")->capture_default_str();
   sub->add_option("--population", o->population, "CMA-ES population (0 = the method's default)");
   sub->add_option("--search-mm", o->searchMm,
-                  "Translation grid before CMA-ES: half-widths along the image's x and y at the CT centre, mm "
+                  "ours: translation grid before CMA-ES, half-widths along the image's x and y at the CT centre, mm "
                   "(for a patient that may have moved further than the init's error; ~3x slower)")
       ->expected(2)
       ->check(CLI::NonNegativeNumber);

@@ -98,8 +98,23 @@ std::vector<double> grid(const std::vector<double>& r, const std::string& option
 double round2(double v) { return std::round(v * 100) / 100; }
 
 /// The common part of every case: detector, SID/SOD, init error, photons.
+/// The registration options given on the command line (not the defaults), for the key.
+std::string registrationVariant(const ExperimentOptions& o) {
+  std::string v;
+  auto add = [&](const std::string& name, const std::string& value) { v += (v.empty() ? "" : ";") + name + "=" + value; };
+  if (o.population > 0) add("pop", std::to_string(o.population));
+  if (o.coarseSigmaDeg > 0) add("sdeg", fmt(o.coarseSigmaDeg));
+  if (o.coarseSigmaMm > 0) add("smm", fmt(o.coarseSigmaMm));
+  if (o.coarseTolX > 0) add("tolx", fmt(o.coarseTolX));
+  if (o.fineLevel > 0) add("fine", std::to_string(o.fineLevel));
+  if (o.fineRadius > 0) add("r", std::to_string(o.fineRadius));
+  if (!o.searchMm.empty()) add("search", fmt(o.searchMm[0]) + "x" + fmt(o.searchMm[1]));
+  return v;
+}
+
 StudyCase baseCase(const ExperimentOptions& o, const std::string& experiment, const std::string& ct) {
   StudyCase c;
+  c.variant = registrationVariant(o);
   c.experiment = experiment;
   c.ct = ct;
   c.sid = o.sid;
@@ -354,8 +369,38 @@ struct LoadedCT {
 };
 
 /// The CT's name in tables, CSV and case keys: "phantom", or the file name without its extension.
-std::string ctLabel(const std::string& spec) {
-  if (spec == "phantom") return spec;
+PhantomGrid phantomGrid(const ExperimentOptions& o) {
+  PhantomGrid g;
+  if (o.full) { // the paper's endoleak phantom CT
+    g.size = {365, 280, 797};
+    g.spacing = Vec3(0.8, 0.8, 0.5);
+  } else { // the same extent at twice the voxel side: ~6x faster to render and register
+    g.size = {183, 140, 399};
+    g.spacing = Vec3(1.6, 1.6, 1.0);
+  }
+  g.threads = o.threads;
+  if (!o.phantomSize.empty()) {
+    for (int n : o.phantomSize)
+      if (n < 8 || n > 2048) throw InputError("--phantom-size: each dimension must be in 8..2048 voxels");
+    g.size = {o.phantomSize[0], o.phantomSize[1], o.phantomSize[2]};
+  }
+  if (!o.phantomSpacing.empty()) {
+    for (double s : o.phantomSpacing)
+      if (!(s > 0) || !std::isfinite(s)) throw InputError("--phantom-spacing: each spacing must be > 0 mm");
+    g.spacing = Vec3(o.phantomSpacing[0], o.phantomSpacing[1], o.phantomSpacing[2]);
+  }
+  return g;
+}
+
+/// The CT's label in tables, keys and --keep-cases folders: a file's stem, or for the
+/// phantom its anatomy version and grid (a quick and a full phantom are different CTs).
+std::string ctLabel(const std::string& spec, const ExperimentOptions& o) {
+  if (spec == "phantom") {
+    const PhantomGrid g = phantomGrid(o);
+    return "phantom" + std::to_string(kTorsoPhantomVersion) + "-" + std::to_string(g.size[0]) + "x" +
+           std::to_string(g.size[1]) + "x" + std::to_string(g.size[2]) + "-" + fmt(g.spacing.x()) + "x" +
+           fmt(g.spacing.y()) + "x" + fmt(g.spacing.z());
+  }
   std::string stem = fs::path(spec).filename().string();
   if (stem.empty()) stem = fs::path(spec).parent_path().filename().string(); // "folder/"
   for (const char* ext : {".nii.gz", ".nii", ".nrrd", ".nhdr", ".mha", ".mhd"})
@@ -369,30 +414,12 @@ std::string ctLabel(const std::string& spec) {
 LoadedCT loadCT(const std::string& spec, const ExperimentOptions& o) {
   LoadedCT ct;
   if (spec == "phantom") {
-    PhantomGrid g;
-    if (o.full) { // the paper's endoleak phantom CT
-      g.size = {365, 280, 797};
-      g.spacing = Vec3(0.8, 0.8, 0.5);
-    } else { // the same extent at twice the voxel side: ~6x faster to render and register
-      g.size = {183, 140, 399};
-      g.spacing = Vec3(1.6, 1.6, 1.0);
-    }
-    g.threads = o.threads;
-    if (!o.phantomSize.empty()) {
-      for (int n : o.phantomSize)
-        if (n < 8 || n > 2048) throw InputError("--phantom-size: each dimension must be in 8..2048 voxels");
-      g.size = {o.phantomSize[0], o.phantomSize[1], o.phantomSize[2]};
-    }
-    if (!o.phantomSpacing.empty()) {
-      for (double s : o.phantomSpacing)
-        if (!(s > 0) || !std::isfinite(s)) throw InputError("--phantom-spacing: each spacing must be > 0 mm");
-      g.spacing = Vec3(o.phantomSpacing[0], o.phantomSpacing[1], o.phantomSpacing[2]);
-    }
+    const PhantomGrid g = phantomGrid(o);
     TorsoPhantomInfo info;
     ScopedTimer t("generated the torso phantom " + std::to_string(g.size[0]) + "x" + std::to_string(g.size[1]) + "x" +
                   std::to_string(g.size[2]) + " in memory");
     ct.volume = generateTorsoPhantom(g, &info);
-    ct.label = "phantom";
+    ct.label = ctLabel(spec, o);
     ct.targets = info.stentCrossings; // the paper's targets: stent intersection points
     return ct;
   }
@@ -402,7 +429,7 @@ LoadedCT loadCT(const std::string& spec, const ExperimentOptions& o) {
     ScopedTimer t("read CT " + spec);
     ct.volume = readVolume(spec);
   }
-  ct.label = ctLabel(spec);
+  ct.label = ctLabel(spec, o);
   return ct;
 }
 
@@ -433,9 +460,10 @@ void keepCase(const SimulatedCase& sc, const LoadedCT& ct, const std::string& ro
   } else {
     ctFile = ct.path;
   }
+  // ct + the file's extension (.nii.gz whole; the phantom's label has dots of its own), none for a DICOM folder.
   const std::string name = ctFile.filename().string();
-  const auto dot = name.find('.');
-  const fs::path link = dir / ("ct" + (dot == std::string::npos ? std::string() : name.substr(dot)));
+  const bool niiGz = name.size() > 7 && name.compare(name.size() - 7, 7, ".nii.gz") == 0;
+  const fs::path link = dir / ("ct" + (niiGz ? std::string(".nii.gz") : ctFile.extension().string()));
   std::error_code ec;
   fs::remove(link, ec);
   fs::create_symlink(fs::relative(fs::absolute(ctFile), fs::absolute(dir)), link);
@@ -520,7 +548,7 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
   std::vector<std::string> referenceNotes;
   for (const std::string& spec : cts) {
     // Skip generating or reading a CT when all its rows are in the CSV already.
-    const std::string label = ctLabel(spec);
+    const std::string label = ctLabel(spec, o);
     const std::vector<StudyCase> cases = make(o, label);
     bool allDone = true;
     for (const StudyCase& c : cases)

@@ -33,7 +33,9 @@ void run(const RoadmapOptions& o) {
   if (o.projection == "pnp" && !pose.FGToSource) throw InputError(o.pose + ": --projection pnp needs FGToSource");
   // dlt: the image's own P (immune to a wrong SID reading, which the paper found its largest
   // error); pnp: K [R|t] from carm.json's SID and the PnP pose (6 parameters instead of 11:
-  // 25-35 % less tip error on raw images at 2000 photons, Docs/Experiments-Pose.md).
+  // 17-36 % less tip error on raw images at 2000 photons, Docs/Experiments-Pose.md).
+  if (o.projection == "dlt" && !pose.P)
+    log("note: " + o.pose + " has no P (no DLT: fewer than 6 fiducials or one layer); using its FGToSource");
   const Mat34 P = (o.projection == "pnp" || !pose.P) ? c.carm.camera().projectionMatrix(*pose.FGToSource) : *pose.P;
   const TrackerCalibrationRecord cal = readTrackerCalibration(o.calibration);
   const Mat4 toolToTracker = readToolPose(o.toolPose, o.tool);
