@@ -10,6 +10,10 @@
 #include <algorithm>
 #include <cmath>
 
+#if defined(__SSE2__) || defined(_M_X64)
+#include <emmintrin.h>
+#endif
+
 namespace mtfn {
 
 cv::Mat downsampleLevel(const cv::Mat& image, int k) {
@@ -51,7 +55,7 @@ void robustStats(const cv::Mat& img, double& median, double& sigma, double& high
 /// symmetric, still unbiased.
 bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetection& out) {
   for (int iter = 0; iter < 6; ++iter) {
-    const double rIn = 0.5 * diameter + 2.5, rOut = rIn + 3.0;
+    const double rIn = 0.5 * diameter + 2.5, rOut = rIn + 3.0, rIn2 = rIn * rIn, rOut2 = rOut * rOut;
     const int x0 = int(std::floor(centre.x() - rOut)), x1 = int(std::ceil(centre.x() + rOut));
     const int y0 = int(std::floor(centre.y() - rOut)), y1 = int(std::ceil(centre.y() + rOut));
     if (x0 < 0 || y0 < 0 || x1 >= L.cols || y1 >= L.rows) return false; // touches the image edge
@@ -60,8 +64,8 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
     for (int y = y0; y <= y1; ++y) {
       const float* row = L.ptr<float>(y);
       for (int x = x0; x <= x1; ++x) {
-        const double du = x - centre.x(), dv = y - centre.y(), rho = std::hypot(du, dv);
-        if (rho <= rIn || rho > rOut) continue;
+        const double du = x - centre.x(), dv = y - centre.y(), r2 = du * du + dv * dv;
+        if (r2 <= rIn2 || r2 > rOut2) continue;
         const Eigen::Vector3d f(1, du, dv);
         A += f * f.transpose();
         b += f * row[x];
@@ -107,6 +111,123 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
   return std::isfinite(out.uv.x()) && out.diameterPx > 0;
 }
 
+/// Four float lanes: SSE2 on x86-64 (its baseline, so no run-time dispatch is needed),
+/// plain arrays elsewhere. Only IEEE-exact operations (add, mul, div, sqrt, max, masks),
+/// so both give the same results.
+#if defined(__SSE2__) || defined(_M_X64)
+struct F4 {
+  static constexpr int lanes = 4;
+  __m128 x;
+  static F4 load(const float* p) { return {_mm_loadu_ps(p)}; }
+  static F4 all(float a) { return {_mm_set1_ps(a)}; }
+  void store(float* p) const { _mm_storeu_ps(p, x); }
+  /// Horizontal sum, in double, lanes in order.
+  double sum() const {
+    alignas(16) float l[4];
+    _mm_store_ps(l, x);
+    return (double(l[0]) + l[1]) + (double(l[2]) + l[3]);
+  }
+};
+inline F4 operator+(F4 a, F4 b) { return {_mm_add_ps(a.x, b.x)}; }
+inline F4 operator-(F4 a, F4 b) { return {_mm_sub_ps(a.x, b.x)}; }
+inline F4 operator*(F4 a, F4 b) { return {_mm_mul_ps(a.x, b.x)}; }
+inline F4 operator/(F4 a, F4 b) { return {_mm_div_ps(a.x, b.x)}; }
+inline F4 sqrt(F4 a) { return {_mm_sqrt_ps(a.x)}; }
+inline F4 max(F4 a, F4 b) { return {_mm_max_ps(a.x, b.x)}; }
+/// a where a < b holds, else 0; and the same for c.
+inline F4 whereLess(F4 a, F4 b, F4 c) { return {_mm_and_ps(_mm_cmplt_ps(a.x, b.x), c.x)}; }
+#else
+struct F4 {
+  static constexpr int lanes = 4;
+  float x[4];
+  static F4 load(const float* p) { return {{p[0], p[1], p[2], p[3]}}; }
+  static F4 all(float a) { return {{a, a, a, a}}; }
+  void store(float* p) const { std::copy(x, x + 4, p); }
+  double sum() const { return (double(x[0]) + x[1]) + (double(x[2]) + x[3]); }
+};
+#define MTFN_F4_OP(op)                                                                     \
+  inline F4 operator op(F4 a, F4 b) { return {{a.x[0] op b.x[0], a.x[1] op b.x[1], a.x[2] op b.x[2], a.x[3] op b.x[3]}}; }
+MTFN_F4_OP(+)
+MTFN_F4_OP(-)
+MTFN_F4_OP(*)
+MTFN_F4_OP(/)
+#undef MTFN_F4_OP
+inline F4 sqrt(F4 a) { return {{std::sqrt(a.x[0]), std::sqrt(a.x[1]), std::sqrt(a.x[2]), std::sqrt(a.x[3])}}; }
+inline F4 max(F4 a, F4 b) {
+  F4 r;
+  for (int l = 0; l < 4; ++l) r.x[l] = a.x[l] > b.x[l] ? a.x[l] : b.x[l];
+  return r;
+}
+inline F4 whereLess(F4 a, F4 b, F4 c) {
+  F4 r;
+  for (int l = 0; l < 4; ++l) r.x[l] = a.x[l] < b.x[l] ? c.x[l] : 0.0f;
+  return r;
+}
+#endif
+
+/// One sphere fit's pixels (window coordinates relative to the fit's reference point, px;
+/// values above the background), padded to whole lane groups with zero-weight pixels.
+struct FitPixels {
+  std::vector<float> u, v, val, w, valid; ///< w: the last iteration's robust weights
+  size_t n = 0;                           ///< real pixels (the rest is padding)
+  void pad() {
+    n = val.size();
+    valid.assign(n, 1.0f);
+    const size_t padded = (n + F4::lanes - 1) / F4::lanes * F4::lanes;
+    for (std::vector<float>* a : {&u, &v, &val, &valid}) a->resize(padded, 0.0f);
+    w.assign(padded, 0.0f);
+  }
+};
+
+/// Gauss-Newton normal equations of the sphere model (fitSphere) at parameters q = (cx, cy,
+/// R, A, b0, bu, bv): the upper triangle of H = J^T W J and g = J^T W r, with IRLS weights
+/// (Cauchy, or Tukey's biweight) of the residuals scaled by `ics` (1 / the weight's scale),
+/// which are also stored in px.w. Outside the disc only the plane's three columns of J are
+/// non-zero, which the lanes express by zero disc columns. Float lanes: the sums of the
+/// ~1600 pixels are accurate to ~1e-5 relative, far below the noise's effect on the fit.
+void normalEquations(FitPixels& px, const double* q, double e, double ics, bool tukey, double H[7][7], double g[7]) {
+  const F4 cx = F4::all(float(q[0])), cy = F4::all(float(q[1])), iR2 = F4::all(float(1 / (q[2] * q[2])));
+  const F4 A = F4::all(float(q[3])), b0 = F4::all(float(q[4])), bu = F4::all(float(q[5])), bv = F4::all(float(q[6]));
+  const F4 ic = F4::all(float(ics)), fe = F4::all(float(e)), fe2 = F4::all(float(e * e)), one = F4::all(1.0f),
+           zero = F4::all(0.0f);
+  // dJ/d(cx, cy) and dJ/dR of A g(t), with d g / d t2 = -1 / (2 s):  A du / (R^2 s),
+  // A dv / (R^2 s), A t2 / (R s).
+  const F4 kc = F4::all(float(q[3] / (q[2] * q[2]))), kr = F4::all(float(q[3] / q[2]));
+  F4 h[7][7], gs[7];
+  for (int a = 0; a < 7; ++a) {
+    gs[a] = zero;
+    for (int b = a; b < 7; ++b) h[a][b] = zero;
+  }
+  const size_t end = px.val.size();
+  for (size_t i = 0; i < end; i += F4::lanes) {
+    const F4 ou = F4::load(&px.u[i]), ov = F4::load(&px.v[i]);
+    const F4 du = ou - cx, dv = ov - cy, t2 = (du * du + dv * dv) * iR2;
+    // s = sqrt(1 - t2 + e^2) inside the disc (t2 < 1); the disc columns are 0 outside it.
+    const F4 s = sqrt(max(one - t2 + fe2, fe2));
+    const F4 is = whereLess(t2, one, one / s), gv = whereLess(t2, one, s - fe);
+    const F4 res = F4::load(&px.val[i]) - (A * gv + b0 + bu * ou + bv * ov), r = res * ic, r2 = r * r;
+    F4 wi;
+    if (tukey) {
+      const F4 m = max(one - r2, zero);
+      wi = m * m;
+    } else {
+      wi = one / (one + r2);
+    }
+    wi = wi * F4::load(&px.valid[i]);
+    wi.store(&px.w[i]);
+    const F4 J[7] = {kc * du * is, kc * dv * is, kr * t2 * is, gv, one, ou, ov};
+    for (int a = 0; a < 7; ++a) {
+      const F4 wa = wi * J[a];
+      for (int b = a; b < 7; ++b) h[a][b] = h[a][b] + wa * J[b];
+      gs[a] = gs[a] + wa * res;
+    }
+  }
+  for (int a = 0; a < 7; ++a) {
+    g[a] = gs[a].sum();
+    for (int b = a; b < 7; ++b) H[a][b] = h[a][b].sum();
+  }
+}
+
 /// Robust least-squares fit of one sphere's projection to a (lightly smoothed) window:
 /// model A g(|x - c| / R) + plane, g(t) = sqrt(1 - t^2 + e^2) - e inside the rim (the chord
 /// profile with its infinite rim slope softened, as the focal spot and the smoothing do),
@@ -124,19 +245,19 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
 /// when the fit leaves the window or the blob vanishes.
 bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vector<double>& bgV, Vec2 c, double R,
                double noise, double priorR, FiducialDetection& out) {
-  constexpr double e = 0.2, e2 = e * e;
+  constexpr double e = 0.2;
   const Vec2 ref = c;
   const int reach = int(std::ceil(R + 6));
   const int x0 = int(std::floor(ref.x())) - reach, x1 = int(std::ceil(ref.x())) + reach;
   const int y0 = int(std::floor(ref.y())) - reach, y1 = int(std::ceil(ref.y())) + reach;
   if (x0 < 0 || y0 < 0 || x1 >= W.cols || y1 >= W.rows) return false; // touches the image edge
-  // The window's pixels within `reach`, above the background f(u) + h(v), in flat arrays
-  // (the loops below run over them ~20 times per fit).
-  std::vector<double> pu, pv, pval;
-  const size_t cap = size_t(x1 - x0 + 1) * size_t(y1 - y0 + 1);
-  pu.reserve(cap);
-  pv.reserve(cap);
-  pval.reserve(cap);
+  // The window's pixels within `reach`, above the background f(u) + h(v), in flat float
+  // arrays padded to whole lane groups (the loops below run over them ~12 times per fit).
+  FitPixels px;
+  const size_t cap = size_t(x1 - x0 + 1) * size_t(y1 - y0 + 1) + F4::lanes;
+  px.u.reserve(cap);
+  px.v.reserve(cap);
+  px.val.reserve(cap);
   const double r2max = double(reach) * reach;
   // Every pixel: sampling the smoothed window every second pixel biases the centre of a
   // sharp-rimmed blob by a tenth of a pixel (aliasing).
@@ -153,9 +274,9 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
       const double du = x - ref.x(), r2 = du * du + dv * dv;
       if (r2 > r2max) continue;
       const double v = double(row[x]) - (bgU[x] + hv);
-      pu.push_back(du);
-      pv.push_back(dv);
-      pval.push_back(v);
+      px.u.push_back(float(du));
+      px.v.push_back(float(dv));
+      px.val.push_back(float(v));
       if (r2 > ring2) ring.push_back(v);
       if (r2 < centre2) {
         centreSum += v;
@@ -164,12 +285,11 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
     }
   }
   if (ring.empty() || centreN == 0) return false;
+  px.pad();
   std::nth_element(ring.begin(), ring.begin() + ring.size() / 2, ring.end());
   Eigen::Matrix<double, 7, 1> q; // cx, cy (relative to ref), R, A, b0, bu, bv
   q << c.x() - ref.x(), c.y() - ref.y(), R, centreSum / centreN - ring[ring.size() / 2], ring[ring.size() / 2], 0, 0;
   if (!(q[3] > 0)) q[3] = 1e-3;
-  const size_t n = pval.size();
-  std::vector<double> w(n, 1.0);
   // At most 12 iterations (8 Cauchy, then Tukey): beyond that the Tukey steps mostly
   // swap pixels in and out at the weights' edge, moving the centre by under 0.01 px; with
   // 20 the per-view matched counts and pose RMS (Docs/Pose.md) were the same.
@@ -178,61 +298,21 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
     // the pixels across a step no weight at all. Their scale is the noise's, not the
     // residuals' own spread (which would grow with the step they should reject).
     const bool tukey = iter >= 8;
-    const double cs = (tukey ? 4.685 : 2.4) * std::max(noise, 0.02 * std::abs(q[3]) + 1e-9), ics = 1 / cs;
-    const double cx = q[0], cy = q[1], R2 = q[2] * q[2], iR2 = 1 / R2, A = q[3];
-    // Normal equations J^T W J, J^T W r, upper triangle by hand: outside the disc only the
-    // plane's three columns of J are non-zero.
-    double h[7][7] = {}, g[7] = {};
-    double p00 = 0, p01 = 0, p02 = 0, p11 = 0, p12 = 0, p22 = 0, g4 = 0, g5 = 0, g6 = 0; // plane block
-    for (size_t i = 0; i < n; ++i) {
-      const double ou = pu[i], ov = pv[i];
-      const double du = ou - cx, dv = ov - cy, t2 = (du * du + dv * dv) * iR2;
-      const bool inside = t2 < 1;
-      const double s = inside ? std::sqrt(1 - t2 + e2) : 0.0;
-      const double model = (inside ? A * (s - e) : 0.0) + q[4] + q[5] * ou + q[6] * ov;
-      const double res = pval[i] - model, r = res * ics;
-      const double wi = tukey ? (std::abs(r) < 1 ? (1 - r * r) * (1 - r * r) : 0.0) : 1 / (1 + r * r);
-      w[i] = wi;
-      if (wi == 0) continue;
-      const double wu = wi * ou, wv = wi * ov;
-      p00 += wi;
-      p01 += wu;
-      p02 += wv;
-      p11 += wu * ou;
-      p12 += wu * ov;
-      p22 += wv * ov;
-      g4 += wi * res;
-      g5 += wu * res;
-      g6 += wv * res;
-      if (!inside) continue;
-      // d g / d t2 = -1 / (2 s); t2 depends on cx, cy, R.
-      const double k = A * (-0.5 / s);
-      const double J[7] = {k * (-2 * du * iR2), k * (-2 * dv * iR2), k * (-2 * t2 / q[2]), s - e, 1, ou, ov};
-      for (int a = 0; a < 4; ++a) {
-        const double wa = wi * J[a];
-        for (int bb = a; bb < 7; ++bb) h[a][bb] += wa * J[bb];
-        g[a] += wa * res;
-      }
-    }
-    Eigen::Matrix<double, 7, 7> H;
-    Eigen::Matrix<double, 7, 1> b;
-    for (int a = 0; a < 4; ++a)
-      for (int bb = a; bb < 7; ++bb) H(a, bb) = H(bb, a) = h[a][bb];
-    H(4, 4) = p00;
-    H(4, 5) = H(5, 4) = p01;
-    H(4, 6) = H(6, 4) = p02;
-    H(5, 5) = p11;
-    H(5, 6) = H(6, 5) = p12;
-    H(6, 6) = p22;
-    b << g[0], g[1], g[2], g[3], g4, g5, g6;
+    const double cs = (tukey ? 4.685 : 2.4) * std::max(noise, 0.02 * std::abs(q[3]) + 1e-9);
+    double H[7][7], g[7];
+    normalEquations(px, q.data(), e, 1 / cs, tukey, H, g);
+    Eigen::Matrix<double, 7, 7> Hm;
+    for (int a = 0; a < 7; ++a)
+      for (int bb = a; bb < 7; ++bb) Hm(a, bb) = Hm(bb, a) = H[a][bb];
+    Eigen::Matrix<double, 7, 1> b = Eigen::Map<const Eigen::Matrix<double, 7, 1>>(g);
     if (priorR > 0) {
       // Prior in the units of the weighted squared residuals: noise^2 / sigma_R^2.
       const double sR = 0.04 * priorR, lam = 30 * std::pow(std::max(noise, 0.02 * std::abs(q[3])), 2) / (sR * sR);
-      H(2, 2) += lam;
+      Hm(2, 2) += lam;
       b[2] += lam * (priorR - q[2]);
     }
-    H.diagonal() *= 1.0 + 1e-6;
-    const Eigen::Matrix<double, 7, 1> step = H.ldlt().solve(b);
+    Hm.diagonal() *= 1.0 + 1e-6;
+    const Eigen::Matrix<double, 7, 1> step = Hm.ldlt().solve(b);
     if (!step.allFinite()) return false;
     // Damped: never more than a quarter radius per step in position or size.
     const double lim = 0.25 * q[2], mv = std::max({std::abs(step[0]), std::abs(step[1]), std::abs(step[2])});
@@ -248,10 +328,11 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
   // above the plane: two merged spheres fit one disc badly and leave an elongated excess.
   double suu = 0, svv = 0, suv = 0, sw = 0;
   const double iR2 = 1 / (q[2] * q[2]);
-  for (size_t i = 0; i < n; ++i) {
-    const double du = pu[i] - q[0], dv = pv[i] - q[1], t2 = (du * du + dv * dv) * iR2;
+  for (size_t i = 0; i < px.n; ++i) {
+    const double pu = px.u[i], pv = px.v[i];
+    const double du = pu - q[0], dv = pv - q[1], t2 = (du * du + dv * dv) * iR2;
     if (t2 >= 1) continue;
-    const double v = w[i] * std::sqrt(1 - t2) * (pval[i] - (q[4] + q[5] * pu[i] + q[6] * pv[i]));
+    const double v = px.w[i] * std::sqrt(1 - t2) * (px.val[i] - (q[4] + q[5] * pu + q[6] * pv));
     suu += v * du * du;
     svv += v * dv * dv;
     suv += v * du * dv;
