@@ -111,6 +111,12 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
   return std::isfinite(out.uv.x()) && out.diameterPx > 0;
 }
 
+#if defined(__GNUC__)
+#define MTFN_UNROLL _Pragma("GCC unroll 8")
+#else
+#define MTFN_UNROLL
+#endif
+
 /// Four float lanes: SSE2 on x86-64 (its baseline, so no run-time dispatch is needed),
 /// plain arrays elsewhere. Only IEEE-exact operations (add, mul, div, sqrt, max, masks),
 /// so both give the same results.
@@ -203,22 +209,28 @@ void normalEquations(FitPixels& px, const double* q, double e, double ics, bool 
     const F4 ou = F4::load(&px.u[i]), ov = F4::load(&px.v[i]);
     const F4 du = ou - cx, dv = ov - cy, t2 = (du * du + dv * dv) * iR2;
     // s = sqrt(1 - t2 + e^2) inside the disc (t2 < 1); the disc columns are 0 outside it.
-    const F4 s = sqrt(max(one - t2 + fe2, fe2));
-    const F4 is = whereLess(t2, one, one / s), gv = whereLess(t2, one, s - fe);
+    const F4 s = sqrt(max(one - t2 + fe2, fe2)), gv = whereLess(t2, one, s - fe);
     const F4 res = F4::load(&px.val[i]) - (A * gv + b0 + bu * ou + bv * ov), r = res * ic, r2 = r * r;
-    F4 wi;
+    F4 wi, is;
     if (tukey) {
       const F4 m = max(one - r2, zero);
       wi = m * m;
+      is = one / s;
     } else {
-      wi = one / (one + r2);
+      // One division for both 1 / s and the Cauchy weight 1 / (1 + r^2): divisions are
+      // the loop's slowest instructions.
+      const F4 c = one + r2, d = one / (s * c);
+      wi = s * d;
+      is = c * d;
     }
+    is = whereLess(t2, one, is);
     wi = wi * F4::load(&px.valid[i]);
     wi.store(&px.w[i]);
     const F4 J[7] = {kc * du * is, kc * dv * is, kr * t2 * is, gv, one, ou, ov};
-    for (int a = 0; a < 7; ++a) {
+    // Unrolled, the 35 sums stay in registers or fixed stack slots.
+    MTFN_UNROLL for (int a = 0; a < 7; ++a) {
       const F4 wa = wi * J[a];
-      for (int b = a; b < 7; ++b) h[a][b] = h[a][b] + wa * J[b];
+      MTFN_UNROLL for (int b = 0; b < 7; ++b) if (b >= a) h[a][b] = h[a][b] + wa * J[b];
       gs[a] = gs[a] + wa * res;
     }
   }
