@@ -353,6 +353,22 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
     });
     near[a].assign(idx.begin(), idx.begin() + k);
   }
+  // The inlier counts below look up thousands of nearest detections: with the detections
+  // sorted by u, only those within tau in u need a distance (and no square root but the
+  // nearest's).
+  std::vector<Vec2> byU;
+  for (const auto& d : dets) byU.push_back(d.uv);
+  std::sort(byU.begin(), byU.end(), [](const Vec2& x, const Vec2& y) { return x.x() < y.x(); });
+  auto nearestWithin = [&](const Vec2& pr, double tau) { // distance to the nearest detection when < tau
+    auto it = std::lower_bound(byU.begin(), byU.end(), pr.x() - tau, [](const Vec2& d, double u) { return d.x() < u; });
+    double best2 = tau * tau;
+    bool found = false;
+    for (; it != byU.end() && it->x() <= pr.x() + tau; ++it) {
+      const double d2 = (*it - pr).squaredNorm();
+      if (d2 < best2) best2 = d2, found = true;
+    }
+    return found ? std::sqrt(best2) : kInf;
+  };
   for (size_t a = 0; a < dets.size(); ++a)
     for (size_t b : near[a]) {
       const double da = dets[a].diameterPx, db = dets[b].diameterPx;
@@ -365,19 +381,18 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
           const double s = du.norm() / dx.norm();
           const double sizeRatio = s * F[p].diameter / (0.5 * (da + db));
           if (sizeRatio < 0.75 || sizeRatio > 1.33) continue;
-          const double th = std::atan2(du.y(), du.x()) - std::atan2(dx.y(), dx.x());
+          // The similarity s R(theta) taking dx onto du, without trigonometry:
+          // s cos = du . dx / |dx|^2, s sin = (dx x du) / |dx|^2.
+          const double n2 = dx.squaredNorm(), sc = du.dot(dx) / n2, ss = (dx.x() * du.y() - dx.y() * du.x()) / n2;
           Eigen::Matrix2d M;
-          M << std::cos(th), -std::sin(th), std::sin(th), std::cos(th);
-          M *= s;
+          M << sc, -ss, ss, sc;
           const Vec2 t = dets[a].uv - M * F[p].center.head<2>();
           int inliers = 0;
           double err = 0;
           const double tau = tauMm * s;
           for (size_t r = 0; r < F.size(); ++r) {
             if (F[r].layer != F[p].layer) continue;
-            const Vec2 pr = M * F[r].center.head<2>() + t;
-            double nearest = kInf;
-            for (const auto& d : dets) nearest = std::min(nearest, (d.uv - pr).norm());
+            const double nearest = nearestWithin(M * F[r].center.head<2>() + t, tau);
             if (nearest < tau) {
               ++inliers;
               err += nearest / s;
