@@ -26,18 +26,15 @@ cv::Mat downsampleLevel(const cv::Mat& image, int k) {
 
 namespace {
 
-/// Median, robust sigma (1.4826 MAD) and 99th percentile of an image, from a
-/// subsample (every `stride`-th pixel in each direction) for speed.
-void robustStats(const cv::Mat& img, double& median, double& sigma, double& high, int stride = 2) {
+/// Median and robust sigma (1.4826 MAD) of an image, from a subsample (every `stride`-th
+/// pixel in each direction) for speed.
+void robustStats(const cv::Mat& img, double& median, double& sigma, int stride = 2) {
   std::vector<float> v;
   v.reserve(img.total() / (stride * stride) + 1);
   for (int r = 0; r < img.rows; r += stride) {
     const float* p = img.ptr<float>(r);
     for (int c = 0; c < img.cols; c += stride) v.push_back(p[c]);
   }
-  auto top = v.begin() + static_cast<long>(v.size() * 0.99);
-  std::nth_element(v.begin(), top, v.end());
-  high = *top;
   auto mid = v.begin() + v.size() / 2;
   std::nth_element(v.begin(), mid, v.end());
   median = *mid;
@@ -634,23 +631,30 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
     cv::Mat g;
     cv::GaussianBlur(F, g, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
     cv::Mat score(g.size(), CV_32F, cv::Scalar(0)), lap(g.size(), CV_32F, cv::Scalar(0));
-    for (int y = 1; y + 1 < g.rows; ++y) {
+    // In lanes of four pixels (a scalar sqrt keeps the compiler from vectorising it). The
+    // last group of a row overlaps the one before rather than reading past the row; a
+    // level narrower than 6 pixels holds no blob of >= 5 px and scores nothing.
+    const F4 two = F4::all(2), quarter = F4::all(0.25f), half = F4::all(0.5f), four = F4::all(4), zero = F4::all(0);
+    const int last = g.cols - 2; // pixels 1 .. last have both neighbours
+    for (int y = 1; y + 1 < g.rows && last >= 4; ++y) {
       const float* a = g.ptr<float>(y - 1);
       const float* b = g.ptr<float>(y);
       const float* c = g.ptr<float>(y + 1);
       float* s = score.ptr<float>(y);
       float* l = lap.ptr<float>(y);
-      for (int x = 1; x + 1 < g.cols; ++x) {
-        const float dxx = b[x - 1] - 2 * b[x] + b[x + 1];
-        const float dyy = a[x] - 2 * b[x] + c[x];
-        const float dxy = 0.25f * (c[x + 1] - c[x - 1] - a[x + 1] + a[x - 1]);
-        const float lmax = 0.5f * (dxx + dyy + std::sqrt((dxx - dyy) * (dxx - dyy) + 4 * dxy * dxy));
-        s[x] = lmax < 0 ? -lmax : 0.0f;
-        l[x] = dxx + dyy;
+      for (int x0 = 1; x0 <= last; x0 += F4::lanes) {
+        const int x = std::min(x0, last - (F4::lanes - 1));
+        const F4 b0 = F4::load(b + x);
+        const F4 dxx = F4::load(b + x - 1) - two * b0 + F4::load(b + x + 1);
+        const F4 dyy = F4::load(a + x) - two * b0 + F4::load(c + x);
+        const F4 dxy = quarter * (F4::load(c + x + 1) - F4::load(c + x - 1) - F4::load(a + x + 1) + F4::load(a + x - 1));
+        const F4 lmax = half * (dxx + dyy + sqrt((dxx - dyy) * (dxx - dyy) + four * dxy * dxy));
+        max(zero - lmax, zero).store(s + x); // -lambda_max where both curvatures are negative
+        (dxx + dyy).store(l + x);
       }
     }
-    double med, sig, high, maxScore;
-    robustStats(lap, med, sig, high, g.total() > 100000 ? 4 : 2);
+    double med, sig, maxScore;
+    robustStats(lap, med, sig, g.total() > 100000 ? 4 : 2);
     cv::minMaxLoc(score, nullptr, &maxScore);
     scales[j] = {k, d, sigma, sig, maxScore, score};
     smoothed[j] = {k, g};
