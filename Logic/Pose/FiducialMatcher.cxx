@@ -371,6 +371,8 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
   };
   for (size_t a = 0; a < dets.size(); ++a)
     for (size_t b : near[a]) {
+      // (b, a) onto (q, p) is the same map as (a, b) onto (p, q): score mutual neighbours once.
+      if (b < a && std::find(near[b].begin(), near[b].end(), a) != near[b].end()) continue;
       const double da = dets[a].diameterPx, db = dets[b].diameterPx;
       if (std::abs(da - db) > 0.2 * std::max(da, db)) continue; // one layer: similar sizes
       const Vec2 du = dets[b].uv - dets[a].uv;
@@ -404,9 +406,12 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
           hyps.push_back({inliers, err, A, F[p].layer});
         }
     }
-  std::sort(hyps.begin(), hyps.end(), [](const Hypothesis& x, const Hypothesis& y) {
+  // Only the best 30 with >= 4 inliers are ever tried (below): order just those.
+  const size_t top = std::min<size_t>(hyps.size(), 31);
+  std::partial_sort(hyps.begin(), hyps.begin() + top, hyps.end(), [](const Hypothesis& x, const Hypothesis& y) {
     return x.inliers != y.inliers ? x.inliers > y.inliers : x.error < y.error;
   });
+  hyps.resize(top);
   // Pairs of one layer under an image map A (3x3 affine) within tau px, nearest first.
   auto layerPairs = [&](const Mat3& A, Fiducial::Layer layer, double tau) {
     Pairs pairs;
