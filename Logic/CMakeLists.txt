@@ -22,6 +22,12 @@ if(_itk_sources)
 endif()
 
 add_library(mtfn SHARED ${_sources} ${_itk_objects})
+# The sphere fit's AVX2 kernel, chosen at run time (Detection/SphereFitKernels.h): only
+# that file is built with AVX2, the rest keeps the x86-64 baseline.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/Detection/SphereFitKernelsAVX2.cxx PROPERTIES COMPILE_OPTIONS "-mavx2")
+  target_compile_definitions(mtfn PRIVATE MTFN_SPHERE_FIT_AVX2=1)
+endif()
 target_include_directories(mtfn PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/mtfluoronav>)

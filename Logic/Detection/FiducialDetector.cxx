@@ -2,6 +2,8 @@
 
 #include "Core/Error.h"
 #include "Core/Parallel.h"
+#include "Detection/FloatLanes.h"
+#include "Detection/SphereFitKernels.h"
 
 #include <opencv2/imgproc.hpp>
 
@@ -9,10 +11,6 @@
 
 #include <algorithm>
 #include <cmath>
-
-#if defined(__SSE2__) || defined(_M_X64)
-#include <emmintrin.h>
-#endif
 
 namespace mtfn {
 
@@ -108,66 +106,6 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
   return std::isfinite(out.uv.x()) && out.diameterPx > 0;
 }
 
-#if defined(__GNUC__)
-#define MTFN_UNROLL _Pragma("GCC unroll 8")
-#else
-#define MTFN_UNROLL
-#endif
-
-/// Four float lanes: SSE2 on x86-64 (its baseline, so no run-time dispatch is needed),
-/// plain arrays elsewhere. Only IEEE-exact operations (add, mul, div, sqrt, max, masks),
-/// so both give the same results.
-#if defined(__SSE2__) || defined(_M_X64)
-struct F4 {
-  static constexpr int lanes = 4;
-  __m128 x;
-  static F4 load(const float* p) { return {_mm_loadu_ps(p)}; }
-  static F4 all(float a) { return {_mm_set1_ps(a)}; }
-  void store(float* p) const { _mm_storeu_ps(p, x); }
-  /// Horizontal sum, in double, lanes in order.
-  double sum() const {
-    alignas(16) float l[4];
-    _mm_store_ps(l, x);
-    return (double(l[0]) + l[1]) + (double(l[2]) + l[3]);
-  }
-};
-inline F4 operator+(F4 a, F4 b) { return {_mm_add_ps(a.x, b.x)}; }
-inline F4 operator-(F4 a, F4 b) { return {_mm_sub_ps(a.x, b.x)}; }
-inline F4 operator*(F4 a, F4 b) { return {_mm_mul_ps(a.x, b.x)}; }
-inline F4 operator/(F4 a, F4 b) { return {_mm_div_ps(a.x, b.x)}; }
-inline F4 sqrt(F4 a) { return {_mm_sqrt_ps(a.x)}; }
-inline F4 max(F4 a, F4 b) { return {_mm_max_ps(a.x, b.x)}; }
-/// a where a < b holds, else 0; and the same for c.
-inline F4 whereLess(F4 a, F4 b, F4 c) { return {_mm_and_ps(_mm_cmplt_ps(a.x, b.x), c.x)}; }
-#else
-struct F4 {
-  static constexpr int lanes = 4;
-  float x[4];
-  static F4 load(const float* p) { return {{p[0], p[1], p[2], p[3]}}; }
-  static F4 all(float a) { return {{a, a, a, a}}; }
-  void store(float* p) const { std::copy(x, x + 4, p); }
-  double sum() const { return (double(x[0]) + x[1]) + (double(x[2]) + x[3]); }
-};
-#define MTFN_F4_OP(op)                                                                     \
-  inline F4 operator op(F4 a, F4 b) { return {{a.x[0] op b.x[0], a.x[1] op b.x[1], a.x[2] op b.x[2], a.x[3] op b.x[3]}}; }
-MTFN_F4_OP(+)
-MTFN_F4_OP(-)
-MTFN_F4_OP(*)
-MTFN_F4_OP(/)
-#undef MTFN_F4_OP
-inline F4 sqrt(F4 a) { return {{std::sqrt(a.x[0]), std::sqrt(a.x[1]), std::sqrt(a.x[2]), std::sqrt(a.x[3])}}; }
-inline F4 max(F4 a, F4 b) {
-  F4 r;
-  for (int l = 0; l < 4; ++l) r.x[l] = a.x[l] > b.x[l] ? a.x[l] : b.x[l];
-  return r;
-}
-inline F4 whereLess(F4 a, F4 b, F4 c) {
-  F4 r;
-  for (int l = 0; l < 4; ++l) r.x[l] = a.x[l] < b.x[l] ? c.x[l] : 0.0f;
-  return r;
-}
-#endif
-
 /// One sphere fit's pixels (window coordinates relative to the fit's reference point, px;
 /// values above the background), padded to whole lane groups with zero-weight pixels.
 struct FitPixels {
@@ -176,66 +114,12 @@ struct FitPixels {
   void pad() {
     n = val.size();
     valid.assign(n, 1.0f);
-    const size_t padded = (n + F4::lanes - 1) / F4::lanes * F4::lanes;
+    const size_t padded = (n + sphere_fit::kPad - 1) / sphere_fit::kPad * sphere_fit::kPad;
     for (std::vector<float>* a : {&u, &v, &val, &valid}) a->resize(padded, 0.0f);
     w.assign(padded, 0.0f);
   }
+  sphere_fit::Pixels view() { return {u.data(), v.data(), val.data(), valid.data(), w.data(), val.size()}; }
 };
-
-/// Gauss-Newton normal equations of the sphere model (fitSphere) at parameters q = (cx, cy,
-/// R, A, b0, bu, bv): the upper triangle of H = J^T W J and g = J^T W r, with IRLS weights
-/// (Cauchy, or Tukey's biweight) of the residuals scaled by `ics` (1 / the weight's scale),
-/// which are also stored in px.w. Outside the disc only the plane's three columns of J are
-/// non-zero, which the lanes express by zero disc columns. Float lanes: the sums of the
-/// ~1600 pixels are accurate to ~1e-5 relative, far below the noise's effect on the fit.
-void normalEquations(FitPixels& px, const double* q, double e, double ics, bool tukey, double H[7][7], double g[7]) {
-  const F4 cx = F4::all(float(q[0])), cy = F4::all(float(q[1])), iR2 = F4::all(float(1 / (q[2] * q[2])));
-  const F4 A = F4::all(float(q[3])), b0 = F4::all(float(q[4])), bu = F4::all(float(q[5])), bv = F4::all(float(q[6]));
-  const F4 ic = F4::all(float(ics)), fe = F4::all(float(e)), fe2 = F4::all(float(e * e)), one = F4::all(1.0f),
-           zero = F4::all(0.0f);
-  // dJ/d(cx, cy) and dJ/dR of A g(t), with d g / d t2 = -1 / (2 s):  A du / (R^2 s),
-  // A dv / (R^2 s), A t2 / (R s).
-  const F4 kc = F4::all(float(q[3] / (q[2] * q[2]))), kr = F4::all(float(q[3] / q[2]));
-  F4 h[7][7], gs[7];
-  for (int a = 0; a < 7; ++a) {
-    gs[a] = zero;
-    for (int b = a; b < 7; ++b) h[a][b] = zero;
-  }
-  const size_t end = px.val.size();
-  for (size_t i = 0; i < end; i += F4::lanes) {
-    const F4 ou = F4::load(&px.u[i]), ov = F4::load(&px.v[i]);
-    const F4 du = ou - cx, dv = ov - cy, t2 = (du * du + dv * dv) * iR2;
-    // s = sqrt(1 - t2 + e^2) inside the disc (t2 < 1); the disc columns are 0 outside it.
-    const F4 s = sqrt(max(one - t2 + fe2, fe2)), gv = whereLess(t2, one, s - fe);
-    const F4 res = F4::load(&px.val[i]) - (A * gv + b0 + bu * ou + bv * ov), r = res * ic, r2 = r * r;
-    F4 wi, is;
-    if (tukey) {
-      const F4 m = max(one - r2, zero);
-      wi = m * m;
-      is = one / s;
-    } else {
-      // One division for both 1 / s and the Cauchy weight 1 / (1 + r^2): divisions are
-      // the loop's slowest instructions.
-      const F4 c = one + r2, d = one / (s * c);
-      wi = s * d;
-      is = c * d;
-    }
-    is = whereLess(t2, one, is);
-    wi = wi * F4::load(&px.valid[i]);
-    wi.store(&px.w[i]);
-    const F4 J[7] = {kc * du * is, kc * dv * is, kr * t2 * is, gv, one, ou, ov};
-    // Unrolled, the 35 sums stay in registers or fixed stack slots.
-    MTFN_UNROLL for (int a = 0; a < 7; ++a) {
-      const F4 wa = wi * J[a];
-      MTFN_UNROLL for (int b = 0; b < 7; ++b) if (b >= a) h[a][b] = h[a][b] + wa * J[b];
-      gs[a] = gs[a] + wa * res;
-    }
-  }
-  for (int a = 0; a < 7; ++a) {
-    g[a] = gs[a].sum();
-    for (int b = a; b < 7; ++b) H[a][b] = h[a][b].sum();
-  }
-}
 
 /// Robust least-squares fit of one sphere's projection to a (lightly smoothed) window:
 /// model A g(|x - c| / R) + plane, g(t) = sqrt(1 - t^2 + e^2) - e inside the rim (the chord
@@ -263,7 +147,7 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
   // The window's pixels within `reach`, above the background f(u) + h(v), in flat float
   // arrays padded to whole lane groups (the loops below run over them ~12 times per fit).
   FitPixels px;
-  const size_t cap = size_t(x1 - x0 + 1) * size_t(y1 - y0 + 1) + F4::lanes;
+  const size_t cap = size_t(x1 - x0 + 1) * size_t(y1 - y0 + 1) + sphere_fit::kPad;
   px.u.reserve(cap);
   px.v.reserve(cap);
   px.val.reserve(cap);
@@ -309,7 +193,7 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
     const bool tukey = iter >= 8;
     const double cs = (tukey ? 4.685 : 2.4) * std::max(noise, 0.02 * std::abs(q[3]) + 1e-9);
     double H[7][7], g[7];
-    normalEquations(px, q.data(), e, 1 / cs, tukey, H, g);
+    sphere_fit::normalEquations(px.view(), q.data(), e, 1 / cs, tukey, H, g);
     Eigen::Matrix<double, 7, 7> Hm;
     for (int a = 0; a < 7; ++a)
       for (int bb = a; bb < 7; ++bb) Hm(a, bb) = Hm(bb, a) = H[a][bb];

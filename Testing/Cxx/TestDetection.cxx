@@ -2,6 +2,7 @@
 // and on full simulated fluoroscopy with anatomy behind the frame.
 #include "Core/Error.h"
 #include "Detection/FiducialDetector.h"
+#include "Detection/SphereFitKernels.h"
 #include "Simulation/FrameProjector.h"
 #include "TestPoseSupport.h"
 
@@ -137,4 +138,65 @@ TEST(Detection, LevelsAverageBlocks) {
   ASSERT_EQ(b.size(), cv::Size(3, 2));
   EXPECT_FLOAT_EQ(b.at<float>(0, 0), (0 + 1 + 10 + 11) / 4.0f);
   EXPECT_FLOAT_EQ(b.at<float>(1, 2), (24 + 25 + 34 + 35) / 4.0f);
+}
+
+// The sphere fit's float-lane kernels (SSE2, and AVX2 where the CPU has it) against the
+// normal equations written out in double: same H and g to float accuracy, padding ignored.
+TEST(Detection, SphereFitKernelsMatchTheDoubleNormalEquations) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0, 0.02);
+  const double e = 0.2, R0 = 12;
+  std::vector<float> u, v, val;
+  for (int y = -18; y <= 18; ++y)
+    for (int x = -18; x <= 18; ++x) {
+      if (x * x + y * y > 18 * 18) continue;
+      const double t2 = (x * x + y * y) / (R0 * R0);
+      const double sphere = t2 < 1 ? 0.25 * (std::sqrt(1 - t2 + e * e) - e) : 0.0;
+      const double step = x > 9 ? 0.3 : 0.0; // a bone edge: outliers for the robust weights
+      u.push_back(float(x));
+      v.push_back(float(y));
+      val.push_back(float(sphere + 0.1 + step + noise(rng)));
+    }
+  const size_t n = val.size();
+  const size_t padded = (n + sphere_fit::kPad - 1) / sphere_fit::kPad * sphere_fit::kPad;
+  std::vector<float> valid(n, 1.0f), w(padded);
+  for (std::vector<float>* a : {&u, &v, &val, &valid}) a->resize(padded, 0.0f);
+  const sphere_fit::Pixels px{u.data(), v.data(), val.data(), valid.data(), w.data(), padded};
+  const double q[7] = {0.4, -0.3, 11.5, 0.23, 0.11, 0.001, -0.002}; // near the truth
+  const double ics = 1 / (2.4 * 0.02);
+  for (bool tukey : {false, true}) {
+    double Href[7][7] = {}, gref[7] = {};
+    for (size_t i = 0; i < n; ++i) {
+      const double du = u[i] - q[0], dv = v[i] - q[1], t2 = (du * du + dv * dv) / (q[2] * q[2]);
+      const bool inside = t2 < 1;
+      const double s = inside ? std::sqrt(1 - t2 + e * e) : 0.0;
+      const double res = val[i] - ((inside ? q[3] * (s - e) : 0.0) + q[4] + q[5] * u[i] + q[6] * v[i]);
+      const double r = res * ics;
+      const double wi = tukey ? (std::abs(r) < 1 ? (1 - r * r) * (1 - r * r) : 0.0) : 1 / (1 + r * r);
+      double J[7] = {0, 0, 0, 0, 1, u[i], v[i]};
+      if (inside) {
+        J[0] = q[3] * du / (q[2] * q[2] * s);
+        J[1] = q[3] * dv / (q[2] * q[2] * s);
+        J[2] = q[3] * t2 / (q[2] * s);
+        J[3] = s - e;
+      }
+      for (int a = 0; a < 7; ++a) {
+        for (int b = a; b < 7; ++b) Href[a][b] += wi * J[a] * J[b];
+        gref[a] += wi * J[a] * res;
+      }
+    }
+    std::vector<bool> kernels{false};
+    if (sphere_fit::avx2Available()) kernels.push_back(true);
+    for (bool avx2 : kernels) {
+      double H[7][7], g[7];
+      (avx2 ? sphere_fit::normalEquationsAVX2 : sphere_fit::normalEquationsSSE2)(px, q, e, ics, tukey, H, g);
+      for (int a = 0; a < 7; ++a) {
+        for (int b = a; b < 7; ++b)
+          EXPECT_NEAR(H[a][b], Href[a][b], 1e-4 * std::sqrt(Href[a][a] * Href[b][b]) + 1e-9)
+              << "H(" << a << "," << b << ") tukey " << tukey << " avx2 " << avx2;
+        EXPECT_NEAR(g[a], gref[a], 1e-4 * std::sqrt(Href[a][a] * n) * 0.02 + 1e-9) << "g(" << a << ") tukey " << tukey;
+      }
+      for (size_t i = n; i < padded; ++i) EXPECT_EQ(w[i], 0.0f); // padding carries no weight
+    }
+  }
 }
