@@ -49,6 +49,13 @@ void robustStats(const cv::Mat& img, double& median, double& sigma, int stride =
 /// profile-weighted one is close to the matched-filter estimate and, both being
 /// symmetric, still unbiased.
 bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetection& out) {
+  // Each row's pixels within `r` of the centre lie in [first, last] (one pixel of margin,
+  // the per-pixel tests decide): the loops skip the square's corners.
+  auto span = [&](int y, double r, int x0, int x1, int& first, int& last) {
+    const double dv = y - centre.y(), h = std::sqrt(std::max(0.0, r * r - dv * dv));
+    first = std::max(x0, int(std::floor(centre.x() - h)) - 1);
+    last = std::min(x1, int(std::ceil(centre.x() + h)) + 1);
+  };
   for (int iter = 0; iter < 6; ++iter) {
     const double rIn = 0.5 * diameter + 2.5, rOut = rIn + 3.0, rIn2 = rIn * rIn, rOut2 = rOut * rOut;
     const int x0 = int(std::floor(centre.x() - rOut)), x1 = int(std::ceil(centre.x() + rOut));
@@ -58,7 +65,9 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
     Eigen::Vector3d b = Eigen::Vector3d::Zero();
     for (int y = y0; y <= y1; ++y) {
       const float* row = L.ptr<float>(y);
-      for (int x = x0; x <= x1; ++x) {
+      int first, last;
+      span(y, rOut, x0, x1, first, last);
+      for (int x = first; x <= last; ++x) {
         const double du = x - centre.x(), dv = y - centre.y(), r2 = du * du + dv * dv;
         if (r2 <= rIn2 || r2 > rOut2) continue;
         const Eigen::Vector3d f(1, du, dv);
@@ -71,7 +80,9 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
     double w = 0, s2 = 0, suu = 0, svv = 0, suv = 0, kw = 0, ku = 0, kv = 0;
     for (int y = y0; y <= y1; ++y) {
       const float* row = L.ptr<float>(y);
-      for (int x = x0; x <= x1; ++x) {
+      int first, last;
+      span(y, rIn, x0, x1, first, last);
+      for (int x = first; x <= last; ++x) {
         const double du = x - centre.x(), dv = y - centre.y(), r2 = du * du + dv * dv;
         if (r2 > rIn * rIn) continue;
         // Signed: clipping negative noise would bias both size and centre.
@@ -272,15 +283,19 @@ void separableBackground(const cv::Mat& W, const Vec2& c, double r, const std::v
   for (int y = 0; y < ny; ++y) {
     const float* row = W.ptr<float>(y);
     const uchar* m = use.ptr<uchar>(y);
-    int start = -1;
     double sum = 0;
     int cnt = 0;
     for (int x = 0; x < nx; ++x) {
+      if (!m[x]) continue;
+      sum += row[x];
+      ++cnt;
+      colSum[x] += row[x];
+      ++colCnt[x];
+    }
+    // The runs in a loop of their own: push_back's calls would keep the sums above in memory.
+    int start = -1;
+    for (int x = 0; x < nx; ++x) {
       if (m[x]) {
-        sum += row[x];
-        ++cnt;
-        colSum[x] += row[x];
-        ++colCnt[x];
         if (start >= 0) rowRuns.push_back({y, start, x}), start = -1;
         if (colStart[x] >= 0) colRuns.push_back({x, colStart[x], y}), colStart[x] = -1;
       } else {
