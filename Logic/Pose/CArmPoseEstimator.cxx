@@ -65,8 +65,10 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
   }
   est.detections = detectIn(roi);
 
+  FiducialMatchOptions matching = o.matching;
+  if (matching.threads == 0) matching.threads = o.threads;
   FiducialMatch m;
-  if (o.priorFGToSource) m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, o.matching);
+  if (o.priorFGToSource) m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, matching);
   // The search box missed part of the pattern when the pose found puts a fiducial's blob
   // that is inside the image outside the box (or when it found none): search it all.
   auto boxMissesPattern = [&] {
@@ -85,10 +87,10 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
   };
   if (roi != full && boxMissesPattern()) {
     est.detections = detectIn(full);
-    m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, o.matching);
+    m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, matching);
   }
   if (m.size() < std::min<size_t>(6, frame.fiducials.size())) {
-    FiducialMatchOptions noMirror = o.matching;
+    FiducialMatchOptions noMirror = matching;
     noMirror.searchMirrored = false;
     const FiducialMatch free = matchFiducialsWithoutPrior(est.detections, frame, cam, noMirror);
     if (free.size() > m.size() || (free.size() == m.size() && free.rmsPx < m.rmsPx)) m = free;
@@ -102,7 +104,7 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
   if (o.matching.searchMirrored && !priorAgrees && (m.size() < 12 || m.rmsPx > 1.5)) {
     std::vector<FiducialDetection> flipped = est.detections;
     for (auto& d : flipped) d.uv.x() = cam.width() - 1 - d.uv.x();
-    FiducialMatchOptions noMirror = o.matching;
+    FiducialMatchOptions noMirror = matching;
     noMirror.searchMirrored = false;
     const FiducialMatch f = matchFiducialsWithoutPrior(flipped, frame, cam, noMirror);
     if (f.size() >= 6 && f.size() >= m.size() + 3 && f.rmsPx < std::max(1.0, m.rmsPx))

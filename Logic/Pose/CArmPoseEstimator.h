@@ -23,7 +23,7 @@ struct CArmPoseOptions {
   double thresholdSigma = 4;
   int lowFiducialCount = 12;    ///< fewer matched fiducials set the flag low_fiducial_count
   double sidTolerance = 0.05;   ///< relative SID disagreement of the DLT that sets sid_mismatch
-  int threads = 0;              ///< threads for the detection's scales and per-blob fits (0 = all cores)
+  int threads = 0;              ///< threads for detection and matching (0 = all cores; matching.threads, when set, wins)
   /// With a prior, detection searches only the box around its predicted fiducials widened
   /// by this many of the largest expected diameters (the whole image when that finds no
   /// match); 0 searches the whole image.

@@ -1,6 +1,7 @@
 #include "Pose/FiducialMatcher.h"
 
 #include "Core/Error.h"
+#include "Core/Parallel.h"
 #include "Pose/Hungarian.h"
 #include "Pose/PnP.h"
 
@@ -255,6 +256,20 @@ bool better(const FiducialMatch& a, const FiducialMatch& b) {
   return a.rmsPx < b.rmsPx;
 }
 
+/// refineFrom each start (on the available cores: they are independent), then the best of
+/// them and `best` (in the starts' order, so the thread count changes nothing).
+FiducialMatch bestRefinement(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
+                             const CArmCamera& cam, const std::vector<Mat4>& starts, const FiducialMatchOptions& o,
+                             FiducialMatch best) {
+  std::vector<FiducialMatch> m(starts.size());
+  parallelFor(static_cast<long>(starts.size()), o.threads, [&](long b, long e) {
+    for (long i = b; i < e; ++i) m[i] = refineFrom(dets, frame, cam, starts[i], o);
+  }, 1);
+  for (const FiducialMatch& r : m)
+    if (r.size() >= 4 && (best.size() == 0 || better(r, best))) best = r;
+  return best;
+}
+
 } // namespace
 
 namespace {
@@ -298,12 +313,7 @@ FiducialMatch matchFromPrior(const std::vector<FiducialDetection>& dets, const F
   const Pairs seed = toPairs(assign(dets, pred, Vec2::Zero(), gated));
   std::vector<Mat4> starts = initialPoses(dets, frame, cam, seed, &prior);
   starts.push_back(prior);
-  FiducialMatch best;
-  for (const Mat4& T : starts) {
-    const FiducialMatch m = refineFrom(dets, frame, cam, T, o);
-    if (m.size() >= 4 && (best.size() == 0 || better(m, best))) best = m;
-  }
-  return best;
+  return bestRefinement(dets, frame, cam, starts, o, FiducialMatch());
 }
 
 } // namespace
@@ -369,7 +379,10 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
     }
     return found ? std::sqrt(best2) : kInf;
   };
-  for (size_t a = 0; a < dets.size(); ++a)
+  // Each detection's hypotheses on the available cores, gathered in detection order.
+  std::vector<std::vector<Hypothesis>> perDet(dets.size());
+  parallelFor(static_cast<long>(dets.size()), o.threads, [&](long a0, long a1) {
+  for (size_t a = size_t(a0); a < size_t(a1); ++a)
     for (size_t b : near[a]) {
       // (b, a) onto (q, p) is the same map as (a, b) onto (p, q): score mutual neighbours once.
       if (b < a && std::find(near[b].begin(), near[b].end(), a) != near[b].end()) continue;
@@ -403,9 +416,11 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
           Mat3 A = Mat3::Identity();
           A.topLeftCorner<2, 2>() = M;
           A.topRightCorner<2, 1>() = t;
-          hyps.push_back({inliers, err, A, F[p].layer});
+          perDet[a].push_back({inliers, err, A, F[p].layer});
         }
     }
+  });
+  for (const auto& h : perDet) hyps.insert(hyps.end(), h.begin(), h.end());
   // Only the best 30 with >= 4 inliers are ever tried (below): order just those.
   const size_t top = std::min<size_t>(hyps.size(), 31);
   std::partial_sort(hyps.begin(), hyps.begin() + top, hyps.end(), [](const Hypothesis& x, const Hypothesis& y) {
@@ -455,10 +470,7 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
       A.topRows<2>() = X.transpose();
       pairs = layerPairs(A, h.layer, 0.6 * tauMm * scale);
     }
-    for (const Mat4& T : initialPoses(dets, frame, cam, pairs, nullptr)) {
-      const FiducialMatch m = refineFrom(dets, frame, cam, T, o);
-      if (m.size() >= 4 && (best.size() == 0 || better(m, best))) best = m;
-    }
+    best = bestRefinement(dets, frame, cam, initialPoses(dets, frame, cam, pairs, nullptr), o, best);
     if (convincing(best, dets.size())) break;
   }
   return best;

@@ -18,6 +18,9 @@ struct FiducialMatchOptions {
   double outlierPx = 3.0;       ///< final pairs must reproject within max(outlierPx, 4 robust sigma)
   double maxSizeError = 0.15;   ///< final pairs: |detected - expected diameter| <= this fraction
   bool searchMirrored = true;   ///< when the match is poor, test whether the image is mirrored
+  /// Threads for the hypotheses' scores and the refinements from several starting poses
+  /// (0 = all cores). The result does not depend on it.
+  int threads = 0;
 };
 
 struct FiducialMatch {

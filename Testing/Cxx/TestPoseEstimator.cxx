@@ -97,6 +97,34 @@ TEST(PoseEstimator, PriorSearchesNearItsPredictionAndFallsBack) {
   }
 }
 
+// Detection's scales and fits, and matching's hypotheses and refinements, run on several
+// threads: the result must be the same to the last bit with one thread or three, with and
+// without a prior.
+TEST(PoseEstimator, ResultDoesNotDependOnTheThreadCount) {
+  const CArmCamera cam = test::paperCamera();
+  const FrameDefinition frame = test::bundledFrame();
+  CaseScenario s;
+  s.primaryDeg = 10;
+  s.secondaryDeg = 1;
+  const SimulatedView v = simulate(s, cam);
+  for (bool withPrior : {false, true}) {
+    std::vector<CArmPoseEstimate> e;
+    for (int threads : {1, 3}) {
+      CArmPoseOptions o;
+      o.threads = threads;
+      if (withPrior) o.priorFGToSource = v.poses.FGToSource * makeRigid(Mat3::Identity(), Vec3(3, -2, 5));
+      e.push_back(estimateCArmPose(v.L, cam, frame, o));
+    }
+    ASSERT_EQ(e[0].detections.size(), e[1].detections.size()) << "prior " << withPrior;
+    for (size_t n = 0; n < e[0].detections.size(); ++n) {
+      EXPECT_EQ(e[0].detections[n].uv, e[1].detections[n].uv);
+      EXPECT_EQ(e[0].detections[n].diameterPx, e[1].detections[n].diameterPx);
+    }
+    EXPECT_EQ(e[0].fiducialIds, e[1].fiducialIds) << "prior " << withPrior;
+    EXPECT_EQ(e[0].FGToSource, e[1].FGToSource) << "prior " << withPrior;
+  }
+}
+
 /// The torso at the paper's CT spacing (0.8 x 0.8 x 0.5 mm, full 292 x 224 mm cross-section)
 /// but only 120 mm long: the vertebral bodies, end plates and discs behind the frame have
 /// the sharp edges of the paper-size phantom, in a volume that builds in about a second.
