@@ -27,11 +27,11 @@ namespace {
 /// Median and robust sigma (1.4826 MAD) of an image, from a subsample (every `stride`-th
 /// pixel in each direction) for speed.
 void robustStats(const cv::Mat& img, double& median, double& sigma, int stride = 2) {
-  std::vector<float> v;
-  v.reserve(img.total() / (stride * stride) + 1);
+  std::vector<float> v(size_t((img.rows + stride - 1) / stride) * size_t((img.cols + stride - 1) / stride));
+  size_t n = 0;
   for (int r = 0; r < img.rows; r += stride) {
     const float* p = img.ptr<float>(r);
-    for (int c = 0; c < img.cols; c += stride) v.push_back(p[c]);
+    for (int c = 0; c < img.cols; c += stride) v[n++] = p[c];
   }
   auto mid = v.begin() + v.size() / 2;
   std::nth_element(v.begin(), mid, v.end());
@@ -159,15 +159,16 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
   // arrays padded to whole lane groups (the loops below run over them ~12 times per fit).
   FitPixels px;
   const size_t cap = size_t(x1 - x0 + 1) * size_t(y1 - y0 + 1) + sphere_fit::kPad;
-  px.u.reserve(cap);
-  px.v.reserve(cap);
-  px.val.reserve(cap);
+  // Filled by index, not push_back: its calls in this loop cost as much as the fit's prep.
+  px.u.resize(cap);
+  px.v.resize(cap);
+  px.val.resize(cap);
+  size_t np = 0, nr = 0;
   const double r2max = double(reach) * reach;
   // Every pixel: sampling the smoothed window every second pixel biases the centre of a
   // sharp-rimmed blob by a tenth of a pixel (aliasing).
   // Start: plane = median of the outer ring, amplitude = centre above it.
-  std::vector<double> ring;
-  ring.reserve(cap);
+  std::vector<double> ring(cap);
   double centreSum = 0;
   int centreN = 0;
   const double ring2 = (R + 2) * (R + 2), centre2 = 0.09 * R * R;
@@ -178,17 +179,19 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
       const double du = x - ref.x(), r2 = du * du + dv * dv;
       if (r2 > r2max) continue;
       const double v = double(row[x]) - (bgU[x] + hv);
-      px.u.push_back(float(du));
-      px.v.push_back(float(dv));
-      px.val.push_back(float(v));
-      if (r2 > ring2) ring.push_back(v);
+      px.u[np] = float(du);
+      px.v[np] = float(dv);
+      px.val[np++] = float(v);
+      if (r2 > ring2) ring[nr++] = v;
       if (r2 < centre2) {
         centreSum += v;
         ++centreN;
       }
     }
   }
-  if (ring.empty() || centreN == 0) return false;
+  if (nr == 0 || centreN == 0) return false;
+  ring.resize(nr);
+  for (std::vector<float>* a : {&px.u, &px.v, &px.val}) a->resize(np);
   px.pad();
   std::nth_element(ring.begin(), ring.begin() + ring.size() / 2, ring.end());
   Eigen::Matrix<double, 7, 1> q; // cx, cy (relative to ref), R, A, b0, bu, bv
@@ -374,14 +377,15 @@ bool fitCandidate(const BlobWindow& win, const Vec2& c, double diameter, const F
   // Noise sigma of the smoothed window, from the raw window's second differences (a step
   // or a sphere's rim touches few of them; the median ignores those): var(d2) = 6 sigma^2
   // for white noise, and a Gaussian of sigma s divides sigma by 2 sqrt(pi) s.
-  std::vector<float> d2;
   const cv::Mat& raw = win.raw;
-  d2.reserve(size_t(raw.rows / 2 + 1) * size_t(raw.cols / 2 + 1));
+  std::vector<float> d2(size_t(raw.rows / 2 + 1) * size_t(raw.cols / 2 + 1));
+  size_t nd = 0;
   for (int y = 0; y < raw.rows; y += 2) {
     const float* r = raw.ptr<float>(y);
-    for (int x = 1; x + 1 < raw.cols; x += 2) d2.push_back(std::abs(r[x - 1] - 2 * r[x] + r[x + 1]));
+    for (int x = 1; x + 1 < raw.cols; x += 2) d2[nd++] = std::abs(r[x - 1] - 2 * r[x] + r[x + 1]);
   }
-  if (d2.empty()) return false;
+  if (nd == 0) return false;
+  d2.resize(nd);
   std::nth_element(d2.begin(), d2.begin() + d2.size() / 2, d2.end());
   const double noise = 1.4826 * d2[d2.size() / 2] / std::sqrt(6.0) / (2 * std::sqrt(M_PI) * 1.5);
   std::vector<std::pair<Vec2, double>> near;
