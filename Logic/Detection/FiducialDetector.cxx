@@ -464,7 +464,7 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
       if (o.minDiameterPx / c >= 5.0) k0 = c;
   }
   const cv::Mat source = residual.empty() ? L : residual;
-  const cv::Mat coarse = downsampleLevel(source, k0);
+  const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
 
   // Feature image: the spheres above a background that keeps the anatomy's step edges.
   // A grey opening with a square wider than any sphere's blob can hold (side 0.8 d_max: a
@@ -475,13 +475,27 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
   // from following the noise. The residual image has no background to remove.
   cv::Mat feature;
   if (residual.empty()) {
-    cv::Mat smooth;
-    cv::GaussianBlur(coarse, smooth, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REPLICATE);
     const int side = int(std::ceil(0.8 * o.maxDiameterPx / k0)) | 1;
-    cv::morphologyEx(smooth, feature, cv::MORPH_TOPHAT, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)),
-                     cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+    // In horizontal bands on the available cores. Each band is computed with a halo of
+    // rows covering the smoothing's reach (4 rows: 9 taps at sigma 1) and the opening's two
+    // passes' (side / 2 each), so its own rows are exactly the whole image's.
+    const int rows = source.rows / k0, cols = source.cols / k0, halo = 4 + 2 * (side / 2) + 2;
+    feature.create(rows, cols, CV_32F);
+    const int bands = std::max(1, std::min(threads, rows / (4 * halo)));
+    parallelFor(bands, bands, [&](long b0, long b1) {
+      for (long b = b0; b < b1; ++b) {
+        const int r0 = int(rows * b / bands), r1 = int(rows * (b + 1) / bands);
+        const int h0 = std::max(0, r0 - halo), h1 = std::min(rows, r1 + halo);
+        const cv::Mat coarse = downsampleLevel(source(cv::Rect(0, h0 * k0, cols * k0, (h1 - h0) * k0)), k0);
+        cv::Mat smooth, top;
+        cv::GaussianBlur(coarse, smooth, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REPLICATE);
+        cv::morphologyEx(smooth, top, cv::MORPH_TOPHAT, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)),
+                         cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+        top.rowRange(r0 - h0, r1 - h0).copyTo(feature.rowRange(r0, r1));
+      }
+    }, 1);
   } else {
-    feature = coarse;
+    feature = downsampleLevel(source, k0);
   }
 
   // Scale space of a blob measure: at scales matched to diameters from d_min to d_max
@@ -524,7 +538,6 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
     scales[j].d = d;
   }
   for (int j = 0; j < nScales; ++j) scaleFeature[j] = &featureAt(scales[j].k); // levels no longer grow
-  const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
   parallelFor(nScales, std::min(threads, nScales), [&](long jb, long je) {
   for (long j = jb; j < je; ++j) {
     const int k = scales[j].k;
