@@ -2,6 +2,8 @@
 
 #include "Core/Error.h"
 #include "Core/Parallel.h"
+#include "Detection/FloatLanes.h"
+#include "Detection/SphereFitKernels.h"
 
 #include <opencv2/imgproc.hpp>
 
@@ -22,18 +24,15 @@ cv::Mat downsampleLevel(const cv::Mat& image, int k) {
 
 namespace {
 
-/// Median, robust sigma (1.4826 MAD) and 99th percentile of an image, from a
-/// subsample (every `stride`-th pixel in each direction) for speed.
-void robustStats(const cv::Mat& img, double& median, double& sigma, double& high, int stride = 2) {
-  std::vector<float> v;
-  v.reserve(img.total() / (stride * stride) + 1);
+/// Median and robust sigma (1.4826 MAD) of an image, from a subsample (every `stride`-th
+/// pixel in each direction) for speed.
+void robustStats(const cv::Mat& img, double& median, double& sigma, int stride = 2) {
+  std::vector<float> v(size_t((img.rows + stride - 1) / stride) * size_t((img.cols + stride - 1) / stride));
+  size_t n = 0;
   for (int r = 0; r < img.rows; r += stride) {
     const float* p = img.ptr<float>(r);
-    for (int c = 0; c < img.cols; c += stride) v.push_back(p[c]);
+    for (int c = 0; c < img.cols; c += stride) v[n++] = p[c];
   }
-  auto top = v.begin() + static_cast<long>(v.size() * 0.99);
-  std::nth_element(v.begin(), top, v.end());
-  high = *top;
   auto mid = v.begin() + v.size() / 2;
   std::nth_element(v.begin(), mid, v.end());
   median = *mid;
@@ -50,8 +49,15 @@ void robustStats(const cv::Mat& img, double& median, double& sigma, double& high
 /// profile-weighted one is close to the matched-filter estimate and, both being
 /// symmetric, still unbiased.
 bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetection& out) {
+  // Each row's pixels within `r` of the centre lie in [first, last] (one pixel of margin,
+  // the per-pixel tests decide): the loops skip the square's corners.
+  auto span = [&](int y, double r, int x0, int x1, int& first, int& last) {
+    const double dv = y - centre.y(), h = std::sqrt(std::max(0.0, r * r - dv * dv));
+    first = std::max(x0, int(std::floor(centre.x() - h)) - 1);
+    last = std::min(x1, int(std::ceil(centre.x() + h)) + 1);
+  };
   for (int iter = 0; iter < 6; ++iter) {
-    const double rIn = 0.5 * diameter + 2.5, rOut = rIn + 3.0;
+    const double rIn = 0.5 * diameter + 2.5, rOut = rIn + 3.0, rIn2 = rIn * rIn, rOut2 = rOut * rOut;
     const int x0 = int(std::floor(centre.x() - rOut)), x1 = int(std::ceil(centre.x() + rOut));
     const int y0 = int(std::floor(centre.y() - rOut)), y1 = int(std::ceil(centre.y() + rOut));
     if (x0 < 0 || y0 < 0 || x1 >= L.cols || y1 >= L.rows) return false; // touches the image edge
@@ -59,9 +65,11 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
     Eigen::Vector3d b = Eigen::Vector3d::Zero();
     for (int y = y0; y <= y1; ++y) {
       const float* row = L.ptr<float>(y);
-      for (int x = x0; x <= x1; ++x) {
-        const double du = x - centre.x(), dv = y - centre.y(), rho = std::hypot(du, dv);
-        if (rho <= rIn || rho > rOut) continue;
+      int first, last;
+      span(y, rOut, x0, x1, first, last);
+      for (int x = first; x <= last; ++x) {
+        const double du = x - centre.x(), dv = y - centre.y(), r2 = du * du + dv * dv;
+        if (r2 <= rIn2 || r2 > rOut2) continue;
         const Eigen::Vector3d f(1, du, dv);
         A += f * f.transpose();
         b += f * row[x];
@@ -72,7 +80,9 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
     double w = 0, s2 = 0, suu = 0, svv = 0, suv = 0, kw = 0, ku = 0, kv = 0;
     for (int y = y0; y <= y1; ++y) {
       const float* row = L.ptr<float>(y);
-      for (int x = x0; x <= x1; ++x) {
+      int first, last;
+      span(y, rIn, x0, x1, first, last);
+      for (int x = first; x <= last; ++x) {
         const double du = x - centre.x(), dv = y - centre.y(), r2 = du * du + dv * dv;
         if (r2 > rIn * rIn) continue;
         // Signed: clipping negative noise would bias both size and centre.
@@ -107,6 +117,21 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
   return std::isfinite(out.uv.x()) && out.diameterPx > 0;
 }
 
+/// One sphere fit's pixels (window coordinates relative to the fit's reference point, px;
+/// values above the background), padded to whole lane groups with zero-weight pixels.
+struct FitPixels {
+  std::vector<float> u, v, val, w, valid; ///< w: the last iteration's robust weights
+  size_t n = 0;                           ///< real pixels (the rest is padding)
+  void pad() {
+    n = val.size();
+    valid.assign(n, 1.0f);
+    const size_t padded = (n + sphere_fit::kPad - 1) / sphere_fit::kPad * sphere_fit::kPad;
+    for (std::vector<float>* a : {&u, &v, &val, &valid}) a->resize(padded, 0.0f);
+    w.assign(padded, 0.0f);
+  }
+  sphere_fit::Pixels view() { return {u.data(), v.data(), val.data(), valid.data(), w.data(), val.size()}; }
+};
+
 /// Robust least-squares fit of one sphere's projection to a (lightly smoothed) window:
 /// model A g(|x - c| / R) + plane, g(t) = sqrt(1 - t^2 + e^2) - e inside the rim (the chord
 /// profile with its infinite rim slope softened, as the focal spot and the smoothing do),
@@ -124,25 +149,26 @@ bool refineBlob(const cv::Mat& L, Vec2 centre, double diameter, FiducialDetectio
 /// when the fit leaves the window or the blob vanishes.
 bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vector<double>& bgV, Vec2 c, double R,
                double noise, double priorR, FiducialDetection& out) {
-  constexpr double e = 0.2, e2 = e * e;
+  constexpr double e = 0.2;
   const Vec2 ref = c;
   const int reach = int(std::ceil(R + 6));
   const int x0 = int(std::floor(ref.x())) - reach, x1 = int(std::ceil(ref.x())) + reach;
   const int y0 = int(std::floor(ref.y())) - reach, y1 = int(std::ceil(ref.y())) + reach;
   if (x0 < 0 || y0 < 0 || x1 >= W.cols || y1 >= W.rows) return false; // touches the image edge
-  // The window's pixels within `reach`, above the background f(u) + h(v), in flat arrays
-  // (the loops below run over them ~20 times per fit).
-  std::vector<double> pu, pv, pval;
-  const size_t cap = size_t(x1 - x0 + 1) * size_t(y1 - y0 + 1);
-  pu.reserve(cap);
-  pv.reserve(cap);
-  pval.reserve(cap);
+  // The window's pixels within `reach`, above the background f(u) + h(v), in flat float
+  // arrays padded to whole lane groups (the loops below run over them ~12 times per fit).
+  FitPixels px;
+  const size_t cap = size_t(x1 - x0 + 1) * size_t(y1 - y0 + 1) + sphere_fit::kPad;
+  // Filled by index, not push_back: its calls in this loop cost as much as the fit's prep.
+  px.u.resize(cap);
+  px.v.resize(cap);
+  px.val.resize(cap);
+  size_t np = 0, nr = 0;
   const double r2max = double(reach) * reach;
   // Every pixel: sampling the smoothed window every second pixel biases the centre of a
   // sharp-rimmed blob by a tenth of a pixel (aliasing).
   // Start: plane = median of the outer ring, amplitude = centre above it.
-  std::vector<double> ring;
-  ring.reserve(cap);
+  std::vector<double> ring(cap);
   double centreSum = 0;
   int centreN = 0;
   const double ring2 = (R + 2) * (R + 2), centre2 = 0.09 * R * R;
@@ -153,23 +179,24 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
       const double du = x - ref.x(), r2 = du * du + dv * dv;
       if (r2 > r2max) continue;
       const double v = double(row[x]) - (bgU[x] + hv);
-      pu.push_back(du);
-      pv.push_back(dv);
-      pval.push_back(v);
-      if (r2 > ring2) ring.push_back(v);
+      px.u[np] = float(du);
+      px.v[np] = float(dv);
+      px.val[np++] = float(v);
+      if (r2 > ring2) ring[nr++] = v;
       if (r2 < centre2) {
         centreSum += v;
         ++centreN;
       }
     }
   }
-  if (ring.empty() || centreN == 0) return false;
+  if (nr == 0 || centreN == 0) return false;
+  ring.resize(nr);
+  for (std::vector<float>* a : {&px.u, &px.v, &px.val}) a->resize(np);
+  px.pad();
   std::nth_element(ring.begin(), ring.begin() + ring.size() / 2, ring.end());
   Eigen::Matrix<double, 7, 1> q; // cx, cy (relative to ref), R, A, b0, bu, bv
   q << c.x() - ref.x(), c.y() - ref.y(), R, centreSum / centreN - ring[ring.size() / 2], ring[ring.size() / 2], 0, 0;
   if (!(q[3] > 0)) q[3] = 1e-3;
-  const size_t n = pval.size();
-  std::vector<double> w(n, 1.0);
   // At most 12 iterations (8 Cauchy, then Tukey): beyond that the Tukey steps mostly
   // swap pixels in and out at the weights' edge, moving the centre by under 0.01 px; with
   // 20 the per-view matched counts and pose RMS (Docs/Pose.md) were the same.
@@ -178,61 +205,21 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
     // the pixels across a step no weight at all. Their scale is the noise's, not the
     // residuals' own spread (which would grow with the step they should reject).
     const bool tukey = iter >= 8;
-    const double cs = (tukey ? 4.685 : 2.4) * std::max(noise, 0.02 * std::abs(q[3]) + 1e-9), ics = 1 / cs;
-    const double cx = q[0], cy = q[1], R2 = q[2] * q[2], iR2 = 1 / R2, A = q[3];
-    // Normal equations J^T W J, J^T W r, upper triangle by hand: outside the disc only the
-    // plane's three columns of J are non-zero.
-    double h[7][7] = {}, g[7] = {};
-    double p00 = 0, p01 = 0, p02 = 0, p11 = 0, p12 = 0, p22 = 0, g4 = 0, g5 = 0, g6 = 0; // plane block
-    for (size_t i = 0; i < n; ++i) {
-      const double ou = pu[i], ov = pv[i];
-      const double du = ou - cx, dv = ov - cy, t2 = (du * du + dv * dv) * iR2;
-      const bool inside = t2 < 1;
-      const double s = inside ? std::sqrt(1 - t2 + e2) : 0.0;
-      const double model = (inside ? A * (s - e) : 0.0) + q[4] + q[5] * ou + q[6] * ov;
-      const double res = pval[i] - model, r = res * ics;
-      const double wi = tukey ? (std::abs(r) < 1 ? (1 - r * r) * (1 - r * r) : 0.0) : 1 / (1 + r * r);
-      w[i] = wi;
-      if (wi == 0) continue;
-      const double wu = wi * ou, wv = wi * ov;
-      p00 += wi;
-      p01 += wu;
-      p02 += wv;
-      p11 += wu * ou;
-      p12 += wu * ov;
-      p22 += wv * ov;
-      g4 += wi * res;
-      g5 += wu * res;
-      g6 += wv * res;
-      if (!inside) continue;
-      // d g / d t2 = -1 / (2 s); t2 depends on cx, cy, R.
-      const double k = A * (-0.5 / s);
-      const double J[7] = {k * (-2 * du * iR2), k * (-2 * dv * iR2), k * (-2 * t2 / q[2]), s - e, 1, ou, ov};
-      for (int a = 0; a < 4; ++a) {
-        const double wa = wi * J[a];
-        for (int bb = a; bb < 7; ++bb) h[a][bb] += wa * J[bb];
-        g[a] += wa * res;
-      }
-    }
-    Eigen::Matrix<double, 7, 7> H;
-    Eigen::Matrix<double, 7, 1> b;
-    for (int a = 0; a < 4; ++a)
-      for (int bb = a; bb < 7; ++bb) H(a, bb) = H(bb, a) = h[a][bb];
-    H(4, 4) = p00;
-    H(4, 5) = H(5, 4) = p01;
-    H(4, 6) = H(6, 4) = p02;
-    H(5, 5) = p11;
-    H(5, 6) = H(6, 5) = p12;
-    H(6, 6) = p22;
-    b << g[0], g[1], g[2], g[3], g4, g5, g6;
+    const double cs = (tukey ? 4.685 : 2.4) * std::max(noise, 0.02 * std::abs(q[3]) + 1e-9);
+    double H[7][7], g[7];
+    sphere_fit::normalEquations(px.view(), q.data(), e, 1 / cs, tukey, H, g);
+    Eigen::Matrix<double, 7, 7> Hm;
+    for (int a = 0; a < 7; ++a)
+      for (int bb = a; bb < 7; ++bb) Hm(a, bb) = Hm(bb, a) = H[a][bb];
+    Eigen::Matrix<double, 7, 1> b = Eigen::Map<const Eigen::Matrix<double, 7, 1>>(g);
     if (priorR > 0) {
       // Prior in the units of the weighted squared residuals: noise^2 / sigma_R^2.
       const double sR = 0.04 * priorR, lam = 30 * std::pow(std::max(noise, 0.02 * std::abs(q[3])), 2) / (sR * sR);
-      H(2, 2) += lam;
+      Hm(2, 2) += lam;
       b[2] += lam * (priorR - q[2]);
     }
-    H.diagonal() *= 1.0 + 1e-6;
-    const Eigen::Matrix<double, 7, 1> step = H.ldlt().solve(b);
+    Hm.diagonal() *= 1.0 + 1e-6;
+    const Eigen::Matrix<double, 7, 1> step = Hm.ldlt().solve(b);
     if (!step.allFinite()) return false;
     // Damped: never more than a quarter radius per step in position or size.
     const double lim = 0.25 * q[2], mv = std::max({std::abs(step[0]), std::abs(step[1]), std::abs(step[2])});
@@ -248,10 +235,11 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
   // above the plane: two merged spheres fit one disc badly and leave an elongated excess.
   double suu = 0, svv = 0, suv = 0, sw = 0;
   const double iR2 = 1 / (q[2] * q[2]);
-  for (size_t i = 0; i < n; ++i) {
-    const double du = pu[i] - q[0], dv = pv[i] - q[1], t2 = (du * du + dv * dv) * iR2;
+  for (size_t i = 0; i < px.n; ++i) {
+    const double pu = px.u[i], pv = px.v[i];
+    const double du = pu - q[0], dv = pv - q[1], t2 = (du * du + dv * dv) * iR2;
     if (t2 >= 1) continue;
-    const double v = w[i] * std::sqrt(1 - t2) * (pval[i] - (q[4] + q[5] * pu[i] + q[6] * pv[i]));
+    const double v = px.w[i] * std::sqrt(1 - t2) * (px.val[i] - (q[4] + q[5] * pu + q[6] * pv));
     suu += v * du * du;
     svv += v * dv * dv;
     suv += v * du * dv;
@@ -298,15 +286,19 @@ void separableBackground(const cv::Mat& W, const Vec2& c, double r, const std::v
   for (int y = 0; y < ny; ++y) {
     const float* row = W.ptr<float>(y);
     const uchar* m = use.ptr<uchar>(y);
-    int start = -1;
     double sum = 0;
     int cnt = 0;
     for (int x = 0; x < nx; ++x) {
+      if (!m[x]) continue;
+      sum += row[x];
+      ++cnt;
+      colSum[x] += row[x];
+      ++colCnt[x];
+    }
+    // The runs in a loop of their own: push_back's calls would keep the sums above in memory.
+    int start = -1;
+    for (int x = 0; x < nx; ++x) {
       if (m[x]) {
-        sum += row[x];
-        ++cnt;
-        colSum[x] += row[x];
-        ++colCnt[x];
         if (start >= 0) rowRuns.push_back({y, start, x}), start = -1;
         if (colStart[x] >= 0) colRuns.push_back({x, colStart[x], y}), colStart[x] = -1;
       } else {
@@ -385,14 +377,15 @@ bool fitCandidate(const BlobWindow& win, const Vec2& c, double diameter, const F
   // Noise sigma of the smoothed window, from the raw window's second differences (a step
   // or a sphere's rim touches few of them; the median ignores those): var(d2) = 6 sigma^2
   // for white noise, and a Gaussian of sigma s divides sigma by 2 sqrt(pi) s.
-  std::vector<float> d2;
   const cv::Mat& raw = win.raw;
-  d2.reserve(size_t(raw.rows / 2 + 1) * size_t(raw.cols / 2 + 1));
+  std::vector<float> d2(size_t(raw.rows / 2 + 1) * size_t(raw.cols / 2 + 1));
+  size_t nd = 0;
   for (int y = 0; y < raw.rows; y += 2) {
     const float* r = raw.ptr<float>(y);
-    for (int x = 1; x + 1 < raw.cols; x += 2) d2.push_back(std::abs(r[x - 1] - 2 * r[x] + r[x + 1]));
+    for (int x = 1; x + 1 < raw.cols; x += 2) d2[nd++] = std::abs(r[x - 1] - 2 * r[x] + r[x + 1]);
   }
-  if (d2.empty()) return false;
+  if (nd == 0) return false;
+  d2.resize(nd);
   std::nth_element(d2.begin(), d2.begin() + d2.size() / 2, d2.end());
   const double noise = 1.4826 * d2[d2.size() / 2] / std::sqrt(6.0) / (2 * std::sqrt(M_PI) * 1.5);
   std::vector<std::pair<Vec2, double>> near;
@@ -471,7 +464,7 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
       if (o.minDiameterPx / c >= 5.0) k0 = c;
   }
   const cv::Mat source = residual.empty() ? L : residual;
-  const cv::Mat coarse = downsampleLevel(source, k0);
+  const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
 
   // Feature image: the spheres above a background that keeps the anatomy's step edges.
   // A grey opening with a square wider than any sphere's blob can hold (side 0.8 d_max: a
@@ -482,13 +475,27 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
   // from following the noise. The residual image has no background to remove.
   cv::Mat feature;
   if (residual.empty()) {
-    cv::Mat smooth;
-    cv::GaussianBlur(coarse, smooth, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REPLICATE);
     const int side = int(std::ceil(0.8 * o.maxDiameterPx / k0)) | 1;
-    cv::morphologyEx(smooth, feature, cv::MORPH_TOPHAT, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)),
-                     cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+    // In horizontal bands on the available cores. Each band is computed with a halo of
+    // rows covering the smoothing's reach (4 rows: 9 taps at sigma 1) and the opening's two
+    // passes' (side / 2 each), so its own rows are exactly the whole image's.
+    const int rows = source.rows / k0, cols = source.cols / k0, halo = 4 + 2 * (side / 2) + 2;
+    feature.create(rows, cols, CV_32F);
+    const int bands = std::max(1, std::min(threads, rows / (4 * halo)));
+    parallelFor(bands, bands, [&](long b0, long b1) {
+      for (long b = b0; b < b1; ++b) {
+        const int r0 = int(rows * b / bands), r1 = int(rows * (b + 1) / bands);
+        const int h0 = std::max(0, r0 - halo), h1 = std::min(rows, r1 + halo);
+        const cv::Mat coarse = downsampleLevel(source(cv::Rect(0, h0 * k0, cols * k0, (h1 - h0) * k0)), k0);
+        cv::Mat smooth, top;
+        cv::GaussianBlur(coarse, smooth, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REPLICATE);
+        cv::morphologyEx(smooth, top, cv::MORPH_TOPHAT, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)),
+                         cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+        top.rowRange(r0 - h0, r1 - h0).copyTo(feature.rowRange(r0, r1));
+      }
+    }, 1);
   } else {
-    feature = coarse;
+    feature = downsampleLevel(source, k0);
   }
 
   // Scale space of a blob measure: at scales matched to diameters from d_min to d_max
@@ -531,7 +538,6 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
     scales[j].d = d;
   }
   for (int j = 0; j < nScales; ++j) scaleFeature[j] = &featureAt(scales[j].k); // levels no longer grow
-  const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
   parallelFor(nScales, std::min(threads, nScales), [&](long jb, long je) {
   for (long j = jb; j < je; ++j) {
     const int k = scales[j].k;
@@ -541,23 +547,30 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
     cv::Mat g;
     cv::GaussianBlur(F, g, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
     cv::Mat score(g.size(), CV_32F, cv::Scalar(0)), lap(g.size(), CV_32F, cv::Scalar(0));
-    for (int y = 1; y + 1 < g.rows; ++y) {
+    // In lanes of four pixels (a scalar sqrt keeps the compiler from vectorising it). The
+    // last group of a row overlaps the one before rather than reading past the row; a
+    // level narrower than 6 pixels holds no blob of >= 5 px and scores nothing.
+    const F4 two = F4::all(2), quarter = F4::all(0.25f), half = F4::all(0.5f), four = F4::all(4), zero = F4::all(0);
+    const int last = g.cols - 2; // pixels 1 .. last have both neighbours
+    for (int y = 1; y + 1 < g.rows && last >= 4; ++y) {
       const float* a = g.ptr<float>(y - 1);
       const float* b = g.ptr<float>(y);
       const float* c = g.ptr<float>(y + 1);
       float* s = score.ptr<float>(y);
       float* l = lap.ptr<float>(y);
-      for (int x = 1; x + 1 < g.cols; ++x) {
-        const float dxx = b[x - 1] - 2 * b[x] + b[x + 1];
-        const float dyy = a[x] - 2 * b[x] + c[x];
-        const float dxy = 0.25f * (c[x + 1] - c[x - 1] - a[x + 1] + a[x - 1]);
-        const float lmax = 0.5f * (dxx + dyy + std::sqrt((dxx - dyy) * (dxx - dyy) + 4 * dxy * dxy));
-        s[x] = lmax < 0 ? -lmax : 0.0f;
-        l[x] = dxx + dyy;
+      for (int x0 = 1; x0 <= last; x0 += F4::lanes) {
+        const int x = std::min(x0, last - (F4::lanes - 1));
+        const F4 b0 = F4::load(b + x);
+        const F4 dxx = F4::load(b + x - 1) - two * b0 + F4::load(b + x + 1);
+        const F4 dyy = F4::load(a + x) - two * b0 + F4::load(c + x);
+        const F4 dxy = quarter * (F4::load(c + x + 1) - F4::load(c + x - 1) - F4::load(a + x + 1) + F4::load(a + x - 1));
+        const F4 lmax = half * (dxx + dyy + sqrt((dxx - dyy) * (dxx - dyy) + four * dxy * dxy));
+        max(zero - lmax, zero).store(s + x); // -lambda_max where both curvatures are negative
+        (dxx + dyy).store(l + x);
       }
     }
-    double med, sig, high, maxScore;
-    robustStats(lap, med, sig, high, g.total() > 100000 ? 4 : 2);
+    double med, sig, maxScore;
+    robustStats(lap, med, sig, g.total() > 100000 ? 4 : 2);
     cv::minMaxLoc(score, nullptr, &maxScore);
     scales[j] = {k, d, sigma, sig, maxScore, score};
     smoothed[j] = {k, g};

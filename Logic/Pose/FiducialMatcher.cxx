@@ -1,6 +1,7 @@
 #include "Pose/FiducialMatcher.h"
 
 #include "Core/Error.h"
+#include "Core/Parallel.h"
 #include "Pose/Hungarian.h"
 #include "Pose/PnP.h"
 
@@ -255,6 +256,20 @@ bool better(const FiducialMatch& a, const FiducialMatch& b) {
   return a.rmsPx < b.rmsPx;
 }
 
+/// refineFrom each start (on the available cores: they are independent), then the best of
+/// them and `best` (in the starts' order, so the thread count changes nothing).
+FiducialMatch bestRefinement(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
+                             const CArmCamera& cam, const std::vector<Mat4>& starts, const FiducialMatchOptions& o,
+                             FiducialMatch best) {
+  std::vector<FiducialMatch> m(starts.size());
+  parallelFor(static_cast<long>(starts.size()), o.threads, [&](long b, long e) {
+    for (long i = b; i < e; ++i) m[i] = refineFrom(dets, frame, cam, starts[i], o);
+  }, 1);
+  for (const FiducialMatch& r : m)
+    if (r.size() >= 4 && (best.size() == 0 || better(r, best))) best = r;
+  return best;
+}
+
 } // namespace
 
 namespace {
@@ -298,12 +313,7 @@ FiducialMatch matchFromPrior(const std::vector<FiducialDetection>& dets, const F
   const Pairs seed = toPairs(assign(dets, pred, Vec2::Zero(), gated));
   std::vector<Mat4> starts = initialPoses(dets, frame, cam, seed, &prior);
   starts.push_back(prior);
-  FiducialMatch best;
-  for (const Mat4& T : starts) {
-    const FiducialMatch m = refineFrom(dets, frame, cam, T, o);
-    if (m.size() >= 4 && (best.size() == 0 || better(m, best))) best = m;
-  }
-  return best;
+  return bestRefinement(dets, frame, cam, starts, o, FiducialMatch());
 }
 
 } // namespace
@@ -353,8 +363,29 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
     });
     near[a].assign(idx.begin(), idx.begin() + k);
   }
-  for (size_t a = 0; a < dets.size(); ++a)
+  // The inlier counts below look up thousands of nearest detections: with the detections
+  // sorted by u, only those within tau in u need a distance (and no square root but the
+  // nearest's).
+  std::vector<Vec2> byU;
+  for (const auto& d : dets) byU.push_back(d.uv);
+  std::sort(byU.begin(), byU.end(), [](const Vec2& x, const Vec2& y) { return x.x() < y.x(); });
+  auto nearestWithin = [&](const Vec2& pr, double tau) { // distance to the nearest detection when < tau
+    auto it = std::lower_bound(byU.begin(), byU.end(), pr.x() - tau, [](const Vec2& d, double u) { return d.x() < u; });
+    double best2 = tau * tau;
+    bool found = false;
+    for (; it != byU.end() && it->x() <= pr.x() + tau; ++it) {
+      const double d2 = (*it - pr).squaredNorm();
+      if (d2 < best2) best2 = d2, found = true;
+    }
+    return found ? std::sqrt(best2) : kInf;
+  };
+  // Each detection's hypotheses on the available cores, gathered in detection order.
+  std::vector<std::vector<Hypothesis>> perDet(dets.size());
+  parallelFor(static_cast<long>(dets.size()), o.threads, [&](long a0, long a1) {
+  for (size_t a = size_t(a0); a < size_t(a1); ++a)
     for (size_t b : near[a]) {
+      // (b, a) onto (q, p) is the same map as (a, b) onto (p, q): score mutual neighbours once.
+      if (b < a && std::find(near[b].begin(), near[b].end(), a) != near[b].end()) continue;
       const double da = dets[a].diameterPx, db = dets[b].diameterPx;
       if (std::abs(da - db) > 0.2 * std::max(da, db)) continue; // one layer: similar sizes
       const Vec2 du = dets[b].uv - dets[a].uv;
@@ -365,19 +396,18 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
           const double s = du.norm() / dx.norm();
           const double sizeRatio = s * F[p].diameter / (0.5 * (da + db));
           if (sizeRatio < 0.75 || sizeRatio > 1.33) continue;
-          const double th = std::atan2(du.y(), du.x()) - std::atan2(dx.y(), dx.x());
+          // The similarity s R(theta) taking dx onto du, without trigonometry:
+          // s cos = du . dx / |dx|^2, s sin = (dx x du) / |dx|^2.
+          const double n2 = dx.squaredNorm(), sc = du.dot(dx) / n2, ss = (dx.x() * du.y() - dx.y() * du.x()) / n2;
           Eigen::Matrix2d M;
-          M << std::cos(th), -std::sin(th), std::sin(th), std::cos(th);
-          M *= s;
+          M << sc, -ss, ss, sc;
           const Vec2 t = dets[a].uv - M * F[p].center.head<2>();
           int inliers = 0;
           double err = 0;
           const double tau = tauMm * s;
           for (size_t r = 0; r < F.size(); ++r) {
             if (F[r].layer != F[p].layer) continue;
-            const Vec2 pr = M * F[r].center.head<2>() + t;
-            double nearest = kInf;
-            for (const auto& d : dets) nearest = std::min(nearest, (d.uv - pr).norm());
+            const double nearest = nearestWithin(M * F[r].center.head<2>() + t, tau);
             if (nearest < tau) {
               ++inliers;
               err += nearest / s;
@@ -386,12 +416,17 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
           Mat3 A = Mat3::Identity();
           A.topLeftCorner<2, 2>() = M;
           A.topRightCorner<2, 1>() = t;
-          hyps.push_back({inliers, err, A, F[p].layer});
+          perDet[a].push_back({inliers, err, A, F[p].layer});
         }
     }
-  std::sort(hyps.begin(), hyps.end(), [](const Hypothesis& x, const Hypothesis& y) {
+  });
+  for (const auto& h : perDet) hyps.insert(hyps.end(), h.begin(), h.end());
+  // Only the best 30 with >= 4 inliers are ever tried (below): order just those.
+  const size_t top = std::min<size_t>(hyps.size(), 31);
+  std::partial_sort(hyps.begin(), hyps.begin() + top, hyps.end(), [](const Hypothesis& x, const Hypothesis& y) {
     return x.inliers != y.inliers ? x.inliers > y.inliers : x.error < y.error;
   });
+  hyps.resize(top);
   // Pairs of one layer under an image map A (3x3 affine) within tau px, nearest first.
   auto layerPairs = [&](const Mat3& A, Fiducial::Layer layer, double tau) {
     Pairs pairs;
@@ -435,10 +470,7 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
       A.topRows<2>() = X.transpose();
       pairs = layerPairs(A, h.layer, 0.6 * tauMm * scale);
     }
-    for (const Mat4& T : initialPoses(dets, frame, cam, pairs, nullptr)) {
-      const FiducialMatch m = refineFrom(dets, frame, cam, T, o);
-      if (m.size() >= 4 && (best.size() == 0 || better(m, best))) best = m;
-    }
+    best = bestRefinement(dets, frame, cam, initialPoses(dets, frame, cam, pairs, nullptr), o, best);
     if (convincing(best, dets.size())) break;
   }
   return best;
