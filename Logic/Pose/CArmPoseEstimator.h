@@ -22,7 +22,8 @@ struct CArmPoseOptions {
   FiducialMatchOptions matching;
   double thresholdSigma = 4;
   int lowFiducialCount = 12;    ///< fewer matched fiducials set the flag low_fiducial_count
-  double sidTolerance = 0.05;   ///< relative SID disagreement of the DLT that sets sid_mismatch
+  double sidTolerance = 0.05;   ///< relative SID disagreement of the DLT that sets sid_mismatch...
+  double sidSignificance = 3;   ///< ...when also beyond this many of its jackknife sd (else a note)
   int threads = 0;              ///< threads for detection and matching (0 = all cores; matching.threads, when set, wins)
   /// With a prior, detection searches only the box around its predicted fiducials widened
   /// by this many of the largest expected diameters (the whole image when that finds no
@@ -39,6 +40,7 @@ struct CArmPoseEstimate {
   std::optional<DltResult> dlt;  ///< absent when the pairs cannot define P (< 6 or coplanar)
   std::optional<CameraDecomposition> dltCamera;
   double dltSid = 0;             ///< SID implied by the DLT's focal length (mm)
+  double dltSidSd = 0;           ///< its jackknife standard deviation (mm; dltImpliedSid)
   std::vector<std::string> flags; ///< low_fiducial_count, dlt_unavailable, sid_mismatch
   std::vector<std::string> notes; ///< human-readable reasons for the flags
   /// P for navigation: the DLT's when available, else K [R|t] of the PnP pose.

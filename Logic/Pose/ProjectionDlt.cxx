@@ -191,4 +191,40 @@ CameraDecomposition decomposeProjection(const Mat34& Pin, const Vec3& frontPoint
   return out;
 }
 
+DltSid dltImpliedSid(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const Vec2& pixelSpacingMm) {
+  const auto sidOf = [&](const Mat34& P) {
+    const Mat3 K = decomposeProjection(P, X.front()).K;
+    return 0.5 * (K(0, 0) * pixelSpacingMm.x() + K(1, 1) * pixelSpacingMm.y());
+  };
+  DltSid r;
+  r.sidMm = sidOf(estimateProjectionDlt(uv, X).P);
+  const size_t n = uv.size();
+  if (n < 7) return r;
+  DltOptions linear;
+  linear.refine = false;
+  std::vector<double> loo;
+  for (size_t k = 0; k < n; ++k) {
+    std::vector<Vec2> u;
+    std::vector<Vec3> x;
+    for (size_t i = 0; i < n; ++i)
+      if (i != k) {
+        u.push_back(uv[i]);
+        x.push_back(X[i]);
+      }
+    try {
+      loo.push_back(sidOf(estimateProjectionDlt(u, x, linear).P));
+    } catch (const ProcessingError&) {
+      // this subset is degenerate (e.g. one layer left): it says nothing about the spread
+    }
+  }
+  if (loo.size() < 2) return r;
+  double mean = 0;
+  for (double v : loo) mean += v;
+  mean /= double(loo.size());
+  double ss = 0;
+  for (double v : loo) ss += (v - mean) * (v - mean);
+  r.sdMm = std::sqrt(double(loo.size() - 1) / double(loo.size()) * ss);
+  return r;
+}
+
 } // namespace mtfn

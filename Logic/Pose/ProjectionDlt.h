@@ -51,4 +51,16 @@ struct CameraDecomposition {
 /// in front of the camera. A left-handed result is reported through `mirrored`, not fixed.
 CameraDecomposition decomposeProjection(const Mat34& P, const Vec3& frontPoint);
 
+/// The SID a DLT implies (mm: its mean focal length times the pixel spacing) and how well the
+/// pairs determine it: the jackknife standard deviation over the leave-one-out DLTs (linear,
+/// unrefined: the spread, not the value, is wanted). With raw-image detections scattering by
+/// a pixel, one view of this 60 mm frame leaves the SID uncertain by several percent, so a
+/// fixed tolerance alone mistakes that scatter for a misread SID.
+struct DltSid {
+  double sidMm = 0;
+  double sdMm = 0; ///< 0 when fewer than 7 pairs (no leave-one-out DLT)
+};
+/// Throws ProcessingError as estimateProjectionDlt does for the full set.
+DltSid dltImpliedSid(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const Vec2& pixelSpacingMm);
+
 } // namespace mtfn

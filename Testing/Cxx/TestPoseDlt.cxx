@@ -218,3 +218,46 @@ TEST(Hungarian, OptimalOnSmallProblemsAgainstBruteForce) {
     EXPECT_NEAR(cost, bestCost, 1e-9);
   }
 }
+
+// The jackknife sd of the DLT's SID is calibrated (Monte Carlo oracle): over 300 views of the
+// 19 fiducials at 1 px noise (what raw-image detections scatter by) the sd of the implied SID
+// across views matches the mean jackknife sd within a factor 1.5, and an SID that is right is
+// called a mismatch (> 5 % and > 3 sd apart) in under 2 % of views; with 0.1 px noise a SID
+// misread by 10 % is always called one.
+TEST(ProjectionDlt, ImpliedSidUncertaintyIsCalibrated) {
+  const FrameDefinition frame = test::bundledFrame();
+  const CArmCamera cam = test::paperCamera();
+  std::mt19937_64 rng(31);
+  std::vector<double> sids, sds;
+  int oldRule = 0, newRule = 0;
+  const int n = 300;
+  for (int k = 0; k < n; ++k) {
+    const Views v = project(frame, cam, test::randomView(rng, 20, 30), 1.0, rng);
+    const DltSid s = dltImpliedSid(v.uv, v.X, cam.pixelSpacing());
+    sids.push_back(s.sidMm);
+    sds.push_back(s.sdMm);
+    const double rel = std::abs(s.sidMm - cam.sid()) / cam.sid();
+    oldRule += rel > 0.05;
+    newRule += rel > 0.05 && rel > 3 * s.sdMm / cam.sid();
+  }
+  double mean = 0, ss = 0, meanSd = 0;
+  for (double x : sids) mean += x / n;
+  for (double x : sids) ss += (x - mean) * (x - mean);
+  for (double x : sds) meanSd += x / n;
+  const double sd = std::sqrt(ss / (n - 1));
+  std::cout << "implied SID " << mean << " +- " << sd << " mm across views, mean jackknife sd " << meanSd
+            << " mm; right SID called a mismatch: " << oldRule << " of " << n << " by 5 % alone, " << newRule
+            << " with 3 sd\n";
+  EXPECT_NEAR(mean, cam.sid(), 3 * sd / std::sqrt(double(n)) + 5); // unbiased within its standard error (+5 mm)
+  EXPECT_GT(meanSd, sd / 1.5);
+  EXPECT_LT(meanSd, sd * 1.5);
+  EXPECT_LT(newRule, n / 50);
+
+  const CArmCamera truth(1017, 1017, 1100.0, Vec2(0.29, 0.29)); // read 10 % short as 1000
+  for (int k = 0; k < 20; ++k) {
+    const Views v = project(frame, truth, test::randomView(rng, 20, 30), 0.1, rng);
+    const DltSid s = dltImpliedSid(v.uv, v.X, truth.pixelSpacing());
+    const double rel = std::abs(s.sidMm - cam.sid()) / cam.sid();
+    EXPECT_TRUE(rel > 0.05 && rel > 3 * s.sdMm / cam.sid()) << s.sidMm << " +- " << s.sdMm;
+  }
+}
