@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 
 namespace mtfn {
@@ -145,22 +146,34 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
                             "\"flip\" in carm.json");
     const Mat3& K = est.dltCamera->K;
     est.dltSid = 0.5 * (K(0, 0) * cam.pixelSpacing().x() + K(1, 1) * cam.pixelSpacing().y());
-    est.dltSidSd = dltImpliedSid(est.uv, X, cam.pixelSpacing()).sdMm;
     // A mismatch is a disagreement beyond the tolerance AND beyond what the detections'
     // scatter explains (3 jackknife sd); measured on raw images at 2000 photons the DLT's SID
-    // alone scattered 743-1159 mm about a true 1000 (a third of the views "mismatched").
-    const double rel = std::abs(est.dltSid - cam.sid()) / cam.sid(), relSd = est.dltSidSd / cam.sid();
-    std::ostringstream s;
-    s.precision(3);
-    if (rel > o.sidTolerance && rel > o.sidSignificance * relSd) {
-      est.flags.push_back("sid_mismatch");
-      s << "the DLT's focal length implies SID " << est.dltSid << " +- " << est.dltSidSd << " mm, nominal "
-        << cam.sid() << " mm (" << 100 * rel << "% apart): check the SID reading";
-      est.notes.push_back(s.str());
-    } else if (o.sidSignificance * relSd > o.sidTolerance) {
-      s << "SID not verified: the DLT's SID " << est.dltSid << " +- " << est.dltSidSd << " mm is too uncertain ("
-        << 100 * o.sidSignificance * relSd << "% at " << o.sidSignificance << " sd) to check a " << 100 * o.sidTolerance
-        << "% tolerance";
+    // alone scattered 743-1159 mm about a true 1000 (a third of the views "mismatched"). The
+    // jackknife (~0.5 ms) only runs when the tolerance is exceeded.
+    const double rel = std::abs(est.dltSid - cam.sid()) / cam.sid();
+    if (rel > o.sidTolerance) {
+      est.dltSidSd = dltImpliedSid(est.uv, X, cam.pixelSpacing()).sdMm;
+      const double relSd = est.dltSidSd / cam.sid();
+      const auto pct = [](double x) {
+        std::ostringstream p;
+        p << std::fixed << std::setprecision(1) << 100 * x << "%";
+        return p.str();
+      };
+      std::ostringstream s;
+      s << std::fixed << std::setprecision(0);
+      if (rel > o.sidSignificance * relSd) {
+        est.flags.push_back("sid_mismatch");
+        s << "the DLT's focal length implies SID " << est.dltSid << " +- " << est.dltSidSd << " mm, nominal "
+          << cam.sid() << " mm (" << pct(rel) << " apart): check the SID reading";
+      } else {
+        s << "SID not verified: the DLT's SID " << est.dltSid << " mm is " << pct(rel) << " from the nominal "
+          << cam.sid() << " mm, within its uncertainty (";
+        if (std::isfinite(relSd))
+          s << "+- " << est.dltSidSd << " mm, " << o.sidSignificance << " sd = " << pct(o.sidSignificance * relSd);
+        else
+          s << "unknown: too few or too flat fiducials";
+        s << ")";
+      }
       est.notes.push_back(s.str());
     }
   } catch (const ProcessingError& e) {

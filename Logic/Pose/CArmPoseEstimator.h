@@ -8,6 +8,7 @@
 #include "Pose/FiducialMatcher.h"
 #include "Pose/ProjectionDlt.h"
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,7 +24,7 @@ struct CArmPoseOptions {
   double thresholdSigma = 4;
   int lowFiducialCount = 12;    ///< fewer matched fiducials set the flag low_fiducial_count
   double sidTolerance = 0.05;   ///< relative SID disagreement of the DLT that sets sid_mismatch...
-  double sidSignificance = 3;   ///< ...when also beyond this many of its jackknife sd (else a note)
+  double sidSignificance = 3;   ///< ...when also beyond this many of its jackknife sd (else the note "SID not verified")
   int threads = 0;              ///< threads for detection and matching (0 = all cores; matching.threads, when set, wins)
   /// With a prior, detection searches only the box around its predicted fiducials widened
   /// by this many of the largest expected diameters (the whole image when that finds no
@@ -40,9 +41,11 @@ struct CArmPoseEstimate {
   std::optional<DltResult> dlt;  ///< absent when the pairs cannot define P (< 6 or coplanar)
   std::optional<CameraDecomposition> dltCamera;
   double dltSid = 0;             ///< SID implied by the DLT's focal length (mm)
-  double dltSidSd = 0;           ///< its jackknife standard deviation (mm; dltImpliedSid)
+  /// Its jackknife standard deviation (mm; dltImpliedSid), computed only when dltSid is more
+  /// than sidTolerance off (else NaN); infinity: unknown.
+  double dltSidSd = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::string> flags; ///< low_fiducial_count, dlt_unavailable, sid_mismatch
-  std::vector<std::string> notes; ///< human-readable reasons for the flags
+  std::vector<std::string> notes; ///< human-readable: the flags' reasons, and "SID not verified" (no flag)
   /// P for navigation: the DLT's when available, else K [R|t] of the PnP pose.
   Mat34 projection(const CArmCamera& camera) const {
     return dlt ? dlt->P : camera.projectionMatrix(FGToSource);

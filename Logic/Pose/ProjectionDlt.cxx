@@ -6,6 +6,7 @@
 #include <Eigen/SVD>
 
 #include <cmath>
+#include <limits>
 
 namespace mtfn {
 
@@ -199,6 +200,7 @@ DltSid dltImpliedSid(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, co
   DltSid r;
   r.sidMm = sidOf(estimateProjectionDlt(uv, X).P);
   const size_t n = uv.size();
+  r.sdMm = std::numeric_limits<double>::infinity(); // unknown until every leave-one-out fit works
   if (n < 7) return r;
   DltOptions linear;
   linear.refine = false;
@@ -214,10 +216,11 @@ DltSid dltImpliedSid(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, co
     try {
       loo.push_back(sidOf(estimateProjectionDlt(u, x, linear).P));
     } catch (const ProcessingError&) {
-      // this subset is degenerate (e.g. one layer left): it says nothing about the spread
+      // Degenerate without this point: the point holds the geometry, and dropping its
+      // subset would understate the spread. Unknown, then.
+      return r;
     }
   }
-  if (loo.size() < 2) return r;
   double mean = 0;
   for (double v : loo) mean += v;
   mean /= double(loo.size());

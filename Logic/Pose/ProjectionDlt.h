@@ -53,12 +53,15 @@ CameraDecomposition decomposeProjection(const Mat34& P, const Vec3& frontPoint);
 
 /// The SID a DLT implies (mm: its mean focal length times the pixel spacing) and how well the
 /// pairs determine it: the jackknife standard deviation over the leave-one-out DLTs (linear,
-/// unrefined: the spread, not the value, is wanted). With raw-image detections scattering by
-/// a pixel, one view of this 60 mm frame leaves the SID uncertain by several percent, so a
-/// fixed tolerance alone mistakes that scatter for a misread SID.
+/// unrefined, so it runs ~25 % above the refined DLT's true spread: measured 89 vs 72 mm at
+/// 1 px noise). With raw-image detections scattering by a pixel, one view of this 60 mm frame
+/// leaves the SID uncertain by several percent, so a fixed tolerance alone mistakes that
+/// scatter for a misread SID.
 struct DltSid {
   double sidMm = 0;
-  double sdMm = 0; ///< 0 when fewer than 7 pairs (no leave-one-out DLT)
+  /// Infinity (unknown) with fewer than 7 pairs or when leaving a point out makes the DLT
+  /// degenerate (that point holds the geometry).
+  double sdMm = 0;
 };
 /// Throws ProcessingError as estimateProjectionDlt does for the full set.
 DltSid dltImpliedSid(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const Vec2& pixelSpacingMm);
