@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <iostream>
 
 using namespace mtfn;
@@ -38,6 +39,24 @@ SimulatedView simulate(const CaseScenario& s, const CArmCamera& cam) {
   return v;
 }
 
+const Fiducial& fiducialWithId(const FrameDefinition& frame, int id) {
+  return *std::find_if(frame.fiducials.begin(), frame.fiducials.end(), [&](const Fiducial& f) { return f.id == id; });
+}
+
+/// Angle (deg) of the rotation between an estimated and the true T_FG^Source.
+double rotationErrorDeg(const Mat4& estimate, const Mat4& truth) {
+  return rotationAngle((estimate * invertRigid(truth)).topLeftCorner<3, 3>()) * 180 / M_PI;
+}
+
+/// Every matched id is right: its detection lies within `tolPx` of that id's truth projection.
+void expectLabelsRight(const CArmPoseEstimate& e, const FrameDefinition& frame, const CArmCamera& cam,
+                       const Mat4& truthFGToSource, double tolPx) {
+  for (size_t n = 0; n < e.fiducialIds.size(); ++n) {
+    const Fiducial& fid = fiducialWithId(frame, e.fiducialIds[n]);
+    EXPECT_LT((e.uv[n] - cam.project(truthFGToSource, fid.center)).norm(), tolPx) << "id " << fid.id;
+  }
+}
+
 } // namespace
 
 // The raw-image detector (no decomposition residual) on this coarse phantom at 2000
@@ -55,17 +74,11 @@ TEST(PoseEstimator, SimulatedViewsGiveTheTruePose) {
     const CArmPoseEstimate e = estimateCArmPose(v.L, cam, frame);
     EXPECT_GE(e.fiducialIds.size(), 12u) << primary << "/" << secondary;
     EXPECT_LT(e.pnpRmsPx, 2.0);
-    const Mat4 err = e.FGToSource * invertRigid(v.poses.FGToSource);
-    EXPECT_LT(rotationAngle(err.topLeftCorner<3, 3>()) * 180 / M_PI, 1.5) << primary << "/" << secondary;
+    EXPECT_LT(rotationErrorDeg(e.FGToSource, v.poses.FGToSource), 1.5) << primary << "/" << secondary;
     // In-plane error at the frame's centre (px): what 2D navigation sees.
     const Vec3 centre(0, 0, 20);
     EXPECT_LT((cam.project(e.FGToSource, centre) - cam.project(v.poses.FGToSource, centre)).norm(), 1.5);
-    // Every matched id is right: its detection lies within a quarter blob of the truth.
-    for (size_t n = 0; n < e.fiducialIds.size(); ++n) {
-      const auto& fid = *std::find_if(frame.fiducials.begin(), frame.fiducials.end(),
-                                      [&](const Fiducial& f) { return f.id == e.fiducialIds[n]; });
-      EXPECT_LT((e.uv[n] - cam.project(v.poses.FGToSource, fid.center)).norm(), 8.0) << "id " << fid.id;
-    }
+    expectLabelsRight(e, frame, cam, v.poses.FGToSource, 8.0); // within a quarter blob
   }
 }
 
@@ -87,13 +100,8 @@ TEST(PoseEstimator, PriorSearchesNearItsPredictionAndFallsBack) {
     const CArmPoseEstimate e = estimateCArmPose(v.L, cam, frame, o);
     EXPECT_GE(e.fiducialIds.size() + 2, free) << shift.transpose();
     EXPECT_GE(e.fiducialIds.size(), 12u) << shift.transpose();
-    const Mat4 err = e.FGToSource * invertRigid(v.poses.FGToSource);
-    EXPECT_LT(rotationAngle(err.topLeftCorner<3, 3>()) * 180 / M_PI, 1.5) << shift.transpose();
-    for (size_t n = 0; n < e.fiducialIds.size(); ++n) {
-      const auto& fid = *std::find_if(frame.fiducials.begin(), frame.fiducials.end(),
-                                      [&](const Fiducial& f) { return f.id == e.fiducialIds[n]; });
-      EXPECT_LT((e.uv[n] - cam.project(v.poses.FGToSource, fid.center)).norm(), 8.0) << "id " << fid.id;
-    }
+    EXPECT_LT(rotationErrorDeg(e.FGToSource, v.poses.FGToSource), 1.5) << shift.transpose();
+    expectLabelsRight(e, frame, cam, v.poses.FGToSource, 8.0);
   }
 }
 
@@ -163,16 +171,14 @@ TEST(PoseEstimator, RawTorsoImageGivesTwelveCorrectLabels) {
     const double f = cam.focalLengthPx().x();
     int correct = 0;
     for (size_t n = 0; n < e.fiducialIds.size(); ++n) {
-      const auto& fid = *std::find_if(frame.fiducials.begin(), frame.fiducials.end(),
-                                      [&](const Fiducial& x) { return x.id == e.fiducialIds[n]; });
+      const Fiducial& fid = fiducialWithId(frame, e.fiducialIds[n]);
       const Vec3 x = transformPoint(poses.FGToSource, fid.center);
       // Right label: the detection lies within a quarter of its blob's diameter of the
       // truth projection of that id (neighbouring spheres are >= 0.9 diameters apart).
       if ((e.uv[n] - cam.project(x)).norm() < 0.25 * fid.diameter * f / x.z()) ++correct;
     }
     EXPECT_EQ(correct, static_cast<int>(e.fiducialIds.size())) << view;
-    const Mat4 err = e.FGToSource * invertRigid(poses.FGToSource);
-    EXPECT_LT(rotationAngle(err.topLeftCorner<3, 3>()) * 180 / M_PI, 0.5) << view;
+    EXPECT_LT(rotationErrorDeg(e.FGToSource, poses.FGToSource), 0.5) << view;
     // Sub-pixel where navigation needs it: the pose reprojects every fiducial, matched or
     // not, within a pixel RMS of its truth projection (measured 0.3-0.7 px).
     double sq = 0;
@@ -202,7 +208,7 @@ TEST(PoseEstimator, FewFiducialsInViewAreFlagged) {
       const CArmPoseEstimate e = estimateCArmPose(cleanFrameImage(cam, T), cam, frame);
       const bool flagged = std::find(e.flags.begin(), e.flags.end(), "low_fiducial_count") != e.flags.end();
       EXPECT_EQ(flagged, e.fiducialIds.size() < 12) << "shift " << shift;
-      EXPECT_LT(rotationAngle((e.FGToSource * invertRigid(T)).topLeftCorner<3, 3>()) * 180 / M_PI, 0.5);
+      EXPECT_LT(rotationErrorDeg(e.FGToSource, T), 0.5);
       if (shift == 0.0) {
         EXPECT_EQ(e.fiducialIds.size(), 19u);
       }
