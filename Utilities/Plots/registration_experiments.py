@@ -72,6 +72,13 @@ def mpd_against(ax, rows, xkey, xlabel, title):
     ax.legend()
 
 
+def save(fig, out, name):
+    fig.tight_layout()
+    path = os.path.join(out, name)
+    fig.savefig(path, dpi=110)
+    return path
+
+
 def plot_angles(rows, out):
     lr = [r for r in rows if r["experiment"] == "lao-rao"]
     cc = [r for r in rows if r["experiment"] == "cra-cau"]
@@ -82,10 +89,7 @@ def plot_angles(rows, out):
         mpd_against(axes[0], lr, "primary_deg", "primary angle (deg, LAO > 0)", "(A) LAO-RAO")
     if cc:
         mpd_against(axes[1], cc, "secondary_deg", "secondary angle (deg, CRA > 0)", "(B) CRA-CAU")
-    fig.tight_layout()
-    path = os.path.join(out, "registration_angles.png")
-    fig.savefig(path, dpi=110)
-    return path
+    return save(fig, out, "registration_angles.png")
 
 
 def plot_sid(rows, out):
@@ -94,10 +98,7 @@ def plot_sid(rows, out):
         return None
     fig, ax = plt.subplots(figsize=(6, 4.2))
     mpd_against(ax, rs, "sid_mm", "SID (mm)", "SID sweep (AP)")
-    fig.tight_layout()
-    path = os.path.join(out, "registration_sid.png")
-    fig.savefig(path, dpi=110)
-    return path
+    return save(fig, out, "registration_sid.png")
 
 
 def plot_capture(rows, out):
@@ -111,9 +112,9 @@ def plot_capture(rows, out):
         x = [sum(fnum(r, "start_mTRE_mm") for r in levels[k]) / len(levels[k]) for k in keys]
         sr = [100 * sum(1 for r in levels[k] if r["success"] == "1") / len(levels[k]) for k in keys]
         axes[0].plot(x, sr, marker="o", label=method, color=COLOURS.get(method))
-        for k, xx in zip(keys, x):
-            axes[0].annotate("%g mm/%g°" % k, (xx, 100 * sum(1 for r in levels[k] if r["success"] == "1") / len(levels[k])),
-                             fontsize=7, textcoords="offset points", xytext=(0, 6), ha="center")
+        for k, xx, yy in zip(keys, x, sr):
+            axes[0].annotate("%g mm/%g°" % k, (xx, yy), fontsize=7, textcoords="offset points", xytext=(0, 6),
+                             ha="center")
         axes[1].scatter([fnum(r, "start_mTRE_mm") for r in mr], [fnum(r, "mPD_mm") for r in mr], s=14, label=method,
                         color=COLOURS.get(method))
     axes[0].set_xlabel("initial error: mean start mTRE (mm)")
@@ -129,10 +130,7 @@ def plot_capture(rows, out):
     axes[1].set_title("capture range: accuracy")
     axes[1].grid(True, which="both", alpha=0.3)
     axes[1].legend()
-    fig.tight_layout()
-    path = os.path.join(out, "registration_capture_range.png")
-    fig.savefig(path, dpi=110)
-    return path
+    return save(fig, out, "registration_capture_range.png")
 
 
 def plot_movement(rows, out):
@@ -154,10 +152,7 @@ def plot_movement(rows, out):
         ax.set_aspect("equal")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = os.path.join(out, "registration_movement.png")
-    fig.savefig(path, dpi=110)
-    return path
+    return save(fig, out, "registration_movement.png")
 
 
 def plot_deepfluoro(rows, out):
@@ -170,10 +165,7 @@ def plot_deepfluoro(rows, out):
     ax.set_ylabel("mm")
     ax.set_title("DeepFluoro-style, ours (%d images)" % len(rs))
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    path = os.path.join(out, "registration_deepfluoro.png")
-    fig.savefig(path, dpi=110)
-    return path
+    return save(fig, out, "registration_deepfluoro.png")
 
 
 def main(argv):
