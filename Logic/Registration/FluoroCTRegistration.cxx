@@ -1,6 +1,7 @@
 #include "Registration/FluoroCTRegistration.h"
 
 #include "Core/Error.h"
+#include "Core/Parallel.h"
 #include "DRR/RayCaster.h"
 #include "Detection/FiducialDetector.h"
 #include "Optimization/Bobyqa.h"
@@ -10,12 +11,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <exception>
-#include <mutex>
-#include <thread>
 #include <vector>
 
 namespace mtfn {
@@ -24,11 +21,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-int threadCount(int requested) {
-  if (requested > 0) return requested;
-  const unsigned n = std::thread::hardware_concurrency();
-  return n == 0 ? 1 : int(n);
-}
+int threadCount(int requested) { return requested > 0 ? requested : defaultThreadCount(); }
 
 cv::Mat maskAtLevel(const cv::Mat& mask, int level) {
   if (mask.empty()) return cv::Mat();
@@ -83,30 +76,13 @@ struct Level {
 };
 
 /// Costs of many poses at one level, one pose per thread at a time (each DRR single-threaded:
-/// at level 8 a DRR is too small to split). `drrs` holds one buffer per thread.
-void costsInParallel(const Level& L, const std::vector<Mat4>& poses, std::vector<cv::Mat>& drrs, int threads,
-                     Eigen::VectorXd& values) {
-  const int n = int(poses.size());
-  values.resize(n);
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex errorMutex;
-  auto worker = [&](int w) {
-    for (int i = next++; i < n; i = next++) {
-      try {
-        values[i] = L.cost(poses[std::size_t(i)], drrs[std::size_t(w)], 1);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(errorMutex);
-        if (!error) error = std::current_exception();
-      }
-    }
-  };
-  const int nw = std::max(1, std::min({threads, n, int(drrs.size())}));
-  std::vector<std::thread> pool;
-  for (int w = 1; w < nw; ++w) pool.emplace_back(worker, w);
-  worker(0);
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+/// at level 8 a DRR is too small to split).
+void costsInParallel(const Level& L, const std::vector<Mat4>& poses, int threads, Eigen::VectorXd& values) {
+  values.resize(Eigen::Index(poses.size()));
+  parallelFor(long(poses.size()), threads, [&](long begin, long end) {
+    cv::Mat drr;
+    for (long i = begin; i < end; ++i) values[i] = L.cost(poses[std::size_t(i)], drr, 1);
+  }, 1);
 }
 
 } // namespace
@@ -172,7 +148,6 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
       throw InputError("registration: the CT does not overlap the view at the initial pose (the DRR is zero "
                        "everywhere); check the CT and the initial pose");
     res.coarseCost = res.initialCost;
-    std::vector<cv::Mat> drrs(std::size_t(std::max(threads, 1)));
     // Where CMA-ES starts: the initial pose, or stage 0's best local minima (with their costs).
     std::vector<std::pair<Mat4, double>> starts{{res.patientToSource, res.initialCost}};
     if (o.runCoarse && search) {
@@ -193,7 +168,7 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
           poses.push_back(grid.patientToSource(d));
         }
       Eigen::VectorXd costs;
-      costsInParallel(L, poses, drrs, threads, costs);
+      costsInParallel(L, poses, threads, costs);
       res.searchEvaluations = long(poses.size());
       std::vector<int> order(poses.size()); // grid points, cheapest first
       for (size_t k = 0; k < order.size(); ++k) order[k] = int(k);
@@ -225,7 +200,7 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
         const BatchObjective objective = [&](const Eigen::MatrixXd& X, Eigen::VectorXd& values) {
           std::vector<Mat4> ps;
           for (int i = 0; i < X.cols(); ++i) ps.push_back(param.patientToSourceScaled(X.col(i)));
-          costsInParallel(L, ps, drrs, threads, values);
+          costsInParallel(L, ps, threads, values);
         };
         const CmaEsResult cr = minimizeCmaEs(objective, Eigen::VectorXd::Zero(6), Eigen::VectorXd::Ones(6), co);
         // The distribution mean is the solution (xreg); the best sample, or the start itself,
