@@ -4,6 +4,7 @@
 #include "Core/Error.h"
 #include "IO/AtomicFile.h"
 #include "IO/CaseIO.h"
+#include "IO/FileName.h"
 #include "IO/ImageIO.h"
 #include "Simulation/TargetSampler.h"
 
@@ -17,22 +18,6 @@ namespace mtfn::cli {
 namespace fs = std::filesystem;
 
 namespace {
-
-/// ct.<ext> (or ct/ for a DICOM folder) in the case folder, a relative symbolic link to
-/// the CT so that many cases share one file.
-void linkCT(const std::string& ctPath, const fs::path& dir) {
-  const fs::path ct = fs::absolute(ctPath);
-  std::string name = "ct";
-  if (!fs::is_directory(ct)) {
-    const std::string file = ct.filename().string();
-    const auto dot = file.find('.');
-    if (dot == std::string::npos) throw InputError(ctPath + ": the CT file has no extension");
-    name += file.substr(dot);
-  }
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().filename().string().rfind("ct.", 0) == 0 || e.path().filename() == "ct") fs::remove(e.path());
-  fs::create_symlink(fs::relative(ct, fs::absolute(dir)), dir / name);
-}
 
 /// An 8-bit picture to look at (not read by anything): the line integral windowed between
 /// its 1st and 99th percentiles, attenuating objects dark as on the C-arm's monitor.
@@ -48,6 +33,21 @@ void writePreview(const cv::Mat& L, const std::string& path) {
 }
 
 } // namespace
+
+void linkCaseCT(const std::string& ctPath, const fs::path& dir) {
+  const fs::path ct = fs::absolute(ctPath);
+  std::string name = "ct";
+  if (!fs::is_directory(ct)) {
+    // The whole .nii.gz, else the last extension only: a stem may have dots of its own
+    // (the experiments' phantom2-183x140x399-1.6x1.6x1_ct.nrrd).
+    const std::string ext = hasExtension(ct.string(), ".nii.gz") ? ".nii.gz" : ct.extension().string();
+    if (ext.empty()) throw InputError(ctPath + ": the CT file has no extension");
+    name += ext;
+  }
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().rfind("ct.", 0) == 0 || e.path().filename() == "ct") fs::remove(e.path());
+  fs::create_symlink(fs::relative(ct, fs::absolute(dir)), dir / name);
+}
 
 CaseSummary simulateCaseFolder(const CaseRequest& r, const VolumeF& ct) {
   const fs::path dir(r.outDir);
@@ -93,7 +93,7 @@ CaseSummary simulateCaseFolder(const CaseRequest& r, const VolumeF& ct) {
       r.targets.empty() ? sampleBoneTargets(ct, camera, poses.patientToSource, r.targetCount, 300, r.scenario.seed)
                         : r.targets;
   writeTargets(targets, (dir / "targets.csv").string());
-  linkCT(r.ctPath, dir);
+  linkCaseCT(r.ctPath, dir);
 
   // Provenance: how this case was made, so a run can be reproduced.
   const auto& s = r.scenario;

@@ -4,6 +4,7 @@
 // naive, pose-only). Tables on stdout; --csv FILE keeps one row per case and method and
 // makes a run resumable (rows already in the file are not run again). Results are recorded
 // in Docs/Experiments-Registration.md, plots by Utilities/Plots/registration_experiments.py.
+#include "CaseSimulation.h"
 #include "CommandSupport.h"
 
 #include "Core/Error.h"
@@ -460,13 +461,7 @@ void keepCase(const SimulatedCase& sc, const LoadedCT& ct, const std::string& ro
   } else {
     ctFile = ct.path;
   }
-  // ct + the file's extension (.nii.gz whole; the phantom's label has dots of its own), none for a DICOM folder.
-  const std::string name = ctFile.filename().string();
-  const bool niiGz = name.size() > 7 && name.compare(name.size() - 7, 7, ".nii.gz") == 0;
-  const fs::path link = dir / ("ct" + (niiGz ? std::string(".nii.gz") : ctFile.extension().string()));
-  std::error_code ec;
-  fs::remove(link, ec);
-  fs::create_symlink(fs::relative(fs::absolute(ctFile), fs::absolute(dir)), link);
+  linkCaseCT(ctFile.string(), dir);
   // Line-integral domain as float: registering the kept case sees exactly the study's image.
   writeImage(sc.image.fluoroLineIntegral, (dir / "fluoro.mha").string(), ImageDepth::Float32);
   writeCArm(sc.image.carm, (dir / "carm.json").string());
