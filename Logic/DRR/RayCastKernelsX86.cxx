@@ -6,6 +6,8 @@
 // with the default flags and the caller picks a kernel at run time (cpuHasAVX2/512).
 #include "DRR/RayCastKernels.h"
 
+#include "Core/CpuFeatures.h"
+
 #include <cstdint>
 #include <initializer_list>
 
@@ -18,15 +20,9 @@ namespace mtfn::drr_detail {
 
 #if MTFN_DRR_X86
 
-bool cpuHasAVX2() {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-}
+bool cpuHasAVX2() { return cpuSupportsAVX2() && cpuSupportsFMA(); } // the kernel uses FMA
 
-bool cpuHasAVX512() {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f");
-}
+bool cpuHasAVX512() { return cpuSupportsAVX512F(); }
 
 namespace {
 

@@ -1,5 +1,6 @@
 #include "Detection/SphereFitKernels.h"
 
+#include "Core/CpuFeatures.h"
 #include "Detection/SphereFitLanes.h"
 
 namespace mtfn::sphere_fit {
@@ -18,10 +19,7 @@ void normalEquationsAVX2(const Pixels& px, const double q[7], double e, double i
 
 bool avx2Available() {
 #if MTFN_SPHERE_FIT_AVX2
-  static const bool has = [] {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") != 0;
-  }();
+  static const bool has = cpuSupportsAVX2();
   return has;
 #else
   return false;
