@@ -98,24 +98,50 @@ std::vector<double> grid(const std::vector<double>& r, const std::string& option
 
 double round2(double v) { return std::round(v * 100) / 100; }
 
-/// The common part of every case: detector, SID/SOD, init error, photons.
-/// The registration options given on the command line (not the defaults), for the key.
-std::string registrationVariant(const ExperimentOptions& o) {
+/// The registration options given on the command line (not the defaults): applied to
+/// `r` and named in the returned variant, the case key's part that keeps rows registered
+/// otherwise from being resumed as these. One place for both, so they cannot drift apart.
+std::string applyRegistrationOptions(const ExperimentOptions& o, CaseRegistrationOptions& r) {
+  FluoroCTRegistrationOptions& in = r.intensity;
   std::string v;
   auto add = [&](const std::string& name, const std::string& value) { v += (v.empty() ? "" : ";") + name + "=" + value; };
-  if (o.population > 0) add("pop", std::to_string(o.population));
-  if (o.coarseSigmaDeg > 0) add("sdeg", fmt(o.coarseSigmaDeg));
-  if (o.coarseSigmaMm > 0) add("smm", fmt(o.coarseSigmaMm));
-  if (o.coarseTolX > 0) add("tolx", fmt(o.coarseTolX));
-  if (o.fineLevel > 0) add("fine", std::to_string(o.fineLevel));
-  if (o.fineRadius > 0) add("r", std::to_string(o.fineRadius));
-  if (!o.searchMm.empty()) add("search", fmt(o.searchMm[0]) + "x" + fmt(o.searchMm[1]));
+  if (o.population > 0) {
+    in.populationSize = r.naivePopulation = o.population;
+    add("pop", std::to_string(o.population));
+  }
+  if (o.coarseSigmaDeg > 0) {
+    in.coarseSigma.head<3>().setConstant(o.coarseSigmaDeg * M_PI / 180);
+    add("sdeg", fmt(o.coarseSigmaDeg));
+  }
+  if (o.coarseSigmaMm > 0) {
+    in.coarseSigma.segment<2>(3).setConstant(o.coarseSigmaMm);
+    in.coarseSigma[5] = 2 * o.coarseSigmaMm;
+    add("smm", fmt(o.coarseSigmaMm));
+  }
+  if (o.coarseTolX > 0) {
+    in.coarseTolX = o.coarseTolX;
+    add("tolx", fmt(o.coarseTolX));
+  }
+  if (o.fineLevel > 0) {
+    in.fineLevel = o.fineLevel;
+    add("fine", std::to_string(o.fineLevel));
+  }
+  if (o.fineRadius > 0) {
+    in.fineRadius = o.fineRadius;
+    add("r", std::to_string(o.fineRadius));
+  }
+  if (!o.searchMm.empty()) {
+    in.searchHalfWidthMm = Vec2(o.searchMm[0], o.searchMm[1]);
+    add("search", fmt(o.searchMm[0]) + "x" + fmt(o.searchMm[1]));
+  }
   return v;
 }
 
+/// The common part of every case: detector, SID/SOD, init error, photons, registration variant.
 StudyCase baseCase(const ExperimentOptions& o, const std::string& experiment, const std::string& ct) {
   StudyCase c;
-  c.variant = registrationVariant(o);
+  CaseRegistrationOptions unused;
+  c.variant = applyRegistrationOptions(o, unused);
   c.experiment = experiment;
   c.ct = ct;
   c.sid = o.sid;
@@ -369,7 +395,7 @@ struct LoadedCT {
   std::vector<Vec3> targets; ///< fixed targets (the phantom's stent crossings), else empty
 };
 
-/// The CT's name in tables, CSV and case keys: "phantom", or the file name without its extension.
+/// The phantom's grid: the quick default, the paper's with --full, or --phantom-size/-spacing.
 PhantomGrid phantomGrid(const ExperimentOptions& o) {
   PhantomGrid g;
   if (o.full) { // the paper's endoleak phantom CT
@@ -554,19 +580,10 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
     so.simulation.threads = o.threads;
     so.registration.intensity.threads = o.threads;
     so.registration.intensity.seed = o.seed;
-    if (o.population > 0) so.registration.intensity.populationSize = so.registration.naivePopulation = o.population;
-    if (o.coarseSigmaDeg > 0) so.registration.intensity.coarseSigma.head<3>().setConstant(o.coarseSigmaDeg * M_PI / 180);
-    if (o.coarseSigmaMm > 0) {
-      so.registration.intensity.coarseSigma.segment<2>(3).setConstant(o.coarseSigmaMm);
-      so.registration.intensity.coarseSigma[5] = 2 * o.coarseSigmaMm;
-    }
-    if (o.fineLevel > 0) so.registration.intensity.fineLevel = o.fineLevel;
-    if (o.coarseTolX > 0) so.registration.intensity.coarseTolX = o.coarseTolX;
-    if (!o.searchMm.empty()) so.registration.intensity.searchHalfWidthMm = Vec2(o.searchMm[0], o.searchMm[1]);
-    else if (name == "movement") // at AP: patient X is Source x, patient Z (head-feet) Source y
+    applyRegistrationOptions(o, so.registration);
+    if (o.searchMm.empty() && name == "movement") // at AP: patient X is Source x, patient Z (head-feet) Source y
       so.registration.intensity.searchHalfWidthMm =
           Vec2(o.extent[0] / 2 + o.initErrorMm, o.extent[1] / 2 + o.initErrorMm);
-    if (o.fineRadius > 0) so.registration.intensity.fineRadius = o.fineRadius;
     so.targetCount = o.nTargets;
     const bool poseOnly = std::find(methods.begin(), methods.end(), RegistrationMethod::PoseOnly) != methods.end();
     std::string correctionCase;
