@@ -40,14 +40,6 @@ CArmSpec carmOf(const StudyCase& c) {
   return carm;
 }
 
-bool inView(const CArmCamera& cam, const Mat4& patientToSource, const Vec3& p) {
-  const Vec3 s = transformPoint(patientToSource, p);
-  if (s.z() <= 0) return false;
-  const Vec2 uv = cam.project(s);
-  const double mu = 0.05 * cam.width(), mv = 0.05 * cam.height();
-  return uv.x() >= mu && uv.y() >= mv && uv.x() <= cam.width() - 1 - mu && uv.y() <= cam.height() - 1 - mv;
-}
-
 /// mTRE and mPD of a start pose against the truth (the "initial error" of the capture range).
 void startError(StudyRow& row, const std::vector<Vec3>& targets, const CArmCamera& cam, const Mat4& truth,
                 const Mat4& start) {
@@ -259,7 +251,7 @@ StudyOutcome runRegistrationStudy(const VolumeF& ct, const FrameDefinition& fram
     sc.image = CaseImage{simulateFluoro(ct, frame, cam, poses.patientToSource, poses.FGToSource, so).lineIntegral, carm,
                          frame, poses.initPatientToFG};
     for (const Vec3& p : o.targets)
-      if (inView(cam, poses.patientToSource, p)) sc.targets.push_back(p);
+      if (projectsInsideView(cam, poses.patientToSource, p)) sc.targets.push_back(p);
     if (sc.targets.empty())
       sc.targets = sampleBoneTargets(ct, cam, poses.patientToSource, o.targetCount, o.targetMinHU, c.scenario.seed);
     say("case " + std::to_string(index) + "/" + std::to_string(order.size()) + " " + c.key() + ": rendered in " +

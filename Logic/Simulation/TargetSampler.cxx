@@ -7,6 +7,14 @@
 
 namespace mtfn {
 
+bool projectsInsideView(const CArmCamera& cam, const Mat4& patientToSource, const Vec3& p, double margin) {
+  const Vec3 s = transformPoint(patientToSource, p);
+  if (s.z() <= 0) return false;
+  const Vec2 uv = cam.project(s);
+  const double mu = margin * cam.width(), mv = margin * cam.height();
+  return uv.x() >= mu && uv.y() >= mv && uv.x() <= cam.width() - 1 - mu && uv.y() <= cam.height() - 1 - mv;
+}
+
 std::vector<Vec3> sampleBoneTargets(const VolumeF& ct, const CArmCamera& cam, const Mat4& patientToSource, int count,
                                     double minHU, std::uint64_t seed) {
   if (count <= 0 || ct.voxels.empty()) return {};
@@ -20,7 +28,6 @@ std::vector<Vec3> sampleBoneTargets(const VolumeF& ct, const CArmCamera& cam, co
   // Candidates on a lattice of about 4 mm, so the search costs little on any CT.
   std::array<int, 3> stride;
   for (int a = 0; a < 3; ++a) stride[a] = std::max(1, int(std::lround(4.0 / ct.spacing[a])));
-  const double mw = cam.width() * 0.05, mh = cam.height() * 0.05;
   std::vector<Vec3> candidates;
   for (int k = 0; k < ct.size[2]; k += stride[2])
     for (int j = 0; j < ct.size[1]; j += stride[1])
@@ -31,11 +38,7 @@ std::vector<Vec3> sampleBoneTargets(const VolumeF& ct, const CArmCamera& cam, co
         for (int a = 0; a < 3 && solid; ++a)
           for (double sgn : {-2.0, 2.0}) solid = solid && hu(p + sgn * ct.direction.col(a)) >= minHU;
         if (!solid) continue;
-        const Vec3 s = transformPoint(patientToSource, p);
-        if (s.z() <= 0) continue;
-        const Vec2 uv = cam.project(s);
-        if (uv.x() < mw || uv.y() < mh || uv.x() > cam.width() - 1 - mw || uv.y() > cam.height() - 1 - mh) continue;
-        candidates.push_back(p);
+        if (projectsInsideView(cam, patientToSource, p)) candidates.push_back(p);
       }
   if (candidates.empty()) return {};
   // Farthest-point sampling from a seeded first pick.
