@@ -432,6 +432,8 @@ std::optional<StudyRow> parseStudyCsvLine(const std::string& line) {
     r.correction = T;
   }
   if (!ok) return std::nullopt;
+  // The registration variant has no column of its own: it is the key's last part.
+  if (const size_t v = at("key").find("|reg="); v != std::string::npos) r.c.variant = at("key").substr(v + 5);
   // The stored key must be the one these values give: a line from another version, or
   // one whose digits were damaged, is not trusted.
   if (r.c.key() != at("key")) return std::nullopt;

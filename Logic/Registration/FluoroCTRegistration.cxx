@@ -6,7 +6,6 @@
 #include "Detection/FiducialDetector.h"
 #include "Optimization/Bobyqa.h"
 #include "Optimization/CmaEs.h"
-#include "Similarity/ImageSimilarity.h"
 
 #include <opencv2/imgproc.hpp>
 
@@ -41,8 +40,8 @@ struct Level {
   RayCastOptions cast;
   std::unique_ptr<PatchGradNcc> metric;
 
-  Level(const cv::Mat& fixedFull, const LevelVolumes& volumes, int level, int radius, const cv::Mat& maskFull,
-        int metricThreads) {
+  Level(const cv::Mat& fixedFull, const LevelVolumes& volumes, int level, int radius,
+        PatchGradNccOptions::PatchWeighting weighting, const cv::Mat& maskFull, int metricThreads) {
     k = level;
     camera = volumes.camera(level);
     volume = &volumes.volume(level);
@@ -54,6 +53,7 @@ struct Level {
                        std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
     PatchGradNccOptions po;
     po.patchRadius = radius;
+    po.weighting = weighting;
     po.threads = metricThreads;
     const cv::Mat used = maskAtLevel(maskFull, level);
     if (!used.empty()) {
@@ -95,12 +95,14 @@ cv::Mat fixedImageAtLevel(const cv::Mat& fullResolution, int level) {
   return level == 1 ? f : downsampleLevel(f, level);
 }
 
-double registrationCostAt(const cv::Mat& fixedFull, const LevelVolumes& volumes, const Mat4& pose, int level,
-                          int radius, const FluoroCTRegistrationOptions& o) {
+double registrationCostAt(const cv::Mat& fixedFull, const LevelVolumes& volumes, const Mat4& pose,
+                          RegistrationStage stage, const FluoroCTRegistrationOptions& o) {
   const std::string why = rigidTransformProblem(pose, 1e-6);
   if (!why.empty()) throw InputError("registration: the pose is not rigid: " + why);
   const int threads = threadCount(o.threads);
-  const Level L(fixedFull, volumes, level, radius, o.mask, threads);
+  const bool fine = stage == RegistrationStage::Fine;
+  const Level L(fixedFull, volumes, fine ? o.fineLevel : o.coarseLevel, fine ? o.fineRadius : o.coarseRadius,
+                fine ? o.fineWeighting : o.coarseWeighting, o.mask, threads);
   cv::Mat drr;
   return L.cost(pose, drr, threads);
 }
@@ -139,7 +141,7 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
   // Stage 1: CMA-ES, the lambda candidates of a generation in parallel.
   {
     const auto t1 = Clock::now();
-    const Level L(fixedFull, volumes, o.coarseLevel, o.coarseRadius, o.mask, 1);
+    const Level L(fixedFull, volumes, o.coarseLevel, o.coarseRadius, o.coarseWeighting, o.mask, 1);
     cv::Mat drr;
     res.initialCost = L.cost(initial, drr, threads);
     double maxv = 0;
@@ -236,7 +238,7 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
   // Stage 2: BOBYQA at the fine level, the frame recomputed at the coarse result.
   if (o.runFine) {
     const auto t2 = Clock::now();
-    const Level L(fixedFull, volumes, o.fineLevel, o.fineRadius, o.mask, threads);
+    const Level L(fixedFull, volumes, o.fineLevel, o.fineRadius, o.fineWeighting, o.mask, threads);
     const PoseParameterization param(res.patientToSource, centrePatient, o.parameters, o.fineHalfWidth);
     cv::Mat drr;
     BobyqaOptions bo;

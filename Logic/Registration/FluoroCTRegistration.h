@@ -13,6 +13,7 @@
 // the initial T_Patient^Source.
 #include "DRR/LevelVolumes.h"
 #include "Registration/PoseParameterization.h"
+#include "Similarity/ImageSimilarity.h"
 
 #include <opencv2/core.hpp>
 
@@ -24,6 +25,13 @@ namespace mtfn {
 struct FluoroCTRegistrationOptions {
   int coarseLevel = 8, fineLevel = 4;
   int coarseRadius = 5, fineRadius = 10;
+  /// How each stage's PGNCC averages its patches (PatchGradNccOptions::PatchWeighting).
+  /// MovingSignal, not xreg's Uniform: at 2000 photons uniform patches let quantum noise move
+  /// the optimum (started at the truth, mPD 0.34 mm mean over 6 noise seeds; 0.08 without
+  /// noise); weighted by the DRR's gradient spread 0.08 mm, and over the quick angle sweeps
+  /// 0.15 against 0.5-0.65 mm with the same success (Docs/Registration.md, "Patch weighting").
+  using Weighting = PatchGradNccOptions::PatchWeighting;
+  Weighting coarseWeighting = Weighting::MovingSignal, fineWeighting = Weighting::MovingSignal;
   PoseParameterKind parameters = PoseParameterKind::Se3;
   /// CMA-ES: initial standard deviations (rad x3, mm x3: Source x, y, depth z), sized from
   /// the expected initial error; the search box is +-boxSigmas of them.
@@ -88,11 +96,13 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedLineIntegral, 
                                               const Vec3& centrePatient, const Mat4& initialPatientToSource,
                                               const FluoroCTRegistrationOptions& options = {});
 
-/// The cost the stage at `level` (PGNCC with patch radius `radius`, the options' mask and
-/// mask handling) gives the pose T_Patient^Source, nothing optimised: what a stage sees, for
+enum class RegistrationStage { Coarse, Fine };
+
+/// The cost a stage (its level, patch radius and weighting from `options`, with the options'
+/// mask) gives the pose T_Patient^Source, nothing optimised: what the stage sees, for
 /// diagnostics (truth vs result) and oracle 12.c. Same input checks as registerFluoroToCT.
 double registrationCostAt(const cv::Mat& fixedLineIntegral, const LevelVolumes& volumes,
-                          const Mat4& patientToSource, int level, int radius,
+                          const Mat4& patientToSource, RegistrationStage stage,
                           const FluoroCTRegistrationOptions& options = {});
 
 /// A fixed image at a level: block average (DESIGN.md §3 "Levels") as float.

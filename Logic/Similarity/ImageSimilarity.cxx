@@ -75,8 +75,18 @@ void smoothedSobel(const cv::Mat& image, cv::Mat& gx, cv::Mat& gy) {
 
 // ---------------------------------------------------------------- PatchGradNcc
 
+PatchGradNccOptions::PatchWeighting parsePatchWeighting(const std::string& name) {
+  if (name == "uniform") return PatchGradNccOptions::PatchWeighting::Uniform;
+  if (name == "signal") return PatchGradNccOptions::PatchWeighting::MovingSignal;
+  throw InputError("patch weighting '" + name + "': expected uniform or signal");
+}
+
+std::string patchWeightingName(PatchGradNccOptions::PatchWeighting weighting) {
+  return weighting == PatchGradNccOptions::PatchWeighting::Uniform ? "uniform" : "signal";
+}
+
 PatchGradNcc::PatchGradNcc(const cv::Mat& fixed, const PatchGradNccOptions& options)
-    : r_(options.patchRadius), threads_(options.threads) {
+    : r_(options.patchRadius), threads_(options.threads), weighting_(options.weighting) {
   if (fixed.empty()) throw InputError("PGNCC: fixed image is empty");
   size_ = fixed.size();
   if (r_ < 1) throw InputError("PGNCC: patch radius must be >= 1");
@@ -151,7 +161,8 @@ void PatchGradNcc::gradients(const cv::Mat& moving, cv::Mat& gx, cv::Mat& gy) co
   smoothedSobel(moving, gx, gy);
 }
 
-void PatchGradNcc::evaluate(const cv::Mat& mIn, int c, cv::Mat* out, std::vector<double>* rowSums) const {
+void PatchGradNcc::evaluate(const cv::Mat& mIn, int c, cv::Mat* out, std::vector<double>* rowSums,
+                            std::vector<double>* rowWeights) const {
   const Component& comp = comp_[c];
   cv::Mat m = mIn - centre_[c];
   if (!used_.empty()) m = m.mul(used_);
@@ -161,6 +172,7 @@ void PatchGradNcc::evaluate(const cv::Mat& mIn, int c, cv::Mat* out, std::vector
   const int side = 2 * r_ + 1;
   const double flat = kFlatRelative * smm.at<double>(smm.rows - 1, smm.cols - 1);
   const int pr = weights_.rows, pc = weights_.cols;
+  const bool bySignal = weighting_ == PatchGradNccOptions::PatchWeighting::MovingSignal;
   parallelFor(pr, threads_, [&](long b, long e) {
     for (long i = b; i < e; ++i) {
       const double* w = weights_.ptr<double>(int(i));
@@ -168,7 +180,7 @@ void PatchGradNcc::evaluate(const cv::Mat& mIn, int c, cv::Mat* out, std::vector
       const double* sdf = comp.sdFN.ptr<double>(int(i));
       const double* cnt = count_.ptr<double>(int(i));
       double* o = out ? out->ptr<double>(int(i)) : nullptr;
-      double acc = 0;
+      double acc = 0, wsum = 0;
       for (int j = 0; j < pc; ++j) {
         if (w[j] == 0) {
           if (o) o[j] = std::numeric_limits<double>::quiet_NaN();
@@ -179,16 +191,19 @@ void PatchGradNcc::evaluate(const cv::Mat& mIn, int c, cv::Mat* out, std::vector
         const double s12 = boxSum(smf, int(i), j, side);
         const double n = cnt[j];
         const double ss = s2 - s1 * (s1 / n);
-        double rho = 0;
-        if (ss > flat && sdf[j] > 0) {
-          const double sdm = std::max(std::sqrt(ss / (n - 1)), kSdClamp);
-          rho = (s12 - s1 * mf[j]) / (sdm * sdf[j]);
+        double rho = 0, sdm = 0;
+        if (ss > flat) {
+          sdm = std::max(std::sqrt(ss / (n - 1)), kSdClamp);
+          if (sdf[j] > 0) rho = (s12 - s1 * mf[j]) / (sdm * sdf[j]);
         }
         const double cost = 1.0 - rho;
         if (o) o[j] = cost;
-        acc += w[j] * cost;
+        const double wj = bySignal ? w[j] * sdm : w[j];
+        acc += wj * cost;
+        wsum += wj;
       }
       if (rowSums) (*rowSums)[size_t(i)] = acc;
+      if (rowWeights) (*rowWeights)[size_t(i)] = wsum;
     }
   });
 }
@@ -197,12 +212,17 @@ double PatchGradNcc::cost(const cv::Mat& moving) const {
   cv::Mat g[2];
   gradients(moving, g[0], g[1]);
   double total = 0;
-  std::vector<double> rows(size_t(weights_.rows));
+  std::vector<double> rows(size_t(weights_.rows)), rowWeights(rows.size());
   for (int c = 0; c < 2; ++c) {
-    evaluate(g[c], c, nullptr, &rows);
-    double comp = 0; // fixed order: independent of the thread count
-    for (double v : rows) comp += v;
-    total += comp; // weights sum to 1, so this is C_c
+    evaluate(g[c], c, nullptr, &rows, &rowWeights);
+    double sum = 0, wsum = 0; // fixed order: independent of the thread count
+    for (size_t i = 0; i < rows.size(); ++i) {
+      sum += rows[i];
+      wsum += rowWeights[i];
+    }
+    // Uniform: the weights sum to 1 (to rounding), so sum is C_c. MovingSignal: a moving
+    // image without gradients anywhere has nothing to correlate, cost 1.
+    total += weighting_ == PatchGradNccOptions::PatchWeighting::Uniform ? sum : wsum > 0 ? sum / wsum : 1.0;
   }
   return 0.5 * total;
 }
@@ -212,7 +232,7 @@ cv::Mat PatchGradNcc::patchCosts(const cv::Mat& moving, int component) const {
   cv::Mat g[2];
   gradients(moving, g[0], g[1]);
   cv::Mat out(weights_.size(), CV_64F);
-  evaluate(g[component], component, &out, nullptr);
+  evaluate(g[component], component, &out, nullptr, nullptr);
   return out;
 }
 

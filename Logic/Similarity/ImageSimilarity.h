@@ -55,15 +55,27 @@ struct PatchGradNccOptions {
   /// see masked pixels through the 5x5 smoothing and 3x3 Sobel (3 px): erode the used
   /// region by 3 px to keep those out too (FluoroCTRegistration does).
   enum class MaskMode { ExcludePixels, WeightPatches } maskMode = MaskMode::ExcludePixels;
+  /// How patches are averaged. Uniform (Grupp et al., xreg): every patch counts alike (times
+  /// its mask weight). MovingSignal: each patch also weighted by the moving image's gradient
+  /// standard deviation sd_m there, so C = 1 - sum_p w_p cov_p / sd_f,p / sum_p w_p sd_m,p.
+  /// Why: at clinical doses most patches hold only quantum noise in the fixed image; under
+  /// uniform weights their NCC with the DRR's faint structure (normalised up by sd_m) is a
+  /// random function of the pose as large as a bone edge's, and moves the optimum. The DRR is
+  /// noise-free, so sd_m says where the anatomy gives the pose something to hold on to.
+  enum class PatchWeighting { Uniform, MovingSignal } weighting = PatchWeighting::Uniform;
   int threads = 0; ///< 0 = all cores; the result does not depend on it (bit for bit)
 };
+
+/// "uniform" | "signal" (the command-line names); InputError for another name.
+PatchGradNccOptions::PatchWeighting parsePatchWeighting(const std::string& name);
+std::string patchWeightingName(PatchGradNccOptions::PatchWeighting weighting);
 
 /// Patch-based gradient NCC (PGNCC, Grupp et al. 2020, as in xreg; algorithms.md §8).
 /// For each stride-1 patch p and gradient component (gx, gy) with N = (2r+1)^2 pixels:
 ///   rho_p = sum_k ((m_k - mean_m)/sd_m) * ((f_k - mean_f)/(sd_f * N)),
 /// sample standard deviations (divisor N - 1) clamped to >= 1e-6, cost c_p = 1 - rho_p
 /// (so identical images give 1/N per patch), C = sum_p w_p c_p / sum_p w_p per component,
-/// total 0.5 (C_x + C_y). A patch whose moving (or fixed) gradients are constant has
+/// total 0.5 (C_x + C_y) (PatchWeighting::MovingSignal: see there). A patch whose moving (or fixed) gradients are constant has
 /// rho = 0, cost 1 (its variance is treated as 0 when it is below rounding level of the
 /// patch's mean square, so the O(1) sums never amplify rounding noise).
 ///
@@ -104,13 +116,16 @@ private:
   /// Per patch: its number of pixels N (the used ones when excluding), CV_64F.
   cv::Mat count_;
   void gradients(const cv::Mat& moving, cv::Mat& gx, cv::Mat& gy) const;
-  /// Per-patch cost of component c into out (patch-centre layout; NaN where skipped) and
-  /// the weighted sum, per patch row, into rowSums (may be null).
-  void evaluate(const cv::Mat& m, int c, cv::Mat* out, std::vector<double>* rowSums) const;
+  /// Per-patch cost of component c into out (patch-centre layout; NaN where skipped) and,
+  /// per patch row, the weighted sum of costs into rowSums and the sum of the weights into
+  /// rowWeights (either may be null).
+  void evaluate(const cv::Mat& m, int c, cv::Mat* out, std::vector<double>* rowSums,
+                std::vector<double>* rowWeights) const;
 
   cv::Size size_;
   int r_ = 5;
   int threads_ = 0;
+  PatchGradNccOptions::PatchWeighting weighting_ = PatchGradNccOptions::PatchWeighting::Uniform;
   double centre_[2] = {0, 0}; ///< global means of the fixed gx, gy
   Component comp_[2];
   cv::Mat weights_; ///< CV_64F patch-centre layout, normalised to sum 1

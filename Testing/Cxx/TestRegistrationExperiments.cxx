@@ -61,6 +61,7 @@ TEST(RegistrationExperiments, CsvLineRoundTripsAndRejectsACutLine) {
   r.c.scenario.seed = 7;
   r.c.initBeforeMovement = true;
   r.c.reference = true;
+  r.c.variant = "search=20x35;w=signal"; // has no column: it comes back from the key
   r.method = "ours";
   r.status = "flagged";
   r.flags = {"registration_suspect", "few_fiducials"};
@@ -81,6 +82,7 @@ TEST(RegistrationExperiments, CsvLineRoundTripsAndRejectsACutLine) {
   ASSERT_TRUE(back);
   EXPECT_EQ(studyCsvLine(*back), line);
   EXPECT_EQ(back->c.key(), r.c.key());
+  EXPECT_EQ(back->c.variant, r.c.variant);
   EXPECT_NEAR(*back->mPD, *r.mPD, 1e-12);
   EXPECT_FALSE(back->startMpd);
   ASSERT_TRUE(back->correction);

@@ -292,7 +292,7 @@ TEST(RegistrationPipeline, Oracle12cLevelHandoff) {
 
   // The fine level's cost at a pose, nothing optimised.
   const auto costAt = [&](const Mat4& pose) {
-    return registrationCostAt(v.fixed, vols, pose, o.fineLevel, o.fineRadius, o);
+    return registrationCostAt(v.fixed, vols, pose, RegistrationStage::Fine, o);
   };
   const double independent = costAt(r.coarsePatientToSource);
   EXPECT_NEAR(r.fineStartCost, independent, 1e-12);

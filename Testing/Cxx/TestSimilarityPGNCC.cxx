@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <iostream>
 #include <memory>
 #include <random>
 #include <vector>
@@ -78,8 +79,10 @@ void gradientsRef(const cv::Mat& image, cv::Mat& gx, cv::Mat& gy) {
 }
 
 /// exclude: the patch statistics use only the used pixels (MaskMode::ExcludePixels);
-/// otherwise a mask only weights the patch (xreg, MaskMode::WeightPatches).
-double patchCostsRef(const cv::Mat& m, const cv::Mat& f, int r, const cv::Mat& mask, bool exclude) {
+/// otherwise a mask only weights the patch (xreg, MaskMode::WeightPatches). bySignal: each
+/// patch's weight also times the moving patch's sample sd (PatchWeighting::MovingSignal).
+double patchCostsRef(const cv::Mat& m, const cv::Mat& f, int r, const cv::Mat& mask, bool exclude,
+                     bool bySignal = false) {
   const int side = 2 * r + 1;
   const double full = side * side;
   double wsum = 0, csum = 0;
@@ -114,6 +117,7 @@ double patchCostsRef(const cv::Mat& m, const cv::Mat& f, int r, const cv::Mat& m
       for (int a = 0; a < side; ++a)
         for (int b = 0; b < side; ++b)
           if (in(a, b)) rho += (m.at<double>(i + a, j + b) - mm) / sm * ((f.at<double>(i + a, j + b) - fm) / (sf * n));
+      if (bySignal) w *= sm;
       wsum += w;
       csum += w * (1 - rho);
     }
@@ -121,11 +125,17 @@ double patchCostsRef(const cv::Mat& m, const cv::Mat& f, int r, const cv::Mat& m
 }
 
 double pgnccRef(const cv::Mat& moving, const cv::Mat& fixed, int r, const cv::Mat& mask = cv::Mat(),
-                bool exclude = true) {
+                bool exclude = true, bool bySignal = false) {
   cv::Mat mx, my, fx, fy;
   gradientsRef(moving, mx, my);
   gradientsRef(fixed, fx, fy);
-  return 0.5 * (patchCostsRef(mx, fx, r, mask, exclude) + patchCostsRef(my, fy, r, mask, exclude));
+  return 0.5 * (patchCostsRef(mx, fx, r, mask, exclude, bySignal) + patchCostsRef(my, fy, r, mask, exclude, bySignal));
+}
+
+PatchGradNccOptions signalWeighted(int r = 5) {
+  PatchGradNccOptions o = radius(r);
+  o.weighting = PatchGradNccOptions::PatchWeighting::MovingSignal;
+  return o;
 }
 
 // ---- tests ------------------------------------------------------------------------------
@@ -160,6 +170,9 @@ TEST(SimilarityPGNCC, Oracle8aIdenticalImagesCostOneOverN) {
     }
   }
   EXPECT_NEAR(PatchGradNcc(img).cost(img), 1.0 / 121.0, 1e-12); // library default r = 5
+  // Weighted by the moving patches' spread, every patch still costs 1/N: so does the mean.
+  EXPECT_NEAR(PatchGradNcc(img, signalWeighted(5)).cost(img), 1.0 / 121.0, 1e-12);
+  EXPECT_NEAR(PatchGradNcc(img, signalWeighted(10)).cost(img), 1.0 / 441.0, 1e-12);
 }
 
 TEST(SimilarityPGNCC, Oracle8bAffineIntensityChange) {
@@ -173,6 +186,14 @@ TEST(SimilarityPGNCC, Oracle8bAffineIntensityChange) {
   EXPECT_NEAR(metric.cost(0.02 * moving - 4.0), base, 1e-6);
   // Negative scale flips every gradient: rho -> -(N-1)/N on identical images.
   EXPECT_NEAR(metric.cost(-2.0 * fixed + 1.0), 2.0 - 1.0 / 121.0, 1e-9);
+  // Signal weights scale with the moving image's gradients, all by the same factor: the
+  // weighted mean is invariant too, to changes of either image.
+  const PatchGradNcc weighted(fixed, signalWeighted());
+  const double wbase = weighted.cost(moving);
+  EXPECT_GT(std::abs(wbase - base), 1e-3); // a different average of the same patches
+  EXPECT_NEAR(weighted.cost(3.7 * moving + 12.0), wbase, 1e-6);
+  EXPECT_NEAR(weighted.cost(0.02 * moving - 4.0), wbase, 1e-6);
+  EXPECT_NEAR(PatchGradNcc(5.0 * fixed - 2.0, signalWeighted()).cost(moving), wbase, 1e-6);
 }
 
 TEST(SimilarityPGNCC, Oracle8cFlatPatchesCostOneWithoutNaN) {
@@ -197,6 +218,11 @@ TEST(SimilarityPGNCC, Oracle8cFlatPatchesCostOneWithoutNaN) {
   const cv::Mat rc = metric.patchCosts(ramp, 0);
   EXPECT_EQ(cv::countNonZero(rc != rc), 0);
   EXPECT_DOUBLE_EQ(rc.at<double>(27, 27), 1.0);
+  // Signal weighting: a moving image without gradients has no weight anywhere, cost 1; a
+  // flat fixed image correlates with nothing, cost 1; half flat stays finite.
+  EXPECT_DOUBLE_EQ(PatchGradNcc(textured, signalWeighted()).cost(flat), 1.0);
+  EXPECT_NEAR(PatchGradNcc(flat, signalWeighted()).cost(textured), 1.0, 1e-12);
+  EXPECT_TRUE(std::isfinite(PatchGradNcc(textured, signalWeighted()).cost(half)));
 }
 
 TEST(SimilarityPGNCC, Oracle8eIntegralImagesMatchBruteForce) {
@@ -205,19 +231,23 @@ TEST(SimilarityPGNCC, Oracle8eIntegralImagesMatchBruteForce) {
   cv::circle(mask, {10, 50}, 14, cv::Scalar(0), cv::FILLED);
   mask(cv::Rect(40, 0, 24, 9)).setTo(0);
   using Mode = PatchGradNccOptions::MaskMode;
+  using Weighting = PatchGradNccOptions::PatchWeighting;
   for (int r : {2, 5, 10})
     for (bool masked : {false, true})
-      for (Mode mode : {Mode::ExcludePixels, Mode::WeightPatches}) {
-        PatchGradNccOptions o;
-        o.patchRadius = r;
-        o.maskMode = mode;
-        if (masked) o.mask = mask;
-        const double got = PatchGradNcc(fixed, o).cost(moving);
-        const double ref = pgnccRef(moving, fixed, r, masked ? mask : cv::Mat(), mode == Mode::ExcludePixels);
-        EXPECT_LT(std::abs(got - ref) / std::abs(ref), 1e-9)
-            << "r " << r << " masked " << masked << " exclude " << (mode == Mode::ExcludePixels) << ": " << got
-            << " vs " << ref;
-      }
+      for (Mode mode : {Mode::ExcludePixels, Mode::WeightPatches})
+        for (Weighting weighting : {Weighting::Uniform, Weighting::MovingSignal}) {
+          PatchGradNccOptions o;
+          o.patchRadius = r;
+          o.maskMode = mode;
+          o.weighting = weighting;
+          if (masked) o.mask = mask;
+          const double got = PatchGradNcc(fixed, o).cost(moving);
+          const double ref = pgnccRef(moving, fixed, r, masked ? mask : cv::Mat(), mode == Mode::ExcludePixels,
+                                      weighting == Weighting::MovingSignal);
+          EXPECT_LT(std::abs(got - ref) / std::abs(ref), 1e-9)
+              << "r " << r << " masked " << masked << " exclude " << (mode == Mode::ExcludePixels) << " signal "
+              << (weighting == Weighting::MovingSignal) << ": " << got << " vs " << ref;
+        }
   // A natural-ish pair with large offsets (integral images grow large): still exact.
   const cv::Mat a = smoothRandomField(64, 64, 31) * 50.0f + 1000.0f, b = smoothRandomField(64, 64, 32) * 50.0f;
   EXPECT_LT(std::abs(PatchGradNcc(a).cost(b) / pgnccRef(b, a, 5) - 1.0), 1e-9);
@@ -279,6 +309,35 @@ TEST(SimilarityPGNCC, MaskZeroingHalfTheImage) {
   EXPECT_THROW(PatchGradNcc(fixed, o), InputError);
 }
 
+// What the signal weighting is for: where the fixed image holds only noise (quantum noise
+// in soft tissue) and the moving image a faint structure, that region's patches decide the
+// uniform mean as much as the edges do, since NCC normalises the faint gradients up. Weighted
+// by the moving gradients' spread they count for little.
+TEST(SimilarityPGNCC, SignalWeightingDiscountsPatchesWithoutStructure) {
+  const int w = 96, h = 64;
+  cv::Mat structure = smoothRandomField(w, h, 81) * 20.0f; // strong texture on the right half
+  structure(cv::Rect(0, 0, w / 2, h)).setTo(0.0f);
+  cv::Mat noise;
+  whiteNoise(w, h, 82).convertTo(noise, CV_32F);
+  const cv::Mat fixed = structure + noise; // the left half: noise only
+  const auto faint = [&](unsigned seed) { // the moving image: the structure plus a faint left texture
+    cv::Mat m = structure.clone(), t = smoothRandomField(w / 2, h, seed) * 0.05f;
+    t.copyTo(m(cv::Rect(0, 0, w / 2, h)));
+    return m;
+  };
+  const cv::Mat a = faint(83), b = faint(84);
+  const PatchGradNcc uniform(fixed), weighted(fixed, signalWeighted());
+  const double du = std::abs(uniform.cost(a) - uniform.cost(b)), dw = std::abs(weighted.cost(a) - weighted.cost(b));
+  std::cout << "faint left texture changed: uniform cost by " << du << ", signal-weighted by " << dw << "\n";
+  EXPECT_GT(du, 1e-3); // the uniform mean does see it
+  EXPECT_LT(dw, 0.05 * du);
+  // Both still prefer the structure aligned: shifting the right half costs more.
+  cv::Mat shifted = a.clone();
+  structure(cv::Rect(w / 2, 0, w / 2 - 2, h)).copyTo(shifted(cv::Rect(w / 2 + 2, 0, w / 2 - 2, h)));
+  EXPECT_LT(weighted.cost(a), weighted.cost(shifted));
+  EXPECT_LT(uniform.cost(a), uniform.cost(shifted));
+}
+
 TEST(SimilarityPGNCC, MinimumAtTheTrueShift) {
   const cv::Mat big = smoothRandomField(120, 120, 51, 2.0);
   const int w = 96, h = 96, o0 = 12;
@@ -309,6 +368,14 @@ TEST(SimilarityPGNCC, ThreadCountDoesNotChangeTheResult) {
     const double c = PatchGradNcc(fixed, o).cost(moving);
     if (t == 1) first = c;
     EXPECT_EQ(c, first) << t << " threads";
+  }
+  double firstSignal = 0;
+  for (int t : {1, 2, 3, 7}) {
+    PatchGradNccOptions o = signalWeighted();
+    o.threads = t;
+    const double c = PatchGradNcc(fixed, o).cost(moving);
+    if (t == 1) firstSignal = c;
+    EXPECT_EQ(c, firstSignal) << t << " threads, signal-weighted";
   }
 }
 

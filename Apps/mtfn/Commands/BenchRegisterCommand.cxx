@@ -25,6 +25,7 @@
 #include <cstdio>
 #include <iostream>
 #include <optional>
+#include <tuple>
 
 namespace mtfn::cli {
 namespace {
@@ -85,10 +86,12 @@ void runBenchRegister(const BenchRegisterOptions& o) {
   // and the similarity apart.
   struct LevelCost { int level, radius; double drrMs, similarityMs; };
   std::vector<LevelCost> perLevel;
-  for (const auto& [level, radius] : {std::pair{ro.intensity.coarseLevel, ro.intensity.coarseRadius},
-                                      std::pair{ro.intensity.fineLevel, ro.intensity.fineRadius}}) {
+  const FluoroCTRegistrationOptions& st = ro.intensity;
+  for (const auto& [level, radius, weighting] : {std::tuple{st.coarseLevel, st.coarseRadius, st.coarseWeighting},
+                                                 std::tuple{st.fineLevel, st.fineRadius, st.fineWeighting}}) {
     PatchGradNccOptions po;
     po.patchRadius = radius;
+    po.weighting = weighting;
     po.threads = 1;
     const PatchGradNcc metric(fixedImageAtLevel(img.lineIntegral, level), po);
     cv::Mat drr;
@@ -134,7 +137,7 @@ void runBenchRegister(const BenchRegisterOptions& o) {
       if (!truthCost) {
         FluoroCTRegistrationOptions at = ro.intensity;
         at.mask = rep.intensity->mask;
-        truthCost = registrationCostAt(img.lineIntegral, volumes, poses.patientToSource, at.fineLevel, at.fineRadius, at);
+        truthCost = registrationCostAt(img.lineIntegral, volumes, poses.patientToSource, RegistrationStage::Fine, at);
       }
       log("  fine-level cost: result " + std::to_string(rep.intensity->cost) + ", truth " + std::to_string(*truthCost));
     }
@@ -226,6 +229,11 @@ void addBenchRegister(CLI::App& bench) {
   sub->add_option("--fine-volume-ratio", o->stages.fineVolumeRatio,
                   "Fine level's CT voxel side / pixel footprint (larger: coarser, faster DRRs)")
       ->capture_default_str();
+  sub->add_option_function<std::string>(
+         "--weighting",
+         [o](const std::string& w) { o->stages.coarseWeighting = o->stages.fineWeighting = parsePatchWeighting(w); },
+         "PGNCC patch weighting of both stages: signal (default) | uniform (xreg's)")
+      ->check(CLI::IsMember({"uniform", "signal"}));
   sub->add_flag("--given-carm-pose", o->givenPose, "Use the true C-arm pose instead of PnP (times the intensity step alone)");
   sub->add_flag("--json", o->json, "One JSON object on stdout (DESIGN.md §4); logs on stderr");
   sub->callback([o] { runBenchRegister(*o); });

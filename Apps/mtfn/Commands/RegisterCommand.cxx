@@ -28,6 +28,7 @@ namespace {
 
 struct RegisterOptions {
   std::string caseDir, out, method = "ours", correction, carmPose, maskOut, saveCorrection, maskParts = "fiducials,coils,plates";
+  std::string weighting; ///< PGNCC patch weighting of both stages; empty = the default (signal)
   bool json = false, keepFrame = false;
   int threads = 0, population = 0;
   std::vector<double> searchMm; ///< stage 0 half-widths (Source x, y; mm); empty = off
@@ -48,6 +49,7 @@ void run(const RegisterOptions& o) {
   ro.intensity.threads = o.threads;
   if (o.population > 0) ro.intensity.populationSize = ro.naivePopulation = o.population;
   if (!o.searchMm.empty()) ro.intensity.searchHalfWidthMm = Vec2(o.searchMm[0], o.searchMm[1]);
+  if (!o.weighting.empty()) ro.intensity.coarseWeighting = ro.intensity.fineWeighting = parsePatchWeighting(o.weighting);
   ro.maskFrame = !o.keepFrame && o.maskParts != "none";
   ro.mask.fiducials = o.maskParts.find("fiducials") != std::string::npos;
   ro.mask.coils = o.maskParts.find("coils") != std::string::npos;
@@ -126,6 +128,10 @@ void addRegisterCommand(CLI::App& app) {
                   "(for a patient that may have moved further than the init's error; ~3x slower)")
       ->expected(2)
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--weighting", o->weighting,
+                  "PGNCC patch weighting: signal (default; patches weighted by the DRR's gradient spread, robust "
+                  "to quantum noise) | uniform (xreg's, the paper's)")
+      ->check(CLI::IsMember({"uniform", "signal"}));
   sub->add_option("--threads", o->threads, "Threads (0 = all cores)");
   sub->add_flag("--keep-frame,--keep-fiducials", o->keepFrame,
                 "Do not mask the frame (fiducials, coils, plate edges, projected with the PnP pose) out of the "

@@ -61,6 +61,7 @@ struct ExperimentOptions {
   double coarseSigmaDeg = 0, coarseSigmaMm = 0;
   int fineLevel = 0, fineRadius = 0; ///< stage 2's level and PGNCC patch radius (0: the defaults, 4 and 10)
   double coarseTolX = 0;             ///< CMA-ES tolX in sigmas (0: the default)
+  std::string weighting, fineWeighting; ///< PGNCC patch weighting, both stages / stage 2 ("": the default, signal)
   /// ours: stage 0's translation grid half-widths (Source x, y; mm). Empty: off, except for
   /// movement, where it covers the movement: half the extent plus the init error.
   std::vector<double> searchMm;
@@ -130,6 +131,13 @@ std::string applyRegistrationOptions(const ExperimentOptions& o, CaseRegistratio
     in.fineRadius = o.fineRadius;
     add("r", std::to_string(o.fineRadius));
   }
+  // Named even at its default: rows registered before the default became "signal" carry no
+  // weighting in their key and must not be resumed as today's.
+  if (!o.weighting.empty()) in.coarseWeighting = in.fineWeighting = parsePatchWeighting(o.weighting);
+  if (!o.fineWeighting.empty()) in.fineWeighting = parsePatchWeighting(o.fineWeighting);
+  add("w", in.coarseWeighting == in.fineWeighting
+               ? patchWeightingName(in.fineWeighting)
+               : patchWeightingName(in.coarseWeighting) + "/" + patchWeightingName(in.fineWeighting));
   if (!o.searchMm.empty()) {
     in.searchHalfWidthMm = Vec2(o.searchMm[0], o.searchMm[1]);
     add("search", fmt(o.searchMm[0]) + "x" + fmt(o.searchMm[1]));
@@ -667,6 +675,12 @@ void addCommon(CLI::App* sub, ExperimentOptions& o) {
   sub->add_option("--fine-level", o.fineLevel, "Stage 2 (BOBYQA) level (default 4)")->check(CLI::Range(1, 16));
   sub->add_option("--fine-radius", o.fineRadius, "Stage 2 PGNCC patch radius, px at its level (default 10)")
       ->check(CLI::Range(1, 64));
+  sub->add_option("--weighting", o.weighting,
+                  "ours: PGNCC patch weighting of both stages: signal (default: by the DRR's gradient spread) | "
+                  "uniform (xreg's)")
+      ->check(CLI::IsMember({"uniform", "signal"}));
+  sub->add_option("--fine-weighting", o.fineWeighting, "ours: the same for stage 2 only")
+      ->check(CLI::IsMember({"uniform", "signal"}));
   sub->add_option("--threads", o.threads, "Threads (0 = all cores)");
 }
 
