@@ -196,6 +196,9 @@ TEST_F(RegistrationExperimentsCli, RowsMatchEvaluateAndResumeSkipsOrRedoes) {
   const auto redo = runCli(args());
   ASSERT_EQ(redo.exitCode, 0) << redo.err;
   EXPECT_NE(redo.err.find("half-written"), std::string::npos) << redo.err;
+  // The cut line is set aside, not lost.
+  EXPECT_EQ(slurp(csv() + ".unparsed"), lastKept.substr(0, lastKept.size() - lastKept.size() / 2) + "\n")
+      << "the half line is kept in CSV.unparsed";
   const auto after = rowsOf(csv());
   ASSERT_EQ(after.size(), 4u);
   EXPECT_EQ(lines(slurp(csv())).size(), 5u);

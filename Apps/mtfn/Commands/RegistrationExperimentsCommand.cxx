@@ -330,7 +330,7 @@ public:
     const std::string text = ss.str();
     size_t pos = 0;
     int lineNo = 0, dropped = 0;
-    std::string kept;
+    std::string kept, setAside;
     while (pos < text.size()) {
       const size_t nl = text.find('\n', pos);
       const bool complete = nl != std::string::npos;
@@ -348,7 +348,9 @@ public:
       std::optional<StudyRow> row = complete ? parseStudyCsvLine(line) : std::nullopt;
       if (!row) {
         log("--csv " + path_ + ": line " + std::to_string(lineNo) +
-            (complete ? " does not parse" : " is half-written") + ", its row will be run again");
+            (complete ? " does not parse" : " is half-written") + ", its row will be run again (the line is kept in " +
+            path_ + ".unparsed)");
+        setAside += line + "\n";
         ++dropped;
         continue;
       }
@@ -356,7 +358,13 @@ public:
       rows_.push_back(*row);
     }
     if (lineNo == 0) kept = studyCsvHeader() + "\n";
-    // Drop the bad lines before appending, so the file stays one row per line.
+    // Take the bad lines out before appending, so the file stays one row per line; they are
+    // kept aside, not lost (a row of another version's key, a damaged digit).
+    if (dropped) {
+      std::ofstream aside(path_ + ".unparsed", std::ios::app | std::ios::binary);
+      aside << setAside;
+      if (!aside) throw InputError("--csv " + path_ + ": cannot write " + path_ + ".unparsed");
+    }
     if (dropped || lineNo == 0) writeTextAtomically(path_, kept);
     for (const StudyRow& r : rows_) done_.insert(r.c.key() + "\n" + r.method);
     log("--csv " + path_ + ": " + std::to_string(rows_.size()) + " rows already done");
