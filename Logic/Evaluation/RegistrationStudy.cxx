@@ -65,7 +65,8 @@ std::string StudyCase::key() const {
     << "|init=" << (initBeforeMovement ? "unmoved" : "moved") << "|err=" << num(s.initErrorMm, 10) << ";" << num(s.initErrorDeg, 10) << "|seed=" << s.seed
     << "|photons=" << num(photons, 10) << "|det=" << detector.width << "x" << detector.height << "@"
     << num(detector.pixelSpacing, 10);
-  if (!variant.empty()) k << "|reg=" << variant;
+  if (!frame) k << "|frame=none";
+  if (!variant.empty()) k << "|reg=" << variant; // last: parseStudyCsvLine takes the rest of the key
   return k.str();
 }
 
@@ -121,6 +122,10 @@ StudyOutcome runRegistrationStudy(const VolumeF& ct, const FrameDefinition& fram
     row.nTargets = static_cast<int>(sc.targets.size());
     CaseRegistrationOptions ro = o.registration;
     ro.method = m;
+    if (!c.frame) { // no fiducials to find: the C-arm pose is given, nothing to mask
+      ro.givenFGToSource = sc.poses.FGToSource;
+      ro.maskFrame = false;
+    }
     if (m == RegistrationMethod::PoseOnly) {
       if (!outcome.correctionPatientToFG) {
         row.status = "failed";
@@ -242,6 +247,7 @@ StudyOutcome runRegistrationStudy(const VolumeF& ct, const FrameDefinition& fram
       poses.initPatientToFG = makeCasePoses(unmoved, centre).initPatientToFG;
     }
     SimulationOptions so = o.simulation;
+    so.includeFrame = so.includeFrame && c.frame;
     so.photons = c.photons;
     so.seed = c.scenario.seed;
     const auto tr = Clock::now();
@@ -432,8 +438,14 @@ std::optional<StudyRow> parseStudyCsvLine(const std::string& line) {
     r.correction = T;
   }
   if (!ok) return std::nullopt;
-  // The registration variant has no column of its own: it is the key's last part.
-  if (const size_t v = at("key").find("|reg="); v != std::string::npos) r.c.variant = at("key").substr(v + 5);
+  // The frame's absence and the registration variant have no columns of their own: they
+  // are read back from the key (the variant is its last part).
+  std::string key = at("key");
+  if (const size_t v = key.find("|reg="); v != std::string::npos) {
+    r.c.variant = key.substr(v + 5);
+    key.erase(v);
+  }
+  r.c.frame = key.find("|frame=none") == std::string::npos;
   // The stored key must be the one these values give: a line from another version, or
   // one whose digits were damaged, is not trusted.
   if (r.c.key() != at("key")) return std::nullopt;

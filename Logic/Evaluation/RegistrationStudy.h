@@ -47,6 +47,11 @@ struct StudyCase {
   /// perturbed (CaseScenario's init).
   bool initBeforeMovement = false;
   bool reference = false;   ///< pose-only's correction comes from this case's 'ours' result
+  /// The mounting frame is in the image and 'ours' takes the C-arm pose from it (PnP).
+  /// False: a DeepFluoro-style image without a frame (cadaver CTs, no fiducials); the C-arm
+  /// pose T_FG^Source is given, as that dataset gives its projection matrices, and the
+  /// registration starts from it and init.json (the truth perturbed by the init error).
+  bool frame = true;
   /// Registration settings that differ from the defaults (empty: none), part of the key so
   /// rows registered otherwise are not taken for these.
   std::string variant;

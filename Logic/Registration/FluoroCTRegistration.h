@@ -66,7 +66,11 @@ struct FluoroCTRegistrationOptions {
   /// step is a quarter of them.
   Vec6 fineHalfWidth = (Vec6() << 2 * M_PI / 180, 2 * M_PI / 180, 2 * M_PI / 180, 4, 4, 8).finished();
   long fineMaxEvaluations = 400;
-  double fineXtolRel = 1e-2;
+  /// BOBYQA's final trust radius, relative to its initial step (0.02 x 1 mm = 0.02 mm): far
+  /// below what the noise leaves. 0.02 rather than 0.01 since the signal-weighted PGNCC: on
+  /// the paper-sized bench 44 instead of 80 fine evaluations (the fine stage is ~60 % of the
+  /// time) at mPD 0.17 vs 0.12 mm; quick angle sweeps 0.19 vs 0.16 mm (Docs/Registration.md).
+  double fineXtolRel = 2e-2;
   bool runCoarse = true, runFine = true;
   /// Optional CV_8UC1 full-resolution mask (!= 0 = used), down-sampled per level.
   cv::Mat mask;

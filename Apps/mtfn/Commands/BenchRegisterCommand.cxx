@@ -220,7 +220,7 @@ void addBenchRegister(CLI::App& bench) {
   sub->add_option("--population", o->stages.populationSize, "CMA-ES population")->capture_default_str();
   sub->add_option("--coarse-tolx", o->stages.coarseTolX, "CMA-ES tolX, in initial sigmas")->capture_default_str();
   sub->add_option("--coarse-max-evaluations", o->stages.coarseMaxEvaluations, "CMA-ES budget")->capture_default_str();
-  sub->add_option("--fine-xtol", o->stages.fineXtolRel, "BOBYQA xtol, relative to its initial step")
+  sub->add_option("--fine-xtol", o->stages.fineXtolRel, "BOBYQA final trust radius, relative to its initial step")
       ->capture_default_str();
   sub->add_option("--fine-max-evaluations", o->stages.fineMaxEvaluations, "BOBYQA budget")->capture_default_str();
   sub->add_option("--coarse-volume-ratio", o->stages.coarseVolumeRatio,

@@ -61,6 +61,7 @@ struct ExperimentOptions {
   double coarseSigmaDeg = 0, coarseSigmaMm = 0;
   int fineLevel = 0, fineRadius = 0; ///< stage 2's level and PGNCC patch radius (0: the defaults, 4 and 10)
   double coarseTolX = 0;             ///< CMA-ES tolX in sigmas (0: the default)
+  double fineXtol = 0;               ///< BOBYQA xtol_rel (0: the default)
   std::string weighting, fineWeighting; ///< PGNCC patch weighting, both stages / stage 2 ("": the default, signal)
   /// ours: stage 0's translation grid half-widths (Source x, y; mm). Empty: off, except for
   /// movement, where it covers the movement: half the extent plus the init error.
@@ -74,6 +75,7 @@ struct ExperimentOptions {
   int levels = 0;                      ///< capture range: error levels from 0 to maxError
   double angleRange = 25;              ///< deepfluoro: +- deg on both axes
   std::vector<double> sidRange{900, 1250}; ///< deepfluoro: mm
+  bool withFrame = false;              ///< deepfluoro: render the frame and take the C-arm pose by PnP
 };
 
 std::string fmt(double v, int digits = 4) {
@@ -122,6 +124,10 @@ std::string applyRegistrationOptions(const ExperimentOptions& o, CaseRegistratio
   if (o.coarseTolX > 0) {
     in.coarseTolX = o.coarseTolX;
     add("tolx", fmt(o.coarseTolX));
+  }
+  if (o.fineXtol > 0) {
+    in.fineXtolRel = o.fineXtol;
+    add("fxtol", fmt(o.fineXtol));
   }
   if (o.fineLevel > 0) {
     in.fineLevel = o.fineLevel;
@@ -305,6 +311,7 @@ std::vector<StudyCase> deepFluoroCases(const ExperimentOptions& o, const std::st
     c.sid = std::round(S(rng));
     c.scenario.seed = o.seed + i;
     c.reference = i == 0;
+    c.frame = o.withFrame;
     cases.push_back(c);
   }
   return cases;
@@ -680,6 +687,8 @@ void addCommon(CLI::App* sub, ExperimentOptions& o) {
                   "movement: half the extent plus the init error)")
       ->expected(2)
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--fine-xtol", o.fineXtol, "ours: BOBYQA's final trust radius relative to its initial step (default 0.02)")
+      ->check(CLI::PositiveNumber);
   sub->add_option("--fine-level", o.fineLevel, "Stage 2 (BOBYQA) level (default 4)")->check(CLI::Range(1, 16));
   sub->add_option("--fine-radius", o.fineRadius, "Stage 2 PGNCC patch radius, px at its level (default 10)")
       ->check(CLI::Range(1, 64));
@@ -738,6 +747,9 @@ void addDeepFluoro(CLI::App& parent) {
   sub->add_option("--count", o->count, "Images per CT (default 4; --full: 30)");
   sub->add_option("--angle-range", o->angleRange, "Primary and secondary within +- this, deg")->capture_default_str();
   sub->add_option("--sid-range", o->sidRange, "SID LO HI, mm")->expected(2)->capture_default_str();
+  sub->add_flag("--with-frame", o->withFrame,
+                "Render the mounting frame and take the C-arm pose by PnP (default: DeepFluoro's images have no "
+                "frame; the C-arm pose is given, as its projection matrices are)");
   sub->callback([o] {
     if (o->cts.empty()) throw InputError("deepfluoro: give the real CT(s) with --ct");
     runExperiment(*o, &deepFluoroCases, "deepfluoro", "ours");
