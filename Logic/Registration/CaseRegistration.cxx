@@ -20,6 +20,11 @@ std::string methodName(RegistrationMethod m) {
   return "?";
 }
 
+double suspectCostThreshold(const CaseRegistrationOptions& o) {
+  if (o.suspectCost) return *o.suspectCost;
+  return o.intensity.fineWeighting == PatchGradNccOptions::PatchWeighting::MovingSignal ? 0.4 : 0.95;
+}
+
 RegistrationMethod parseMethod(const std::string& name) {
   for (RegistrationMethod m : {RegistrationMethod::Ours, RegistrationMethod::Naive, RegistrationMethod::PoseOnly})
     if (methodName(m) == name) return m;
@@ -126,14 +131,16 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
   rep.intensity = res;
 
   // 3. Quality report.
-  const bool costSuspect = res.cost > o.suspectCost;
+  const double suspectCost = suspectCostThreshold(o);
+  const bool costSuspect = res.cost > suspectCost;
   const bool rmsSuspect = r.reprojectionRmsPx && *r.reprojectionRmsPx > o.suspectRmsPx;
   if (costSuspect || rmsSuspect) {
     r.flags.push_back("registration_suspect");
     if (r.status == "ok") r.status = "flagged";
     if (costSuspect)
       rep.notes.push_back("final similarity cost " + std::to_string(res.cost) + " above " +
-                          std::to_string(o.suspectCost) + ": the images barely correlate");
+                          std::to_string(suspectCost) + ": the images barely correlate (or a neighbouring "
+                          "vertebra was matched)");
     if (rmsSuspect)
       rep.notes.push_back("PnP reprojection RMS " + std::to_string(*r.reprojectionRmsPx) + " px above " +
                           std::to_string(o.suspectRmsPx) + " px");

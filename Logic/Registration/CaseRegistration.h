@@ -48,9 +48,16 @@ struct CaseRegistrationOptions {
   Vec6 naiveSigma = (Vec6() << 8 * M_PI / 180, 8 * M_PI / 180, 8 * M_PI / 180, 20, 20, 30).finished();
   int naivePopulation = 20;
   long naiveMaxEvaluations = 3000;
-  /// Quality report: a final fine-level PGNCC cost above this, or a PnP reprojection RMS
-  /// above suspectRmsPx, sets the flag "registration_suspect".
-  double suspectCost = 0.95, suspectRmsPx = 2.0;
+  /// Quality report: a final fine-level PGNCC cost above suspectCost, or a PnP reprojection
+  /// RMS above suspectRmsPx, sets the flag "registration_suspect". Empty suspectCost: by the
+  /// fine stage's weighting. Signal-weighted (the default) 0.4: on 68 successful simulated
+  /// cases (phantom and real CT, 2026-12-13) the final cost was 0.165-0.37; of 8 failures (a
+  /// vertebra off, or beyond the capture range) 7 ended at 0.41-0.81 and one at 0.397. An
+  /// absolute level, so it depends on the images (noise, blur, what is masked): recalibrate
+  /// on real ones. Uniform 0.95: its successes end at 0.64-0.74 and its wrong-vertebra
+  /// failures at 0.66-0.78, so only images that barely correlate are caught.
+  std::optional<double> suspectCost;
+  double suspectRmsPx = 2.0;
 };
 
 struct CaseRegistrationReport {
@@ -59,6 +66,9 @@ struct CaseRegistrationReport {
   std::optional<CArmPoseEstimate> pose;                 ///< absent for Naive, a given pose or a failed PnP
   std::vector<std::string> notes;                       ///< human-readable, for the log
 };
+
+/// The cost above which a result is suspect: options.suspectCost, else by the fine weighting.
+double suspectCostThreshold(const CaseRegistrationOptions& options);
 
 /// Source-isocentre distance used to size the level volumes: carm.sod, else 0.6 SID.
 double nominalSod(const CArmSpec& carm);

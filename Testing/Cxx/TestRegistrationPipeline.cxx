@@ -6,6 +6,7 @@
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
 #include "IO/VolumeIO.h"
+#include "Registration/CaseRegistration.h"
 #include "Registration/FluoroCTRegistration.h"
 #include "Phantom/PhantomGenerator.h"
 #include "Registration/Metrics.h"
@@ -94,6 +95,32 @@ TEST_F(RegistrationTorsoCase, OursRegistersTheSimulatedCase) {
                            tmp_->file("po-self.json"));
   ASSERT_TRUE(self.exitCode == 0 || self.exitCode == 4) << self.err;
   EXPECT_LT((*readResult(tmp_->file("po-self.json")).PatientToSource - *res.PatientToSource).norm(), 1e-9);
+}
+
+// The quality report: a start two vertebrae (80 mm) along the spine from the truth ends on
+// the wrong level, at a final cost above the suspect threshold (measured 0.54; the right
+// result 0.26): the result is flagged, exit code 4. The threshold follows the weighting.
+TEST_F(RegistrationTorsoCase, AWrongLevelResultIsFlaggedSuspect) {
+  const EvaluationCase c = readCase(caseDir());
+  const std::string moved = tmp_->file("moved");
+  std::filesystem::copy(caseDir(), moved, std::filesystem::copy_options::recursive);
+  writeInitPose(c.initPatientToFG * makeTranslation(Vec3(0, 0, 80)), moved + "/init.json"); // Patient z: head-feet
+  const auto r = runCli("register " + moved + " --method ours --json --out " + tmp_->file("moved.json"));
+  EXPECT_EQ(r.exitCode, 4) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("status"), "flagged");
+  const auto flags = j.at("flags").get<std::vector<std::string>>();
+  EXPECT_NE(std::find(flags.begin(), flags.end(), "registration_suspect"), flags.end()) << r.out;
+  const auto e = runCli("evaluate " + moved + " " + tmp_->file("moved.json"));
+  ASSERT_EQ(e.exitCode, 0) << e.err;
+  EXPECT_GT(nlohmann::json::parse(e.out).at("mPD_mm").get<double>(), 5.0) << "the flag must mark a failure here";
+
+  CaseRegistrationOptions o;
+  EXPECT_EQ(suspectCostThreshold(o), 0.4);
+  o.intensity.fineWeighting = FluoroCTRegistrationOptions::Weighting::Uniform;
+  EXPECT_EQ(suspectCostThreshold(o), 0.95);
+  o.suspectCost = 0.5;
+  EXPECT_EQ(suspectCostThreshold(o), 0.5);
 }
 
 // mtfn bench register --json prints one line with the keys of DESIGN.md §4 (figures are
@@ -336,9 +363,12 @@ struct SmallTorsoAP {
 // Not the defaults: the CMA-ES spread is sized from that initial error, as the pipeline sizes
 // it from PnP's: 4 deg and 6 mm, population 16 (the box, +-4 sigma, covers 10 deg / 20 mm;
 // 10 mm and a population of 20 reach the neighbouring vertebrae more often: 94 of 100).
-// ~20 s of CPU. Measured 2026-12-13: 97 of 100, median mTRE 0.94 mm; every failure one
-// vertebra off, from a start 9-20 mm along the spine (its cost 0.13-0.15 against 0.10-0.11
-// for the successes: a wrong-level result is visible in the cost, not yet flagged).
+// ~20-35 s of CPU. Measured 2026-12-13 with the signal-weighted PGNCC (the default): 95 of
+// 100, median mTRE 0.75 mm; every failure one vertebra off, from a start 9-20 mm along the
+// spine, at a final cost of 0.061-0.075 against 0.030-0.039 for the successes (uniform
+// weighting: 97 of 100, 0.94 mm; uniform in the coarse stage only: 97, 0.78 mm). These
+// noise-only self-registrations end far below the 0.4 of the case pipeline's
+// registration_suspect, which is calibrated on images with the frame and blur.
 TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheStartError) {
   const SmallTorsoAP v;
   std::vector<Vec3> targets; // a box 80 x 120 mm about the CT centre, and the centre
@@ -357,7 +387,7 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheSta
     return Vec3(d.normalized());
   };
   int successes = 0;
-  std::vector<double> mtre;
+  std::vector<double> mtre, successCosts, failureCosts;
   const int trials = 100;
   for (int t = 0; t < trials; ++t) {
     const cv::Mat fixed = v.fixed(100 + t);
@@ -372,10 +402,14 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheSta
     if (mpd >= 5) // measured: one vertebra (~32 mm) off, from starts nearer it
       std::cout << "trial " << t << " failed: start " << d.head<3>().norm() * 180 / M_PI << " deg / "
                 << d.tail<3>().norm() << " mm, mPD " << mpd << " mm, cost " << r.cost << "\n";
+    (mpd < 5 ? successCosts : failureCosts).push_back(r.cost);
     mtre.push_back(meanTargetRegistrationError(targets, v.G, r.patientToSource));
   }
   std::nth_element(mtre.begin(), mtre.begin() + trials / 2, mtre.end());
   std::cout << "12.a: " << successes << " of " << trials << " succeeded, median mTRE " << mtre[trials / 2] << " mm\n";
+  if (!successCosts.empty())
+    std::cout << "final cost of the successes " << *std::min_element(successCosts.begin(), successCosts.end()) << ".."
+              << *std::max_element(successCosts.begin(), successCosts.end()) << "\n";
   EXPECT_GE(successes, 95);
   EXPECT_LT(mtre[trials / 2], 1.0);
 }
