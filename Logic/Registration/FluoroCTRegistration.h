@@ -29,7 +29,7 @@ struct FluoroCTRegistrationOptions {
   /// MovingSignal, not xreg's Uniform: at 2000 photons uniform patches let quantum noise move
   /// the optimum (started at the truth, mPD 0.34 mm mean over 6 noise seeds; 0.08 without
   /// noise); weighted by the DRR's gradient spread 0.08 mm, and over the quick angle sweeps
-  /// 0.15 against 0.5-0.65 mm with the same success (Docs/Registration.md, "Patch weighting").
+  /// 0.15-0.17 against 0.45-0.65 mm with the same success (Docs/Registration.md, §1 item 6).
   using Weighting = PatchGradNccOptions::PatchWeighting;
   Weighting coarseWeighting = Weighting::MovingSignal, fineWeighting = Weighting::MovingSignal;
   PoseParameterKind parameters = PoseParameterKind::Se3;
