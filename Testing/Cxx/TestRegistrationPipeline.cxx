@@ -213,21 +213,25 @@ TEST(RegistrationPipeline, RealCTCostMinimumAtTruth) {
   MTFN_REQUIRE_SHARED(path, "ct/totalseg_example_ct_sm.nii.gz");
   const RealCTView v(path);
   const LevelVolumes vols(v.ct, v.cam, 600, {4});
-  PatchGradNccOptions po;
-  po.patchRadius = 10;
-  const PatchGradNcc metric(fixedImageAtLevel(v.fixed, 4), po);
-  const auto cost = [&](const Mat4& pose) {
-    return metric.cost(castDrr(vols.volume(4), vols.camera(4), pose, vols.castOptions(4)));
-  };
-  const double c0 = cost(v.truth);
-  const double deg = M_PI / 180;
-  for (int axis = 0; axis < 6; ++axis)
-    for (double sign : {-1.0, 1.0}) {
-      Vec6 d = Vec6::Zero();
-      d[axis] = sign * (axis < 3 ? 1 * deg : 2.0);
-      const double c = cost(perturb(v.truth, v.ct.center(), d));
-      EXPECT_LT(c0, c) << "axis " << axis << " sign " << sign;
-    }
+  using Weighting = PatchGradNccOptions::PatchWeighting;
+  for (Weighting weighting : {Weighting::Uniform, Weighting::MovingSignal}) { // xreg's and the registration's
+    PatchGradNccOptions po;
+    po.patchRadius = 10;
+    po.weighting = weighting;
+    const PatchGradNcc metric(fixedImageAtLevel(v.fixed, 4), po);
+    const auto cost = [&](const Mat4& pose) {
+      return metric.cost(castDrr(vols.volume(4), vols.camera(4), pose, vols.castOptions(4)));
+    };
+    const double c0 = cost(v.truth);
+    const double deg = M_PI / 180;
+    for (int axis = 0; axis < 6; ++axis)
+      for (double sign : {-1.0, 1.0}) {
+        Vec6 d = Vec6::Zero();
+        d[axis] = sign * (axis < 3 ? 1 * deg : 2.0);
+        const double c = cost(perturb(v.truth, v.ct.center(), d));
+        EXPECT_LT(c0, c) << patchWeightingName(weighting) << ": axis " << axis << " sign " << sign;
+      }
+  }
 }
 
 TEST(RegistrationPipeline, RealCTFromPerturbedStart) {
