@@ -22,7 +22,7 @@ std::string methodName(RegistrationMethod m) {
 
 double suspectCostThreshold(const CaseRegistrationOptions& o) {
   if (o.suspectCost) return *o.suspectCost;
-  return o.intensity.fineWeighting == PatchGradNccOptions::PatchWeighting::MovingSignal ? 0.4 : 0.95;
+  return o.intensity.fineWeighting == PatchGradNccOptions::PatchWeighting::MovingSignal ? 0.35 : 0.95;
 }
 
 RegistrationMethod parseMethod(const std::string& name) {

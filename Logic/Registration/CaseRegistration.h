@@ -50,12 +50,13 @@ struct CaseRegistrationOptions {
   long naiveMaxEvaluations = 3000;
   /// Quality report: a final fine-level PGNCC cost above suspectCost, or a PnP reprojection
   /// RMS above suspectRmsPx, sets the flag "registration_suspect". Empty suspectCost: by the
-  /// fine stage's weighting. Signal-weighted (the default) 0.4: on 68 successful simulated
-  /// cases (phantom and real CT, 2026-12-13) the final cost was 0.165-0.37; of 8 failures (a
-  /// vertebra off, or beyond the capture range) 7 ended at 0.41-0.81 and one at 0.397. An
-  /// absolute level, so it depends on the images (noise, blur, what is masked): recalibrate
-  /// on real ones. Uniform 0.95: its successes end at 0.64-0.74 and its wrong-vertebra
-  /// failures at 0.66-0.78, so only images that barely correlate are caught.
+  /// fine stage's weighting. Signal-weighted (the default) 0.35: with the fine patch radius
+  /// 16, the 52 successes of the full CRA-CAU sweep ended at 0.165-0.307 and the small test
+  /// torso at 0.24, its wrong-level result at 0.386 (radius 10: successes up to 0.35 at
+  /// LAO 30, 20 capture-range failures at 0.379-0.865). An absolute level, so it depends on
+  /// the images (noise, blur, what is masked, the patch size): recalibrate on real ones.
+  /// Uniform 0.95: its successes end at 0.64-0.74 and its wrong-vertebra failures at
+  /// 0.66-0.78, so only images that barely correlate are caught.
   std::optional<double> suspectCost;
   double suspectRmsPx = 2.0;
 };

@@ -1,7 +1,7 @@
 #pragma once
 // Two-level intensity-based 2D/3D registration of one fluoroscopy image to a CT
 // (algorithms.md §12), after an optional translation grid search (stage 0): stage 1 = CMA-ES at level 8 with PGNCC r = 5, stage 2 = BOBYQA at
-// level 4 with PGNCC r = 10, each optimising a 6-parameter correction in the Source-aligned
+// level 4 with PGNCC r = 16 (xreg: 10), each optimising a 6-parameter correction in the Source-aligned
 // frame about the CT centre, recomputed at the start of each stage (PoseParameterization,
 // xreg's CamAlignRefFrameWithCurPose). DRRs from the fast ray caster through the
 // per-level attenuation volumes (LevelVolumes); the lambda DRRs of a CMA-ES generation are
@@ -24,7 +24,11 @@ namespace mtfn {
 
 struct FluoroCTRegistrationOptions {
   int coarseLevel = 8, fineLevel = 4;
-  int coarseRadius = 5, fineRadius = 10;
+  /// PGNCC patch radii, pixels at the stage's level. xreg's pelvis app: 5 and 10. Fine 16
+  /// since the signal weighting: larger patches average more quantum noise, and the weights
+  /// keep them on the structure (full CRA-CAU sweep, with lambda 14: mPD mean 0.271 vs 0.304 mm
+  /// at r = 10, Docs/Experiments-Registration.md).
+  int coarseRadius = 5, fineRadius = 16;
   /// How each stage's PGNCC averages its patches (PatchGradNccOptions::PatchWeighting).
   /// MovingSignal, not xreg's Uniform: at 2000 photons uniform patches let quantum noise move
   /// the optimum (started at the truth, mPD 0.34 mm mean over 6 noise seeds; 0.08 without
@@ -47,7 +51,10 @@ struct FluoroCTRegistrationOptions {
   Vec2 searchHalfWidthMm = Vec2::Zero();
   double searchStepMm = 5, searchMinSeparationMm = 15;
   int searchStarts = 3;
-  int populationSize = 10; ///< even, so the two cores of a generation share it evenly
+  /// CMA-ES lambda; even, so the two cores of a generation share it evenly. 14 rather than
+  /// Hansen's 9 (n = 6) or the 10 used until 2026-12-13: at 10 the full CRA-CAU sweep had a
+  /// local optimum 2.4 mm off (mean 0.396 mm); at 14 mean 0.304 mm, 9 % more evaluations.
+  int populationSize = 14;
   long coarseMaxEvaluations = 1600;
   /// CMA-ES stops when every coordinate's spread is below this many sigmas (tolX) or the
   /// generation's costs vary less than coarseTolFun. The coarse stage only has to bring the

@@ -98,8 +98,9 @@ TEST_F(RegistrationTorsoCase, OursRegistersTheSimulatedCase) {
 }
 
 // The quality report: a start two vertebrae (80 mm) along the spine from the truth ends on
-// the wrong level, at a final cost above the suspect threshold (measured 0.54; the right
-// result 0.26): the result is flagged, exit code 4. The threshold follows the weighting.
+// the wrong level, at a final cost above the suspect threshold (measured 0.386 against 0.35;
+// the right result 0.24): the result is flagged, exit code 4. The threshold follows the
+// weighting.
 TEST_F(RegistrationTorsoCase, AWrongLevelResultIsFlaggedSuspect) {
   const EvaluationCase c = readCase(caseDir());
   const std::string moved = tmp_->file("moved");
@@ -116,7 +117,7 @@ TEST_F(RegistrationTorsoCase, AWrongLevelResultIsFlaggedSuspect) {
   EXPECT_GT(nlohmann::json::parse(e.out).at("mPD_mm").get<double>(), 5.0) << "the flag must mark a failure here";
 
   CaseRegistrationOptions o;
-  EXPECT_EQ(suspectCostThreshold(o), 0.4);
+  EXPECT_EQ(suspectCostThreshold(o), 0.35);
   o.intensity.fineWeighting = FluoroCTRegistrationOptions::Weighting::Uniform;
   EXPECT_EQ(suspectCostThreshold(o), 0.95);
   o.suspectCost = 0.5;
@@ -367,12 +368,12 @@ struct SmallTorsoAP {
 // Not the defaults: the CMA-ES spread is sized from that initial error, as the pipeline sizes
 // it from PnP's: 4 deg and 6 mm, population 16 (the box, +-4 sigma, covers 10 deg / 20 mm;
 // 10 mm and a population of 20 reach the neighbouring vertebrae more often: 94 of 100).
-// ~20-35 s of CPU. Measured 2026-12-13 with the signal-weighted PGNCC (the default): 95 of
-// 100, median mTRE 0.75 mm; every failure one vertebra off, from a start 9-20 mm along the
-// spine, at a final cost of 0.061-0.075 against 0.030-0.039 for the successes (uniform
-// weighting: 97 of 100, 0.94 mm; uniform in the coarse stage only: 97, 0.78 mm). These
-// noise-only self-registrations end far below the 0.4 of the case pipeline's
-// registration_suspect, which is calibrated on images with the frame and blur.
+// ~20-35 s of CPU. Measured 2026-12-13 with the defaults (signal-weighted PGNCC, fine radius
+// 16): 95 of 100, median mTRE 0.83 mm; every failure one vertebra off, from a start 9-20 mm
+// along the spine; successes end at a cost of 0.017-0.024 (fine radius 10: 95, 0.75 mm, failures
+// at 0.061-0.075 against 0.030-0.039; uniform weighting: 97, 0.94 mm; uniform in the coarse
+// stage only: 97, 0.78 mm). These noise-only self-registrations end far below the 0.35 of the
+// case pipeline's registration_suspect, which is calibrated on images with the frame and blur.
 TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheStartError) {
   const SmallTorsoAP v;
   std::vector<Vec3> targets; // a box 80 x 120 mm about the CT centre, and the centre

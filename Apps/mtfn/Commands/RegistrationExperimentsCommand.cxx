@@ -59,7 +59,7 @@ struct ExperimentOptions {
   /// ours' CMA-ES spread per axis (deg, mm; depth twice the mm); 0 = the default (3 deg, 5 mm).
   /// Size it from the expected error: the box is +-4 of it.
   double coarseSigmaDeg = 0, coarseSigmaMm = 0;
-  int fineLevel = 0, fineRadius = 0; ///< stage 2's level and PGNCC patch radius (0: the defaults, 4 and 10)
+  int fineLevel = 0, fineRadius = 0; ///< stage 2's level and PGNCC patch radius (0: the defaults, 4 and 16)
   double coarseTolX = 0;             ///< CMA-ES tolX in sigmas (0: the default)
   double fineXtol = 0;               ///< BOBYQA xtol_rel (0: the default)
   std::string weighting, fineWeighting; ///< PGNCC patch weighting, both stages / stage 2 ("": the default, signal)
@@ -137,8 +137,11 @@ std::string applyRegistrationOptions(const ExperimentOptions& o, CaseRegistratio
     in.fineRadius = o.fineRadius;
     add("r", std::to_string(o.fineRadius));
   }
-  // Named even at its default: rows registered before the default became "signal" carry no
-  // weighting in their key and must not be resumed as today's.
+  // The version of the registration defaults, bumped whenever one changes, so rows registered
+  // with older defaults are never resumed as today's: 2 = signal weighting, lambda 14, fine
+  // r 16, BOBYQA radius 0.02 (rows keyed "w=signal" without it had lambda 10 and r 10).
+  add("defaults", "2");
+  // The weighting is named even at its default (rows before it carry none).
   if (!o.weighting.empty()) in.coarseWeighting = in.fineWeighting = parsePatchWeighting(o.weighting);
   if (!o.fineWeighting.empty()) in.fineWeighting = parsePatchWeighting(o.fineWeighting);
   add("w", in.coarseWeighting == in.fineWeighting
@@ -690,7 +693,7 @@ void addCommon(CLI::App* sub, ExperimentOptions& o) {
   sub->add_option("--fine-xtol", o.fineXtol, "ours: BOBYQA's final trust radius relative to its initial step (default 0.02)")
       ->check(CLI::PositiveNumber);
   sub->add_option("--fine-level", o.fineLevel, "Stage 2 (BOBYQA) level (default 4)")->check(CLI::Range(1, 16));
-  sub->add_option("--fine-radius", o.fineRadius, "Stage 2 PGNCC patch radius, px at its level (default 10)")
+  sub->add_option("--fine-radius", o.fineRadius, "Stage 2 PGNCC patch radius, px at its level (default 16)")
       ->check(CLI::Range(1, 64));
   sub->add_option("--weighting", o.weighting,
                   "ours: PGNCC patch weighting of both stages: signal (default: by the DRR's gradient spread) | "
