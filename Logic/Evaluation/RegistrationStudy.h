@@ -52,8 +52,9 @@ struct StudyCase {
   /// pose T_FG^Source is given, as that dataset gives its projection matrices, and the
   /// registration starts from it and init.json (the truth perturbed by the init error).
   bool frame = true;
-  /// Registration settings that differ from the defaults (empty: none), part of the key so
-  /// rows registered otherwise are not taken for these.
+  /// The registration settings (the experiments name the defaults' version, the weighting
+  /// and every option given), part of the key so rows registered otherwise are not taken
+  /// for these; empty: unnamed.
   std::string variant;
   /// Stable key of the case (with the method, the resume key): every parameter that
   /// changes the image or the start, written out (caseKey()).

@@ -5,6 +5,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -75,14 +76,20 @@ void smoothedSobel(const cv::Mat& image, cv::Mat& gx, cv::Mat& gy) {
 
 // ---------------------------------------------------------------- PatchGradNcc
 
+const std::vector<std::string>& patchWeightingNames() {
+  static const std::vector<std::string> names{"uniform", "signal"}; // Uniform, MovingSignal
+  return names;
+}
+
 PatchGradNccOptions::PatchWeighting parsePatchWeighting(const std::string& name) {
-  if (name == "uniform") return PatchGradNccOptions::PatchWeighting::Uniform;
-  if (name == "signal") return PatchGradNccOptions::PatchWeighting::MovingSignal;
-  throw InputError("patch weighting '" + name + "': expected uniform or signal");
+  const auto& names = patchWeightingNames();
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) throw InputError("patch weighting '" + name + "': expected uniform or signal");
+  return PatchGradNccOptions::PatchWeighting(it - names.begin());
 }
 
 std::string patchWeightingName(PatchGradNccOptions::PatchWeighting weighting) {
-  return weighting == PatchGradNccOptions::PatchWeighting::Uniform ? "uniform" : "signal";
+  return patchWeightingNames().at(size_t(weighting));
 }
 
 PatchGradNcc::PatchGradNcc(const cv::Mat& fixed, const PatchGradNccOptions& options)

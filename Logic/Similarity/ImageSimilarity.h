@@ -66,7 +66,9 @@ struct PatchGradNccOptions {
   int threads = 0; ///< 0 = all cores; the result does not depend on it (bit for bit)
 };
 
-/// "uniform" | "signal" (the command-line names); InputError for another name.
+/// The weightings' command-line names, in enum order: "uniform", "signal".
+const std::vector<std::string>& patchWeightingNames();
+/// One of patchWeightingNames(); InputError for another name.
 PatchGradNccOptions::PatchWeighting parsePatchWeighting(const std::string& name);
 std::string patchWeightingName(PatchGradNccOptions::PatchWeighting weighting);
 

@@ -392,7 +392,7 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheSta
     return Vec3(d.normalized());
   };
   int successes = 0;
-  std::vector<double> mtre, successCosts, failureCosts;
+  std::vector<double> mtre, successCosts; // the failures' costs are printed with them
   const int trials = 100;
   for (int t = 0; t < trials; ++t) {
     const cv::Mat fixed = v.fixed(100 + t);
@@ -407,7 +407,7 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheSta
     if (mpd >= 5) // measured: one vertebra (~32 mm) off, from starts nearer it
       std::cout << "trial " << t << " failed: start " << d.head<3>().norm() * 180 / M_PI << " deg / "
                 << d.tail<3>().norm() << " mm, mPD " << mpd << " mm, cost " << r.cost << "\n";
-    (mpd < 5 ? successCosts : failureCosts).push_back(r.cost);
+    if (mpd < 5) successCosts.push_back(r.cost);
     mtre.push_back(meanTargetRegistrationError(targets, v.G, r.patientToSource));
   }
   std::nth_element(mtre.begin(), mtre.begin() + trials / 2, mtre.end());

@@ -131,7 +131,7 @@ void addRegisterCommand(CLI::App& app) {
   sub->add_option("--weighting", o->weighting,
                   "PGNCC patch weighting: signal (default; patches weighted by the DRR's gradient spread, robust "
                   "to quantum noise) | uniform (xreg's, the paper's)")
-      ->check(CLI::IsMember({"uniform", "signal"}));
+      ->check(CLI::IsMember(patchWeightingNames()));
   sub->add_option("--threads", o->threads, "Threads (0 = all cores)");
   sub->add_flag("--keep-frame,--keep-fiducials", o->keepFrame,
                 "Do not mask the frame (fiducials, coils, plate edges, projected with the PnP pose) out of the "

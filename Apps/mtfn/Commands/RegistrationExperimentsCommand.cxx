@@ -101,9 +101,10 @@ std::vector<double> grid(const std::vector<double>& r, const std::string& option
 
 double round2(double v) { return std::round(v * 100) / 100; }
 
-/// The registration options given on the command line (not the defaults): applied to
-/// `r` and named in the returned variant, the case key's part that keeps rows registered
-/// otherwise from being resumed as these. One place for both, so they cannot drift apart.
+/// The registration options given on the command line, applied to `r` and named in the
+/// returned variant (with the defaults' version and the weighting, always): the case key's
+/// part that keeps rows registered otherwise from being resumed as these. One place for
+/// both, so they cannot drift apart.
 std::string applyRegistrationOptions(const ExperimentOptions& o, CaseRegistrationOptions& r) {
   FluoroCTRegistrationOptions& in = r.intensity;
   std::string v;
@@ -698,9 +699,9 @@ void addCommon(CLI::App* sub, ExperimentOptions& o) {
   sub->add_option("--weighting", o.weighting,
                   "ours: PGNCC patch weighting of both stages: signal (default: by the DRR's gradient spread) | "
                   "uniform (xreg's)")
-      ->check(CLI::IsMember({"uniform", "signal"}));
+      ->check(CLI::IsMember(patchWeightingNames()));
   sub->add_option("--fine-weighting", o.fineWeighting, "ours: the same for stage 2 only")
-      ->check(CLI::IsMember({"uniform", "signal"}));
+      ->check(CLI::IsMember(patchWeightingNames()));
   sub->add_option("--threads", o.threads, "Threads (0 = all cores)");
 }
 
