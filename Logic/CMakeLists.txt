@@ -40,3 +40,8 @@ set_target_properties(mtfn PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PRO
 install(TARGETS mtfn LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mtfluoronav
   FILES_MATCHING PATTERN "*.h")
+
+# ---- OpenIGTLink (standalone only; its own target mtfn_igtl, Logic/OpenIGTLink/CMakeLists.txt)
+if(NOT MTFN_SLICER_MODE)
+  add_subdirectory(OpenIGTLink)
+endif()
