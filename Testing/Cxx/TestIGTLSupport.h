@@ -5,6 +5,7 @@
 #include "Geometry/RigidTransform.h"
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -38,10 +39,11 @@ std::vector<uint8_t> handMessage(uint16_t version, const std::string& type, cons
                                  const std::vector<std::pair<std::string, std::string>>& metadata = {},
                                  uint32_t messageId = 0);
 
-/// A listening TCP socket on 127.0.0.1 and an ephemeral port (bound to port 0).
+/// A listening TCP socket on 127.0.0.1 and an ephemeral port (bound to port 0), or a given
+/// port (to stand for a restarted server).
 class TestListener {
 public:
-  TestListener();
+  explicit TestListener(int port = 0);
   ~TestListener();
   int port() const { return port_; }
   /// Accept one connection (-1 after timeoutMs).
@@ -51,6 +53,24 @@ private:
 };
 bool sendAll(int fd, const std::vector<uint8_t>& bytes);
 void closeFd(int fd);
+
+/// A program run for a test (stdout and stderr to `outputFile`, or discarded), stopped by
+/// its PID (SIGTERM, then SIGKILL) when the object goes away.
+class ChildProcess {
+public:
+  explicit ChildProcess(const std::vector<std::string>& argv, const std::string& outputFile = "");
+  ~ChildProcess();
+  void stop();
+  bool running();
+private:
+  int pid_ = -1;
+};
+
+/// Poll `done` every 10 ms for up to `seconds`; true once it holds.
+bool waitUntil(const std::function<bool()>& done, double seconds);
+
+/// Whole file as bytes ("" when unreadable).
+std::string readFileBytes(const std::string& path);
 
 /// A free TCP port on 127.0.0.1 (bound to port 0, then released) for peers that take a
 /// port number on their command line.
