@@ -11,3 +11,5 @@ find_package(ITK REQUIRED COMPONENTS
   ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKIOPNG ITKIOTIFF ITKZLIB)
 # BOBYQA (fine registration stage).
 find_package(NLopt 2.7 REQUIRED)
+# zlib-compressed Plus sequence files (Logic/IO/PlusSequenceImages).
+find_package(ZLIB REQUIRED)

@@ -34,6 +34,8 @@ target_include_directories(mtfn PUBLIC
 target_link_libraries(mtfn
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json opencv_imgcodecs NLopt::nlopt ${ITK_LIBRARIES})
+# zlib: the compressed image data of Plus sequence files (IO/PlusSequenceImages.cxx).
+target_link_libraries(mtfn PRIVATE ZLIB::ZLIB)
 target_compile_definitions(mtfn PUBLIC MTFN_VERSION="${PROJECT_VERSION}")
 set_target_properties(mtfn PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 

@@ -22,7 +22,7 @@ endif()
 # independent implementation of the version-1 messages, and Debian's openigtlink-examples
 # programs (shipped as sources) built here as real peers; the tests skip when absent.
 if(TARGET mtfnTestIGTL)
-  target_link_libraries(mtfnTestIGTL PRIVATE mtfn_igtl mtfn::OpenIGTLink)
+  target_link_libraries(mtfnTestIGTL PRIVATE mtfn_igtl mtfn::OpenIGTLink ZLIB::ZLIB)
   find_path(MTFN_IGTL_EXAMPLES_DIR Tracker/TrackerServer.cxx
     PATHS /usr/share/doc/openigtlink-examples/examples NO_DEFAULT_PATH)
   if(MTFN_IGTL_EXAMPLES_DIR)
