@@ -23,6 +23,7 @@ endif()
 # programs (shipped as sources) built here as real peers; the tests skip when absent.
 if(TARGET mtfnTestIGTL)
   target_link_libraries(mtfnTestIGTL PRIVATE mtfn_igtl mtfn::OpenIGTLink ZLIB::ZLIB)
+  add_dependencies(mtfnTestIGTL mtfn_cli)
   find_path(MTFN_IGTL_EXAMPLES_DIR Tracker/TrackerServer.cxx
     PATHS /usr/share/doc/openigtlink-examples/examples NO_DEFAULT_PATH)
   if(MTFN_IGTL_EXAMPLES_DIR)
