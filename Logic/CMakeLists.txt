@@ -34,9 +34,16 @@ target_include_directories(mtfn PUBLIC
 target_link_libraries(mtfn
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json opencv_imgcodecs NLopt::nlopt ${ITK_LIBRARIES})
+# zlib: the compressed image data of Plus sequence files (IO/PlusSequenceImages.cxx).
+target_link_libraries(mtfn PRIVATE ZLIB::ZLIB)
 target_compile_definitions(mtfn PUBLIC MTFN_VERSION="${PROJECT_VERSION}")
 set_target_properties(mtfn PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
 install(TARGETS mtfn LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mtfluoronav
   FILES_MATCHING PATTERN "*.h")
+
+# ---- OpenIGTLink (standalone only; its own target mtfn_igtl, Logic/OpenIGTLink/CMakeLists.txt)
+if(NOT MTFN_SLICER_MODE)
+  add_subdirectory(OpenIGTLink)
+endif()
