@@ -11,3 +11,8 @@ find_package(ITK REQUIRED COMPONENTS
   ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKIOPNG ITKIOTIFF ITKZLIB)
 # BOBYQA (fine registration stage).
 find_package(NLopt 2.7 REQUIRED)
+# --- monitor input (issue 12): Tesseract for the overlay text (pkg-config only on
+# Debian 12, DESIGN.md §6), OpenCV's FreeType module for the monitor-frame simulator.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TESSERACT REQUIRED IMPORTED_TARGET tesseract lept)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d freetype)

@@ -1,6 +1,6 @@
 # The engine: Slicer-free C++17, namespace mtfn.
 # Each sub-folder is one responsibility; its sources are picked up here.
-set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation Detection Pose Calibration Navigation Similarity Optimization Registration Evaluation IO)
+set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation Detection Pose Calibration Navigation Similarity Optimization Registration Monitor Evaluation IO)
 
 set(_sources)
 foreach(_d ${_engine_dirs})
@@ -34,6 +34,9 @@ target_include_directories(mtfn PUBLIC
 target_link_libraries(mtfn
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json opencv_imgcodecs NLopt::nlopt ${ITK_LIBRARIES})
+# --- monitor input (issue 12): Monitor/OverlayReader.cxx (Tesseract; dlsym for OpenMP),
+# Simulation/MonitorFrameSimulator.cxx (FreeType text).
+target_link_libraries(mtfn PRIVATE PkgConfig::TESSERACT opencv_freetype ${CMAKE_DL_LIBS})
 target_compile_definitions(mtfn PUBLIC MTFN_VERSION="${PROJECT_VERSION}")
 set_target_properties(mtfn PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 

@@ -1,0 +1,144 @@
+// Text lines are found without OCR first (ink that differs from the monitor background,
+// joined along rows), so Tesseract reads a dozen or two short lines instead of a whole
+// page: a page-segmentation pass over a 1920 x 1200 frame takes seconds.
+#include "Monitor/LayoutDiscovery.h"
+
+#include "Monitor/FieldParsing.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+
+namespace mtfn {
+namespace {
+
+int modalGrey(const cv::Mat& g, const cv::Mat& mask) {
+  int channels[] = {0};
+  int bins[] = {256};
+  float range[] = {0, 256};
+  const float* ranges[] = {range};
+  cv::Mat hist;
+  cv::calcHist(&g, 1, channels, mask, hist, 1, bins, ranges);
+  cv::Point maxAt;
+  cv::minMaxLoc(hist, nullptr, nullptr, nullptr, &maxAt);
+  return maxAt.y;
+}
+
+/// Boxes of text lines in the search area (mask 255).
+std::vector<cv::Rect> textLines(const cv::Mat& g, const cv::Mat& searchMask) {
+  const int bg = modalGrey(g, searchMask);
+  cv::Mat diff;
+  cv::absdiff(g, cv::Scalar(bg), diff);
+  cv::Mat ink = (diff > 40) & searchMask;
+  const int joinX = std::max(7, g.cols / 110);
+  cv::Mat joined;
+  cv::dilate(ink, joined, cv::getStructuringElement(cv::MORPH_RECT, {joinX, 3}));
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(joined, labels, stats, centroids, 8, CV_32S);
+  std::vector<cv::Rect> boxes;
+  const int maxH = std::max(40, g.rows / 12);
+  for (int i = 1; i < n; ++i) {
+    const cv::Rect b(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+                     stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
+    if (b.height < 6 || b.height > maxH || b.width < b.height) continue;
+    boxes.push_back(b);
+  }
+  // Label and value in separate columns of one row: one line when the gap is under three heights.
+  std::sort(boxes.begin(), boxes.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.x < b.x; });
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (size_t i = 0; i < boxes.size() && !merged; ++i)
+      for (size_t j = i + 1; j < boxes.size() && !merged; ++j) {
+        const cv::Rect &a = boxes[i], &b = boxes[j];
+        const int overlap = std::min(a.y + a.height, b.y + b.height) - std::max(a.y, b.y);
+        const int h = std::max(a.height, b.height);
+        const int gap = std::max(a.x, b.x) - std::min(a.x + a.width, b.x + b.width);
+        if (overlap > 0.6 * std::min(a.height, b.height) && gap < 3 * h) {
+          boxes[i] = a | b;
+          boxes.erase(boxes.begin() + static_cast<long>(j));
+          merged = true;
+        }
+      }
+  }
+  std::sort(boxes.begin(), boxes.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
+  if (boxes.size() > 40) boxes.resize(40);
+  return boxes;
+}
+
+/// The region a field gets: the line widened to the right for longer values and padded
+/// up and down by at most half the gap to the lines above and below.
+cv::Rect fieldRegion(const cv::Rect& line, const std::vector<cv::Rect>& all, const cv::Mat& searchMask) {
+  int up = line.height / 3, down = line.height / 3;
+  for (const cv::Rect& o : all) {
+    if (o == line) continue;
+    const bool columns = std::min(o.x + o.width, line.x + line.width + line.width / 2) > std::max(o.x, line.x - line.height);
+    if (!columns) continue;
+    if (o.y + o.height <= line.y) up = std::min(up, (line.y - (o.y + o.height)) / 2);
+    if (o.y >= line.y + line.height) down = std::min(down, (o.y - (line.y + line.height)) / 2);
+  }
+  cv::Rect r(line.x - line.height / 2, line.y - up, line.width + line.height / 2 + line.width / 2 + line.height,
+             line.height + up + down);
+  r &= cv::Rect(0, 0, searchMask.cols, searchMask.rows);
+  // Never into the fluoroscopic region: shrink from the right until the region is all search area.
+  while (r.width > line.width && cv::countNonZero(searchMask(r)) < r.area()) r.width -= std::max(1, line.height / 4);
+  return r;
+}
+
+std::string allLabelsWhitelist() {
+  std::string w;
+  for (MonitorFieldKind k : {MonitorFieldKind::Sid, MonitorFieldKind::Primary, MonitorFieldKind::Secondary,
+                             MonitorFieldKind::Zoom})
+    for (char c : defaultFieldWhitelist(k))
+      if (w.find(c) == std::string::npos) w.push_back(c);
+  return w;
+}
+
+} // namespace
+
+LayoutSearchResult discoverMonitorLayout(OverlayReader& reader, const cv::Mat& frame, const MonitorCrop& crop) {
+  const cv::Mat g = monitorGrey(frame);
+  cv::Mat search(g.size(), CV_8U, cv::Scalar(255));
+  LayoutSearchResult out;
+  out.layout.name = "discovered";
+  if (crop.found) {
+    const int m = std::max(2, std::min(g.cols, g.rows) / 100);
+    const cv::Rect excluded = (crop.rect - cv::Point(m, m) + cv::Size(2 * m, 2 * m)) & cv::Rect(0, 0, g.cols, g.rows);
+    search(excluded).setTo(0);
+    if (!crop.hasFlag("no_monitor_border")) out.layout.fluoroRegion = normalizedRegion(crop.rect, g.size());
+  }
+  const std::vector<cv::Rect> lines = textLines(g, search);
+  const std::string whitelist = allLabelsWhitelist();
+  struct Claim { MonitorField field; double confidence = -1; };
+  std::map<MonitorFieldKind, Claim> claims;
+  for (const cv::Rect& line : lines) {
+    const cv::Rect region = fieldRegion(line, lines, search);
+    const LineRead read = reader.readLine(g(region), whitelist);
+    LayoutSearchLine l{line, read.text, ""};
+    if (!read.absent && !read.text.empty()) {
+      for (MonitorFieldKind k : {MonitorFieldKind::Sid, MonitorFieldKind::Primary, MonitorFieldKind::Secondary,
+                                 MonitorFieldKind::Zoom}) {
+        MonitorField f;
+        f.kind = k;
+        f.name = monitorFieldKindName(k);
+        // A proposed SID or zoom field must show its unit: a layout found on its own has none to give.
+        f.region = normalizedRegion(region, g.size());
+        const ParsedField p = parseFieldText(f, read.text);
+        if (!p.value) continue;
+        // Signed angles without a label are too ambiguous to claim a field from.
+        const std::string t = normalizeOverlayText(read.text);
+        if ((k == MonitorFieldKind::Primary || k == MonitorFieldKind::Secondary) &&
+            t.find_first_of("ACKLR") == std::string::npos)
+          continue;
+        l.kind = f.name;
+        Claim& c = claims[k];
+        if (read.confidence > c.confidence) c = {f, read.confidence};
+        break;
+      }
+    }
+    out.lines.push_back(l);
+  }
+  for (auto& [kind, claim] : claims) out.layout.fields.push_back(claim.field);
+  return out;
+}
+
+} // namespace mtfn
