@@ -99,9 +99,20 @@ MonitorOcrOutcome runMonitorOcrCase(OverlayReader& reader, const MonitorLayout& 
     const FieldReading* f = r.field(name);
     if (!f) throw InputError("monitor OCR study: the layout has no field '" + name + "'");
     o.texts.push_back(f->rawText);
-    if (!f->valid) ++o.flagged;
-    else if (f->value && std::abs(*f->value - value) < 1e-6) ++o.correct;
-    else ++o.wrongValid;
+    o.confidences.push_back(f->confidence);
+    o.minSymbolConfidences.push_back(f->minSymbolConfidence);
+    std::string flags;
+    for (const std::string& fl : f->flags) flags += (flags.empty() ? "" : ",") + fl;
+    if (!f->valid) {
+      ++o.flagged;
+      o.verdicts.push_back(flags);
+    } else if (f->value && std::abs(*f->value - value) < 1e-6) {
+      ++o.correct;
+      o.verdicts.push_back("right");
+    } else {
+      ++o.wrongValid;
+      o.verdicts.push_back("WRONG");
+    }
   }
   return o;
 }

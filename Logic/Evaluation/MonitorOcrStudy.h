@@ -40,6 +40,8 @@ struct MonitorOcrOutcome {
   /// / not valid (flagged).
   int correct = 0, wrongValid = 0, flagged = 0;
   std::vector<std::string> texts; ///< raw texts, for diagnostics
+  std::vector<double> confidences, minSymbolConfidences;
+  std::vector<std::string> verdicts; ///< per field: "right", "WRONG", or its flags
   double readMs = 0;              ///< the read of all fields, first time (Tesseract ran)
 };
 

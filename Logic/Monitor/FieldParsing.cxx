@@ -82,9 +82,11 @@ std::string defaultFieldWhitelist(MonitorFieldKind kind) {
   const std::string digits = "0123456789.,:+- ";
   switch (kind) {
   case MonitorFieldKind::Sid: return digits + "SIDFAcmCM";
-  case MonitorFieldKind::Primary: return digits + "LAORPrimaryot\xC2\xB0";
-  case MonitorFieldKind::Secondary: return digits + "CRAUDNKSEaudnkrecondy\xC2\xB0";
-  case MonitorFieldKind::Zoom: return digits + "ZOMFDVIELRATzomieldrat\"cmCMin";
+  // Upper case only but for "cm": lower-case letters are where Tesseract puts misreadings
+  // ("crr" for "cm" when 'r' is allowed).
+  case MonitorFieldKind::Primary: return digits + "LAORPIMY\xC2\xB0";
+  case MonitorFieldKind::Secondary: return digits + "CRAUDNKSE\xC2\xB0";
+  case MonitorFieldKind::Zoom: return digits + "ZOMFDVIELRATcmCMN\"";
   case MonitorFieldKind::Extra: return "";
   }
   return "";
@@ -119,9 +121,13 @@ ParsedField parseFieldText(const MonitorField& field, const std::string& text) {
     if (!m[g].matched) continue;
     const std::string s = m[g].str();
     if (number.empty() && isNumber(s)) number = s;
-    else if (directionSign(s) != 0) sign = directionSign(s);
-    else if (unitScale(s) != 0) unit = s;
+    else if (directionSign(s) != 0) {
+      sign = directionSign(s);
+      r.labelText = s;
+    } else if (unitScale(s) != 0) unit = s;
   }
+  r.numberText = number;
+  r.unitText = unit;
   if (number.empty()) {
     if (field.kind == MonitorFieldKind::Extra) return r;
     r.flag = "unparsed";
@@ -158,6 +164,33 @@ ParsedField parseFieldText(const MonitorField& field, const std::string& text) {
   }
   r.value = v;
   return r;
+}
+
+namespace {
+
+bool hasToken(const std::string& text, const std::string& token, bool numeric) {
+  if (token.empty()) return true;
+  for (size_t at = text.find(token); at != std::string::npos; at = text.find(token, at + 1)) {
+    const auto part = [numeric](char c) {
+      return numeric ? (std::isdigit(static_cast<unsigned char>(c)) || c == '.' || c == '+' || c == '-')
+                     : std::isalpha(static_cast<unsigned char>(c)) != 0;
+    };
+    const bool before = at > 0 && part(text[at - 1]);
+    const bool after = at + token.size() < text.size() && part(text[at + token.size()]);
+    if (!before && !after) return true;
+  }
+  return false;
+}
+
+} // namespace
+
+bool confirmsReading(const MonitorField& field, const ParsedField& parsed, const std::string& text) {
+  if (!parsed.value) return false;
+  const ParsedField other = parseFieldText(field, text);
+  if (other.value) return *other.value == *parsed.value;
+  const std::string t = normalizeOverlayText(text);
+  return hasToken(t, parsed.numberText, true) && hasToken(t, parsed.labelText, false) &&
+         hasToken(t, parsed.unitText, false);
 }
 
 } // namespace mtfn

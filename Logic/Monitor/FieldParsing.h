@@ -29,7 +29,14 @@ struct ParsedField {
   /// "no_unit" (no unit in the text nor in the layout) or "out_of_range".
   std::string flag;
   std::string problem;         ///< a sentence for people, "" when parsed
+  /// The captured number, direction label and unit as read ("" when none), normalised.
+  std::string numberText, labelText, unitText;
 };
+
+/// Whether `text` (another reading of the same line) confirms `parsed`: it parses to the same
+/// value, or its normalised form holds the same number as a whole token together with the
+/// same direction label and unit (its other letters misread, which the first reading checked).
+bool confirmsReading(const MonitorField& field, const ParsedField& parsed, const std::string& text);
 
 /// Parse one field's text. Extra fields without a pattern never yield a value.
 ParsedField parseFieldText(const MonitorField& field, const std::string& text);

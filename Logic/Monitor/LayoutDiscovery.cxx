@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <regex>
 
 namespace mtfn {
 namespace {
@@ -68,7 +69,7 @@ std::vector<cv::Rect> textLines(const cv::Mat& g, const cv::Mat& searchMask) {
 /// The region a field gets: the line widened to the right for longer values and padded
 /// up and down by at most half the gap to the lines above and below.
 cv::Rect fieldRegion(const cv::Rect& line, const std::vector<cv::Rect>& all, const cv::Mat& searchMask) {
-  int up = line.height / 3, down = line.height / 3;
+  int up = line.height * 3 / 5, down = line.height * 3 / 5;
   for (const cv::Rect& o : all) {
     if (o == line) continue;
     const bool columns = std::min(o.x + o.width, line.x + line.width + line.width / 2) > std::max(o.x, line.x - line.height);
@@ -82,15 +83,6 @@ cv::Rect fieldRegion(const cv::Rect& line, const std::vector<cv::Rect>& all, con
   // Never into the fluoroscopic region: shrink from the right until the region is all search area.
   while (r.width > line.width && cv::countNonZero(searchMask(r)) < r.area()) r.width -= std::max(1, line.height / 4);
   return r;
-}
-
-std::string allLabelsWhitelist() {
-  std::string w;
-  for (MonitorFieldKind k : {MonitorFieldKind::Sid, MonitorFieldKind::Primary, MonitorFieldKind::Secondary,
-                             MonitorFieldKind::Zoom})
-    for (char c : defaultFieldWhitelist(k))
-      if (w.find(c) == std::string::npos) w.push_back(c);
-  return w;
 }
 
 } // namespace
@@ -107,33 +99,35 @@ LayoutSearchResult discoverMonitorLayout(OverlayReader& reader, const cv::Mat& f
     if (!crop.hasFlag("no_monitor_border")) out.layout.fluoroRegion = normalizedRegion(crop.rect, g.size());
   }
   const std::vector<cv::Rect> lines = textLines(g, search);
-  const std::string whitelist = allLabelsWhitelist();
   struct Claim { MonitorField field; double confidence = -1; };
   std::map<MonitorFieldKind, Claim> claims;
   for (const cv::Rect& line : lines) {
     const cv::Rect region = fieldRegion(line, lines, search);
-    const LineRead read = reader.readLine(g(region), whitelist);
-    LayoutSearchLine l{line, read.text, ""};
-    if (!read.absent && !read.text.empty()) {
-      for (MonitorFieldKind k : {MonitorFieldKind::Sid, MonitorFieldKind::Primary, MonitorFieldKind::Secondary,
-                                 MonitorFieldKind::Zoom}) {
-        MonitorField f;
-        f.kind = k;
-        f.name = monitorFieldKindName(k);
-        // A proposed SID or zoom field must show its unit: a layout found on its own has none to give.
-        f.region = normalizedRegion(region, g.size());
-        const ParsedField p = parseFieldText(f, read.text);
-        if (!p.value) continue;
-        // Signed angles without a label are too ambiguous to claim a field from.
-        const std::string t = normalizeOverlayText(read.text);
-        if ((k == MonitorFieldKind::Primary || k == MonitorFieldKind::Secondary) &&
-            t.find_first_of("ACKLR") == std::string::npos)
-          continue;
-        l.kind = f.name;
-        Claim& c = claims[k];
-        if (read.confidence > c.confidence) c = {f, read.confidence};
-        break;
-      }
+    LayoutSearchLine l{line, "", ""};
+    // Each kind read with its own whitelist: a union of all labels' letters lets Tesseract
+    // misread more ("SID 110 c" for "SID 110 cm").
+    for (MonitorFieldKind k : {MonitorFieldKind::Sid, MonitorFieldKind::Primary, MonitorFieldKind::Secondary,
+                               MonitorFieldKind::Zoom}) {
+      const LineRead read = reader.readLine(g(region), defaultFieldWhitelist(k));
+      if (read.absent) break;
+      if (l.text.empty()) l.text = read.text;
+      MonitorField f;
+      f.kind = k;
+      f.name = monitorFieldKindName(k);
+      f.region = normalizedRegion(region, g.size());
+      const ParsedField p = parseFieldText(f, read.text);
+      // A SID label with a number claims the field even when the unit was misread here: the
+      // reads with the layout check the whole line again.
+      static const std::regex sidLike("(SID|FDA|FFA)[: ]*[0-9]{2,4}.*");
+      const bool sidClaim = k == MonitorFieldKind::Sid && std::regex_match(normalizeOverlayText(read.text), sidLike);
+      if (!p.value && !sidClaim) continue;
+      // Signed angles without a label are too ambiguous to claim a field from.
+      if ((k == MonitorFieldKind::Primary || k == MonitorFieldKind::Secondary) && p.labelText.empty()) continue;
+      l.text = read.text;
+      l.kind = f.name;
+      Claim& c = claims[k];
+      if (read.confidence > c.confidence) c = {f, read.confidence};
+      break;
     }
     out.lines.push_back(l);
   }

@@ -100,7 +100,8 @@ std::string trim(const std::string& s) {
 
 struct Prepared {
   bool absent = true;
-  cv::Mat line;   ///< CV_8U, dark ink on white, padded
+  cv::Mat line;   ///< CV_8U, dark ink on white, padded, cap height about 36 px
+  cv::Mat second; ///< the same line binarised at mid-contrast, cap height about 26 px
   cv::Rect inkBox;
 };
 
@@ -131,15 +132,18 @@ Prepared prepareLine(const cv::Mat& grey) {
   const int margin = std::max(2, box.height / 4);
   const cv::Rect padded = (box + cv::Size(2 * margin, 2 * margin) - cv::Point(margin, margin)) &
                           cv::Rect(0, 0, grey.cols, grey.rows);
-  // Dark ink on white, ink at 0 and the background at 255.
-  cv::Mat g;
-  grey(padded).convertTo(g, CV_32F);
-  const double a = darkBackground ? -1.0 : 1.0;
-  g = (a * g - a * inkMean) * (255.0 / std::abs(bgMean - inkMean));
-  g.convertTo(g, CV_8U);
-  const double scale = std::clamp(36.0 / box.height, 0.5, 6.0);
-  cv::resize(g, g, cv::Size(), scale, scale, scale > 1 ? cv::INTER_CUBIC : cv::INTER_AREA);
-  cv::copyMakeBorder(g, p.line, 12, 12, 12, 12, cv::BORDER_CONSTANT, cv::Scalar(255));
+  // Dark ink on white; the grey levels kept (Tesseract binarises better than a fixed cut).
+  cv::Mat g = grey(padded).clone();
+  if (darkBackground) g = 255 - g;
+  const double scale = std::clamp(30.0 / box.height, 0.5, 6.0);
+  cv::Mat big;
+  cv::resize(g, big, cv::Size(), scale, scale, scale > 1 ? cv::INTER_CUBIC : cv::INTER_AREA);
+  cv::copyMakeBorder(big, p.line, 12, 12, 12, 12, cv::BORDER_CONSTANT, cv::Scalar(darkBackground ? 255 - bgMean : bgMean));
+  // The second rendering: larger, linear interpolation, so its errors differ from the first's.
+  const double scale2 = std::clamp(44.0 / box.height, 0.5, 8.0);
+  cv::Mat other;
+  cv::resize(g, other, cv::Size(), scale2, scale2, scale2 > 1 ? cv::INTER_LINEAR : cv::INTER_AREA);
+  cv::copyMakeBorder(other, p.second, 16, 16, 16, 16, cv::BORDER_CONSTANT, cv::Scalar(darkBackground ? 255 - bgMean : bgMean));
   p.absent = false;
   return p;
 }
@@ -192,7 +196,7 @@ const OverlayReaderOptions& OverlayReader::options() const { return impl_->optio
 long OverlayReader::recognitions() const { return impl_->recognitions; }
 void OverlayReader::reset() { impl_->cache.clear(); }
 
-LineRead OverlayReader::readLine(const cv::Mat& greyRegion, const std::string& whitelist) {
+LineRead OverlayReader::readLine(const cv::Mat& greyRegion, const std::string& whitelist, bool secondOpinion) {
   if (greyRegion.type() != CV_8UC1) throw InputError("readLine needs a CV_8U grey region");
   LineRead r;
   const Prepared p = prepareLine(greyRegion);
@@ -203,21 +207,24 @@ LineRead OverlayReader::readLine(const cv::Mat& greyRegion, const std::string& w
   }
   tesseract::TessBaseAPI& api = impl_->api;
   api.SetVariable("tessedit_char_whitelist", whitelist.c_str());
-  api.SetImage(p.line.data, p.line.cols, p.line.rows, 1, static_cast<int>(p.line.step));
-  api.SetSourceResolution(300);
-  ++impl_->recognitions;
-  std::unique_ptr<char[]> text(api.GetUTF8Text());
-  r.text = trim(text ? text.get() : "");
-  r.confidence = std::max(0, api.MeanTextConf());
-  r.minSymbolConfidence = r.text.empty() ? 0 : 100;
-  std::unique_ptr<tesseract::ResultIterator> it(api.GetIterator());
-  if (it) {
-    do {
-      const float c = it->Confidence(tesseract::RIL_SYMBOL);
-      r.minSymbolConfidence = std::min(r.minSymbolConfidence, static_cast<double>(c));
-    } while (it->Next(tesseract::RIL_SYMBOL));
-  }
-  api.Clear();
+  auto recognise = [&](const cv::Mat& line, std::string& text, double& confidence, double& minSymbol) {
+    api.SetImage(line.data, line.cols, line.rows, 1, static_cast<int>(line.step));
+    api.SetSourceResolution(300);
+    ++impl_->recognitions;
+    std::unique_ptr<char[]> t(api.GetUTF8Text());
+    text = trim(t ? t.get() : "");
+    confidence = std::max(0, api.MeanTextConf());
+    minSymbol = text.empty() ? 0 : 100;
+    std::unique_ptr<tesseract::ResultIterator> it(api.GetIterator());
+    if (it && !text.empty()) {
+      do {
+        minSymbol = std::min(minSymbol, static_cast<double>(it->Confidence(tesseract::RIL_SYMBOL)));
+      } while (it->Next(tesseract::RIL_SYMBOL));
+    }
+    api.Clear();
+  };
+  recognise(p.line, r.text, r.confidence, r.minSymbolConfidence);
+  if (secondOpinion) recognise(p.second, r.secondText, r.secondConfidence, r.secondMinSymbolConfidence);
   return r;
 }
 
@@ -239,7 +246,8 @@ MonitorReading OverlayReader::read(const cv::Mat& frame, const MonitorLayout& la
       fr.name = f.name;
       fr.kind = f.kind;
       fr.region = region;
-      const LineRead line = readLine(g, f.whitelist.empty() ? defaultFieldWhitelist(f.kind) : f.whitelist);
+      const bool geometry = f.kind != MonitorFieldKind::Extra;
+      const LineRead line = readLine(g, f.whitelist.empty() ? defaultFieldWhitelist(f.kind) : f.whitelist, geometry);
       fr.rawText = line.text;
       fr.confidence = line.confidence;
       fr.minSymbolConfidence = line.minSymbolConfidence;
@@ -248,10 +256,19 @@ MonitorReading OverlayReader::read(const cv::Mat& frame, const MonitorLayout& la
       } else {
         const ParsedField parsed = parseFieldText(f, line.text);
         if (!parsed.flag.empty()) fr.flags.push_back(parsed.flag);
-        const bool confident = line.confidence >= impl_->options.minConfidence &&
-                               line.minSymbolConfidence >= impl_->options.minSymbolConfidence;
-        if (parsed.flag.empty() && !confident) fr.flags.push_back("low_confidence");
-        if (parsed.flag.empty() && confident && (parsed.value || f.kind == MonitorFieldKind::Extra)) {
+        bool agreed = true;
+        if (geometry && parsed.flag.empty()) {
+          // Two renderings of the line must give the same value: a misread digit under blur
+          // or at 10 px rarely repeats in both, and a wrong value must never pass as valid.
+          agreed = confirmsReading(f, parsed, line.secondText);
+          fr.confidence = std::min(line.confidence, line.secondConfidence);
+          fr.minSymbolConfidence = std::min(line.minSymbolConfidence, line.secondMinSymbolConfidence);
+          if (!agreed) fr.flags.push_back("disagreement");
+        }
+        const bool confident = fr.confidence >= impl_->options.minConfidence &&
+                               fr.minSymbolConfidence >= impl_->options.minSymbolConfidence;
+        if (parsed.flag.empty() && agreed && !confident) fr.flags.push_back("low_confidence");
+        if (parsed.flag.empty() && agreed && confident && (parsed.value || f.kind == MonitorFieldKind::Extra)) {
           fr.valid = true;
           fr.value = parsed.value;
           if (parsed.value) c.lastGood = parsed.value;

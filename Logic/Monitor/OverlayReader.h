@@ -30,7 +30,8 @@ struct FieldReading {
   double confidence = 0;   ///< Tesseract's mean word confidence, 0..100
   double minSymbolConfidence = 0; ///< the least confident character, 0..100
   /// Why the value is not valid: "absent" (no text in the region), "unparsed", "no_unit",
-  /// "out_of_range", "low_confidence"; and "held_last_good" with a held value.
+  /// "out_of_range", "disagreement" (the two readings differ), "low_confidence"; and
+  /// "held_last_good" with a held value.
   std::vector<std::string> flags;
 };
 
@@ -48,8 +49,8 @@ struct MonitorReading {
 struct OverlayReaderOptions {
   std::string tessdataDir;        ///< empty: defaultTessdataDir()
   std::string language = "eng";   ///< Tesseract language(s), e.g. "eng" or "eng+deu"
-  double minConfidence = 75;      ///< mean word confidence below this: "low_confidence"
-  double minSymbolConfidence = 40; ///< any character below this: "low_confidence"
+  double minConfidence = 0;       ///< mean word confidence below this: "low_confidence" (Tesseract's word mean is erratic; the agreement of two readings decides)
+  double minSymbolConfidence = 30; ///< any character below this (in either reading): "low_confidence"
 };
 
 /// $TESSDATA_PREFIX when set, else Debian's /usr/share/tesseract-ocr/5/tessdata (then
@@ -62,6 +63,9 @@ struct LineRead {
   bool absent = false;           ///< no text-like contrast in the region
   std::string text;              ///< trimmed
   double confidence = 0, minSymbolConfidence = 0;
+  /// The second opinion: the line binarised and read at a smaller scale ("" when not asked).
+  std::string secondText;
+  double secondConfidence = 0, secondMinSymbolConfidence = 0;
   cv::Rect inkBox;               ///< the text's bounding box inside the region, px
 };
 
@@ -78,8 +82,10 @@ public:
   /// region outside the frame is an InputError naming the field; a failed read is flagged.
   MonitorReading read(const cv::Mat& frame, const MonitorLayout& layout);
 
-  /// Read one line from a grey CV_8U region (any polarity) with a character whitelist ("" none).
-  LineRead readLine(const cv::Mat& greyRegion, const std::string& whitelist);
+  /// Read one line from a grey CV_8U region (any polarity) with a character whitelist ("" none);
+  /// with `secondOpinion` also a second rendering of it (read() asks for one for the SID,
+  /// angles and zoom and accepts a value only when both readings agree).
+  LineRead readLine(const cv::Mat& greyRegion, const std::string& whitelist, bool secondOpinion = false);
 
   /// Forget the cached regions and the last good values (a new C-arm, a new session).
   void reset();
