@@ -119,9 +119,11 @@ void run(const ReadMonitorOptions& o) {
     for (const std::string& fl : reading.flags) std::cout << " " << fl;
     std::cout << "\n";
   }
-  // Flagged when a geometry field of the layout was not read validly from this frame.
+  // Flagged when the SID or an angle of the layout was not read validly from this frame.
   for (const FieldReading& f : reading.fields)
-    if (f.kind != MonitorFieldKind::Extra && !f.valid) setExitCode(Flagged);
+    if ((f.kind == MonitorFieldKind::Sid || f.kind == MonitorFieldKind::Primary ||
+         f.kind == MonitorFieldKind::Secondary) && !f.valid)
+      setExitCode(Flagged);
 }
 
 void addReadMonitorCommand(CLI::App& app) {
