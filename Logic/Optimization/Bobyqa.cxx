@@ -30,6 +30,8 @@ std::string resultName(nlopt::result r) {
 
 struct Context {
   const BobyqaObjective* objective = nullptr;
+  const std::function<bool(const BobyqaEvaluation&)>* onEvaluation = nullptr;
+  bool stopped = false;
   const Eigen::VectorXd* lo = nullptr;
   const Eigen::VectorXd* hi = nullptr;
   double nanCost = 0;
@@ -55,6 +57,10 @@ double callback(unsigned n, const double* x, double* /*grad*/, void* data) {
   if (f < c->bestF || c->bestX.size() == 0) {
     c->bestF = f;
     c->bestX = v;
+  }
+  if (c->onEvaluation && *c->onEvaluation && !(*c->onEvaluation)({c->evaluations, f, c->bestF})) {
+    c->stopped = true;
+    throw nlopt::forced_stop(); // NLopt's C++ wrapper turns it into force_stop()
   }
   return f;
 }
@@ -103,6 +109,7 @@ BobyqaResult minimizeBobyqa(const BobyqaObjective& objective, const Eigen::Vecto
   ctx.lo = &o.lowerBounds;
   ctx.hi = &o.upperBounds;
   ctx.nanCost = o.nanCost;
+  ctx.onEvaluation = &o.onEvaluation;
   opt.set_min_objective(callback, &ctx);
   double f = 0;
   nlopt::result r;
@@ -127,6 +134,7 @@ BobyqaResult minimizeBobyqa(const BobyqaObjective& objective, const Eigen::Vecto
   res.codeName = resultName(r);
   res.converged = r > 0 || r == nlopt::ROUNDOFF_LIMITED;
   res.evaluations = ctx.evaluations;
+  res.stopped = ctx.stopped;
   // The best point the objective saw (NLopt's x is the same point when it returns normally;
   // after ROUNDOFF_LIMITED x may not be filled in).
   res.x = ctx.bestX.size() ? ctx.bestX : x0;

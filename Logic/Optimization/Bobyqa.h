@@ -16,6 +16,13 @@
 
 namespace mtfn {
 
+/// What minimizeBobyqa tells BobyqaOptions::onEvaluation after each evaluation.
+struct BobyqaEvaluation {
+  long evaluations = 0; ///< so far, this one included
+  double f = 0;         ///< this evaluation's cost (after the nanCost substitution)
+  double bestF = 0;     ///< the best so far
+};
+
 struct BobyqaOptions {
   Eigen::VectorXd lowerBounds, upperBounds; ///< required, one entry per parameter, finite
   /// Initial step per parameter (> 0). Empty: NLopt's default from the bounds (with x0 at
@@ -28,6 +35,10 @@ struct BobyqaOptions {
   /// What the optimiser sees when the objective returns NaN (or +-inf): a large finite
   /// cost, so a DRR that fails for one pose does not stop the run.
   double nanCost = 1e10;
+  /// Optional, called after every evaluation on the calling thread: progress reports, and a
+  /// stop (return false: NLopt's forced stop, code FORCED_STOP, `stopped` set, the best point
+  /// so far returned) for cancellation. A hook that returns true changes nothing.
+  std::function<bool(const BobyqaEvaluation&)> onEvaluation;
 };
 
 struct BobyqaResult {
@@ -37,6 +48,7 @@ struct BobyqaResult {
   int code = 0;             ///< nlopt::result as an integer (> 0 success, < 0 failure)
   std::string codeName;     ///< e.g. "XTOL_REACHED", "ROUNDOFF_LIMITED"
   bool converged = false;   ///< code > 0, or ROUNDOFF_LIMITED (treated as convergence, as xreg does)
+  bool stopped = false;     ///< onEvaluation asked to stop
   Eigen::VectorXd initialStep; ///< the step NLopt used
 };
 

@@ -146,6 +146,18 @@ CmaEsResult minimizeCmaEs(const BatchObjective& objective, const Eigen::VectorXd
         res.bestX = Xe.col(k);
       }
     }
+    if (options.onGeneration) {
+      CmaEsGeneration g;
+      g.generation = res.generations;
+      g.evaluations = res.evaluations;
+      g.bestF = res.bestF;
+      g.sigma = sigma;
+      g.maxStdDev = sigma * std::sqrt(std::max(C.diagonal().maxCoeff(), 0.0));
+      if (!options.onGeneration(g)) {
+        res.stopReason = "stopped";
+        break;
+      }
+    }
     if (bounded) {
       // Boundary penalty for the clipped candidates (ranking only).
       if (finite.size() >= 2) {

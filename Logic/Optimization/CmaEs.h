@@ -24,6 +24,15 @@
 
 namespace mtfn {
 
+/// What minimizeCmaEs tells CmaEsOptions::onGeneration after a generation is evaluated.
+struct CmaEsGeneration {
+  int generation = 0;     ///< 1, 2, ...
+  long evaluations = 0;   ///< so far, this generation's included
+  double bestF = std::numeric_limits<double>::infinity(); ///< the best cost so far
+  double sigma = 0;       ///< the step size that sampled this generation
+  double maxStdDev = 0;   ///< its largest per-parameter deviation, max_i sigma sqrt(C_ii)
+};
+
 /// The strategy constants for dimension n and population lambda (tutorial formulas).
 struct CmaEsParameters {
   int n = 0, lambda = 0, mu = 0;
@@ -62,6 +71,11 @@ struct CmaEsOptions {
   double tolX = 0;
   double tolUpXFactor = 1e3;  ///< stop when sigma sqrt(C_ii) > factor * sigma0_i
   double maxCondition = 1e14; ///< stop when cond(C) exceeds this
+  /// Optional, called once per generation right after its candidates are evaluated, on the
+  /// calling thread: progress reports, and a stop (return false: stopReason "stopped", x the
+  /// mean that sampled the generation, no update made) for cancellation. A hook that returns
+  /// true leaves the run bit-identical to none.
+  std::function<bool(const CmaEsGeneration&)> onGeneration;
 };
 
 struct CmaEsResult {
@@ -71,7 +85,8 @@ struct CmaEsResult {
   double bestF = std::numeric_limits<double>::infinity();
   long evaluations = 0;
   int generations = 0;
-  std::string stopReason; ///< "stopFitness", "maxEvaluations", "tolFun", "tolX", "tolUpX", "conditionNumber"
+  std::string stopReason; ///< "stopFitness", "maxEvaluations", "tolFun", "tolX", "tolUpX", "conditionNumber",
+                          ///< "stopped" (onGeneration)
   double sigma = 0;              ///< final step size
   Eigen::VectorXd stdDevs;       ///< final sigma sqrt(C_ii) per parameter
   Eigen::MatrixXd covariance;    ///< final C (without sigma^2)

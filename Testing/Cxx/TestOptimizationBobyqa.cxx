@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
 namespace {
 
@@ -95,6 +96,43 @@ TEST(OptimizationBobyqa, NaNFromTheObjectiveIsALargeCostNotACrash) {
   const BobyqaResult all = minimizeBobyqa([](const VectorXd&) { return std::nan(""); }, VectorXd::Zero(2), o);
   EXPECT_EQ(all.f, o.nanCost);
   EXPECT_GT(all.evaluations, 0);
+}
+
+// The per-evaluation hook: called after each evaluation with the count and the best cost
+// (monotone); returning true changes nothing; returning false stops there (FORCED_STOP,
+// `stopped`, the best point so far).
+TEST(OptimizationBobyqa, EvaluationHookReportsAndStops) {
+  const auto f = [](const VectorXd& x) { return std::pow(x[0] - 0.5, 2) + 3 * std::pow(x[1] + 0.25, 2) + x[2] * x[2]; };
+  BobyqaOptions o = box(3, 2.0);
+  o.xtolRel = 1e-8;
+  const BobyqaResult plain = minimizeBobyqa(f, VectorXd::Constant(3, 1.0), o);
+  std::vector<BobyqaEvaluation> seen;
+  o.onEvaluation = [&](const BobyqaEvaluation& e) {
+    seen.push_back(e);
+    return true;
+  };
+  const BobyqaResult hooked = minimizeBobyqa(f, VectorXd::Constant(3, 1.0), o);
+  EXPECT_EQ(hooked.evaluations, plain.evaluations);
+  EXPECT_EQ(hooked.codeName, plain.codeName);
+  EXPECT_EQ(hooked.x, plain.x);
+  EXPECT_FALSE(hooked.stopped);
+  ASSERT_EQ(long(seen.size()), plain.evaluations);
+  for (size_t k = 0; k < seen.size(); ++k) {
+    EXPECT_EQ(seen[k].evaluations, long(k) + 1);
+    EXPECT_LE(seen[k].bestF, seen[k].f);
+    if (k > 0) {
+      EXPECT_LE(seen[k].bestF, seen[k - 1].bestF);
+    }
+  }
+  EXPECT_EQ(seen.back().bestF, plain.f);
+
+  o.onEvaluation = [](const BobyqaEvaluation& e) { return e.evaluations < 9; };
+  const BobyqaResult stopped = minimizeBobyqa(f, VectorXd::Constant(3, 1.0), o);
+  EXPECT_TRUE(stopped.stopped);
+  EXPECT_EQ(stopped.codeName, "FORCED_STOP");
+  EXPECT_FALSE(stopped.converged);
+  EXPECT_EQ(stopped.evaluations, 9);
+  EXPECT_EQ(stopped.f, seen[8].bestF); // the best of the same first 9 evaluations
 }
 
 TEST(OptimizationBobyqa, MaxEvaluationsAndErrors) {

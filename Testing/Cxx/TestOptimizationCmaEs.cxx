@@ -151,6 +151,45 @@ TEST(OptimizationCmaEs, BatchCallbackSeesWholeGenerations) {
   EXPECT_EQ(calls, 10);
 }
 
+// The per-generation hook: called once per generation in order with the evaluations so far
+// and the best cost so far (both monotone); returning true changes nothing (bit-identical);
+// returning false stops right after that generation's evaluation.
+TEST(OptimizationCmaEs, GenerationHookReportsAndStops) {
+  CmaEsOptions o;
+  o.seed = 3;
+  o.maxEvaluations = 2000;
+  const CmaEsResult plain = minimizeCmaEs(batch(rosenbrock), VectorXd::Zero(4), VectorXd::Constant(4, 0.5), o);
+  std::vector<CmaEsGeneration> seen;
+  o.onGeneration = [&](const CmaEsGeneration& g) {
+    seen.push_back(g);
+    return true;
+  };
+  const CmaEsResult hooked = minimizeCmaEs(batch(rosenbrock), VectorXd::Zero(4), VectorXd::Constant(4, 0.5), o);
+  EXPECT_EQ(hooked.evaluations, plain.evaluations);
+  EXPECT_EQ(hooked.stopReason, plain.stopReason);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(hooked.x[i], plain.x[i]);
+  ASSERT_EQ(int(seen.size()), plain.generations);
+  const int lambda = cmaEsParameters(4).lambda;
+  for (size_t k = 0; k < seen.size(); ++k) {
+    EXPECT_EQ(seen[k].generation, int(k) + 1);
+    EXPECT_EQ(seen[k].evaluations, long(k + 1) * lambda);
+    EXPECT_GT(seen[k].sigma, 0);
+    EXPECT_GT(seen[k].maxStdDev, 0);
+    if (k > 0) {
+      EXPECT_LE(seen[k].bestF, seen[k - 1].bestF);
+    }
+  }
+  EXPECT_EQ(seen.back().bestF, plain.bestF);
+
+  // Stop after the fifth generation.
+  o.onGeneration = [](const CmaEsGeneration& g) { return g.generation < 5; };
+  const CmaEsResult stopped = minimizeCmaEs(batch(rosenbrock), VectorXd::Zero(4), VectorXd::Constant(4, 0.5), o);
+  EXPECT_EQ(stopped.stopReason, "stopped");
+  EXPECT_EQ(stopped.generations, 5);
+  EXPECT_EQ(stopped.evaluations, 5 * lambda);
+  EXPECT_EQ(stopped.bestF, seen[4].bestF); // the same run up to there
+}
+
 TEST(OptimizationCmaEs, PerParameterSigmaAndBounds) {
   // Minimum at (3, -3, 0.5, 0) outside the box [-1, 1]^2 x [0, 1] x [-1, 1]: the mean goes
   // to the box's corner/face; every candidate is inside.
