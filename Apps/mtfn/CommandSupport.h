@@ -9,7 +9,9 @@
 
 namespace mtfn::cli {
 
-enum ExitCode : int { Ok = 0, Usage = 1, InvalidInput = 2, ProcessingFailed = 3, Flagged = 4 };
+/// Cancelled: interrupted (Ctrl-C) before a result existed, nothing written; 128 + SIGINT,
+/// as a shell reports a process that SIGINT ended.
+enum ExitCode : int { Ok = 0, Usage = 1, InvalidInput = 2, ProcessingFailed = 3, Flagged = 4, Cancelled = 130 };
 
 /// A subcommand sets this to report "result produced but flagged" (4) without throwing.
 void setExitCode(int code);

@@ -1,5 +1,6 @@
 #include "Evaluation/RegistrationStudy.h"
 
+#include "Case/RegistrationStatus.h"
 #include "Core/Error.h"
 #include "Simulation/TargetSampler.h"
 
@@ -51,6 +52,295 @@ void startError(StudyRow& row, const std::vector<Vec3>& targets, const CArmCamer
   }
 }
 
+/// runRegistrationStudy's state and steps: the cases in order (the reference first), each
+/// rendered, registered by each method still to do and evaluated; the pose-only correction
+/// taken from the first clean 'ours' result.
+class StudyRunner {
+public:
+  StudyRunner(const VolumeF& ct, const FrameDefinition& frame, const std::vector<StudyCase>& cases,
+              const StudyOptions& o, const StudyCallbacks& cb, const RunControl& control)
+      : ct_(ct), frame_(frame), o_(o), cb_(cb), control_(control), centre_(ct.center()) {
+    checkCases(cases);
+    // The reference first: the other cases' pose-only rows need its correction.
+    if (reference_) order_.push_back(reference_);
+    for (const StudyCase& c : cases)
+      if (&c != reference_) order_.push_back(&c);
+    outcome_.correctionPatientToFG = o.correctionPatientToFG;
+    if (o.correctionPatientToFG) outcome_.correctionCase = "(given)";
+  }
+
+  StudyOutcome run() {
+    int index = 0;
+    for (const StudyCase* cp : order_) {
+      ++index;
+      const std::vector<RegistrationMethod> methods = methodsToRun(*cp);
+      if (methods.empty()) continue;
+      if (stopIfCancelled()) return outcome_;
+      SimulatedCase sc = renderCase(*cp, index);
+
+      // Register with each method still to do, evaluate.
+      bool waits = false;
+      for (size_t j = 0; j < methods.size(); ++j) {
+        const RegistrationMethod m = methods[j];
+        if (m == RegistrationMethod::PoseOnly && !outcome_.correctionPatientToFG) {
+          waits = true; // until a later case gives the correction
+          continue;
+        }
+        const double from = (index - 1 + double(j) / methods.size()) / order_.size();
+        const double to = (index - 1 + double(j + 1) / methods.size()) / order_.size();
+        if (!registerRow(sc, m, wants(m) && !isDone(*cp, m), control_.part(from, to))) return outcome_;
+      }
+      if (cb_.simulated) cb_.simulated(sc);
+      if (waits) {
+        say("  pose-only: waits for a correction (" + correctionNote_ + ")");
+        pending_.push_back(std::move(sc));
+      }
+      if (outcome_.correctionPatientToFG && !pending_.empty()) {
+        for (SimulatedCase& p : pending_) {
+          say("pose-only of the waiting case " + p.c->key());
+          if (!registerRow(p, RegistrationMethod::PoseOnly, true, quiet())) return outcome_;
+          if (cb_.simulated) cb_.simulated(p);
+        }
+        pending_.clear();
+      }
+    }
+    for (SimulatedCase& p : pending_) // "failed", no_correction
+      if (!registerRow(p, RegistrationMethod::PoseOnly, true, quiet())) return outcome_;
+    return outcome_;
+  }
+
+private:
+  const VolumeF& ct_;
+  const FrameDefinition& frame_;
+  const StudyOptions& o_;
+  const StudyCallbacks& cb_;
+  const RunControl& control_;
+  const Vec3 centre_;
+  const StudyCase* reference_ = nullptr;
+  std::vector<const StudyCase*> order_;
+  StudyOutcome outcome_;
+  std::string correctionNote_ = "no case's 'ours' result had a PnP pose yet";
+  // Level volumes depend on the camera and the SOD only: one set per (SID, SOD, detector).
+  std::map<std::string, std::unique_ptr<LevelVolumes>> volumes_;
+  // Cases whose pose-only row waits for the correction (the reference's PnP failed): their
+  // images stay in memory until a later case's 'ours' result gives one.
+  std::vector<SimulatedCase> pending_;
+
+  void checkCases(const std::vector<StudyCase>& cases) {
+    if (cases.empty()) throw InputError("registration study: no cases");
+    if (o_.methods.empty()) throw InputError("registration study: no methods");
+    std::set<std::string> keys;
+    for (const StudyCase& c : cases) {
+      if (!keys.insert(c.key()).second) throw InputError("registration study: case " + c.key() + " appears twice");
+      if (c.scenario.sod >= c.sid)
+        throw InputError("registration study: SOD " + num(c.scenario.sod) + " mm must be below the SID " +
+                         num(c.sid) + " mm");
+      if (c.detector.width < 8 || c.detector.height < 8 || !(c.detector.pixelSpacing > 0))
+        throw InputError("registration study: detector must be at least 8 x 8 px with a pixel spacing > 0");
+      if (!(c.photons > 0)) throw InputError("registration study: photons must be > 0");
+      if (c.reference) {
+        if (reference_) throw InputError("registration study: more than one reference case");
+        reference_ = &c;
+      }
+    }
+  }
+
+  bool wants(RegistrationMethod m) const { return std::find(o_.methods.begin(), o_.methods.end(), m) != o_.methods.end(); }
+  bool isDone(const StudyCase& c, RegistrationMethod m) const { return cb_.done && cb_.done(c, methodName(m)); }
+  void say(const std::string& m) const {
+    if (cb_.log) cb_.log(m);
+  }
+  /// The token without progress: for the pose-only rows done out of the cases' order.
+  RunControl quiet() const { return {{}, control_.cancel}; }
+  bool stopIfCancelled() {
+    if (!control_.cancelled()) return false;
+    outcome_.cancelled = true;
+    say("cancelled");
+    return true;
+  }
+
+  /// The methods this case still needs, 'ours' first. Without a correction yet, this case's
+  /// 'ours' must run now (again, unreported, when its row exists already) to give one.
+  std::vector<RegistrationMethod> methodsToRun(const StudyCase& c) const {
+    std::vector<RegistrationMethod> methods;
+    for (RegistrationMethod m : o_.methods)
+      if (!isDone(c, m)) methods.push_back(m);
+    if (methods.empty()) return methods;
+    const bool poseOnlyToRun = std::find(methods.begin(), methods.end(), RegistrationMethod::PoseOnly) != methods.end();
+    const bool needCorrection = poseOnlyToRun && !outcome_.correctionPatientToFG;
+    if (needCorrection && std::find(methods.begin(), methods.end(), RegistrationMethod::Ours) == methods.end())
+      methods.insert(methods.begin(), RegistrationMethod::Ours);
+    std::stable_sort(methods.begin(), methods.end(), [](RegistrationMethod a, RegistrationMethod b) {
+      return a == RegistrationMethod::Ours && b != RegistrationMethod::Ours;
+    });
+    return methods;
+  }
+
+  /// The case rendered in memory: its image, truth and targets.
+  SimulatedCase renderCase(const StudyCase& c, int index) const {
+    const CArmSpec carm = carmOf(c);
+    const CArmCamera cam = carm.camera();
+    CasePoses poses = makeCasePoses(c.scenario, centre_);
+    if (c.initBeforeMovement) {
+      // Same seed, so the same perturbation, applied to the unmoved patient.
+      CaseScenario unmoved = c.scenario;
+      unmoved.patientShift = Vec3::Zero();
+      unmoved.patientRotationDeg = Vec3::Zero();
+      poses.initPatientToFG = makeCasePoses(unmoved, centre_).initPatientToFG;
+    }
+    SimulationOptions so = o_.simulation;
+    so.includeFrame = so.includeFrame && c.frame;
+    so.photons = c.photons;
+    so.seed = c.scenario.seed;
+    const auto tr = Clock::now();
+    SimulatedCase sc;
+    sc.c = &c;
+    sc.poses = poses;
+    sc.image = CaseImage{simulateFluoro(ct_, frame_, cam, poses.patientToSource, poses.FGToSource, so).lineIntegral,
+                         carm, frame_, poses.initPatientToFG};
+    for (const Vec3& p : o_.targets)
+      if (projectsInsideView(cam, poses.patientToSource, p)) sc.targets.push_back(p);
+    if (sc.targets.empty())
+      sc.targets = sampleBoneTargets(ct_, cam, poses.patientToSource, o_.targetCount, o_.targetMinHU, c.scenario.seed);
+    say("case " + std::to_string(index) + "/" + std::to_string(order_.size()) + " " + c.key() + ": rendered in " +
+        num(std::chrono::duration<double>(Clock::now() - tr).count(), 3) + " s, " +
+        std::to_string(sc.targets.size()) + " targets");
+    return sc;
+  }
+
+  /// The level volumes for this case's camera and SOD, built on first use.
+  const LevelVolumes& volumesFor(const SimulatedCase& sc) {
+    const StudyCase& c = *sc.c;
+    const std::string vkey = num(c.sid) + "/" + num(c.scenario.sod) + "/" + std::to_string(c.detector.width) + "x" +
+                             std::to_string(c.detector.height) + "@" + num(c.detector.pixelSpacing);
+    auto& v = volumes_[vkey];
+    if (!v)
+      v = std::make_unique<LevelVolumes>(
+          prepareLevelVolumes(ct_, sc.image.carm, o_.registration.intensity, o_.registration.intensity.threads));
+    return *v;
+  }
+
+  void emit(const StudyRow& row, bool report) const {
+    if (report && cb_.row) cb_.row(row);
+  }
+
+  /// Register the case by one method, evaluate it against the truth and report the row
+  /// (unless `report` is false: a re-run for the correction). False when cancelled: the
+  /// row is not reported and the study stops.
+  bool registerRow(SimulatedCase& sc, RegistrationMethod m, bool report, const RunControl& control) {
+    if (stopIfCancelled()) return false;
+    const StudyCase& c = *sc.c;
+    StudyRow row;
+    row.c = c;
+    row.method = methodName(m);
+    row.nTargets = static_cast<int>(sc.targets.size());
+    CaseRegistrationOptions ro = o_.registration;
+    ro.method = m;
+    if (!c.frame) { // no fiducials to find: the C-arm pose is given, nothing to mask
+      ro.givenFGToSource = sc.poses.FGToSource;
+      ro.maskFrame = false;
+    }
+    if (m == RegistrationMethod::PoseOnly) {
+      if (!outcome_.correctionPatientToFG) {
+        row.status = statusName(RegistrationStatus::Failed);
+        row.flags = {"no_correction"};
+        say("  pose-only: no correction (" + correctionNote_ + ")");
+        emit(row, report);
+        return true;
+      }
+      ro.correctionPatientToFG = outcome_.correctionPatientToFG;
+    }
+    const auto t0 = Clock::now();
+    CaseRegistrationReport rep;
+    try {
+      const LevelVolumes* lv = m != RegistrationMethod::PoseOnly ? &volumesFor(sc) : nullptr;
+      rep = registerCase(sc.image, lv, centre_, ro, control);
+    } catch (const InputError& e) {
+      // E.g. a start pose whose DRR misses the CT: this method failed on this case, the
+      // study goes on (the row says so).
+      row.status = statusName(RegistrationStatus::Failed);
+      row.flags = {"input_error"};
+      say("  " + row.method + ": " + e.what());
+      row.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+      emit(row, report);
+      return true;
+    }
+    const RegistrationResult& r = rep.result;
+    if (r.status == statusName(RegistrationStatus::Cancelled)) {
+      stopIfCancelled();
+      return false;
+    }
+    row.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    row.status = r.status;
+    row.flags = r.flags;
+    row.fiducialsUsed = static_cast<int>(r.fiducialsUsed.size());
+    row.similarityCost = r.similarityCost;
+    row.evaluations = r.evaluations;
+    evaluateRow(row, sc, m, r);
+    takeCorrection(row, c, r);
+    std::string notes;
+    if (r.status != statusName(RegistrationStatus::Ok))
+      for (const auto& n : rep.notes) notes += "; " + n;
+    say("  " + row.method + ": " + row.status + (row.mPD ? ", mPD " + num(*row.mPD, 3) + " mm" : std::string()) +
+        (row.mTRE ? ", mTRE " + num(*row.mTRE, 3) + " mm" : std::string()) + ", " + num(row.seconds, 3) + " s" +
+        (report ? "" : " (re-run for the pose-only correction, not reported again)") + notes);
+    sc.results[row.method] = r;
+    emit(row, report);
+    return true;
+  }
+
+  /// The errors of the start pose the method used and of its result, against the truth.
+  void evaluateRow(StudyRow& row, const SimulatedCase& sc, RegistrationMethod m, const RegistrationResult& r) const {
+    const CArmCamera cam = sc.image.carm.camera();
+    if (m == RegistrationMethod::PoseOnly) {
+      if (r.PatientToSource) startError(row, sc.targets, cam, sc.poses.patientToSource, *r.PatientToSource);
+    } else if (m == RegistrationMethod::Ours && r.FGToSource &&
+               r.status != statusName(RegistrationStatus::FallbackNaive)) {
+      startError(row, sc.targets, cam, sc.poses.patientToSource, *r.FGToSource * sc.image.initPatientToFG);
+    } else {
+      startError(row, sc.targets, cam, sc.poses.patientToSource, nominalPatientToSource(sc.image.carm, centre_));
+    }
+    const RegistrationMetrics met = evaluateRegistration(sc.targets, cam, sc.poses.patientToSource,
+                                                         sc.poses.FGToSource, r.PatientToSource, r.FGToSource);
+    row.mTRE = met.mTRE;
+    row.mPD = met.mPD;
+    row.mRPD = met.mRPD;
+    row.success = met.success;
+    row.carmRotationErrorDeg = met.carmRotationErrorDeg;
+    row.carmTranslationErrorMm = met.carmTranslationErrorMm;
+  }
+
+  /// Pose-only's correction from this 'ours' result, when none is known yet and it is clean.
+  void takeCorrection(StudyRow& row, const StudyCase& c, const RegistrationResult& r) {
+    // Another case may stand in for a flagged reference only with the patient where the
+    // reference has it: a correction from a moved patient would carry that movement into
+    // every pose-only row (seen in the movement experiment: pose-only 3 % instead of 0 %
+    // for the right reason).
+    const bool samePatient = !reference_ || (c.scenario.patientShift == reference_->scenario.patientShift &&
+                                             c.scenario.patientRotationDeg == reference_->scenario.patientRotationDeg);
+    if (row.method != methodName(RegistrationMethod::Ours) || !wants(RegistrationMethod::PoseOnly) ||
+        outcome_.correctionPatientToFG || !samePatient)
+      return;
+    // Only a clean result: a flagged PnP (few fiducials, no DLT, an SID mismatch) or a
+    // suspect registration would bias every pose-only row (seen: 4 fiducials matched at
+    // LAO 30 gave a correction 20 mm off).
+    if (r.status != statusName(RegistrationStatus::Ok)) {
+      std::string flags;
+      for (const auto& f : r.flags) flags += (flags.empty() ? "" : ", ") + f;
+      correctionNote_ = "'ours' of " + c.key() + " has status " + r.status + " (" + flags + "), not trusted";
+      return;
+    }
+    try {
+      row.correction = correctionFromResult(r);
+      outcome_.correctionPatientToFG = row.correction;
+      outcome_.correctionCase = c.key();
+      if (&c != reference_) say("  the reference case gave no pose-only correction; this case's 'ours' result gives it");
+    } catch (const InputError& e) {
+      correctionNote_ = std::string("'ours' of ") + c.key() + " gives none: " + e.what();
+    }
+  }
+};
+
 } // namespace
 
 std::string StudyCase::key() const {
@@ -71,224 +361,8 @@ std::string StudyCase::key() const {
 }
 
 StudyOutcome runRegistrationStudy(const VolumeF& ct, const FrameDefinition& frame, const std::vector<StudyCase>& cases,
-                                  const StudyOptions& o, const StudyCallbacks& cb) {
-  if (cases.empty()) throw InputError("registration study: no cases");
-  if (o.methods.empty()) throw InputError("registration study: no methods");
-  std::set<std::string> keys;
-  const StudyCase* reference = nullptr;
-  for (const StudyCase& c : cases) {
-    if (!keys.insert(c.key()).second) throw InputError("registration study: case " + c.key() + " appears twice");
-    if (c.scenario.sod >= c.sid)
-      throw InputError("registration study: SOD " + num(c.scenario.sod) + " mm must be below the SID " + num(c.sid) +
-                       " mm");
-    if (c.detector.width < 8 || c.detector.height < 8 || !(c.detector.pixelSpacing > 0))
-      throw InputError("registration study: detector must be at least 8 x 8 px with a pixel spacing > 0");
-    if (!(c.photons > 0)) throw InputError("registration study: photons must be > 0");
-    if (c.reference) {
-      if (reference) throw InputError("registration study: more than one reference case");
-      reference = &c;
-    }
-  }
-  auto wants = [&](RegistrationMethod m) { return std::find(o.methods.begin(), o.methods.end(), m) != o.methods.end(); };
-  const bool wantPoseOnly = wants(RegistrationMethod::PoseOnly);
-  auto say = [&](const std::string& m) {
-    if (cb.log) cb.log(m);
-  };
-  auto isDone = [&](const StudyCase& c, RegistrationMethod m) { return cb.done && cb.done(c, methodName(m)); };
-
-  // The reference first: the other cases' pose-only rows need its correction.
-  std::vector<const StudyCase*> order;
-  if (reference) order.push_back(reference);
-  for (const StudyCase& c : cases)
-    if (&c != reference) order.push_back(&c);
-
-  const Vec3 centre = ct.center();
-  StudyOutcome outcome;
-  outcome.correctionPatientToFG = o.correctionPatientToFG;
-  if (o.correctionPatientToFG) outcome.correctionCase = "(given)";
-  std::string correctionNote = "no case's 'ours' result had a PnP pose yet";
-  // Level volumes depend on the camera and the SOD only: one set per (SID, SOD, detector).
-  std::map<std::string, std::unique_ptr<LevelVolumes>> volumes;
-  // Cases whose pose-only row waits for the correction (the reference's PnP failed): their
-  // images stay in memory until a later case's 'ours' result gives one.
-  std::vector<SimulatedCase> pending;
-
-  auto registerRow = [&](SimulatedCase& sc, RegistrationMethod m, bool report) {
-    const StudyCase& c = *sc.c;
-    const CArmCamera cam = sc.image.carm.camera();
-    StudyRow row;
-    row.c = c;
-    row.method = methodName(m);
-    row.nTargets = static_cast<int>(sc.targets.size());
-    CaseRegistrationOptions ro = o.registration;
-    ro.method = m;
-    if (!c.frame) { // no fiducials to find: the C-arm pose is given, nothing to mask
-      ro.givenFGToSource = sc.poses.FGToSource;
-      ro.maskFrame = false;
-    }
-    if (m == RegistrationMethod::PoseOnly) {
-      if (!outcome.correctionPatientToFG) {
-        row.status = "failed";
-        row.flags = {"no_correction"};
-        say("  pose-only: no correction (" + correctionNote + ")");
-        if (report && cb.row) cb.row(row);
-        return;
-      }
-      ro.correctionPatientToFG = outcome.correctionPatientToFG;
-    }
-    const auto t0 = Clock::now();
-    CaseRegistrationReport rep;
-    try {
-      const LevelVolumes* lv = nullptr;
-      if (m != RegistrationMethod::PoseOnly) {
-        const std::string vkey = num(c.sid) + "/" + num(c.scenario.sod) + "/" + std::to_string(c.detector.width) +
-                                 "x" + std::to_string(c.detector.height) + "@" + num(c.detector.pixelSpacing);
-        auto& v = volumes[vkey];
-        if (!v)
-          v = std::make_unique<LevelVolumes>(
-              prepareLevelVolumes(ct, sc.image.carm, o.registration.intensity, o.registration.intensity.threads));
-        lv = v.get();
-      }
-      rep = registerCase(sc.image, lv, centre, ro);
-    } catch (const InputError& e) {
-      // E.g. a start pose whose DRR misses the CT: this method failed on this case, the
-      // study goes on (the row says so).
-      row.status = "failed";
-      row.flags = {"input_error"};
-      say("  " + row.method + ": " + e.what());
-      row.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-      if (report && cb.row) cb.row(row);
-      return;
-    }
-    row.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    const RegistrationResult& r = rep.result;
-    row.status = r.status;
-    row.flags = r.flags;
-    row.fiducialsUsed = static_cast<int>(r.fiducialsUsed.size());
-    row.similarityCost = r.similarityCost;
-    row.evaluations = r.evaluations;
-    // The start pose the method used.
-    if (m == RegistrationMethod::PoseOnly) {
-      if (r.PatientToSource) startError(row, sc.targets, cam, sc.poses.patientToSource, *r.PatientToSource);
-    } else if (m == RegistrationMethod::Ours && r.FGToSource && r.status != "fallback_naive") {
-      startError(row, sc.targets, cam, sc.poses.patientToSource, *r.FGToSource * sc.image.initPatientToFG);
-    } else {
-      startError(row, sc.targets, cam, sc.poses.patientToSource, nominalPatientToSource(sc.image.carm, centre));
-    }
-    const RegistrationMetrics met = evaluateRegistration(sc.targets, cam, sc.poses.patientToSource,
-                                                         sc.poses.FGToSource, r.PatientToSource, r.FGToSource);
-    row.mTRE = met.mTRE;
-    row.mPD = met.mPD;
-    row.mRPD = met.mRPD;
-    row.success = met.success;
-    row.carmRotationErrorDeg = met.carmRotationErrorDeg;
-    row.carmTranslationErrorMm = met.carmTranslationErrorMm;
-    // Another case may stand in for a flagged reference only with the patient where the
-    // reference has it: a correction from a moved patient would carry that movement into
-    // every pose-only row (seen in the movement experiment: pose-only 3 % instead of 0 %
-    // for the right reason).
-    const bool samePatient = !reference || (c.scenario.patientShift == reference->scenario.patientShift &&
-                                            c.scenario.patientRotationDeg == reference->scenario.patientRotationDeg);
-    if (m == RegistrationMethod::Ours && wantPoseOnly && !outcome.correctionPatientToFG && samePatient) {
-      // Only a clean result: a flagged PnP (few fiducials, no DLT, an SID mismatch) or a
-      // suspect registration would bias every pose-only row (seen: 4 fiducials matched at
-      // LAO 30 gave a correction 20 mm off).
-      if (r.status != "ok") {
-        std::string flags;
-        for (const auto& f : r.flags) flags += (flags.empty() ? "" : ", ") + f;
-        correctionNote = "'ours' of " + c.key() + " has status " + r.status + " (" + flags + "), not trusted";
-      } else try {
-        row.correction = correctionFromResult(r);
-        outcome.correctionPatientToFG = row.correction;
-        outcome.correctionCase = c.key();
-        if (&c != reference)
-          say("  the reference case gave no pose-only correction; this case's 'ours' result gives it");
-      } catch (const InputError& e) {
-        correctionNote = std::string("'ours' of ") + c.key() + " gives none: " + e.what();
-      }
-    }
-    std::string notes;
-    if (r.status != "ok")
-      for (const auto& n : rep.notes) notes += "; " + n;
-    say("  " + row.method + ": " + row.status + (row.mPD ? ", mPD " + num(*row.mPD, 3) + " mm" : std::string()) +
-        (row.mTRE ? ", mTRE " + num(*row.mTRE, 3) + " mm" : std::string()) + ", " + num(row.seconds, 3) + " s" +
-        (report ? "" : " (re-run for the pose-only correction, not reported again)") + notes);
-    sc.results[row.method] = r;
-    if (report && cb.row) cb.row(row);
-  };
-
-  int index = 0;
-  for (const StudyCase* cp : order) {
-    const StudyCase& c = *cp;
-    ++index;
-    std::vector<RegistrationMethod> methodsToRun;
-    for (RegistrationMethod m : o.methods)
-      if (!isDone(c, m)) methodsToRun.push_back(m);
-    if (methodsToRun.empty()) continue;
-    const bool poseOnlyToRun = std::find(methodsToRun.begin(), methodsToRun.end(), RegistrationMethod::PoseOnly) != methodsToRun.end();
-    // Without a correction yet, this case's 'ours' must run now (again, unreported, when
-    // its row exists already) to give one.
-    const bool needCorrection = poseOnlyToRun && !outcome.correctionPatientToFG;
-    if (needCorrection && std::find(methodsToRun.begin(), methodsToRun.end(), RegistrationMethod::Ours) == methodsToRun.end())
-      methodsToRun.insert(methodsToRun.begin(), RegistrationMethod::Ours);
-    std::stable_sort(methodsToRun.begin(), methodsToRun.end(), [](RegistrationMethod a, RegistrationMethod b) {
-      return a == RegistrationMethod::Ours && b != RegistrationMethod::Ours;
-    });
-
-    // 1. Render the case in memory.
-    const CArmSpec carm = carmOf(c);
-    const CArmCamera cam = carm.camera();
-    CasePoses poses = makeCasePoses(c.scenario, centre);
-    if (c.initBeforeMovement) {
-      // Same seed, so the same perturbation, applied to the unmoved patient.
-      CaseScenario unmoved = c.scenario;
-      unmoved.patientShift = Vec3::Zero();
-      unmoved.patientRotationDeg = Vec3::Zero();
-      poses.initPatientToFG = makeCasePoses(unmoved, centre).initPatientToFG;
-    }
-    SimulationOptions so = o.simulation;
-    so.includeFrame = so.includeFrame && c.frame;
-    so.photons = c.photons;
-    so.seed = c.scenario.seed;
-    const auto tr = Clock::now();
-    SimulatedCase sc;
-    sc.c = &c;
-    sc.poses = poses;
-    sc.image = CaseImage{simulateFluoro(ct, frame, cam, poses.patientToSource, poses.FGToSource, so).lineIntegral, carm,
-                         frame, poses.initPatientToFG};
-    for (const Vec3& p : o.targets)
-      if (projectsInsideView(cam, poses.patientToSource, p)) sc.targets.push_back(p);
-    if (sc.targets.empty())
-      sc.targets = sampleBoneTargets(ct, cam, poses.patientToSource, o.targetCount, o.targetMinHU, c.scenario.seed);
-    say("case " + std::to_string(index) + "/" + std::to_string(order.size()) + " " + c.key() + ": rendered in " +
-        num(std::chrono::duration<double>(Clock::now() - tr).count(), 3) + " s, " +
-        std::to_string(sc.targets.size()) + " targets");
-
-    // 2. Register with each method still to do, evaluate.
-    bool waits = false;
-    for (RegistrationMethod m : methodsToRun) {
-      if (m == RegistrationMethod::PoseOnly && !outcome.correctionPatientToFG) {
-        waits = true; // until a later case gives the correction
-        continue;
-      }
-      registerRow(sc, m, wants(m) && !isDone(c, m));
-    }
-    if (cb.simulated) cb.simulated(sc);
-    if (waits) {
-      say("  pose-only: waits for a correction (" + correctionNote + ")");
-      pending.push_back(std::move(sc));
-    }
-    if (outcome.correctionPatientToFG && !pending.empty()) {
-      for (SimulatedCase& p : pending) {
-        say("pose-only of the waiting case " + p.c->key());
-        registerRow(p, RegistrationMethod::PoseOnly, true);
-        if (cb.simulated) cb.simulated(p);
-      }
-      pending.clear();
-    }
-  }
-  for (SimulatedCase& p : pending) registerRow(p, RegistrationMethod::PoseOnly, true); // "failed", no_correction
-  return outcome;
+                                  const StudyOptions& o, const StudyCallbacks& cb, const RunControl& control) {
+  return StudyRunner(ct, frame, cases, o, cb, control).run();
 }
 
 // ---- CSV ----

@@ -13,6 +13,7 @@
 // result of the study's reference case (correctionFromResult) and applied unchanged to
 // every other case, as in the paper ("this step only needs to be performed once").
 #include "Case/CaseData.h"
+#include "Core/RunControl.h"
 #include "Registration/CaseRegistration.h"
 #include "Registration/Metrics.h"
 #include "Simulation/CaseScenario.h"
@@ -121,6 +122,9 @@ struct StudyCallbacks {
 struct StudyOutcome {
   std::optional<Mat4> correctionPatientToFG;
   std::string correctionCase; ///< the case key, "(given)", or empty when there was none
+  /// The study was cancelled (RunControl): the row being registered then was not reported,
+  /// nor any after it; the rows reported before are complete.
+  bool cancelled = false;
 };
 
 /// Run the study on one CT (HU, LPS). Cases are rendered one at a time, the reference case
@@ -134,9 +138,12 @@ struct StudyOutcome {
 /// is run again (deterministic, not reported again) to recover it. Pose-only rows that
 /// never get a correction have status "failed", flag "no_correction".
 /// Throws InputError for bad input (no cases, two reference cases, an SOD >= SID, ...).
+/// `control`: progress (the registrations' stages, the fraction over the whole study) and
+/// cancellation, polled before each case and each registration and within them
+/// (registerCase); a cancelled study returns with `cancelled` set.
 StudyOutcome runRegistrationStudy(const VolumeF& ctHU, const FrameDefinition& frame,
                                   const std::vector<StudyCase>& cases, const StudyOptions& options,
-                                  const StudyCallbacks& callbacks);
+                                  const StudyCallbacks& callbacks, const RunControl& control = {});
 
 // ---- Rows as CSV (DESIGN.md §4 style: a header line, then one line per row) ----
 

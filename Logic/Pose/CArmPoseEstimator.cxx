@@ -3,18 +3,20 @@
 #include "Core/Error.h"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
 
 namespace mtfn {
+namespace {
 
-CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const FrameDefinition& frame,
-                                  const CArmPoseOptions& o, const cv::Mat& residual) {
-  if (frame.fiducials.empty()) throw InputError("C-arm pose: the frame definition has no fiducials");
-  if (L.cols != cam.width() || L.rows != cam.height())
-    throw InputError("C-arm pose: image " + std::to_string(L.cols) + "x" + std::to_string(L.rows) +
-                     " does not match the camera's " + std::to_string(cam.width()) + "x" + std::to_string(cam.height()));
+constexpr std::string_view poseStage = "pose";
+
+/// The blob diameter range (px) the frame's fiducials can have: from the prior's depths with
+/// a margin for its error, else from the depth range.
+std::pair<double, double> expectedDiameters(const CArmCamera& cam, const FrameDefinition& frame,
+                                            const CArmPoseOptions& o) {
   const double f = 0.5 * (cam.focalLengthPx().x() + cam.focalLengthPx().y());
   double dMin = 1e300, dMax = 0;
   for (const Fiducial& fid : frame.fiducials) {
@@ -30,24 +32,16 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
     }
   }
   if (!(dMax > 0)) throw ProcessingError("C-arm pose: the prior puts the frame behind the source");
+  return {dMin, dMax};
+}
 
-  CArmPoseEstimate est;
-  FiducialDetectionOptions det;
-  det.minDiameterPx = dMin;
-  det.maxDiameterPx = dMax;
-  det.thresholdSigma = o.thresholdSigma;
-  det.threads = o.threads;
-  const cv::Rect full(0, 0, L.cols, L.rows);
-  auto detectIn = [&](const cv::Rect& roi) {
-    std::vector<FiducialDetection> d =
-        roi == full ? detectFiducials(L, det, residual) : detectFiducials(L(roi), det, residual.empty() ? residual : residual(roi));
-    for (auto& e : d) e.uv += Vec2(roi.x, roi.y);
-    return d;
-  };
-  // With a prior (the previous frame's pose in live navigation) only the neighbourhood of
-  // its predicted pattern is searched: the box around the predicted centres widened by
-  // o.priorSearchDiameters of the largest expected blob (the matcher's registration
-  // absorbs a prior that far off). When that finds no match, the whole image is searched.
+/// With a prior (the previous frame's pose in live navigation) only the neighbourhood of
+/// its predicted pattern is searched: the box around the predicted centres widened by
+/// o.priorSearchDiameters of the largest expected blob (the matcher's registration
+/// absorbs a prior that far off). The whole image without a prior, or when the prior
+/// sees the frame outside the image.
+cv::Rect priorSearchBox(const CArmCamera& cam, const FrameDefinition& frame, const CArmPoseOptions& o, double dMax,
+                        const cv::Rect& full) {
   cv::Rect roi = full;
   if (o.priorFGToSource && o.priorSearchDiameters > 0) {
     double u0 = 1e300, v0 = 1e300, u1 = -1e300, v1 = -1e300;
@@ -64,30 +58,71 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
       if (roi.width < 4 * dMax || roi.height < 4 * dMax) roi = full; // the prior sees the frame outside the image
     }
   }
-  est.detections = detectIn(roi);
+  return roi;
+}
 
+/// Detection inside `roi` (the whole image or the prior's box), in full-image pixels.
+std::vector<FiducialDetection> detectIn(const cv::Mat& L, const cv::Mat& residual, const FiducialDetectionOptions& det,
+                                        const cv::Rect& roi) {
+  const cv::Rect full(0, 0, L.cols, L.rows);
+  std::vector<FiducialDetection> d =
+      roi == full ? detectFiducials(L, det, residual) : detectFiducials(L(roi), det, residual.empty() ? residual : residual(roi));
+  for (auto& e : d) e.uv += Vec2(roi.x, roi.y);
+  return d;
+}
+
+/// Whether the search box missed part of the pattern: the pose found puts a fiducial's blob
+/// that is inside the image outside the box (or it found too few).
+bool boxMissesPattern(const FiducialMatch& m, const CArmCamera& cam, const FrameDefinition& frame, const cv::Mat& L,
+                      const cv::Rect& roi, double dMax) {
+  if (m.size() < std::min<size_t>(6, frame.fiducials.size())) return true;
+  const double r = 0.5 * dMax;
+  for (const Fiducial& fid : frame.fiducials) {
+    const Vec3 p = transformPoint(m.FGToSource, fid.center);
+    if (p.z() <= 0) continue;
+    const Vec2 uv = cam.project(p);
+    const bool inImage = uv.x() >= r && uv.y() >= r && uv.x() <= L.cols - 1 - r && uv.y() <= L.rows - 1 - r;
+    const bool inBox = uv.x() >= roi.x + r && uv.y() >= roi.y + r && uv.x() <= roi.x + roi.width - 1 - r &&
+                       uv.y() <= roi.y + roi.height - 1 - r;
+    if (inImage && !inBox) return true;
+  }
+  return false;
+}
+
+/// A weak match may be a mirrored image: if the detections flipped in u are explained
+/// clearly better, stop and say so rather than return a pose of the mirror image.
+/// With a prior that the match agrees with, the previous frame was not mirrored either.
+void rejectMirrored(const std::vector<FiducialDetection>& detections, const FiducialMatch& m, const CArmCamera& cam,
+                    const FrameDefinition& frame, const CArmPoseOptions& o, const FiducialMatchOptions& matching) {
+  const bool priorAgrees = o.priorFGToSource && m.size() >= 6 && m.rmsPx < 1.5;
+  // "Weak": fewer than 12 pairs or more than 1.5 px RMS (raw-image detections with anatomy
+  // scatter by about a pixel; a good match is not weak).
+  if (!(o.matching.searchMirrored && !priorAgrees && (m.size() < 12 || m.rmsPx > 1.5))) return;
+  std::vector<FiducialDetection> flipped = detections;
+  for (auto& d : flipped) d.uv.x() = cam.width() - 1 - d.uv.x();
+  FiducialMatchOptions noMirror = matching;
+  noMirror.searchMirrored = false;
+  const FiducialMatch f = matchFiducialsWithoutPrior(flipped, frame, cam, noMirror);
+  if (f.size() >= 6 && f.size() >= m.size() + 3 && f.rmsPx < std::max(1.0, m.rmsPx))
+    throw ProcessingError("C-arm pose: the fiducial pattern matches far better mirrored (" + std::to_string(f.size()) +
+                          " vs " + std::to_string(m.size()) + " fiducials): the image looks stored mirrored; set "
+                          "\"flip\" in carm.json");
+}
+
+/// Detection and matching: with a prior, in its search box first (the whole image when the
+/// box misses part of the pattern), prior-free when that matches too few. `roi`: the box.
+FiducialMatch detectAndMatch(const cv::Mat& L, const CArmCamera& cam, const FrameDefinition& frame,
+                             const CArmPoseOptions& o, const cv::Mat& residual, const FiducialDetectionOptions& det,
+                             const cv::Rect& roi, double dMax, CArmPoseEstimate& est, const RunControl& control) {
+  const cv::Rect full(0, 0, L.cols, L.rows);
+  est.detections = detectIn(L, residual, det, roi);
+  control.report({poseStage, 0, std::numeric_limits<double>::quiet_NaN(), 0.6});
   FiducialMatchOptions matching = o.matching;
   if (matching.threads == 0) matching.threads = o.threads;
   FiducialMatch m;
   if (o.priorFGToSource) m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, matching);
-  // The search box missed part of the pattern when the pose found puts a fiducial's blob
-  // that is inside the image outside the box (or when it found none): search it all.
-  auto boxMissesPattern = [&] {
-    if (m.size() < std::min<size_t>(6, frame.fiducials.size())) return true;
-    const double r = 0.5 * dMax;
-    for (const Fiducial& fid : frame.fiducials) {
-      const Vec3 p = transformPoint(m.FGToSource, fid.center);
-      if (p.z() <= 0) continue;
-      const Vec2 uv = cam.project(p);
-      const bool inImage = uv.x() >= r && uv.y() >= r && uv.x() <= L.cols - 1 - r && uv.y() <= L.rows - 1 - r;
-      const bool inBox = uv.x() >= roi.x + r && uv.y() >= roi.y + r && uv.x() <= roi.x + roi.width - 1 - r &&
-                         uv.y() <= roi.y + roi.height - 1 - r;
-      if (inImage && !inBox) return true;
-    }
-    return false;
-  };
-  if (roi != full && boxMissesPattern()) {
-    est.detections = detectIn(full);
+  if (roi != full && boxMissesPattern(m, cam, frame, L, roi, dMax)) {
+    est.detections = detectIn(L, residual, det, full);
     m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, matching);
   }
   if (m.size() < std::min<size_t>(6, frame.fiducials.size())) {
@@ -96,48 +131,29 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
     const FiducialMatch free = matchFiducialsWithoutPrior(est.detections, frame, cam, noMirror);
     if (free.size() > m.size() || (free.size() == m.size() && free.rmsPx < m.rmsPx)) m = free;
   }
-  // A weak match may be a mirrored image: if the detections flipped in u are explained
-  // clearly better, stop and say so rather than return a pose of the mirror image.
-  // With a prior that the match agrees with, the previous frame was not mirrored either.
-  const bool priorAgrees = o.priorFGToSource && m.size() >= 6 && m.rmsPx < 1.5;
-  // "Weak": fewer than 12 pairs or more than 1.5 px RMS (raw-image detections with anatomy
-  // scatter by about a pixel; a good match is not weak).
-  if (o.matching.searchMirrored && !priorAgrees && (m.size() < 12 || m.rmsPx > 1.5)) {
-    std::vector<FiducialDetection> flipped = est.detections;
-    for (auto& d : flipped) d.uv.x() = cam.width() - 1 - d.uv.x();
-    FiducialMatchOptions noMirror = matching;
-    noMirror.searchMirrored = false;
-    const FiducialMatch f = matchFiducialsWithoutPrior(flipped, frame, cam, noMirror);
-    if (f.size() >= 6 && f.size() >= m.size() + 3 && f.rmsPx < std::max(1.0, m.rmsPx))
-      throw ProcessingError("C-arm pose: the fiducial pattern matches far better mirrored (" + std::to_string(f.size()) +
-                            " vs " + std::to_string(m.size()) + " fiducials): the image looks stored mirrored; set "
-                            "\"flip\" in carm.json");
-  }
+  rejectMirrored(est.detections, m, cam, frame, o, matching);
+  return m;
+}
+
+/// ProcessingError when the pairs cannot give a pose to trust.
+void requireEnoughPairs(const FiducialMatch& m, const FrameDefinition& frame, size_t detections) {
   if (m.size() < 4)
     throw ProcessingError("C-arm pose: only " + std::to_string(m.size()) + " of " +
                           std::to_string(frame.fiducials.size()) + " fiducials matched (" +
-                          std::to_string(est.detections.size()) + " blobs detected); PnP needs 4");
-
+                          std::to_string(detections) + " blobs detected); PnP needs 4");
   // Four or five pairs fit some wrong pose too; below six, only a near-exact fit is
   // believed (algorithms.md 3.3: do not navigate on a bad match).
   if (m.size() < 6 && m.rmsPx > 1.0)
     throw ProcessingError("C-arm pose: only " + std::to_string(m.size()) + " fiducials matched, at " +
-                          std::to_string(m.rmsPx) + " px RMS: not trustworthy (" +
-                          std::to_string(est.detections.size()) + " blobs detected)");
-  std::vector<Vec3> X;
-  for (size_t n = 0; n < m.size(); ++n) {
-    est.fiducialIds.push_back(frame.fiducials[m.fiducial[n]].id);
-    est.uv.push_back(est.detections[m.detection[n]].uv);
-    X.push_back(frame.fiducials[m.fiducial[n]].center);
-  }
-  est.FGToSource = m.FGToSource;
-  est.pnpRmsPx = m.rmsPx;
+                          std::to_string(m.rmsPx) + " px RMS: not trustworthy (" + std::to_string(detections) +
+                          " blobs detected)");
+}
 
-  if (static_cast<int>(m.size()) < o.lowFiducialCount) {
-    est.flags.push_back("low_fiducial_count");
-    est.notes.push_back(std::to_string(m.size()) + " fiducials matched (fewer than " +
-                        std::to_string(o.lowFiducialCount) + ")");
-  }
+/// The DLT of the pairs, its camera, and its SID against the nominal one: dlt_unavailable
+/// (too few or coplanar pairs), sid_mismatch, or the note "SID not verified". Throws
+/// ProcessingError when the DLT camera is left-handed (a mirrored image).
+void checkDltIntrinsics(CArmPoseEstimate& est, const std::vector<Vec3>& X, const CArmCamera& cam,
+                        const CArmPoseOptions& o) {
   try {
     est.dlt = estimateProjectionDlt(est.uv, X);
     est.dltCamera = decomposeProjection(est.dlt->P, X.front());
@@ -183,6 +199,53 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
     est.flags.push_back("dlt_unavailable");
     est.notes.push_back(e.what());
   }
+}
+
+CArmPoseEstimate cancelledEstimate() {
+  CArmPoseEstimate est;
+  est.cancelled = true;
+  return est;
+}
+
+} // namespace
+
+CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const FrameDefinition& frame,
+                                  const CArmPoseOptions& o, const cv::Mat& residual, const RunControl& control) {
+  if (frame.fiducials.empty()) throw InputError("C-arm pose: the frame definition has no fiducials");
+  if (L.cols != cam.width() || L.rows != cam.height())
+    throw InputError("C-arm pose: image " + std::to_string(L.cols) + "x" + std::to_string(L.rows) +
+                     " does not match the camera's " + std::to_string(cam.width()) + "x" + std::to_string(cam.height()));
+  control.report({poseStage, 0, std::numeric_limits<double>::quiet_NaN(), 0});
+  if (control.cancelled()) return cancelledEstimate();
+  const auto [dMin, dMax] = expectedDiameters(cam, frame, o);
+
+  CArmPoseEstimate est;
+  FiducialDetectionOptions det;
+  det.minDiameterPx = dMin;
+  det.maxDiameterPx = dMax;
+  det.thresholdSigma = o.thresholdSigma;
+  det.threads = o.threads;
+  const cv::Rect roi = priorSearchBox(cam, frame, o, dMax, cv::Rect(0, 0, L.cols, L.rows));
+  const FiducialMatch m = detectAndMatch(L, cam, frame, o, residual, det, roi, dMax, est, control);
+  requireEnoughPairs(m, frame, est.detections.size());
+  if (control.cancelled()) return cancelledEstimate();
+  control.report({poseStage, 0, std::numeric_limits<double>::quiet_NaN(), 0.9});
+
+  std::vector<Vec3> X;
+  for (size_t n = 0; n < m.size(); ++n) {
+    est.fiducialIds.push_back(frame.fiducials[m.fiducial[n]].id);
+    est.uv.push_back(est.detections[m.detection[n]].uv);
+    X.push_back(frame.fiducials[m.fiducial[n]].center);
+  }
+  est.FGToSource = m.FGToSource;
+  est.pnpRmsPx = m.rmsPx;
+  if (static_cast<int>(m.size()) < o.lowFiducialCount) {
+    est.flags.push_back("low_fiducial_count");
+    est.notes.push_back(std::to_string(m.size()) + " fiducials matched (fewer than " +
+                        std::to_string(o.lowFiducialCount) + ")");
+  }
+  checkDltIntrinsics(est, X, cam, o);
+  control.report({poseStage, 0, est.pnpRmsPx, 1});
   return est;
 }
 

@@ -4,6 +4,7 @@
 // and the pose T_FG^Source by PnP with the nominal intrinsics (3D navigation), and check
 // the DLT's intrinsics against the nominal SID.
 #include "Case/CaseData.h"
+#include "Core/RunControl.h"
 #include "Detection/FiducialDetector.h"
 #include "Pose/FiducialMatcher.h"
 #include "Pose/ProjectionDlt.h"
@@ -46,6 +47,7 @@ struct CArmPoseEstimate {
   double dltSidSd = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::string> flags; ///< low_fiducial_count, dlt_unavailable, sid_mismatch
   std::vector<std::string> notes; ///< human-readable: the flags' reasons, and "SID not verified" (no flag)
+  bool cancelled = false;         ///< the call was cancelled (RunControl): nothing else holds
   /// P for navigation: the DLT's when available, else K [R|t] of the PnP pose.
   Mat34 projection(const CArmCamera& camera) const {
     return dlt ? dlt->P : camera.projectionMatrix(FGToSource);
@@ -54,7 +56,10 @@ struct CArmPoseEstimate {
 
 /// Throws ProcessingError when no pose can be given: fewer than 4 fiducials matched, or
 /// an image that is stored mirrored (with the reason, so the user can set carm.json flip).
+/// `control`: progress (stage "pose": detection, matching, DLT) and cancellation, polled
+/// between those steps; a cancelled call returns an estimate with only `cancelled` set.
 CArmPoseEstimate estimateCArmPose(const cv::Mat& lineIntegral, const CArmCamera& camera, const FrameDefinition& frame,
-                                  const CArmPoseOptions& options = {}, const cv::Mat& residual = cv::Mat());
+                                  const CArmPoseOptions& options = {}, const cv::Mat& residual = cv::Mat(),
+                                  const RunControl& control = {});
 
 } // namespace mtfn

@@ -1,5 +1,6 @@
 #include "Registration/CaseRegistration.h"
 
+#include "Case/RegistrationStatus.h"
 #include "Core/Error.h"
 #include "Geometry/CArmPose.h"
 
@@ -53,13 +54,14 @@ Mat4 nominalPatientToSource(const CArmSpec& carm, const Vec3& ctCentre, std::vec
 Mat4 correctionFromResult(const RegistrationResult& r) {
   if (!r.FGToSource || !r.PatientToSource)
     throw InputError("correction: the reference result needs both FGToSource (PnP) and PatientToSource");
-  if (r.status == "fallback_naive" || r.status == "failed")
+  const RegistrationStatus s = parseStatus(r.status);
+  if (s == RegistrationStatus::FallbackNaive || s == RegistrationStatus::Failed || s == RegistrationStatus::Cancelled)
     throw InputError("correction: the reference registration has status '" + r.status + "', not a PnP-based result");
   return invertRigid(*r.FGToSource) * *r.PatientToSource;
 }
 
 CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* volumes, const Vec3& ctCentre,
-                                    const CaseRegistrationOptions& o) {
+                                    const CaseRegistrationOptions& o, const RunControl& control) {
   const auto t0 = Clock::now();
   if (o.method == RegistrationMethod::PoseOnly && !o.correctionPatientToFG)
     throw InputError("registration: pose-only needs a correction T_Patient^FG (correction.json)");
@@ -67,6 +69,19 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
   CaseRegistrationReport rep;
   RegistrationResult& r = rep.result;
   r.method = methodName(o.method);
+  const auto cancelled = [&] { // no pose: nothing of a half-done registration is a result
+    r.status = statusName(RegistrationStatus::Cancelled);
+    r.PatientToSource.reset();
+    r.similarityCost.reset();
+    r.evaluations.reset();
+    rep.notes.push_back("cancelled");
+    r.seconds["total"] = since(t0);
+    return rep;
+  };
+  if (control.cancelled()) return cancelled();
+  // The C-arm pose takes ~2 % of the time of a registration (bench register).
+  const bool intensity = o.method != RegistrationMethod::PoseOnly;
+  const double poseShare = intensity ? 0.02 : 1;
 
   // 1. The start: the C-arm pose (PnP or given) composed with T_Patient^FG, or the nominal pose.
   bool naive = o.method == RegistrationMethod::Naive;
@@ -79,25 +94,27 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
       rep.notes.push_back("C-arm pose given, not estimated");
     } else {
       try {
-        CArmPoseEstimate est = estimateCArmPose(image.fluoroLineIntegral, cam, image.frame, o.pose);
+        CArmPoseEstimate est =
+            estimateCArmPose(image.fluoroLineIntegral, cam, image.frame, o.pose, cv::Mat(), control.part(0, poseShare));
+        if (est.cancelled) return cancelled();
         r.FGToSource = est.FGToSource;
         r.P = est.projection(cam);
         r.fiducialsUsed = est.fiducialIds;
         r.reprojectionRmsPx = est.dlt ? est.dlt->rmsPx : est.pnpRmsPx;
         r.flags = est.flags;
-        if (!est.flags.empty()) r.status = "flagged";
+        if (!est.flags.empty()) r.status = statusName(RegistrationStatus::Flagged);
         rep.notes.insert(rep.notes.end(), est.notes.begin(), est.notes.end());
         rep.pose = std::move(est);
       } catch (const ProcessingError& e) {
         r.flags.push_back("pose_failed");
         if (o.method == RegistrationMethod::PoseOnly) {
-          r.status = "failed";
+          r.status = statusName(RegistrationStatus::Failed);
           rep.notes.push_back(std::string("C-arm pose failed: ") + e.what());
           r.seconds["pose"] = r.seconds["total"] = since(t0);
           return rep;
         }
         rep.notes.push_back(std::string("C-arm pose failed, falling back to the naive start: ") + e.what());
-        r.status = "fallback_naive";
+        r.status = statusName(RegistrationStatus::FallbackNaive);
         naive = true;
       }
     }
@@ -122,7 +139,9 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
     ro.searchHalfWidthMm.setZero(); // the paper's baseline: its wider CMA-ES, no grid
   }
   if (r.FGToSource && o.maskFrame && ro.mask.empty()) ro.mask = frameMask(image.frame, cam, *r.FGToSource, o.mask);
-  const FluoroCTRegistrationResult res = registerFluoroToCT(image.fluoroLineIntegral, *volumes, ctCentre, init, ro);
+  const FluoroCTRegistrationResult res =
+      registerFluoroToCT(image.fluoroLineIntegral, *volumes, ctCentre, init, ro, control.part(poseShare, 1));
+  if (res.cancelled) return cancelled();
   r.PatientToSource = res.patientToSource;
   r.similarityCost = res.cost;
   r.evaluations = int(res.evaluations());
@@ -136,7 +155,7 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
   const bool rmsSuspect = r.reprojectionRmsPx && *r.reprojectionRmsPx > o.suspectRmsPx;
   if (costSuspect || rmsSuspect) {
     r.flags.push_back("registration_suspect");
-    if (r.status == "ok") r.status = "flagged";
+    if (r.status == statusName(RegistrationStatus::Ok)) r.status = statusName(RegistrationStatus::Flagged);
     if (costSuspect)
       rep.notes.push_back("final similarity cost " + std::to_string(res.cost) + " above " +
                           std::to_string(suspectCost) + ": the images barely correlate (or a neighbouring "

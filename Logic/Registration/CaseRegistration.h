@@ -8,6 +8,8 @@
 //             centre at the isocentre, then the intensity registration with a wider search.
 //   PoseOnly  the PnP pose composed with a fixed correction T_Patient^FG, no intensity step.
 #include "Case/CaseData.h"
+#include "Case/RegistrationStatus.h"
+#include "Core/RunControl.h"
 #include "DRR/LevelVolumes.h"
 #include "Pose/CArmPoseEstimator.h"
 #include "Registration/FluoroCTRegistration.h"
@@ -38,9 +40,8 @@ struct CaseRegistrationOptions {
   std::optional<Mat4> givenFGToSource;
   CArmPoseOptions pose;
   bool maskFrame = true; ///< leave the frame (FrameMask) out of the similarity
-  /// All parts. Measured on the quick angle sweeps (half-resolution phantom, mPD mean
-  /// LAO-RAO / CRA-CAU): all parts 0.37 / 0.75 mm; without the plates' side faces 1.43 /
-  /// 0.55 mm (unmasked, they pull LAO-RAO views); Docs/Experiments-Registration.md.
+  /// All parts: unmasked, the plates' side faces pull oblique views (Docs/Registration.md,
+  /// "Why the defaults").
   FrameMaskOptions mask;
   /// Stage options for Ours; Naive widens the CMA-ES search (naiveSigma, ...) and never
   /// runs stage 0 (the paper's baseline).
@@ -50,13 +51,10 @@ struct CaseRegistrationOptions {
   long naiveMaxEvaluations = 3000;
   /// Quality report: a final fine-level PGNCC cost above suspectCost, or a PnP reprojection
   /// RMS above suspectRmsPx, sets the flag "registration_suspect". Empty suspectCost: by the
-  /// fine stage's weighting. Signal-weighted (the default) 0.35: with the fine patch radius
-  /// 16, the 52 successes of the full CRA-CAU sweep ended at 0.165-0.307 and the small test
-  /// torso at 0.24, its wrong-level result at 0.386 (radius 10: successes up to 0.35 at
-  /// LAO 30, 20 capture-range failures at 0.379-0.865). An absolute level, so it depends on
-  /// the images (noise, blur, what is masked, the patch size): recalibrate on real ones.
-  /// Uniform 0.95: its successes end at 0.64-0.74 and its wrong-vertebra failures at
-  /// 0.66-0.78, so only images that barely correlate are caught.
+  /// fine stage's weighting, signal-weighted (the default) 0.35, uniform 0.95: between where
+  /// the simulated successes and the wrong-vertebra failures end (Docs/Registration.md, the
+  /// quality report). An absolute level, so it depends on the images (noise, blur, what is
+  /// masked, the patch size): recalibrate on real ones.
   std::optional<double> suspectCost;
   double suspectRmsPx = 2.0;
 };
@@ -83,7 +81,8 @@ Mat4 nominalPatientToSource(const CArmSpec& carm, const Vec3& ctCentre, std::vec
 
 /// The pose-only method's fixed correction T_Patient^FG = (T_FG^Source)^-1 T_Patient^Source
 /// from the "ours" result of a reference image. InputError when the result lacks either
-/// pose or fell back to the naive start (its FGToSource would not be PnP's).
+/// pose or fell back to the naive start (its FGToSource would not be PnP's), or has a status
+/// that is not a result (failed, cancelled, or not a status name).
 Mat4 correctionFromResult(const RegistrationResult& ours);
 
 /// Register one case. `volumes` must come from prepareLevelVolumes for this carm (or any
@@ -91,7 +90,10 @@ Mat4 correctionFromResult(const RegistrationResult& ours);
 /// `ctCentre` is the CT's physical centre (LPS mm).
 /// Throws InputError for bad input (PoseOnly without a correction included). When PoseOnly's
 /// PnP fails the result has status "failed", flag "pose_failed" and no PatientToSource.
+/// `control`: progress (stages "pose", then those of registerFluoroToCT) and cancellation; a
+/// cancelled call returns status "cancelled" (RegistrationStatus::Cancelled) and no
+/// PatientToSource, similarity cost or evaluations.
 CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* volumes, const Vec3& ctCentre,
-                                    const CaseRegistrationOptions& options = {});
+                                    const CaseRegistrationOptions& options = {}, const RunControl& control = {});
 
 } // namespace mtfn

@@ -11,6 +11,7 @@
 // Inputs are plain values: the fixed image at full resolution in the line-integral domain,
 // the prepared level volumes (which carry the full-resolution camera), the CT centre and
 // the initial T_Patient^Source.
+#include "Core/RunControl.h"
 #include "DRR/LevelVolumes.h"
 #include "Registration/PoseParameterization.h"
 #include "Similarity/ImageSimilarity.h"
@@ -24,16 +25,14 @@ namespace mtfn {
 
 struct FluoroCTRegistrationOptions {
   int coarseLevel = 8, fineLevel = 4;
-  /// PGNCC patch radii, pixels at the stage's level. xreg's pelvis app: 5 and 10. Fine 16
-  /// since the signal weighting: larger patches average more quantum noise, and the weights
-  /// keep them on the structure (full CRA-CAU sweep, with lambda 14: mPD mean 0.271 vs 0.304 mm
-  /// at r = 10, Docs/Experiments-Registration.md).
+  /// PGNCC patch radii, pixels at the stage's level (xreg's pelvis app: 5 and 10). Fine 16:
+  /// larger patches average more quantum noise, and the signal weights keep them on the
+  /// structure (Docs/Registration.md, "Why the defaults").
   int coarseRadius = 5, fineRadius = 16;
   /// How each stage's PGNCC averages its patches (PatchGradNccOptions::PatchWeighting).
   /// MovingSignal, not xreg's Uniform: at 2000 photons uniform patches let quantum noise move
-  /// the optimum (started at the truth, mPD 0.34 mm mean over 6 noise seeds; 0.08 without
-  /// noise); weighted by the DRR's gradient spread 0.08 mm, and over the quick angle sweeps
-  /// 0.15-0.17 against 0.45-0.65 mm with the same success (Docs/Registration.md, §1 item 6).
+  /// the optimum; weighting them by the DRR's gradient spread keeps it (Docs/Registration.md,
+  /// §1 item 6).
   using Weighting = PatchGradNccOptions::PatchWeighting;
   Weighting coarseWeighting = Weighting::MovingSignal, fineWeighting = Weighting::MovingSignal;
   PoseParameterKind parameters = PoseParameterKind::Se3;
@@ -52,21 +51,20 @@ struct FluoroCTRegistrationOptions {
   double searchStepMm = 5, searchMinSeparationMm = 15;
   int searchStarts = 3;
   /// CMA-ES lambda; even, so the two cores of a generation share it evenly. 14 rather than
-  /// Hansen's 9 (n = 6) or the 10 used until 2026-12-13: at 10 the full CRA-CAU sweep had a
-  /// local optimum 2.4 mm off (mean 0.396 mm); at 14 mean 0.304 mm, 9 % more evaluations.
+  /// Hansen's 9 (n = 6): a larger population escapes the local optima the angle sweeps showed,
+  /// for a few per cent more evaluations (Docs/Registration.md, "Why the defaults").
   int populationSize = 14;
   long coarseMaxEvaluations = 1600;
   /// CMA-ES stops when every coordinate's spread is below this many sigmas (tolX) or the
   /// generation's costs vary less than coarseTolFun. The coarse stage only has to bring the
-  /// pose into the fine stage's reach: a level-8 pixel is 1.5 mm at the isocentre.
-  /// 0.15 rather than 0.1: 12 % fewer evaluations, and over 30 paired quick-sweep cases the
-  /// mPD mean 0.63 mm against 0.67 (LAO-RAO 0.49 vs 0.42, CRA-CAU 0.76 vs 0.92;
-  /// Docs/Registration.md): within what the quantum noise moves the result anyway.
+  /// pose into the fine stage's reach: a level-8 pixel is 1.5 mm at the isocentre, so 0.15
+  /// sigma saves evaluations at no cost beyond what the quantum noise moves the result anyway
+  /// (Docs/Registration.md, "Why the defaults").
   double coarseTolX = 0.15, coarseTolFun = 1e-6;
   /// Level volumes (LevelVolumes::Options::ratio): coarse voxel side / pixel footprint per
   /// stage. Used by prepareLevelVolumes; registerFluoroToCT takes the volumes it is given.
-  /// 1.5 and 2 (measured, Docs/Registration.md): 3-4x cheaper DRRs, 35 MB instead of the
-  /// full-resolution float CT, and the same mPD on the paper-sized torso.
+  /// 1.5 and 2: 3-4x cheaper DRRs and a fraction of the full-resolution float CT's memory,
+  /// at the same mPD (Docs/Registration.md, "Why the defaults").
   double coarseVolumeRatio = 1.5, fineVolumeRatio = 2;
   std::uint64_t seed = 1;
   /// BOBYQA: half-widths of the box about the coarse result (rad x3, mm x3); the initial
@@ -74,9 +72,8 @@ struct FluoroCTRegistrationOptions {
   Vec6 fineHalfWidth = (Vec6() << 2 * M_PI / 180, 2 * M_PI / 180, 2 * M_PI / 180, 4, 4, 8).finished();
   long fineMaxEvaluations = 400;
   /// BOBYQA's final trust radius, relative to its initial step (0.02 x 1 mm = 0.02 mm): far
-  /// below what the noise leaves. 0.02 rather than 0.01 since the signal-weighted PGNCC: on
-  /// the paper-sized bench 44 instead of 80 fine evaluations (the fine stage is ~60 % of the
-  /// time) at mPD 0.17 vs 0.12 mm; quick angle sweeps 0.19 vs 0.16 mm (Docs/Registration.md).
+  /// below what the noise leaves, and about half the fine evaluations of 0.01 with the
+  /// signal-weighted PGNCC (Docs/Registration.md, "Why the defaults").
   double fineXtolRel = 2e-2;
   bool runCoarse = true, runFine = true;
   /// Optional CV_8UC1 full-resolution mask (!= 0 = used), down-sampled per level.
@@ -97,15 +94,23 @@ struct FluoroCTRegistrationResult {
   double coarseSeconds = 0, fineSeconds = 0, totalSeconds = 0;
   std::string coarseStop, fineStop;
   cv::Mat mask; ///< the full-resolution mask used (options.mask), empty when none
+  /// The call was cancelled (RunControl::cancel): no result; patientToSource is the initial
+  /// pose, the costs and evaluations are those reached, nothing else holds.
+  bool cancelled = false;
 };
 
 /// Throws InputError for a fixed image whose size does not fit the camera, levels not
 /// prepared in `volumes`, a non-rigid initial pose, a CT that does not overlap the view
 /// (the initial DRR is zero everywhere), or bad options (population < 2; stage 0's
 /// half-widths negative or not finite, step <= 0, starts < 1, more than 10000 grid points).
+/// The stages are those of Registration/RegistrationStages.h, run in order. `control`:
+/// progress (stages "translation search", "coarse", "fine") and cancellation, polled at least
+/// once per CMA-ES generation, BOBYQA evaluation and batch of grid points; a cancelled call
+/// returns with `cancelled` set.
 FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedLineIntegral, const LevelVolumes& volumes,
                                               const Vec3& centrePatient, const Mat4& initialPatientToSource,
-                                              const FluoroCTRegistrationOptions& options = {});
+                                              const FluoroCTRegistrationOptions& options = {},
+                                              const RunControl& control = {});
 
 enum class RegistrationStage { Coarse, Fine };
 

@@ -241,3 +241,46 @@ TEST(PoseEstimator, WrongSIDIsFlagged) {
   const CArmPoseEstimate ok = estimateCArmPose(L, truthCam, test::bundledFrame());
   EXPECT_EQ(std::find(ok.flags.begin(), ok.flags.end(), "sid_mismatch"), ok.flags.end()) << "DLT SID " << ok.dltSid;
 }
+
+// Progress and cancellation: the reports come in order (stage "pose", fractions 0, 0.6, 0.9,
+// 1) and leave the estimate bit-identical to one without; a token cancelled before the call
+// or from the first report (before detection) returns an estimate marked cancelled with
+// nothing in it, and no more reports.
+TEST(PoseEstimator, ProgressInOrderAndCancellation) {
+  const CArmCamera cam = test::paperCamera();
+  const FrameDefinition frame = test::bundledFrame();
+  CaseScenario s;
+  s.primaryDeg = 10;
+  const SimulatedView v = simulate(s, cam);
+  const CArmPoseEstimate plain = estimateCArmPose(v.L, cam, frame);
+  std::vector<ProgressUpdate> seen;
+  RunControl control;
+  control.progress = [&](const ProgressUpdate& u) { seen.push_back(u); };
+  const CArmPoseEstimate reported = estimateCArmPose(v.L, cam, frame, {}, cv::Mat(), control);
+  EXPECT_FALSE(reported.cancelled);
+  EXPECT_EQ(reported.FGToSource, plain.FGToSource);
+  EXPECT_EQ(reported.fiducialIds, plain.fiducialIds);
+  ASSERT_EQ(seen.size(), 4u);
+  const double expected[] = {0, 0.6, 0.9, 1};
+  for (size_t k = 0; k < seen.size(); ++k) {
+    EXPECT_EQ(seen[k].stage, "pose");
+    EXPECT_DOUBLE_EQ(seen[k].fraction, expected[k]);
+  }
+  EXPECT_EQ(seen.back().bestCost, plain.pnpRmsPx);
+
+  RunControl cancelled;
+  cancelled.cancel.cancel();
+  const CArmPoseEstimate c = estimateCArmPose(v.L, cam, frame, {}, cv::Mat(), cancelled);
+  EXPECT_TRUE(c.cancelled);
+  EXPECT_TRUE(c.detections.empty());
+  EXPECT_TRUE(c.fiducialIds.empty());
+
+  RunControl fromReport;
+  int reports = 0;
+  fromReport.progress = [&](const ProgressUpdate&) {
+    ++reports;
+    fromReport.cancel.cancel();
+  };
+  EXPECT_TRUE(estimateCArmPose(v.L, cam, frame, {}, cv::Mat(), fromReport).cancelled);
+  EXPECT_EQ(reports, 1);
+}

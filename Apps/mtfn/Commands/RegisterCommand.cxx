@@ -8,9 +8,13 @@
 //             centre at the isocentre, then the same intensity registration (wider search).
 //   pose-only PnP pose composed with a fixed correction (--correction {"PatientToFG": 4x4}),
 //             no intensity step.
+// Progress goes to stderr (a line per stage and at most two a second). Ctrl-C (SIGINT)
+// cancels: the registration stops within a CMA-ES generation or a BOBYQA evaluation, the
+// command says "cancelled" and exits 130 without writing a result (a second Ctrl-C kills).
 #include "CommandSupport.h"
 
 #include "Core/Error.h"
+#include "Core/SignalCancellation.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
 #include "IO/ImageIO.h"
@@ -19,12 +23,41 @@
 #include "Registration/CaseRegistration.h"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 #include <iostream>
 
 namespace mtfn::cli {
 namespace {
+
+/// Progress lines on stderr: one when a stage begins, then at most every half second.
+ProgressCallback progressLog() {
+  struct State {
+    std::string stage;
+    std::chrono::steady_clock::time_point last;
+  };
+  auto st = std::make_shared<State>();
+  return [st](const ProgressUpdate& u) {
+    const auto now = std::chrono::steady_clock::now();
+    const bool newStage = u.stage != st->stage;
+    if (!newStage && now - st->last < std::chrono::milliseconds(500)) return;
+    st->stage = std::string(u.stage);
+    st->last = now;
+    std::ostringstream m;
+    m << u.stage << ": " << std::lround(100 * u.fraction) << " % done";
+    if (u.evaluations > 0) m << ", " << u.evaluations << " evaluations";
+    if (!std::isnan(u.bestCost) && u.evaluations > 0) m << ", best cost " << u.bestCost;
+    log(m.str());
+  };
+}
+
+/// Interrupted: nothing is written, the exit code says so.
+void reportCancelled(const std::string& method) {
+  log("register (" + method + "): cancelled, no result written");
+  setExitCode(Cancelled);
+}
 
 struct RegisterOptions {
   std::string caseDir, out, method = "ours", correction, carmPose, maskOut, saveCorrection, maskParts = "fiducials,coils,plates";
@@ -56,19 +89,25 @@ void run(const RegisterOptions& o) {
   ro.mask.plateEdges = o.maskParts.find("plates") != std::string::npos;
 
   const CaseImage image{c.fluoroLineIntegral, c.carm, c.frame, c.initPatientToFG};
+  RunControl control{progressLog(), CancellationToken()};
+  const ScopedSignalCancellation ctrlC(control.cancel);
   CaseRegistrationReport rep;
   if (ro.method == RegistrationMethod::PoseOnly) {
     // No intensity step: the CT is not read.
-    rep = registerCase(image, nullptr, Vec3::Zero(), ro);
+    rep = registerCase(image, nullptr, Vec3::Zero(), ro, control);
   } else {
     const VolumeF ct = readVolume(c.ctPath);
+    if (control.cancelled()) return reportCancelled(o.method);
     const auto t = std::chrono::steady_clock::now();
     const LevelVolumes volumes = prepareLevelVolumes(ct, c.carm, ro.intensity, o.threads);
     const double prepare = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-    rep = registerCase(image, &volumes, ct.center(), ro);
+    rep = registerCase(image, &volumes, ct.center(), ro, control);
     rep.result.seconds["prepare"] = prepare;
   }
   RegistrationResult& r = rep.result;
+  // Also when the interrupt came after the registration: the user asked for no result.
+  if (r.status == statusName(RegistrationStatus::Cancelled) || control.cancelled())
+    return reportCancelled(o.method);
   if (!o.maskOut.empty()) {
     if (rep.intensity && !rep.intensity->mask.empty()) {
       cv::Mat m;

@@ -1,0 +1,70 @@
+#include "Registration/RegistrationLevel.h"
+
+#include "Core/Error.h"
+#include "Core/Parallel.h"
+#include "Detection/FiducialDetector.h"
+#include "Registration/FluoroCTRegistration.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <string>
+
+namespace mtfn {
+namespace {
+
+cv::Mat maskAtLevel(const cv::Mat& mask, int level) {
+  if (mask.empty()) return cv::Mat();
+  if (mask.type() != CV_8UC1) throw InputError("registration: the mask must be CV_8UC1");
+  cv::Mat used = mask != 0, f; // 255 where used
+  used.convertTo(f, CV_32F, 1.0 / 255.0);
+  // a level pixel is used when most of its block is
+  const cv::Mat out = downsampleLevel(f, level) > 0.5;
+  return out;
+}
+
+} // namespace
+
+RegistrationLevel::RegistrationLevel(const cv::Mat& fixedFull, const LevelVolumes& volumes, int level, int radius,
+                                     PatchGradNccOptions::PatchWeighting weighting, const cv::Mat& maskFull,
+                                     int metricThreads) {
+  k_ = level;
+  camera_ = volumes.camera(level);
+  volume_ = &volumes.volume(level);
+  cast_ = volumes.castOptions(level, 1);
+  const cv::Mat fixed = fixedImageAtLevel(fixedFull, level);
+  if (fixed.cols != camera_.width() || fixed.rows != camera_.height())
+    throw InputError("registration: the level-" + std::to_string(level) + " fixed image is " +
+                     std::to_string(fixed.cols) + "x" + std::to_string(fixed.rows) + ", the camera's " +
+                     std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
+  PatchGradNccOptions po;
+  po.patchRadius = radius;
+  po.weighting = weighting;
+  po.threads = metricThreads;
+  const cv::Mat used = maskAtLevel(maskFull, level);
+  if (!used.empty()) {
+    // The DRR is traced only where used (zero elsewhere); the similarity takes the used
+    // region less the 3 px its gradients reach (5x5 smoothing + 3x3 Sobel), so neither
+    // the masked content of the fixed image nor the DRR's zeros enter any gradient.
+    cast_.mask = used;
+    cv::erode(used, po.mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(7, 7)), cv::Point(-1, -1), 1,
+              cv::BORDER_CONSTANT, cv::Scalar(255));
+  }
+  metric_ = std::make_unique<PatchGradNcc>(fixed, po);
+}
+
+double RegistrationLevel::cost(const Mat4& pose, cv::Mat& drr, int castThreads) const {
+  RayCastOptions o = cast_;
+  o.threads = castThreads;
+  castDrr(*volume_, camera_, pose, o, drr);
+  return metric_->cost(drr);
+}
+
+void RegistrationLevel::costs(const std::vector<Mat4>& poses, int threads, Eigen::VectorXd& values) const {
+  values.resize(Eigen::Index(poses.size()));
+  parallelFor(long(poses.size()), threads, [&](long begin, long end) {
+    cv::Mat drr;
+    for (long i = begin; i < end; ++i) values[i] = cost(poses[std::size_t(i)], drr, 1);
+  }, 1);
+}
+
+} // namespace mtfn
