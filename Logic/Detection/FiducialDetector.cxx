@@ -4,6 +4,7 @@
 #include "Core/Parallel.h"
 #include "Detection/FloatLanes.h"
 #include "Detection/SphereFitKernels.h"
+#include "Geometry/ImageLevels.h"
 
 #include <opencv2/imgproc.hpp>
 
@@ -13,14 +14,6 @@
 #include <cmath>
 
 namespace mtfn {
-
-cv::Mat downsampleLevel(const cv::Mat& image, int k) {
-  if (k <= 1) return image.clone();
-  const cv::Mat crop = image(cv::Rect(0, 0, (image.cols / k) * k, (image.rows / k) * k));
-  cv::Mat out;
-  cv::resize(crop, out, cv::Size(image.cols / k, image.rows / k), 0, 0, cv::INTER_AREA); // exact block mean
-  return out;
-}
 
 namespace {
 

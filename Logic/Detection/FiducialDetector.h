@@ -50,7 +50,4 @@ struct FiducialDetectionOptions {
 std::vector<FiducialDetection> detectFiducials(const cv::Mat& lineIntegral, const FiducialDetectionOptions& options = {},
                                                const cv::Mat& residual = cv::Mat());
 
-/// Average k x k blocks after cropping to k * floor(W/k) x k * floor(H/k) (DESIGN.md §3 levels).
-cv::Mat downsampleLevel(const cv::Mat& image, int k);
-
 } // namespace mtfn

@@ -3,7 +3,6 @@
 #include "Core/Error.h"
 #include "Core/Parallel.h"
 #include "DRR/RayCaster.h"
-#include "Detection/FiducialDetector.h"
 #include "Optimization/Bobyqa.h"
 #include "Optimization/CmaEs.h"
 
@@ -21,16 +20,6 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 int threadCount(int requested) { return requested > 0 ? requested : defaultThreadCount(); }
-
-cv::Mat maskAtLevel(const cv::Mat& mask, int level) {
-  if (mask.empty()) return cv::Mat();
-  if (mask.type() != CV_8UC1) throw InputError("registration: the mask must be CV_8UC1");
-  cv::Mat used = mask != 0, f; // 255 where used
-  used.convertTo(f, CV_32F, 1.0 / 255.0);
-  // a level pixel is used when most of its block is
-  const cv::Mat out = downsampleLevel(f, level) > 0.5;
-  return out;
-}
 
 /// One level: the fixed image, its metric, the camera and the volume.
 struct Level {
@@ -86,14 +75,6 @@ void costsInParallel(const Level& L, const std::vector<Mat4>& poses, int threads
 }
 
 } // namespace
-
-cv::Mat fixedImageAtLevel(const cv::Mat& fullResolution, int level) {
-  if (fullResolution.empty() || fullResolution.channels() != 1)
-    throw InputError("registration: the fixed image must be a non-empty single-channel image");
-  cv::Mat f;
-  fullResolution.convertTo(f, CV_32F);
-  return level == 1 ? f : downsampleLevel(f, level);
-}
 
 double registrationCostAt(const cv::Mat& fixedFull, const LevelVolumes& volumes, const Mat4& pose,
                           RegistrationStage stage, const FluoroCTRegistrationOptions& o) {

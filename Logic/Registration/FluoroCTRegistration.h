@@ -12,6 +12,7 @@
 // the prepared level volumes (which carry the full-resolution camera), the CT centre and
 // the initial T_Patient^Source.
 #include "DRR/LevelVolumes.h"
+#include "Geometry/ImageLevels.h" // fixedImageAtLevel, maskAtLevel (the level rule)
 #include "Registration/PoseParameterization.h"
 #include "Similarity/ImageSimilarity.h"
 
@@ -116,7 +117,5 @@ double registrationCostAt(const cv::Mat& fixedLineIntegral, const LevelVolumes& 
                           const Mat4& patientToSource, RegistrationStage stage,
                           const FluoroCTRegistrationOptions& options = {});
 
-/// A fixed image at a level: block average (DESIGN.md §3 "Levels") as float.
-cv::Mat fixedImageAtLevel(const cv::Mat& fullResolution, int level);
 
 } // namespace mtfn

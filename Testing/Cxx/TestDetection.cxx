@@ -3,6 +3,7 @@
 #include "Core/Error.h"
 #include "Detection/FiducialDetector.h"
 #include "Detection/SphereFitKernels.h"
+#include "Geometry/ImageLevels.h"
 #include "Simulation/FrameProjector.h"
 #include "TestPoseSupport.h"
 
