@@ -54,4 +54,11 @@ private:
   Vec2 pp_{0.0, 0.0};
 };
 
+/// Pixel (u, v) of a point of frame X (mm) under a 3x4 projection matrix P of frame X into
+/// pixels: projectionMatrix's, or one estimated without a camera model (the DLT's).
+inline Vec2 projectWith(const Mat34& P, const Vec3& X) {
+  const Vec3 h = P * X.homogeneous();
+  return h.hnormalized();
+}
+
 } // namespace mtfn

@@ -1,6 +1,6 @@
 #include "Navigation/ToolProjection.h"
 
-#include "Pose/ProjectionDlt.h"
+#include "Geometry/CArmCamera.h"
 
 #include <opencv2/imgproc.hpp>
 

@@ -3,6 +3,7 @@
 // (Hartley & Zisserman Alg. 7.1), its gold-standard refinement (reprojection error,
 // Levenberg-Marquardt), and the decomposition P = K [R | t] (RQ with sign fixing).
 // Points: u in full-resolution pixels, X in the frame the caller chose (FG, mm).
+#include "Geometry/CArmCamera.h" // projectWith
 #include "Geometry/RigidTransform.h"
 
 #include <string>
@@ -28,12 +29,6 @@ struct DltResult {
 /// than 6, sizes that differ, non-finite values, all 3D points (nearly) coplanar or
 /// collinear, or a system whose conditioning is below minConditioning.
 DltResult estimateProjectionDlt(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const DltOptions& options = {});
-
-/// Pixel of X under P.
-inline Vec2 projectWith(const Mat34& P, const Vec3& X) {
-  const Vec3 h = P * X.homogeneous();
-  return h.hnormalized();
-}
 
 /// RMS 2D distance (px) between uv and the projections of X under P.
 double reprojectionRms(const Mat34& P, const std::vector<Vec2>& uv, const std::vector<Vec3>& X);
