@@ -1,5 +1,5 @@
 // mtfn roadmap end to end: the tip lands where the chain P T_MT^FG T_Tool^MT puts it.
-#include "Calibration/CalibrationFiles.h"
+#include "IO/CalibrationFiles.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
 #include "IO/ImageIO.h"

@@ -1,6 +1,6 @@
 // Tracker data files (Plus sequence metafiles, pose CSV) and the calibration JSON files:
 // real recordings, round trips, and malformed input named by file and line/field.
-#include "Calibration/CalibrationFiles.h"
+#include "IO/CalibrationFiles.h"
 #include "Core/Error.h"
 #include "IO/PlusSequence.h"
 #include "IO/PoseCsv.h"

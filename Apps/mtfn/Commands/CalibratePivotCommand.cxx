@@ -2,7 +2,7 @@
 // recording of the tool pivoted about its tip (Docs/Calibration.md).
 #include "CommandSupport.h"
 
-#include "Calibration/CalibrationFiles.h"
+#include "IO/CalibrationFiles.h"
 #include "Calibration/PivotCalibration.h"
 #include "Core/Error.h"
 #include "IO/PoseCsv.h"

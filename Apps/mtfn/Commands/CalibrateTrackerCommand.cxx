@@ -2,7 +2,7 @@
 // mounting frame and the stylus tip on each pyramid sphere (Docs/Calibration.md).
 #include "CommandSupport.h"
 
-#include "Calibration/CalibrationFiles.h"
+#include "IO/CalibrationFiles.h"
 #include "Calibration/TrackerCalibration.h"
 #include "Core/Error.h"
 #include "IO/CaseIO.h"

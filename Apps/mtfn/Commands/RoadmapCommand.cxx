@@ -1,7 +1,7 @@
 // mtfn roadmap: the tracked tool drawn on a case's fluoroscopic frame (2D navigation).
 #include "CommandSupport.h"
 
-#include "Calibration/CalibrationFiles.h"
+#include "IO/CalibrationFiles.h"
 #include "Core/Error.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"

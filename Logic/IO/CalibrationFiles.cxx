@@ -1,4 +1,4 @@
-#include "Calibration/CalibrationFiles.h"
+#include "IO/CalibrationFiles.h"
 
 #include "Core/Error.h"
 #include "IO/AtomicFile.h"
