@@ -4,7 +4,7 @@
 #include "Core/Error.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
-#include "JsonOutput.h"
+#include "IO/JsonFields.h"
 #include "Pose/CArmPoseEstimator.h"
 
 #include <filesystem>
@@ -59,8 +59,8 @@ void run(const PoseOptions& o) {
                         {"fiducials_used", r.fiducialsUsed},
                         {"fiducials_uv", uvs},
                         {"pnp_rms_px", est.pnpRmsPx},
-                        {"FGToSource", toJsonMatrix(est.FGToSource)},
-                        {"P", toJsonMatrix(r.P.value())},
+                        {"FGToSource", jsonfields::toJson(est.FGToSource)},
+                        {"P", jsonfields::toJson(r.P.value())},
                         {"result", out}};
     if (est.dlt) {
       j["dlt_rms_px"] = est.dlt->rmsPx;

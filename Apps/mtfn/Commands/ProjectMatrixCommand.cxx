@@ -4,7 +4,7 @@
 
 #include "Core/Error.h"
 #include "IO/CaseIO.h"
-#include "JsonOutput.h"
+#include "IO/JsonFields.h"
 #include "Pose/PnP.h"
 #include "Pose/ProjectionDlt.h"
 
@@ -54,9 +54,9 @@ void run(const ProjectOptions& o) {
   readPairs(o.points, uv, X);
   const DltResult dlt = estimateProjectionDlt(uv, X);
   const CameraDecomposition d = decomposeProjection(dlt.P, X.front());
-  nlohmann::json j = {{"P", toJsonMatrix(dlt.P)},
-                      {"K", toJsonMatrix(d.K)},
-                      {"R", toJsonMatrix(d.R)},
+  nlohmann::json j = {{"P", jsonfields::toJson(dlt.P)},
+                      {"K", jsonfields::toJson(d.K)},
+                      {"R", jsonfields::toJson(d.R)},
                       {"t", {d.t.x(), d.t.y(), d.t.z()}},
                       {"source_position", {d.centre.x(), d.centre.y(), d.centre.z()}},
                       {"rms_px", dlt.rmsPx},
@@ -66,7 +66,7 @@ void run(const ProjectOptions& o) {
     const CArmSpec carm = readCArm(o.carm);
     const CArmCamera cam = carm.camera();
     const PnPResult p = solvePnP(uv, X, cam);
-    j["FGToSource"] = toJsonMatrix(p.XToSource);
+    j["FGToSource"] = jsonfields::toJson(p.XToSource);
     j["pnp_rms_px"] = p.rmsPx;
     j["dlt_sid_mm"] = 0.5 * (d.K(0, 0) * cam.pixelSpacing().x() + d.K(1, 1) * cam.pixelSpacing().y());
     j["nominal_sid_mm"] = cam.sid();

@@ -15,7 +15,7 @@
 #include "IO/CaseIO.h"
 #include "IO/ImageIO.h"
 #include "IO/VolumeIO.h"
-#include "JsonOutput.h"
+#include "IO/JsonFields.h"
 #include "Registration/CaseRegistration.h"
 
 #include <chrono>
@@ -94,8 +94,8 @@ void run(const RegisterOptions& o) {
   if (!r.PatientToSource) throw ProcessingError("register (" + o.method + "): no pose, " + rep.notes.back());
   if (o.json) {
     nlohmann::json j = {{"method", r.method}, {"status", r.status}, {"flags", r.flags},
-                        {"PatientToSource", toJsonMatrix(*r.PatientToSource)}, {"result", out}};
-    if (r.FGToSource) j["FGToSource"] = toJsonMatrix(*r.FGToSource);
+                        {"PatientToSource", jsonfields::toJson(*r.PatientToSource)}, {"result", out}};
+    if (r.FGToSource) j["FGToSource"] = jsonfields::toJson(*r.FGToSource);
     if (r.similarityCost) j["similarity_cost"] = *r.similarityCost;
     if (r.evaluations) j["evaluations"] = *r.evaluations;
     j["seconds"] = r.seconds;
