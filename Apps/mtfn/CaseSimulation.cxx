@@ -1,5 +1,6 @@
 #include "CaseSimulation.h"
 
+#include "Case/DisplayWindow.h"
 #include "CommandSupport.h"
 #include "Core/Error.h"
 #include "IO/AtomicFile.h"
@@ -19,16 +20,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// An 8-bit picture to look at (not read by anything): the line integral windowed between
-/// its 1st and 99th percentiles, attenuating objects dark as on the C-arm's monitor.
+/// An 8-bit picture to look at (not read by anything).
 void writePreview(const cv::Mat& L, const std::string& path) {
-  std::vector<float> v(L.begin<float>(), L.end<float>());
-  std::nth_element(v.begin(), v.begin() + v.size() / 100, v.end());
-  const float lo = v[v.size() / 100];
-  std::nth_element(v.begin(), v.begin() + v.size() * 99 / 100, v.end());
-  const float hi = v[v.size() * 99 / 100];
-  cv::Mat p = (hi - L) * (255.0 / std::max(1e-6f, hi - lo));
-  cv::min(cv::max(p, 0.0), 255.0, p);
+  cv::Mat p;
+  windowForDisplay(L).convertTo(p, CV_32F);
   writeImage(p, path, ImageDepth::UInt8);
 }
 

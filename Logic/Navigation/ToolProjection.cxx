@@ -1,5 +1,6 @@
 #include "Navigation/ToolProjection.h"
 
+#include "Case/DisplayWindow.h"
 #include "Geometry/CArmCamera.h"
 
 #include <opencv2/imgproc.hpp>
@@ -31,18 +32,8 @@ RoadmapError roadmapError(const ProjectedTool& e, const ProjectedTool& t, const 
 }
 
 cv::Mat drawRoadmap(const cv::Mat& L, const ProjectedTool& tool) {
-  cv::Mat f;
-  L.convertTo(f, CV_32F);
-  // Window between the 1st and 99th percentiles, attenuating dark as on the monitor.
-  std::vector<float> v(f.begin<float>(), f.end<float>());
-  std::nth_element(v.begin(), v.begin() + v.size() / 100, v.end());
-  const float lo = v[v.size() / 100];
-  std::nth_element(v.begin(), v.begin() + v.size() * 99 / 100, v.end());
-  const float hi = v[v.size() * 99 / 100];
-  cv::Mat grey;
-  cv::Mat((hi - f) * (255.0 / std::max(1e-6f, hi - lo))).convertTo(grey, CV_8U);
   cv::Mat out;
-  cv::cvtColor(grey, out, cv::COLOR_GRAY2BGR);
+  cv::cvtColor(windowForDisplay(L), out, cv::COLOR_GRAY2BGR);
   if (tool.inFront) {
     const cv::Point tip(int(std::lround(tool.tip.x())), int(std::lround(tool.tip.y())));
     const cv::Point shaft(int(std::lround(tool.shaft.x())), int(std::lround(tool.shaft.y())));

@@ -1,0 +1,29 @@
+// The display windowing (Case/DisplayWindow.h) on a ramp whose percentiles are known.
+#include "Case/DisplayWindow.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+using namespace mtfn;
+
+TEST(DisplayWindow, RampMapsItsPercentilesToWhiteAndBlack) {
+  // 10000 values 0..9999 in shuffled-looking order: the 1st percentile is 100, the 99th 9900.
+  cv::Mat L(100, 100, CV_32F);
+  for (int i = 0; i < 10000; ++i) L.at<float>(i % 100, i / 100) = float((i * 7919) % 10000);
+  const cv::Mat g = windowForDisplay(L);
+  ASSERT_EQ(g.type(), CV_8U);
+  ASSERT_EQ(g.size(), L.size());
+  for (int r = 0; r < L.rows; ++r)
+    for (int c = 0; c < L.cols; ++c) {
+      const double x = L.at<float>(r, c), expected = std::clamp((9900 - x) * 255.0 / 9800.0, 0.0, 255.0);
+      EXPECT_NEAR(g.at<unsigned char>(r, c), expected, 0.5 + 1e-3) << "value " << x; // dark = attenuating
+    }
+}
+
+TEST(DisplayWindow, AnyDepthAndAFlatImage) {
+  const cv::Mat g16 = windowForDisplay(cv::Mat(3, 4, CV_16U, cv::Scalar(7)));
+  ASSERT_EQ(g16.type(), CV_8U);
+  // A flat image has no window: every pixel sits at its top, black, with no division by zero.
+  EXPECT_EQ(cv::countNonZero(g16), 0);
+}
