@@ -1,48 +1,18 @@
 #include "CaseSimulation.h"
 
-#include "Case/DisplayWindow.h"
 #include "CommandSupport.h"
 #include "Core/Error.h"
 #include "IO/AtomicFile.h"
-#include "IO/CaseIO.h"
-#include "IO/FileName.h"
-#include "IO/ImageIO.h"
+#include "IO/CaseFolder.h"
 #include "Simulation/TargetSampler.h"
 
 #include <nlohmann/json.hpp>
 
-#include <algorithm>
 #include <filesystem>
 
 namespace mtfn::cli {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-/// An 8-bit picture to look at (not read by anything).
-void writePreview(const cv::Mat& L, const std::string& path) {
-  cv::Mat p;
-  windowForDisplay(L).convertTo(p, CV_32F);
-  writeImage(p, path, ImageDepth::UInt8);
-}
-
-} // namespace
-
-void linkCaseCT(const std::string& ctPath, const fs::path& dir) {
-  const fs::path ct = fs::absolute(ctPath);
-  std::string name = "ct";
-  if (!fs::is_directory(ct)) {
-    // The whole .nii.gz, else the last extension only: a stem may have dots of its own
-    // (the experiments' phantom2-183x140x399-1.6x1.6x1_ct.nrrd).
-    const std::string ext = hasExtension(ct.string(), ".nii.gz") ? ".nii.gz" : ct.extension().string();
-    if (ext.empty()) throw InputError(ctPath + ": the CT file has no extension");
-    name += ext;
-  }
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().filename().string().rfind("ct.", 0) == 0 || e.path().filename() == "ct") fs::remove(e.path());
-  fs::create_symlink(fs::relative(ct, fs::absolute(dir)), dir / name);
-}
 
 CaseSummary simulateCaseFolder(const CaseRequest& r, const VolumeF& ct) {
   const fs::path dir(r.outDir);
@@ -67,28 +37,27 @@ CaseSummary simulateCaseFolder(const CaseRequest& r, const VolumeF& ct) {
   carm.sid = r.sid;
   carm.sod = r.scenario.sod;
   carm.angles = CArmSpec::Angles{r.scenario.primaryDeg, r.scenario.secondaryDeg};
-  // Remove a previous run's image of the other domain so the folder holds one fluoro.
-  for (const char* old : {"fluoro.png", "fluoro.mha"}) fs::remove(dir / old);
   if (r.displayDomain) {
     if (r.simulation.photons > 60000) throw InputError("--photons above 60000 does not fit a 16-bit display image");
     carm.intensity = CArmSpec::Intensity::Display;
     carm.polarity = CArmSpec::Polarity::AttenuatingDark;
     carm.i0 = r.simulation.photons;
-    writeImage(img.counts, (dir / "fluoro.png").string(), ImageDepth::UInt16);
   } else {
     carm.intensity = CArmSpec::Intensity::LineIntegral;
-    writeImage(img.lineIntegral, (dir / "fluoro.mha").string(), ImageDepth::Float32);
   }
-  writePreview(img.lineIntegral, (dir / "preview.png").string());
-  writeCArm(carm, (dir / "carm.json").string());
-  writeFrame(r.frame, (dir / "frame.json").string());
-  writeInitPose(poses.initPatientToFG, (dir / "init.json").string());
-  writeTruth({poses.FGToSource, poses.patientToSource}, (dir / "truth.json").string());
-  const std::vector<Vec3> targets =
+  CaseFolderContent content;
+  content.ctPath = r.ctPath;
+  content.carm = carm;
+  content.fluoro = r.displayDomain ? img.counts : img.lineIntegral;
+  content.previewLineIntegral = img.lineIntegral;
+  content.frame = r.frame;
+  content.initPatientToFG = poses.initPatientToFG;
+  content.truth = CaseTruth{poses.FGToSource, poses.patientToSource};
+  content.targets =
       r.targets.empty() ? sampleBoneTargets(ct, camera, poses.patientToSource, r.targetCount, 300, r.scenario.seed)
                         : r.targets;
-  writeTargets(targets, (dir / "targets.csv").string());
-  linkCaseCT(r.ctPath, dir);
+  writeCase(r.outDir, content);
+  const std::vector<Vec3>& targets = content.targets;
 
   // Provenance: how this case was made, so a run can be reproduced.
   const auto& s = r.scenario;

@@ -5,7 +5,6 @@
 #include "Simulation/FluoroSimulator.h"
 #include "Volume/Volume.h"
 
-#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -31,13 +30,8 @@ struct CaseSummary {
   double renderSeconds = 0;
 };
 
-/// ct.<ext> (or ct/ for a DICOM folder) in the case folder `dir`: a relative symbolic link to
-/// the CT, so that many cases share one file (earlier ct links there are replaced).
-/// InputError for a CT file without an extension.
-void linkCaseCT(const std::string& ctPath, const std::filesystem::path& dir);
-
-/// Render and write ct link, fluoro, carm.json, frame.json, init.json, truth.json,
-/// targets.csv and simulation.json. `ct` is the already loaded volume of ctPath.
+/// Render and write the case folder (IO/CaseFolder.h's writeCase, with preview.png) and its
+/// simulation.json. `ct` is the already loaded volume of ctPath.
 CaseSummary simulateCaseFolder(const CaseRequest& request, const VolumeF& ct);
 
 } // namespace mtfn::cli

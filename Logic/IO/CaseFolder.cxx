@@ -1,8 +1,10 @@
 #include "IO/CaseFolder.h"
 
+#include "Case/DisplayWindow.h"
 #include "Case/FluoroDomain.h"
 #include "Core/Error.h"
 #include "IO/CaseIO.h"
+#include "IO/FileName.h"
 #include "IO/ImageIO.h"
 
 #include <filesystem>
@@ -41,6 +43,44 @@ EvaluationCase readCase(const std::string& folder) {
   if (fluoro.empty()) throw InputError(folder + ": no fluoro image (expected fluoro.png, fluoro.tif or fluoro.mha)");
   c.fluoroLineIntegral = toLineIntegral(readImage(fluoro), c.carm, fluoro);
   return c;
+}
+
+void linkCaseCT(const std::string& ctPath, const std::string& folder) {
+  const fs::path ct = fs::absolute(ctPath), dir(folder);
+  std::string name = "ct";
+  if (!fs::is_directory(ct)) {
+    // The whole .nii.gz, else the last extension only: a stem may have dots of its own
+    // (the experiments' phantom2-183x140x399-1.6x1.6x1_ct.nrrd).
+    const std::string ext = hasExtension(ct.string(), ".nii.gz") ? ".nii.gz" : ct.extension().string();
+    if (ext.empty()) throw InputError(ctPath + ": the CT file has no extension");
+    name += ext;
+  }
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().rfind("ct.", 0) == 0 || e.path().filename() == "ct") fs::remove(e.path());
+  fs::create_symlink(fs::relative(ct, fs::absolute(dir)), dir / name);
+}
+
+void writeCase(const std::string& folder, const CaseFolderContent& c) {
+  const fs::path dir(folder);
+  fs::create_directories(dir);
+  linkCaseCT(c.ctPath, folder);
+  for (const char* old : {"fluoro.png", "fluoro.mha"}) fs::remove(dir / old);
+  if (c.carm.intensity == CArmSpec::Intensity::Display) {
+    writeImage(c.fluoro, (dir / "fluoro.png").string(), ImageDepth::UInt16);
+  } else {
+    writeImage(c.fluoro, (dir / "fluoro.mha").string(), ImageDepth::Float32);
+  }
+  if (!c.previewLineIntegral.empty()) {
+    cv::Mat preview;
+    windowForDisplay(c.previewLineIntegral).convertTo(preview, CV_32F);
+    writeImage(preview, (dir / "preview.png").string(), ImageDepth::UInt8);
+  }
+  writeCArm(c.carm, (dir / "carm.json").string());
+  writeFrame(c.frame, (dir / "frame.json").string());
+  writeInitPose(c.initPatientToFG, (dir / "init.json").string());
+  if (c.truth) writeTruth(*c.truth, (dir / "truth.json").string());
+  writeTargets(c.targets, (dir / "targets.csv").string());
+  for (const auto& [name, r] : c.results) writeResult(r, (dir / ("result_" + name + ".json")).string());
 }
 
 } // namespace mtfn

@@ -1,5 +1,6 @@
 #pragma once
-// An evaluation case folder (DESIGN.md §4) read into memory, and written by the simulator.
+// An evaluation case folder (DESIGN.md §4) read into memory, and written (by the simulator,
+// the demo and the experiments' kept cases).
 #include "Case/CaseData.h"
 #include "Volume/Volume.h"
 
@@ -7,6 +8,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace mtfn {
@@ -28,5 +30,33 @@ EvaluationCase readCase(const std::string& folder);
 
 /// Path of the CT in a case folder, or "" when there is none.
 std::string findCaseCT(const std::string& folder);
+
+/// What writeCase puts in a case folder: readCase's values, the fluoro image as stored.
+struct CaseFolderContent {
+  std::string ctPath;          ///< the CT file or DICOM folder: linked (linkCaseCT), never copied
+  CArmSpec carm;               ///< its intensity picks the fluoro file
+  /// As stored: Display, the detector's counts (fluoro.png, 16 bits); LineIntegral, CV_32F
+  /// line integrals (fluoro.mha, float).
+  cv::Mat fluoro;
+  /// When not empty: preview.png, this line-integral image windowed for people (Case/DisplayWindow.h).
+  cv::Mat previewLineIntegral;
+  FrameDefinition frame;
+  Mat4 initPatientToFG = Mat4::Identity();
+  std::optional<CaseTruth> truth;
+  std::vector<Vec3> targets;   ///< targets.csv (written even when empty: the header only)
+  /// result_<name>.json each, e.g. one per registration method.
+  std::vector<std::pair<std::string, RegistrationResult>> results;
+};
+
+/// Write a case folder (created if missing) that readCase reads back: the ct link,
+/// fluoro.png or fluoro.mha (the other one removed, so the folder holds one fluoro),
+/// carm.json, frame.json, init.json, truth.json, targets.csv, the results and the preview.
+/// Each file atomically. Provenance (simulation.json, study.json) is the caller's.
+void writeCase(const std::string& folder, const CaseFolderContent& content);
+
+/// ct.<ext> (or ct/ for a DICOM folder) in the case folder `dir`: a relative symbolic link to
+/// the CT, so that many cases share one file (earlier ct links there are replaced).
+/// InputError for a CT file without an extension.
+void linkCaseCT(const std::string& ctPath, const std::string& dir);
 
 } // namespace mtfn

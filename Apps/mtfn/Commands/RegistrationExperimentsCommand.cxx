@@ -4,14 +4,13 @@
 // naive, pose-only). Tables on stdout; --csv FILE keeps one row per case and method and
 // makes a run resumable (rows already in the file are not run again). Results are recorded
 // in Docs/Experiments-Registration.md, plots by Utilities/Plots/registration_experiments.py.
-#include "CaseSimulation.h"
 #include "CommandSupport.h"
 
 #include "Core/Error.h"
 #include "Evaluation/RegistrationStudy.h"
 #include "IO/AtomicFile.h"
+#include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
-#include "IO/ImageIO.h"
 #include "IO/VolumeIO.h"
 #include "Phantom/PhantomGenerator.h"
 
@@ -514,15 +513,17 @@ void keepCase(const SimulatedCase& sc, const LoadedCT& ct, const std::string& ro
   } else {
     ctFile = ct.path;
   }
-  linkCaseCT(ctFile.string(), dir);
+  CaseFolderContent content;
+  content.ctPath = ctFile.string();
+  content.carm = sc.image.carm;
   // Line-integral domain as float: registering the kept case sees exactly the study's image.
-  writeImage(sc.image.fluoroLineIntegral, (dir / "fluoro.mha").string(), ImageDepth::Float32);
-  writeCArm(sc.image.carm, (dir / "carm.json").string());
-  writeFrame(sc.image.frame, (dir / "frame.json").string());
-  writeInitPose(sc.image.initPatientToFG, (dir / "init.json").string());
-  writeTruth({sc.poses.FGToSource, sc.poses.patientToSource}, (dir / "truth.json").string());
-  writeTargets(sc.targets, (dir / "targets.csv").string());
-  for (const auto& [method, r] : sc.results) writeResult(r, (dir / ("result_" + method + ".json")).string());
+  content.fluoro = sc.image.fluoroLineIntegral;
+  content.frame = sc.image.frame;
+  content.initPatientToFG = sc.image.initPatientToFG;
+  content.truth = CaseTruth{sc.poses.FGToSource, sc.poses.patientToSource};
+  content.targets = sc.targets;
+  content.results.assign(sc.results.begin(), sc.results.end());
+  writeCase(dir.string(), content);
   const auto& s = sc.c->scenario;
   nlohmann::json j = {{"format", "mtfn-study-case/1"}, {"key", sc.c->key()}, {"experiment", sc.c->experiment},
                       {"ct", ct.path.empty() ? ctFile.string() : ct.path}, {"primary_deg", s.primaryDeg},
