@@ -11,21 +11,16 @@
 #include "IO/AtomicFile.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
+#include "IO/StudyCsv.h"
 #include "IO/VolumeIO.h"
 #include "Phantom/PhantomGenerator.h"
 
 #include <nlohmann/json.hpp>
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
 #include <memory>
 #include <random>
 #include <set>
@@ -320,99 +315,6 @@ std::vector<StudyCase> deepFluoroCases(const ExperimentOptions& o, const std::st
   return cases;
 }
 
-// ---- The CSV: one row per line, appended with one write() each; resume reads it back ----
-
-class StudyCsv {
-public:
-  explicit StudyCsv(std::string path) : path_(std::move(path)) {
-    if (path_.empty()) return;
-    const fs::path p(path_);
-    if (p.has_parent_path() && !fs::is_directory(p.parent_path()))
-      throw InputError("--csv " + path_ + ": folder " + p.parent_path().string() + " does not exist");
-    if (!fs::exists(p)) {
-      writeTextAtomically(path_, studyCsvHeader() + "\n");
-      return;
-    }
-    std::ifstream in(path_, std::ios::binary);
-    if (!in) throw InputError("--csv " + path_ + ": cannot read it");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    const std::string text = ss.str();
-    size_t pos = 0;
-    int lineNo = 0, dropped = 0;
-    std::string kept, setAside;
-    while (pos < text.size()) {
-      const size_t nl = text.find('\n', pos);
-      const bool complete = nl != std::string::npos;
-      const std::string line = text.substr(pos, complete ? nl - pos : std::string::npos);
-      pos = complete ? nl + 1 : text.size();
-      ++lineNo;
-      if (lineNo == 1) {
-        if (line != studyCsvHeader())
-          throw InputError("--csv " + path_ + ": its header is not this version's registration-experiment header; "
-                           "use another file");
-        kept += line + "\n";
-        continue;
-      }
-      // A line without its newline was cut short by an interrupted run: redo that row.
-      std::optional<StudyRow> row = complete ? parseStudyCsvLine(line) : std::nullopt;
-      if (!row) {
-        log("--csv " + path_ + ": line " + std::to_string(lineNo) +
-            (complete ? " does not parse" : " is half-written") + ", its row will be run again (the line is kept in " +
-            path_ + ".unparsed)");
-        setAside += line + "\n";
-        ++dropped;
-        continue;
-      }
-      kept += line + "\n";
-      rows_.push_back(*row);
-    }
-    if (lineNo == 0) kept = studyCsvHeader() + "\n";
-    // Take the bad lines out before appending, so the file stays one row per line; they are
-    // kept aside, not lost (a row of another version's key, a damaged digit).
-    if (dropped) {
-      std::ofstream aside(path_ + ".unparsed", std::ios::app | std::ios::binary);
-      aside << setAside;
-      if (!aside) throw InputError("--csv " + path_ + ": cannot write " + path_ + ".unparsed");
-    }
-    if (dropped || lineNo == 0) writeTextAtomically(path_, kept);
-    for (const StudyRow& r : rows_) done_.insert(r.c.key() + "\n" + r.method);
-    log("--csv " + path_ + ": " + std::to_string(rows_.size()) + " rows already done");
-  }
-
-  bool done(const StudyCase& c, const std::string& method) const { return done_.count(c.key() + "\n" + method) > 0; }
-  const std::vector<StudyRow>& rows() const { return rows_; }
-
-  /// The pose-only correction stored with one of these cases' 'ours' row, and that case's key.
-  std::optional<std::pair<Mat4, std::string>> correction(const std::vector<StudyCase>& cases) const {
-    std::set<std::string> keys;
-    for (const StudyCase& c : cases) keys.insert(c.key());
-    for (const StudyRow& r : rows_)
-      if (r.method == "ours" && r.correction && keys.count(r.c.key())) return std::make_pair(*r.correction, r.c.key());
-    return std::nullopt;
-  }
-
-  /// Append one line with a single write(): a crash leaves at most a half-written last
-  /// line, which the next run drops and redoes.
-  void append(const StudyRow& row) {
-    rows_.push_back(row);
-    done_.insert(row.c.key() + "\n" + row.method);
-    if (path_.empty()) return;
-    const std::string line = studyCsvLine(row) + "\n";
-    const int fd = ::open(path_.c_str(), O_WRONLY | O_APPEND);
-    if (fd < 0) throw ProcessingError("--csv " + path_ + ": cannot open for appending: " + std::strerror(errno));
-    const ssize_t n = ::write(fd, line.data(), line.size());
-    ::fsync(fd);
-    ::close(fd);
-    if (n != static_cast<ssize_t>(line.size())) throw ProcessingError("--csv " + path_ + ": write failed");
-  }
-
-private:
-  std::string path_;
-  std::vector<StudyRow> rows_;
-  std::set<std::string> done_;
-};
-
 // ---- CTs: generated or read once, shared by every case ----
 
 struct LoadedCT {
@@ -592,7 +494,7 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
   const FrameDefinition frame = readFrame(resourcesDir() + "/Frames/MountingFrame19.frame.json");
   if (!o.keepCases.empty()) fs::create_directories(o.keepCases);
 
-  StudyCsv csv(o.csv);
+  StudyCsv csv(o.csv, "--csv " + o.csv, [](const std::string& m) { log(m); });
   std::vector<StudyRow> runRows; // this run's cases only (done earlier or now)
   std::vector<std::string> referenceNotes;
   for (const std::string& spec : cts) {
