@@ -8,6 +8,7 @@
 
 #include "Core/Error.h"
 #include "Evaluation/RegistrationStudy.h"
+#include "Evaluation/StudyDesigns.h"
 #include "IO/AtomicFile.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
@@ -22,7 +23,6 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
-#include <random>
 #include <set>
 #include <sstream>
 
@@ -30,7 +30,6 @@ namespace mtfn::cli {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kDeg = M_PI / 180;
 
 struct ExperimentOptions {
   std::vector<std::string> cts;        ///< "phantom" (generated in memory) or CT paths
@@ -77,23 +76,6 @@ std::string fmt(double v, int digits = 4) {
   std::snprintf(b, sizeof b, "%.*g", digits, v);
   return b;
 }
-
-/// LO..HI in STEP steps (inclusive of HI within rounding); InputError naming the option.
-std::vector<double> grid(const std::vector<double>& r, const std::string& option) {
-  if (r.size() != 3) throw InputError(option + ": expected LO HI STEP");
-  const double lo = r[0], hi = r[1], step = r[2];
-  if (!std::isfinite(lo) || !std::isfinite(hi) || !std::isfinite(step))
-    throw InputError(option + ": values must be finite");
-  if (hi < lo) throw InputError(option + ": HI " + fmt(hi) + " is below LO " + fmt(lo));
-  if (!(step > 0)) throw InputError(option + ": STEP must be > 0");
-  const double n = std::floor((hi - lo) / step + 1e-9);
-  if (n > 1000) throw InputError(option + ": more than 1000 grid points");
-  std::vector<double> v;
-  for (int i = 0; i <= int(n); ++i) v.push_back(std::round((lo + i * step) * 1e9) / 1e9);
-  return v;
-}
-
-double round2(double v) { return std::round(v * 100) / 100; }
 
 /// The registration options given on the command line, applied to `r` and named in the
 /// returned variant (with the defaults' version and the weighting, always): the case key's
@@ -150,11 +132,10 @@ std::string applyRegistrationOptions(const ExperimentOptions& o, CaseRegistratio
 }
 
 /// The common part of every case: detector, SID/SOD, init error, photons, registration variant.
-StudyCase baseCase(const ExperimentOptions& o, const std::string& experiment, const std::string& ct) {
+StudyCase baseCase(const ExperimentOptions& o, const std::string& ct) {
   StudyCase c;
   CaseRegistrationOptions unused;
   c.variant = applyRegistrationOptions(o, unused);
-  c.experiment = experiment;
   c.ct = ct;
   c.sid = o.sid;
   c.photons = o.photons;
@@ -167,152 +148,24 @@ StudyCase baseCase(const ExperimentOptions& o, const std::string& experiment, co
   return c;
 }
 
-int seedsOr(const ExperimentOptions& o, int full) {
-  if (o.seeds < 0) throw InputError("--seeds must be >= 1");
-  return o.seeds > 0 ? o.seeds : (o.full ? full : 1);
-}
-
-// ---- The experiments' case lists (the stated seeds and perturbations) ----
-
-/// LAO-RAO (secondary 0) and CRA-CAU (primary 0) sweeps; the AP case of the LAO-RAO sweep
-/// with the first seed is pose-only's reference. Full: -30..30 step 5, 4 seeds (the paper
-/// had 54 and 64 images); quick: step 15, 1 seed.
-std::vector<StudyCase> angleCases(const ExperimentOptions& o, const std::string& ct) {
-  const std::vector<double> angles = grid(o.range.empty() ? std::vector<double>{-30, 30, o.full ? 5.0 : 15.0} : o.range,
-                                          "--range");
-  for (double a : angles)
-    if (std::abs(a) > 90) throw InputError("--range: C-arm angles must be within -90..90 deg");
-  if (o.axis != "lao-rao" && o.axis != "cra-cau" && o.axis != "both")
-    throw InputError("--axis '" + o.axis + "': must be lao-rao, cra-cau or both");
-  const int seeds = seedsOr(o, 4);
-  std::vector<StudyCase> cases;
-  for (const std::string sweep : {"lao-rao", "cra-cau"}) {
-    if (o.axis != "both" && o.axis != sweep) continue;
-    for (double a : angles)
-      for (int k = 0; k < seeds; ++k) {
-        StudyCase c = baseCase(o, sweep, ct);
-        (sweep == "lao-rao" ? c.scenario.primaryDeg : c.scenario.secondaryDeg) = a;
-        c.scenario.seed = o.seed + k;
-        cases.push_back(c);
-      }
-  }
-  // Reference: the AP view (or the angle nearest it) with the first seed, first sweep.
-  size_t best = 0;
-  for (size_t i = 0; i < cases.size(); ++i) {
-    const auto& s = cases[i].scenario;
-    const auto& b = cases[best].scenario;
-    if (cases[i].experiment == cases[0].experiment && s.seed == o.seed &&
-        std::abs(s.primaryDeg) + std::abs(s.secondaryDeg) < std::abs(b.primaryDeg) + std::abs(b.secondaryDeg))
-      best = i;
-  }
-  cases[best].reference = true;
-  return cases;
-}
-
-/// SID sweep at AP (SOD fixed: the detector moves); reference: the SID nearest the middle
-/// of the range. Full: 900..1250 step 50 mm, 5 seeds (the paper had 38 images); quick: step 150.
-std::vector<StudyCase> sidCases(const ExperimentOptions& o, const std::string& ct) {
-  const std::vector<double> sids = grid(o.range.empty() ? std::vector<double>{900, 1250, o.full ? 50.0 : 150.0} : o.range,
-                                        "--range");
-  for (double s : sids)
-    if (s <= o.sod) throw InputError("--range: SID " + fmt(s) + " mm must be above the SOD " + fmt(o.sod) + " mm");
-  const int seeds = seedsOr(o, 5);
-  std::vector<StudyCase> cases;
-  const double middle = 0.5 * (sids.front() + sids.back());
-  size_t best = 0;
-  for (double sid : sids)
-    for (int k = 0; k < seeds; ++k) {
-      StudyCase c = baseCase(o, "sid", ct);
-      c.sid = sid;
-      c.scenario.seed = o.seed + k;
-      if (k == 0 && std::abs(sid - middle) < std::abs(cases.empty() ? 1e300 : cases[best].sid - middle))
-        best = cases.size();
-      cases.push_back(c);
-    }
-  cases[best].reference = true;
-  return cases;
-}
-
-/// Patient movements at AP: a shift uniform in the X (left-right) x Z (head-feet) extent
-/// on the table, and a rotation of 0..max deg (uniform) about a uniformly random axis
-/// through the CT centre, drawn from --seed; values rounded to 0.01 mm / 0.01 deg. The
-/// unmoved patient is the reference ("movement-reference", not in the movement table).
-/// By default (--init-from unmoved) the start is the alignment from before the movement,
-/// perturbed by the init error, as in the paper. Full: 31 movements (as the paper); quick: 5.
-std::vector<StudyCase> movementCases(const ExperimentOptions& o, const std::string& ct) {
-  if (o.extent.size() != 2 || !(o.extent[0] >= 0) || !(o.extent[1] >= 0))
-    throw InputError("--extent: expected two sizes >= 0 (mm)");
-  if (!(o.maxRotationDeg >= 0) || o.maxRotationDeg > 45) throw InputError("--max-rotation must be within 0..45 deg");
-  if (o.initFrom != "unmoved" && o.initFrom != "moved")
-    throw InputError("--init-from '" + o.initFrom + "': must be unmoved or moved");
-  const int n = o.count > 0 ? o.count : (o.full ? 31 : 5);
-  std::mt19937_64 rng(o.seed);
-  std::uniform_real_distribution<double> U(-0.5, 0.5), A(0, 1);
-  std::normal_distribution<double> N;
-  std::vector<StudyCase> cases;
-  StudyCase ref = baseCase(o, "movement-reference", ct);
-  ref.reference = true;
-  cases.push_back(ref);
-  for (int i = 0; i < n; ++i) {
-    StudyCase c = baseCase(o, "movement", ct);
-    c.initBeforeMovement = o.initFrom == "unmoved";
-    c.scenario.seed = o.seed + 1 + i;
-    c.scenario.patientShift = Vec3(round2(o.extent[0] * U(rng)), 0, round2(o.extent[1] * U(rng)));
-    Vec3 axis(N(rng), N(rng), N(rng));
-    if (axis.norm() < 1e-9) axis = Vec3::UnitY();
-    const double angle = o.maxRotationDeg * A(rng);
-    const Vec3 e = eulerXYZFromRotation(Eigen::AngleAxisd(angle * kDeg, axis.normalized()).toRotationMatrix()) / kDeg;
-    c.scenario.patientRotationDeg = Vec3(round2(e.x()), round2(e.y()), round2(e.z()));
-    cases.push_back(c);
-  }
-  return cases;
-}
-
-/// Init-error levels 0..max (mm and deg together) at AP, --seeds directions each (the
-/// scenario seed draws the direction). Full: 11 levels x 10 seeds; quick: 6 levels x 1.
-/// Reference: level 0, first seed.
-std::vector<StudyCase> captureCases(const ExperimentOptions& o, const std::string& ct) {
-  if (o.maxError.size() != 2 || !(o.maxError[0] >= 0) || !(o.maxError[1] >= 0) || o.maxError[1] > 90)
-    throw InputError("--max-error: expected MM >= 0 and DEG within 0..90");
-  const int levels = o.levels > 0 ? o.levels : (o.full ? 11 : 6);
-  if (o.levels < 0 || levels > 200) throw InputError("--levels must be within 1..200");
-  const int seeds = seedsOr(o, 10);
-  std::vector<StudyCase> cases;
-  for (int l = 0; l < levels; ++l)
-    for (int k = 0; k < seeds; ++k) {
-      StudyCase c = baseCase(o, "capture-range", ct);
-      const double f = levels > 1 ? double(l) / (levels - 1) : 1.0;
-      c.scenario.initErrorMm = round2(f * o.maxError[0]);
-      c.scenario.initErrorDeg = round2(f * o.maxError[1]);
-      c.scenario.seed = o.seed + k;
-      c.reference = l == 0 && k == 0;
-      cases.push_back(c);
-    }
-  return cases;
-}
-
-/// DeepFluoro-style (Grupp et al.): primary and secondary uniform in +-angleRange, SID
-/// uniform in sidRange (rounded to 1 mm / 0.01 deg), drawn from --seed, 2000 photons by
-/// default. Full: 30 images per CT (as the dataset); quick: 4. Reference: the first image.
-std::vector<StudyCase> deepFluoroCases(const ExperimentOptions& o, const std::string& ct) {
-  if (!(o.angleRange >= 0) || o.angleRange > 90) throw InputError("--angle-range must be within 0..90 deg");
-  if (o.sidRange.size() != 2 || !(o.sidRange[0] > o.sod) || !(o.sidRange[1] >= o.sidRange[0]))
-    throw InputError("--sid-range: expected LO HI with SOD " + fmt(o.sod) + " mm < LO <= HI");
-  const int n = o.count > 0 ? o.count : (o.full ? 30 : 4);
-  std::mt19937_64 rng(o.seed);
-  std::uniform_real_distribution<double> U(-1, 1), S(o.sidRange[0], o.sidRange[1]);
-  std::vector<StudyCase> cases;
-  for (int i = 0; i < n; ++i) {
-    StudyCase c = baseCase(o, "deepfluoro", ct);
-    c.scenario.primaryDeg = round2(o.angleRange * U(rng));
-    c.scenario.secondaryDeg = round2(o.angleRange * U(rng));
-    c.sid = std::round(S(rng));
-    c.scenario.seed = o.seed + i;
-    c.reference = i == 0;
-    c.frame = o.withFrame;
-    cases.push_back(c);
-  }
-  return cases;
+/// The experiment's design on the CT labelled `ct` (Evaluation/StudyDesigns.h).
+StudyDesign designOf(const ExperimentOptions& o, const std::string& ct) {
+  StudyDesign d;
+  d.base = baseCase(o, ct);
+  d.full = o.full;
+  d.range = o.range;
+  d.seeds = o.seeds;
+  d.count = o.count;
+  d.axis = o.axis;
+  d.extent = o.extent;
+  d.maxRotationDeg = o.maxRotationDeg;
+  d.initFrom = o.initFrom;
+  d.maxError = o.maxError;
+  d.levels = o.levels;
+  d.angleRange = o.angleRange;
+  d.sidRange = o.sidRange;
+  d.withFrame = o.withFrame;
+  return d;
 }
 
 // ---- CTs: generated or read once, shared by every case ----
@@ -463,7 +316,7 @@ void printTables(const std::vector<StudyRow>& rows, const std::vector<std::strin
 
 // ---- Running one experiment ----
 
-using CaseMaker = std::vector<StudyCase> (*)(const ExperimentOptions&, const std::string&);
+using CaseMaker = std::vector<StudyCase> (*)(const StudyDesign&);
 
 void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string& name,
                    const std::string& defaultMethods) {
@@ -488,7 +341,7 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
   const std::vector<std::string> cts = o.cts.empty() ? std::vector<std::string>{"phantom"} : o.cts;
   for (const std::string& c : cts)
     if (c != "phantom" && !fs::exists(c)) throw InputError("--ct " + c + ": no such file or folder");
-  for (const std::string& c : cts) (void)make(o, c); // bad ranges fail here, before any work
+  for (const std::string& c : cts) (void)make(designOf(o, c)); // bad ranges fail here, before any work
   std::vector<Vec3> fixedTargets;
   if (!o.targetsFile.empty()) fixedTargets = readTargets(o.targetsFile);
   const FrameDefinition frame = readFrame(resourcesDir() + "/Frames/MountingFrame19.frame.json");
@@ -500,7 +353,7 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
   for (const std::string& spec : cts) {
     // Skip generating or reading a CT when all its rows are in the CSV already.
     const std::string label = ctLabel(spec, o);
-    const std::vector<StudyCase> cases = make(o, label);
+    const std::vector<StudyCase> cases = make(designOf(o, label));
     bool allDone = true;
     for (const StudyCase& c : cases)
       for (RegistrationMethod m : methods) allDone = allDone && csv.done(c, methodName(m));
