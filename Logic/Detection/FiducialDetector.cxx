@@ -440,64 +440,96 @@ double halfMaxCircularity(const cv::Mat& g, cv::Point p, double diameter) {
   return perim > 0 ? std::min(1.0, 4 * M_PI * area / (perim * perim)) : 0;
 }
 
-} // namespace
-
-std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialDetectionOptions& o,
-                                               const cv::Mat& residual) {
-  if (L.empty() || L.type() != CV_32FC1) throw InputError("fiducial detection: expected a CV_32F line-integral image");
-  if (!residual.empty() && (residual.size() != L.size() || residual.type() != CV_32FC1))
-    throw InputError("fiducial detection: the residual image must be CV_32F of the image's size");
-  if (!(o.minDiameterPx > 0) || !(o.maxDiameterPx >= o.minDiameterPx))
-    throw InputError("fiducial detection: expected diameters must satisfy 0 < min <= max");
-
+/// The detection level: options.level, else the largest k in {1, 2, 4, 8} that keeps the
+/// smallest expected blob >= 5 px across.
+int detectionLevel(const FiducialDetectionOptions& o) {
   int k0 = o.level;
   if (k0 <= 0) {
     k0 = 1;
     for (int c : {2, 4, 8})
       if (o.minDiameterPx / c >= 5.0) k0 = c;
   }
-  const cv::Mat source = residual.empty() ? L : residual;
-  const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
+  return k0;
+}
 
-  // Feature image: the spheres above a background that keeps the anatomy's step edges.
-  // A grey opening with a square wider than any sphere's blob can hold (side 0.8 d_max: a
-  // disc of diameter d holds no square wider than d / sqrt 2) removes the spheres and
-  // keeps every broader structure, steps included: the top-hat leaves the spheres, thin
-  // ridges and noise. A box mean instead leaves a vertebra's edge as a band of the
-  // sphere's contrast. A light smoothing first keeps the opening (a min then max filter)
-  // from following the noise. The residual image has no background to remove.
+/// Feature image at level k0: the spheres above a background that keeps the anatomy's step
+/// edges. A grey opening with a square wider than any sphere's blob can hold (side 0.8
+/// d_max: a disc of diameter d holds no square wider than d / sqrt 2) removes the spheres
+/// and keeps every broader structure, steps included: the top-hat leaves the spheres, thin
+/// ridges and noise. A box mean instead leaves a vertebra's edge as a band of the sphere's
+/// contrast. A light smoothing first keeps the opening (a min then max filter) from
+/// following the noise. The residual image has no background to remove.
+cv::Mat featureImage(const cv::Mat& source, bool isResidual, const FiducialDetectionOptions& o, int k0, int threads) {
+  if (isResidual) return downsampleLevel(source, k0);
   cv::Mat feature;
-  if (residual.empty()) {
-    const int side = int(std::ceil(0.8 * o.maxDiameterPx / k0)) | 1;
-    // In horizontal bands on the available cores. Each band is computed with a halo of
-    // rows covering the smoothing's reach (4 rows: 9 taps at sigma 1) and the opening's two
-    // passes' (side / 2 each), so its own rows are exactly the whole image's.
-    const int rows = source.rows / k0, cols = source.cols / k0, halo = 4 + 2 * (side / 2) + 2;
-    feature.create(rows, cols, CV_32F);
-    const int bands = std::max(1, std::min(threads, rows / (4 * halo)));
-    parallelFor(bands, bands, [&](long b0, long b1) {
-      for (long b = b0; b < b1; ++b) {
-        const int r0 = int(rows * b / bands), r1 = int(rows * (b + 1) / bands);
-        const int h0 = std::max(0, r0 - halo), h1 = std::min(rows, r1 + halo);
-        const cv::Mat coarse = downsampleLevel(source(cv::Rect(0, h0 * k0, cols * k0, (h1 - h0) * k0)), k0);
-        cv::Mat smooth, top;
-        cv::GaussianBlur(coarse, smooth, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REPLICATE);
-        cv::morphologyEx(smooth, top, cv::MORPH_TOPHAT, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)),
-                         cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-        top.rowRange(r0 - h0, r1 - h0).copyTo(feature.rowRange(r0, r1));
-      }
-    }, 1);
-  } else {
-    feature = downsampleLevel(source, k0);
-  }
+  const int side = int(std::ceil(0.8 * o.maxDiameterPx / k0)) | 1;
+  // In horizontal bands on the available cores. Each band is computed with a halo of
+  // rows covering the smoothing's reach (4 rows: 9 taps at sigma 1) and the opening's two
+  // passes' (side / 2 each), so its own rows are exactly the whole image's.
+  const int rows = source.rows / k0, cols = source.cols / k0, halo = 4 + 2 * (side / 2) + 2;
+  feature.create(rows, cols, CV_32F);
+  const int bands = std::max(1, std::min(threads, rows / (4 * halo)));
+  parallelFor(bands, bands, [&](long b0, long b1) {
+    for (long b = b0; b < b1; ++b) {
+      const int r0 = int(rows * b / bands), r1 = int(rows * (b + 1) / bands);
+      const int h0 = std::max(0, r0 - halo), h1 = std::min(rows, r1 + halo);
+      const cv::Mat coarse = downsampleLevel(source(cv::Rect(0, h0 * k0, cols * k0, (h1 - h0) * k0)), k0);
+      cv::Mat smooth, top;
+      cv::GaussianBlur(coarse, smooth, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REPLICATE);
+      cv::morphologyEx(smooth, top, cv::MORPH_TOPHAT, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)),
+                       cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+      top.rowRange(r0 - h0, r1 - h0).copyTo(feature.rowRange(r0, r1));
+    }
+  }, 1);
+  return feature;
+}
 
-  // Scale space of a blob measure: at scales matched to diameters from d_min to d_max
-  // (steps of at most 40%: the response of a blob falls little across one), the Hessian of the Gaussian-smoothed feature image; the score is the
-  // weaker of the two curvatures (-lambda_max, both must be negative), so a straight edge
-  // or a ridge, curved across but not along, scores nothing however strong it is. Each
-  // scale is computed on the coarsest level that keeps its blob >= 5 px across (the
-  // smoothing there is a few pixels wide: cheap), and scored in robust sigmas of its own
-  // Laplacian's noise, which makes scales and images comparable.
+/// One scale of the blob measure.
+struct Scale {
+  int k;
+  double d, sigma, noise, maxScore; ///< diameter (full res), smoothing and LoG noise (level px)
+  cv::Mat score;
+  cv::Mat smoothed; ///< the smoothed feature image (for the candidates' circularity)
+};
+
+/// The blob measure -lambda_max (where both curvatures are negative) of the smoothed
+/// image `g` and its Laplacian, both of g's size.
+void blobMeasure(const cv::Mat& g, cv::Mat& score, cv::Mat& lap) {
+  score = cv::Mat(g.size(), CV_32F, cv::Scalar(0));
+  lap = cv::Mat(g.size(), CV_32F, cv::Scalar(0));
+  // In lanes of four pixels (a scalar sqrt keeps the compiler from vectorising it). The
+  // last group of a row overlaps the one before rather than reading past the row; a
+  // level narrower than 6 pixels holds no blob of >= 5 px and scores nothing.
+  const F4 two = F4::all(2), quarter = F4::all(0.25f), half = F4::all(0.5f), four = F4::all(4), zero = F4::all(0);
+  const int last = g.cols - 2; // pixels 1 .. last have both neighbours
+  for (int y = 1; y + 1 < g.rows && last >= 4; ++y) {
+    const float* a = g.ptr<float>(y - 1);
+    const float* b = g.ptr<float>(y);
+    const float* c = g.ptr<float>(y + 1);
+    float* s = score.ptr<float>(y);
+    float* l = lap.ptr<float>(y);
+    for (int x0 = 1; x0 <= last; x0 += F4::lanes) {
+      const int x = std::min(x0, last - (F4::lanes - 1));
+      const F4 b0 = F4::load(b + x);
+      const F4 dxx = F4::load(b + x - 1) - two * b0 + F4::load(b + x + 1);
+      const F4 dyy = F4::load(a + x) - two * b0 + F4::load(c + x);
+      const F4 dxy = quarter * (F4::load(c + x + 1) - F4::load(c + x - 1) - F4::load(a + x + 1) + F4::load(a + x - 1));
+      const F4 lmax = half * (dxx + dyy + sqrt((dxx - dyy) * (dxx - dyy) + four * dxy * dxy));
+      max(zero - lmax, zero).store(s + x); // -lambda_max where both curvatures are negative
+      (dxx + dyy).store(l + x);
+    }
+  }
+}
+
+/// Scale space of a blob measure: at scales matched to diameters from d_min to d_max
+/// (steps of at most 40%: the response of a blob falls little across one), the Hessian of
+/// the Gaussian-smoothed feature image; the score is the weaker of the two curvatures
+/// (-lambda_max, both must be negative), so a straight edge or a ridge, curved across but
+/// not along, scores nothing however strong it is. Each scale is computed on the coarsest
+/// level that keeps its blob >= 5 px across (the smoothing there is a few pixels wide:
+/// cheap), with the robust sigma of its own Laplacian's noise, which makes scales and
+/// images comparable.
+std::vector<Scale> blobScales(const cv::Mat& feature, const FiducialDetectionOptions& o, int k0, int threads) {
   const int nScales = o.maxDiameterPx > 1.05 * o.minDiameterPx
                           ? 1 + int(std::ceil(std::log(o.maxDiameterPx / o.minDiameterPx) / std::log(1.4)))
                           : 1;
@@ -508,18 +540,9 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
       if (l.first == k) return l.second;
     return levels.back().second;
   };
-  std::vector<Candidate> candidates;
-  std::vector<std::pair<int, cv::Mat>> smoothed; // per scale: level and smoothed feature (for circularity)
-  struct Scale {
-    int k;
-    double d, sigma, noise, maxScore; ///< diameter (full res), smoothing and LoG noise (level px)
-    cv::Mat score;
-  };
-  std::vector<Scale> scales;
   // Each scale's level first (the levels are shared), then the scales on the available
   // cores: they are independent.
-  scales.resize(nScales);
-  smoothed.resize(nScales);
+  std::vector<Scale> scales(nScales);
   std::vector<const cv::Mat*> scaleFeature(nScales);
   for (int j = 0; j < nScales; ++j) {
     const double d = nScales == 1 ? o.minDiameterPx
@@ -532,48 +555,32 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
   }
   for (int j = 0; j < nScales; ++j) scaleFeature[j] = &featureAt(scales[j].k); // levels no longer grow
   parallelFor(nScales, std::min(threads, nScales), [&](long jb, long je) {
-  for (long j = jb; j < je; ++j) {
-    const int k = scales[j].k;
-    const double d = scales[j].d;
-    const cv::Mat& F = *scaleFeature[j];
-    const double dk = d / k, sigma = 0.3 * dk;
-    cv::Mat g;
-    cv::GaussianBlur(F, g, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
-    cv::Mat score(g.size(), CV_32F, cv::Scalar(0)), lap(g.size(), CV_32F, cv::Scalar(0));
-    // In lanes of four pixels (a scalar sqrt keeps the compiler from vectorising it). The
-    // last group of a row overlaps the one before rather than reading past the row; a
-    // level narrower than 6 pixels holds no blob of >= 5 px and scores nothing.
-    const F4 two = F4::all(2), quarter = F4::all(0.25f), half = F4::all(0.5f), four = F4::all(4), zero = F4::all(0);
-    const int last = g.cols - 2; // pixels 1 .. last have both neighbours
-    for (int y = 1; y + 1 < g.rows && last >= 4; ++y) {
-      const float* a = g.ptr<float>(y - 1);
-      const float* b = g.ptr<float>(y);
-      const float* c = g.ptr<float>(y + 1);
-      float* s = score.ptr<float>(y);
-      float* l = lap.ptr<float>(y);
-      for (int x0 = 1; x0 <= last; x0 += F4::lanes) {
-        const int x = std::min(x0, last - (F4::lanes - 1));
-        const F4 b0 = F4::load(b + x);
-        const F4 dxx = F4::load(b + x - 1) - two * b0 + F4::load(b + x + 1);
-        const F4 dyy = F4::load(a + x) - two * b0 + F4::load(c + x);
-        const F4 dxy = quarter * (F4::load(c + x + 1) - F4::load(c + x - 1) - F4::load(a + x + 1) + F4::load(a + x - 1));
-        const F4 lmax = half * (dxx + dyy + sqrt((dxx - dyy) * (dxx - dyy) + four * dxy * dxy));
-        max(zero - lmax, zero).store(s + x); // -lambda_max where both curvatures are negative
-        (dxx + dyy).store(l + x);
-      }
+    for (long j = jb; j < je; ++j) {
+      const int k = scales[j].k;
+      const double d = scales[j].d;
+      const double dk = d / k, sigma = 0.3 * dk;
+      cv::Mat g, score, lap;
+      cv::GaussianBlur(*scaleFeature[j], g, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+      blobMeasure(g, score, lap);
+      double med, sig, maxScore;
+      robustStats(lap, med, sig, g.total() > 100000 ? 4 : 2);
+      cv::minMaxLoc(score, nullptr, &maxScore);
+      scales[j] = {k, d, sigma, sig, maxScore, score, g};
     }
-    double med, sig, maxScore;
-    robustStats(lap, med, sig, g.total() > 100000 ? 4 : 2);
-    cv::minMaxLoc(score, nullptr, &maxScore);
-    scales[j] = {k, d, sigma, sig, maxScore, score};
-    smoothed[j] = {k, g};
-  }
   }, 1);
-  // Scores in noise sigmas of each scale. The strongest scale-normalised response
-  // (sigma^2 |lambda|, comparable across scales) bounds them from below: a noiseless
-  // image has no sigma to go by, and a twentieth of the strongest blob is no blob.
+  return scales;
+}
+
+/// The candidates: local maxima of each scale's score above its threshold, in noise sigmas
+/// of that scale; across scales one blob responds at several, so only the strongest within
+/// half a diameter is kept, at most options.maxCandidates, strongest first.
+std::vector<Candidate> blobCandidates(const std::vector<Scale>& scales, const FiducialDetectionOptions& o) {
+  // The strongest scale-normalised response (sigma^2 |lambda|, comparable across scales)
+  // bounds the thresholds from below: a noiseless image has no sigma to go by, and a
+  // twentieth of the strongest blob is no blob.
   double strongest = 0;
   for (const Scale& sc : scales) strongest = std::max(strongest, sc.sigma * sc.sigma * sc.maxScore);
+  std::vector<Candidate> candidates;
   for (size_t j = 0; j < scales.size(); ++j) {
     const Scale& sc = scales[j];
     const int k = sc.k;
@@ -598,7 +605,6 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
       }
     }
   }
-  // Across scales one blob responds at several: keep the strongest within half a diameter.
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
   std::vector<Candidate> kept;
   for (const Candidate& c : candidates) {
@@ -608,21 +614,27 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
     if (!taken) kept.push_back(c);
     if (static_cast<int>(kept.size()) >= o.maxCandidates) break;
   }
+  return kept;
+}
 
-  // Refinement works on the full-resolution image, lightly smoothed (a symmetric kernel
-  // moves no centroid) so that noise neither jitters the centroid nor biases the size.
-  // Only the windows around candidates are needed.
-  // Every sphere has the same size and the two layers' blobs differ by only ~10%: the
-  // fits tie their radius to the median of the candidates' (a sphere beside a bright
-  // band otherwise grows into the band and moves by pixels).
+/// Refinement of the candidates on the full-resolution image (the residual's when
+/// `isResidual`), lightly smoothed (a symmetric kernel moves no centroid) so that noise
+/// neither jitters the centroid nor biases the size; only the windows around candidates
+/// are needed. Every sphere has the same size and the two layers' blobs differ by only
+/// ~10%: the fits tie their radius to the median of the candidates' (a sphere beside a
+/// bright band otherwise grows into the band and moves by pixels). Returns the fitted
+/// detections that pass the circularity, size and elongation gates, one per blob.
+std::vector<FiducialDetection> refineCandidates(const cv::Mat& source, bool isResidual,
+                                                const std::vector<Candidate>& kept, const std::vector<Scale>& scales,
+                                                const FiducialDetectionOptions& o, int threads) {
   std::vector<std::pair<Vec2, double>> others; // every candidate, to be left out of its neighbours' backgrounds
   for (const Candidate& c : kept) others.push_back({c.uv, 0.6 * c.diameter + 3});
   // Circularity first: it is cheap and rejects edges' and ridges' responses.
   std::vector<const Candidate*> round;
   std::vector<double> circularity;
   for (const Candidate& c : kept) {
-    const auto& [k, g] = smoothed[c.level];
-    const double circ = halfMaxCircularity(g, cv::Point(int(c.coarse.x()), int(c.coarse.y())), c.diameter / k);
+    const Scale& sc = scales[c.level];
+    const double circ = halfMaxCircularity(sc.smoothed, cv::Point(int(c.coarse.x()), int(c.coarse.y())), c.diameter / sc.k);
     if (circ < o.minCircularity) continue;
     round.push_back(&c);
     circularity.push_back(circ);
@@ -649,7 +661,7 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
   // spheres outnumber whatever else passes; a size pulled by the anatomy does not move a
   // median), for the raw image only.
   double priorDiameter = 0;
-  if (residual.empty() && round.size() >= 5) {
+  if (!isResidual && round.size() >= 5) {
     std::vector<double> d;
     for (const Work& w : work)
       if (w.started && w.start.diameterPx >= 0.75 * o.minDiameterPx && w.start.diameterPx <= 1.25 * o.maxDiameterPx)
@@ -664,7 +676,7 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
       const Candidate& c = *round[i];
       Work& w = work[i];
       w.det.circularity = circularity[i];
-      if (!residual.empty()) {
+      if (isResidual) {
         // The residual image has no background: the centroid is the answer.
         if (!w.started) continue;
         const double circ = w.det.circularity;
@@ -698,26 +710,33 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
       if ((e.uv - det.uv).norm() < 0.25 * (e.diameterPx + det.diameterPx)) duplicate = true;
     if (!duplicate) out.push_back(det);
   }
-  // Every sphere is the same 4 mm of aluminium: in the line-integral domain, where the
-  // anatomy only adds, its peak contrast is the same for all, whatever lies behind it.
-  // Anatomy and noise that pass the shape gates are fainter: drop detections whose fitted
-  // peak (strength / d^2) is below 55% of the reference, the 80th percentile (the spheres
-  // are most of the strongest detections even when spurious blobs outnumber them).
-  if (residual.empty() && out.size() >= 5) {
-    std::vector<double> peak;
-    for (const auto& e : out) peak.push_back(e.strength / (e.diameterPx * e.diameterPx));
-    std::vector<double> sorted = peak;
-    const size_t q = std::min(sorted.size() - 1, size_t(0.8 * sorted.size()));
-    std::nth_element(sorted.begin(), sorted.begin() + q, sorted.end());
-    const double ref = sorted[q];
-    std::vector<FiducialDetection> strong;
-    for (size_t i = 0; i < out.size(); ++i)
-      if (peak[i] >= 0.55 * ref) strong.push_back(out[i]);
-    out = strong;
-  }
-  // Two candidates that refined onto clearly overlapping discs (centres closer than 0.8
-  // diameters) are one merged blob: drop both. Touching spheres are kept: each fit leaves
-  // its neighbours' discs out of its background and barely reaches into them.
+  return out;
+}
+
+/// Every sphere is the same 4 mm of aluminium: in the line-integral domain, where the
+/// anatomy only adds, its peak contrast is the same for all, whatever lies behind it.
+/// Anatomy and noise that pass the shape gates are fainter: keep the detections whose
+/// fitted peak (strength / d^2) reaches 55% of the reference, the 80th percentile (the
+/// spheres are most of the strongest detections even when spurious blobs outnumber them).
+/// Fewer than 5 detections are kept as they are.
+std::vector<FiducialDetection> keepStrongPeaks(const std::vector<FiducialDetection>& out) {
+  if (out.size() < 5) return out;
+  std::vector<double> peak;
+  for (const auto& e : out) peak.push_back(e.strength / (e.diameterPx * e.diameterPx));
+  std::vector<double> sorted = peak;
+  const size_t q = std::min(sorted.size() - 1, size_t(0.8 * sorted.size()));
+  std::nth_element(sorted.begin(), sorted.begin() + q, sorted.end());
+  const double ref = sorted[q];
+  std::vector<FiducialDetection> strong;
+  for (size_t i = 0; i < out.size(); ++i)
+    if (peak[i] >= 0.55 * ref) strong.push_back(out[i]);
+  return strong;
+}
+
+/// Two detections that refined onto clearly overlapping discs (centres closer than 0.8
+/// diameters) are one merged blob: drop both. Touching spheres are kept: each fit leaves
+/// its neighbours' discs out of its background and barely reaches into them.
+std::vector<FiducialDetection> dropOverlappingPairs(const std::vector<FiducialDetection>& out) {
   std::vector<char> drop(out.size(), 0);
   for (size_t i = 0; i < out.size(); ++i)
     for (size_t j = i + 1; j < out.size(); ++j)
@@ -726,6 +745,28 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
   for (size_t i = 0; i < out.size(); ++i)
     if (!drop[i]) result.push_back(out[i]);
   return result;
+}
+
+} // namespace
+
+std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialDetectionOptions& o,
+                                               const cv::Mat& residual) {
+  if (L.empty() || L.type() != CV_32FC1) throw InputError("fiducial detection: expected a CV_32F line-integral image");
+  if (!residual.empty() && (residual.size() != L.size() || residual.type() != CV_32FC1))
+    throw InputError("fiducial detection: the residual image must be CV_32F of the image's size");
+  if (!(o.minDiameterPx > 0) || !(o.maxDiameterPx >= o.minDiameterPx))
+    throw InputError("fiducial detection: expected diameters must satisfy 0 < min <= max");
+  const bool isResidual = !residual.empty();
+  const cv::Mat source = isResidual ? residual : L;
+  const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
+  const int k0 = detectionLevel(o);
+
+  const cv::Mat feature = featureImage(source, isResidual, o, k0, threads);
+  const std::vector<Scale> scales = blobScales(feature, o, k0, threads);
+  const std::vector<Candidate> candidates = blobCandidates(scales, o);
+  std::vector<FiducialDetection> out = refineCandidates(source, isResidual, candidates, scales, o, threads);
+  if (!isResidual) out = keepStrongPeaks(out);
+  return dropOverlappingPairs(out);
 }
 
 } // namespace mtfn
