@@ -26,6 +26,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <sstream>
 
 namespace mtfn::cli {
@@ -145,7 +147,28 @@ void emit(const Row& r, bool json) {
   std::fflush(stdout);
 }
 
-void runBenchDrr(const BenchDrrOptions& o) {
+// ---- Set-up: the CT, its copy for plastimatch, the attenuation volumes, the reference ----
+
+/// What every timed row shares: the paper's geometry, the volumes resident in memory and
+/// the accuracy reference.
+struct DrrBench {
+  /// The paper's geometry: SID 1000 mm, source 600 mm from the volume centre (AP), 1017^2
+  /// detector of 0.29 mm; levels 1, 2, 4, 8 (1017, 508, 254, 127 px).
+  CArmCamera full{1017, 1017, 1000.0, Vec2(0.29, 0.29)};
+  double sod = 600.0;
+  std::vector<int> levels{8, 4, 2, 1};
+  Mat4 pose = Mat4::Identity();
+  std::unique_ptr<LevelVolumes> lv;
+  double volumesMb = 0;
+  /// The level-1 DRR through the full-resolution CT at half the default step.
+  cv::Mat reference;
+  bool withPlastimatch = false;
+  std::filesystem::path tmp; ///< plastimatch's private folder
+  std::string mha;           ///< the CT as plastimatch reads it
+};
+
+DrrBench setUpDrrBench(const BenchDrrOptions& o) {
+  DrrBench b;
   VolumeF ct;
   std::string what;
   if (o.ct.empty()) {
@@ -157,143 +180,160 @@ void runBenchDrr(const BenchDrrOptions& o) {
     ct = readVolume(o.ct);
     what = o.ct;
   }
-  // The paper's geometry: SID 1000 mm, source 600 mm from the volume centre (AP), 1017^2
-  // detector of 0.29 mm; levels 1, 2, 4, 8 (1017, 508, 254, 127 px).
-  const double sod = 600.0;
-  const CArmCamera full(1017, 1017, 1000.0, Vec2(0.29, 0.29));
-  const Mat4 pose = invertRigid(sourceToLPSFromAngles(0.0, 0.0, sod, ct.center()));
-  const std::vector<int> levels{8, 4, 2, 1};
-  const std::vector<int> threadList = o.threads >= 0 ? std::vector<int>{o.threads} : std::vector<int>{1, 2};
-  auto reps = [&](int level) {
-    const int r = level == 8 ? 50 : level == 4 ? 30 : level == 2 ? 10 : 5;
-    return o.quick ? std::max(2, r / 5) : r;
-  };
+  b.pose = invertRigid(sourceToLPSFromAngles(0.0, 0.0, b.sod, ct.center()));
 
   // plastimatch reads the CT from a file: an int16 MHA in a private temporary folder,
   // written before the engine's volumes exist so the two do not add to the peak RSS.
-  const bool withPlastimatch = !o.noPlastimatch && havePlastimatch();
-  const std::filesystem::path tmp =
-      std::filesystem::temp_directory_path() / ("mtfn_bench_drr_" + std::to_string(::getpid()));
-  std::string mha;
-  if (withPlastimatch) {
-    std::filesystem::create_directories(tmp);
-    mha = (tmp / "ct.mha").string();
-    ScopedTimer t("write " + mha + " for plastimatch");
-    writeVolume(ct, mha, integralInt16(ct) ? VoxelType::Int16 : VoxelType::Float32, false);
+  b.withPlastimatch = !o.noPlastimatch && havePlastimatch();
+  b.tmp = std::filesystem::temp_directory_path() / ("mtfn_bench_drr_" + std::to_string(::getpid()));
+  if (b.withPlastimatch) {
+    std::filesystem::create_directories(b.tmp);
+    b.mha = (b.tmp / "ct.mha").string();
+    ScopedTimer t("write " + b.mha + " for plastimatch");
+    writeVolume(ct, b.mha, integralInt16(ct) ? VoxelType::Int16 : VoxelType::Float32, false);
     if (!ct.direction.isIdentity(1e-9)) log("note: plastimatch ignores the CT's direction matrix");
   } else if (!o.noPlastimatch) {
     log("plastimatch is not on PATH: its rows are left out");
   }
 
-  std::unique_ptr<LevelVolumes> lv;
   {
     ScopedTimer t("attenuation volumes for levels 1, 2, 4, 8 (prepared once)");
-    lv = std::make_unique<LevelVolumes>(ct, full, sod, levels);
+    b.lv = std::make_unique<LevelVolumes>(ct, b.full, b.sod, b.levels);
   }
-  const double volumesMb = lv->memoryBytes() / (1024.0 * 1024.0);
+  b.volumesMb = b.lv->memoryBytes() / (1024.0 * 1024.0);
   log("volume: " + what + ", " + std::to_string(ct.size[0]) + "x" + std::to_string(ct.size[1]) + "x" +
-      std::to_string(ct.size[2]) + "; attenuation volumes hold " + std::to_string(static_cast<int>(volumesMb)) +
+      std::to_string(ct.size[2]) + "; attenuation volumes hold " + std::to_string(static_cast<int>(b.volumesMb)) +
       " MiB; peak RSS includes the CT held while they were prepared");
   ct = VolumeF(); // the engine needs only the attenuation volumes from here on
   log("timing castDrr alone (volumes resident in memory, output buffer reused), after one warm-up call");
 
-  // Accuracy reference: the level-1 DRR through the full-resolution CT at half the default
-  // step, block-averaged to each level the way a level's fixed image is made (DESIGN.md §3).
-  cv::Mat reference;
   {
     ScopedTimer t("reference DRR (level 1, full resolution, step 0.25 mm)");
     RayCastOptions r;
-    r.stepMm = 0.5 * lv->volume(1).minSpacing();
-    reference = castDrr(lv->volume(1), full, pose, r);
+    r.stepMm = 0.5 * b.lv->volume(1).minSpacing();
+    b.reference = castDrr(b.lv->volume(1), b.full, b.pose, r);
   }
-  auto rmsVsReference = [&](const cv::Mat& img, int k) {
-    const cv::Mat crop = reference(cv::Rect(0, 0, img.cols * k, img.rows * k));
-    cv::Mat avg;
-    cv::resize(crop, avg, img.size(), 0, 0, cv::INTER_AREA); // exact k x k block means
-    const cv::Mat d = img - avg;
-    return std::sqrt(d.dot(d) / avg.dot(avg));
-  };
+  return b;
+}
 
-  if (!o.json)
-    std::printf("level  detector   impl                 config                    sampling      kernel  step_mm  "
-                "downsamp  th  median_ms     p90_ms    rss_mb  vs_ref  plastimatch/mtfn\n");
+/// Relative RMS of a level-k DRR against the reference block-averaged to level k, the way a
+/// level's fixed image is made (DESIGN.md §3).
+double rmsVsReference(const DrrBench& b, const cv::Mat& img, int k) {
+  const cv::Mat crop = b.reference(cv::Rect(0, 0, img.cols * k, img.rows * k));
+  cv::Mat avg;
+  cv::resize(crop, avg, img.size(), 0, 0, cv::INTER_AREA); // exact k x k block means
+  const cv::Mat d = img - avg;
+  return std::sqrt(d.dot(d) / avg.dot(avg));
+}
+
+// ---- Time: one configuration at one level, or one plastimatch run ----
+
+/// A ray-casting configuration of the engine at one level.
+struct CastConfig {
+  std::string name;
+  const AttenuationVolume* vol;
+  RayCastOptions opt;
+};
+
+/// The configurations at level k: the registration's (per-level volume, voxel planes)
+/// first, then a step of about the pixel footprint, then the full-resolution volume.
+std::vector<CastConfig> castConfigs(const DrrBench& b, int k, int threads, SimdKernel kernel) {
+  const AttenuationVolume& coarse = b.lv->volume(k);
+  std::vector<CastConfig> configs;
+  configs.push_back({"per-level,voxel-planes", &coarse, b.lv->castOptions(k, threads)});
+  RayCastOptions u;
+  u.threads = threads;
+  u.stepMm = std::max(b.lv->footprintMm(k), coarse.minSpacing());
+  configs.push_back({"per-level,step~footprint", &coarse, u});
+  RayCastOptions d;
+  d.threads = threads;
+  configs.push_back({"full-res,default-step", &b.lv->volume(1), d});
+  for (CastConfig& c : configs) c.opt.kernel = kernel;
+  return configs;
+}
+
+/// castDrr of one configuration, one warm-up call then `reps` timed calls into `out`.
+Row timeCast(const DrrBench& b, const CastConfig& c, int k, int threads, int reps, cv::Mat& out) {
+  const CArmCamera cam = b.lv->camera(k);
+  const RayCastPlan plan = planRayCast(*c.vol, cam, b.pose, c.opt);
+  castDrr(*c.vol, cam, b.pose, c.opt, out); // warm-up
+  std::vector<double> ms;
+  for (int r = 0; r < reps; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    castDrr(*c.vol, cam, b.pose, c.opt, out);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  Row row;
+  row.level = k;
+  row.cam = cam;
+  row.impl = "mtfn";
+  row.config = c.name;
+  row.sampling = raySamplingName(plan.sampling);
+  row.kernel = simdKernelName(plan.kernel);
+  row.threads = threads;
+  row.stats = summarise(ms);
+  row.stepMm = plan.stepMm;
+  row.rssMb = peakRssMb();
+  row.factor = c.vol->downsampleFactor();
+  row.volumesMb = b.volumesMb;
+  row.rmsVsReference = rmsVsReference(b, out, k);
+  return row;
+}
+
+/// One plastimatch run at level k as a row beside the engine's `oursMs`; nullopt when it failed.
+std::optional<Row> timePlastimatch(const DrrBench& b, const std::string& alg, int k, int threads, double oursMs) {
+  const CArmCamera cam = b.lv->camera(k);
+  const PlastimatchRun run = runPlastimatch(b.mha, cam, b.pose, alg, threads, b.tmp);
+  if (run.ms < 0) {
+    log("plastimatch drr -i " + alg + " failed; see " + (b.tmp / "plastimatch.log").string());
+    return std::nullopt;
+  }
+  Row row;
+  row.level = k;
+  row.cam = cam;
+  row.impl = "plastimatch-" + alg;
+  row.config = "single run";
+  row.threads = threads;
+  row.stats = summarise({run.ms});
+  row.rssMb = run.rssMb;
+  row.ratio = run.ms / oursMs;
+  return row;
+}
+
+// ---- The benchmark: set up, then each thread count, level and configuration, printed as timed ----
+
+void runBenchDrr(const BenchDrrOptions& o) {
   const SimdKernel kernel = o.kernel == "scalar" ? SimdKernel::Scalar
                             : o.kernel == "avx2"  ? SimdKernel::AVX2
                             : o.kernel == "avx512" ? SimdKernel::AVX512
                                                    : SimdKernel::Auto;
+  const DrrBench b = setUpDrrBench(o);
+  const std::vector<int> threadList = o.threads >= 0 ? std::vector<int>{o.threads} : std::vector<int>{1, 2};
+  auto reps = [&](int level) {
+    const int r = level == 8 ? 50 : level == 4 ? 30 : level == 2 ? 10 : 5;
+    return o.quick ? std::max(2, r / 5) : r;
+  };
+  if (!o.json)
+    std::printf("level  detector   impl                 config                    sampling      kernel  step_mm  "
+                "downsamp  th  median_ms     p90_ms    rss_mb  vs_ref  plastimatch/mtfn\n");
   if (!simdKernelSupported(kernel)) throw InputError("this CPU cannot run the " + o.kernel + " kernel");
   cv::Mat out;
   for (int threads : threadList) {
-    for (int k : levels) {
-      const CArmCamera cam = lv->camera(k);
-      const AttenuationVolume& coarse = lv->volume(k);
-      const AttenuationVolume& fine = lv->volume(1);
-      const double footprint = lv->footprintMm(k);
-      struct Config {
-        std::string name;
-        const AttenuationVolume* vol;
-        RayCastOptions opt;
-      };
-      std::vector<Config> configs;
-      configs.push_back({"per-level,voxel-planes", &coarse, lv->castOptions(k, threads)});
-      RayCastOptions u;
-      u.threads = threads;
-      u.stepMm = std::max(footprint, coarse.minSpacing());
-      configs.push_back({"per-level,step~footprint", &coarse, u});
-      RayCastOptions d;
-      d.threads = threads;
-      configs.push_back({"full-res,default-step", &fine, d});
-      for (Config& c : configs) c.opt.kernel = kernel;
+    for (int k : b.levels) {
       double oursMs = 0;
-      for (const Config& c : configs) {
-        const RayCastPlan plan = planRayCast(*c.vol, cam, pose, c.opt);
-        castDrr(*c.vol, cam, pose, c.opt, out); // warm-up
-        std::vector<double> ms;
-        for (int r = 0; r < reps(k); ++r) {
-          const auto t0 = std::chrono::steady_clock::now();
-          castDrr(*c.vol, cam, pose, c.opt, out);
-          ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-        }
-        Row row;
-        row.level = k;
-        row.cam = cam;
-        row.impl = "mtfn";
-        row.config = c.name;
-        row.sampling = raySamplingName(plan.sampling);
-        row.kernel = simdKernelName(plan.kernel);
-        row.threads = threads;
-        row.stats = summarise(ms);
-        row.stepMm = plan.stepMm;
-        row.rssMb = peakRssMb();
-        row.factor = c.vol->downsampleFactor();
-        row.volumesMb = volumesMb;
-        row.rmsVsReference = rmsVsReference(out, k);
+      for (const CastConfig& c : castConfigs(b, k, threads, kernel)) {
+        const Row row = timeCast(b, c, k, threads, reps(k), out);
         if (oursMs == 0) oursMs = row.stats.median; // the first configuration is the registration's
         emit(row, o.json);
       }
-      if (!withPlastimatch || (o.quick && k < 4)) continue;
-      for (const std::string alg : {"exact", "uniform"}) {
-        const PlastimatchRun run = runPlastimatch(mha, cam, pose, alg, threads, tmp);
-        if (run.ms < 0) {
-          log("plastimatch drr -i " + alg + " failed; see " + (tmp / "plastimatch.log").string());
-          continue;
-        }
-        Row row;
-        row.level = k;
-        row.cam = cam;
-        row.impl = "plastimatch-" + alg;
-        row.config = "single run";
-        row.threads = threads;
-        row.stats = summarise({run.ms});
-        row.rssMb = run.rssMb;
-        row.ratio = run.ms / oursMs;
-        emit(row, o.json);
-      }
+      if (!b.withPlastimatch || (o.quick && k < 4)) continue;
+      for (const std::string alg : {"exact", "uniform"})
+        if (const std::optional<Row> row = timePlastimatch(b, alg, k, threads, oursMs)) emit(*row, o.json);
     }
   }
-  if (withPlastimatch) {
+  if (b.withPlastimatch) {
     std::error_code ec;
-    std::filesystem::remove_all(tmp, ec);
+    std::filesystem::remove_all(b.tmp, ec);
   }
 }
 
