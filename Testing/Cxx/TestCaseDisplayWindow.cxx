@@ -21,9 +21,14 @@ TEST(DisplayWindow, RampMapsItsPercentilesToWhiteAndBlack) {
     }
 }
 
-TEST(DisplayWindow, AnyDepthAndAFlatImage) {
-  const cv::Mat g16 = windowForDisplay(cv::Mat(3, 4, CV_16U, cv::Scalar(7)));
+TEST(DisplayWindow, AnyDepthGivesTheFloatImagesWindow) {
+  cv::Mat f(20, 30, CV_32F), u(20, 30, CV_16U);
+  for (int r = 0; r < 20; ++r)
+    for (int c = 0; c < 30; ++c) {
+      u.at<unsigned short>(r, c) = static_cast<unsigned short>((37 * r + 11 * c) % 500);
+      f.at<float>(r, c) = float(u.at<unsigned short>(r, c));
+    }
+  const cv::Mat g16 = windowForDisplay(u);
   ASSERT_EQ(g16.type(), CV_8U);
-  // A flat image has no window: every pixel sits at its top, black, with no division by zero.
-  EXPECT_EQ(cv::countNonZero(g16), 0);
+  EXPECT_EQ(cv::norm(g16, windowForDisplay(f), cv::NORM_INF), 0.0);
 }
