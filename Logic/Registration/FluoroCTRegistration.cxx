@@ -2,7 +2,6 @@
 
 #include "Core/Error.h"
 #include "Core/Parallel.h"
-#include "Detection/FiducialDetector.h"
 #include "Registration/RegistrationLevel.h"
 #include "Registration/RegistrationStages.h"
 
@@ -71,14 +70,6 @@ FluoroCTRegistrationResult cancelled(FluoroCTRegistrationResult res, const Mat4&
 }
 
 } // namespace
-
-cv::Mat fixedImageAtLevel(const cv::Mat& fullResolution, int level) {
-  if (fullResolution.empty() || fullResolution.channels() != 1)
-    throw InputError("registration: the fixed image must be a non-empty single-channel image");
-  cv::Mat f;
-  fullResolution.convertTo(f, CV_32F);
-  return level == 1 ? f : downsampleLevel(f, level);
-}
 
 double registrationCostAt(const cv::Mat& fixedFull, const LevelVolumes& volumes, const Mat4& pose,
                           RegistrationStage stage, const FluoroCTRegistrationOptions& o) {

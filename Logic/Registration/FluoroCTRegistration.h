@@ -13,6 +13,7 @@
 // the initial T_Patient^Source.
 #include "Core/RunControl.h"
 #include "DRR/LevelVolumes.h"
+#include "Geometry/ImageLevels.h" // fixedImageAtLevel, maskAtLevel (the level rule)
 #include "Registration/PoseParameterization.h"
 #include "Similarity/ImageSimilarity.h"
 
@@ -121,7 +122,5 @@ double registrationCostAt(const cv::Mat& fixedLineIntegral, const LevelVolumes& 
                           const Mat4& patientToSource, RegistrationStage stage,
                           const FluoroCTRegistrationOptions& options = {});
 
-/// A fixed image at a level: block average (DESIGN.md §3 "Levels") as float.
-cv::Mat fixedImageAtLevel(const cv::Mat& fullResolution, int level);
 
 } // namespace mtfn

@@ -2,7 +2,6 @@
 
 #include "Core/Error.h"
 #include "Core/Parallel.h"
-#include "Detection/FiducialDetector.h"
 #include "Registration/FluoroCTRegistration.h"
 
 #include <opencv2/imgproc.hpp>
@@ -10,19 +9,6 @@
 #include <string>
 
 namespace mtfn {
-namespace {
-
-cv::Mat maskAtLevel(const cv::Mat& mask, int level) {
-  if (mask.empty()) return cv::Mat();
-  if (mask.type() != CV_8UC1) throw InputError("registration: the mask must be CV_8UC1");
-  cv::Mat used = mask != 0, f; // 255 where used
-  used.convertTo(f, CV_32F, 1.0 / 255.0);
-  // a level pixel is used when most of its block is
-  const cv::Mat out = downsampleLevel(f, level) > 0.5;
-  return out;
-}
-
-} // namespace
 
 RegistrationLevel::RegistrationLevel(const cv::Mat& fixedFull, const LevelVolumes& volumes, int level, int radius,
                                      PatchGradNccOptions::PatchWeighting weighting, const cv::Mat& maskFull,

@@ -4,31 +4,25 @@
 // naive, pose-only). Tables on stdout; --csv FILE keeps one row per case and method and
 // makes a run resumable (rows already in the file are not run again). Results are recorded
 // in Docs/Experiments-Registration.md, plots by Utilities/Plots/registration_experiments.py.
-#include "CaseSimulation.h"
 #include "CommandSupport.h"
 
 #include "Core/Error.h"
 #include "Evaluation/RegistrationStudy.h"
+#include "Evaluation/StudyDesigns.h"
 #include "IO/AtomicFile.h"
+#include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
-#include "IO/ImageIO.h"
+#include "IO/StudyCsv.h"
 #include "IO/VolumeIO.h"
 #include "Phantom/PhantomGenerator.h"
 
 #include <nlohmann/json.hpp>
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
 #include <memory>
-#include <random>
 #include <set>
 #include <sstream>
 
@@ -36,7 +30,6 @@ namespace mtfn::cli {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kDeg = M_PI / 180;
 
 struct ExperimentOptions {
   std::vector<std::string> cts;        ///< "phantom" (generated in memory) or CT paths
@@ -83,23 +76,6 @@ std::string fmt(double v, int digits = 4) {
   std::snprintf(b, sizeof b, "%.*g", digits, v);
   return b;
 }
-
-/// LO..HI in STEP steps (inclusive of HI within rounding); InputError naming the option.
-std::vector<double> grid(const std::vector<double>& r, const std::string& option) {
-  if (r.size() != 3) throw InputError(option + ": expected LO HI STEP");
-  const double lo = r[0], hi = r[1], step = r[2];
-  if (!std::isfinite(lo) || !std::isfinite(hi) || !std::isfinite(step))
-    throw InputError(option + ": values must be finite");
-  if (hi < lo) throw InputError(option + ": HI " + fmt(hi) + " is below LO " + fmt(lo));
-  if (!(step > 0)) throw InputError(option + ": STEP must be > 0");
-  const double n = std::floor((hi - lo) / step + 1e-9);
-  if (n > 1000) throw InputError(option + ": more than 1000 grid points");
-  std::vector<double> v;
-  for (int i = 0; i <= int(n); ++i) v.push_back(std::round((lo + i * step) * 1e9) / 1e9);
-  return v;
-}
-
-double round2(double v) { return std::round(v * 100) / 100; }
 
 /// The registration options given on the command line, applied to `r` and named in the
 /// returned variant (with the defaults' version and the weighting, always): the case key's
@@ -156,11 +132,10 @@ std::string applyRegistrationOptions(const ExperimentOptions& o, CaseRegistratio
 }
 
 /// The common part of every case: detector, SID/SOD, init error, photons, registration variant.
-StudyCase baseCase(const ExperimentOptions& o, const std::string& experiment, const std::string& ct) {
+StudyCase baseCase(const ExperimentOptions& o, const std::string& ct) {
   StudyCase c;
   CaseRegistrationOptions unused;
   c.variant = applyRegistrationOptions(o, unused);
-  c.experiment = experiment;
   c.ct = ct;
   c.sid = o.sid;
   c.photons = o.photons;
@@ -173,246 +148,25 @@ StudyCase baseCase(const ExperimentOptions& o, const std::string& experiment, co
   return c;
 }
 
-int seedsOr(const ExperimentOptions& o, int full) {
-  if (o.seeds < 0) throw InputError("--seeds must be >= 1");
-  return o.seeds > 0 ? o.seeds : (o.full ? full : 1);
+/// The experiment's design on the CT labelled `ct` (Evaluation/StudyDesigns.h).
+StudyDesign designOf(const ExperimentOptions& o, const std::string& ct) {
+  StudyDesign d;
+  d.base = baseCase(o, ct);
+  d.full = o.full;
+  d.range = o.range;
+  d.seeds = o.seeds;
+  d.count = o.count;
+  d.axis = o.axis;
+  d.extent = o.extent;
+  d.maxRotationDeg = o.maxRotationDeg;
+  d.initFrom = o.initFrom;
+  d.maxError = o.maxError;
+  d.levels = o.levels;
+  d.angleRange = o.angleRange;
+  d.sidRange = o.sidRange;
+  d.withFrame = o.withFrame;
+  return d;
 }
-
-// ---- The experiments' case lists (the stated seeds and perturbations) ----
-
-/// LAO-RAO (secondary 0) and CRA-CAU (primary 0) sweeps; the AP case of the LAO-RAO sweep
-/// with the first seed is pose-only's reference. Full: -30..30 step 5, 4 seeds (the paper
-/// had 54 and 64 images); quick: step 15, 1 seed.
-std::vector<StudyCase> angleCases(const ExperimentOptions& o, const std::string& ct) {
-  const std::vector<double> angles = grid(o.range.empty() ? std::vector<double>{-30, 30, o.full ? 5.0 : 15.0} : o.range,
-                                          "--range");
-  for (double a : angles)
-    if (std::abs(a) > 90) throw InputError("--range: C-arm angles must be within -90..90 deg");
-  if (o.axis != "lao-rao" && o.axis != "cra-cau" && o.axis != "both")
-    throw InputError("--axis '" + o.axis + "': must be lao-rao, cra-cau or both");
-  const int seeds = seedsOr(o, 4);
-  std::vector<StudyCase> cases;
-  for (const std::string sweep : {"lao-rao", "cra-cau"}) {
-    if (o.axis != "both" && o.axis != sweep) continue;
-    for (double a : angles)
-      for (int k = 0; k < seeds; ++k) {
-        StudyCase c = baseCase(o, sweep, ct);
-        (sweep == "lao-rao" ? c.scenario.primaryDeg : c.scenario.secondaryDeg) = a;
-        c.scenario.seed = o.seed + k;
-        cases.push_back(c);
-      }
-  }
-  // Reference: the AP view (or the angle nearest it) with the first seed, first sweep.
-  size_t best = 0;
-  for (size_t i = 0; i < cases.size(); ++i) {
-    const auto& s = cases[i].scenario;
-    const auto& b = cases[best].scenario;
-    if (cases[i].experiment == cases[0].experiment && s.seed == o.seed &&
-        std::abs(s.primaryDeg) + std::abs(s.secondaryDeg) < std::abs(b.primaryDeg) + std::abs(b.secondaryDeg))
-      best = i;
-  }
-  cases[best].reference = true;
-  return cases;
-}
-
-/// SID sweep at AP (SOD fixed: the detector moves); reference: the SID nearest the middle
-/// of the range. Full: 900..1250 step 50 mm, 5 seeds (the paper had 38 images); quick: step 150.
-std::vector<StudyCase> sidCases(const ExperimentOptions& o, const std::string& ct) {
-  const std::vector<double> sids = grid(o.range.empty() ? std::vector<double>{900, 1250, o.full ? 50.0 : 150.0} : o.range,
-                                        "--range");
-  for (double s : sids)
-    if (s <= o.sod) throw InputError("--range: SID " + fmt(s) + " mm must be above the SOD " + fmt(o.sod) + " mm");
-  const int seeds = seedsOr(o, 5);
-  std::vector<StudyCase> cases;
-  const double middle = 0.5 * (sids.front() + sids.back());
-  size_t best = 0;
-  for (double sid : sids)
-    for (int k = 0; k < seeds; ++k) {
-      StudyCase c = baseCase(o, "sid", ct);
-      c.sid = sid;
-      c.scenario.seed = o.seed + k;
-      if (k == 0 && std::abs(sid - middle) < std::abs(cases.empty() ? 1e300 : cases[best].sid - middle))
-        best = cases.size();
-      cases.push_back(c);
-    }
-  cases[best].reference = true;
-  return cases;
-}
-
-/// Patient movements at AP: a shift uniform in the X (left-right) x Z (head-feet) extent
-/// on the table, and a rotation of 0..max deg (uniform) about a uniformly random axis
-/// through the CT centre, drawn from --seed; values rounded to 0.01 mm / 0.01 deg. The
-/// unmoved patient is the reference ("movement-reference", not in the movement table).
-/// By default (--init-from unmoved) the start is the alignment from before the movement,
-/// perturbed by the init error, as in the paper. Full: 31 movements (as the paper); quick: 5.
-std::vector<StudyCase> movementCases(const ExperimentOptions& o, const std::string& ct) {
-  if (o.extent.size() != 2 || !(o.extent[0] >= 0) || !(o.extent[1] >= 0))
-    throw InputError("--extent: expected two sizes >= 0 (mm)");
-  if (!(o.maxRotationDeg >= 0) || o.maxRotationDeg > 45) throw InputError("--max-rotation must be within 0..45 deg");
-  if (o.initFrom != "unmoved" && o.initFrom != "moved")
-    throw InputError("--init-from '" + o.initFrom + "': must be unmoved or moved");
-  const int n = o.count > 0 ? o.count : (o.full ? 31 : 5);
-  std::mt19937_64 rng(o.seed);
-  std::uniform_real_distribution<double> U(-0.5, 0.5), A(0, 1);
-  std::normal_distribution<double> N;
-  std::vector<StudyCase> cases;
-  StudyCase ref = baseCase(o, "movement-reference", ct);
-  ref.reference = true;
-  cases.push_back(ref);
-  for (int i = 0; i < n; ++i) {
-    StudyCase c = baseCase(o, "movement", ct);
-    c.initBeforeMovement = o.initFrom == "unmoved";
-    c.scenario.seed = o.seed + 1 + i;
-    c.scenario.patientShift = Vec3(round2(o.extent[0] * U(rng)), 0, round2(o.extent[1] * U(rng)));
-    Vec3 axis(N(rng), N(rng), N(rng));
-    if (axis.norm() < 1e-9) axis = Vec3::UnitY();
-    const double angle = o.maxRotationDeg * A(rng);
-    const Vec3 e = eulerXYZFromRotation(Eigen::AngleAxisd(angle * kDeg, axis.normalized()).toRotationMatrix()) / kDeg;
-    c.scenario.patientRotationDeg = Vec3(round2(e.x()), round2(e.y()), round2(e.z()));
-    cases.push_back(c);
-  }
-  return cases;
-}
-
-/// Init-error levels 0..max (mm and deg together) at AP, --seeds directions each (the
-/// scenario seed draws the direction). Full: 11 levels x 10 seeds; quick: 6 levels x 1.
-/// Reference: level 0, first seed.
-std::vector<StudyCase> captureCases(const ExperimentOptions& o, const std::string& ct) {
-  if (o.maxError.size() != 2 || !(o.maxError[0] >= 0) || !(o.maxError[1] >= 0) || o.maxError[1] > 90)
-    throw InputError("--max-error: expected MM >= 0 and DEG within 0..90");
-  const int levels = o.levels > 0 ? o.levels : (o.full ? 11 : 6);
-  if (o.levels < 0 || levels > 200) throw InputError("--levels must be within 1..200");
-  const int seeds = seedsOr(o, 10);
-  std::vector<StudyCase> cases;
-  for (int l = 0; l < levels; ++l)
-    for (int k = 0; k < seeds; ++k) {
-      StudyCase c = baseCase(o, "capture-range", ct);
-      const double f = levels > 1 ? double(l) / (levels - 1) : 1.0;
-      c.scenario.initErrorMm = round2(f * o.maxError[0]);
-      c.scenario.initErrorDeg = round2(f * o.maxError[1]);
-      c.scenario.seed = o.seed + k;
-      c.reference = l == 0 && k == 0;
-      cases.push_back(c);
-    }
-  return cases;
-}
-
-/// DeepFluoro-style (Grupp et al.): primary and secondary uniform in +-angleRange, SID
-/// uniform in sidRange (rounded to 1 mm / 0.01 deg), drawn from --seed, 2000 photons by
-/// default. Full: 30 images per CT (as the dataset); quick: 4. Reference: the first image.
-std::vector<StudyCase> deepFluoroCases(const ExperimentOptions& o, const std::string& ct) {
-  if (!(o.angleRange >= 0) || o.angleRange > 90) throw InputError("--angle-range must be within 0..90 deg");
-  if (o.sidRange.size() != 2 || !(o.sidRange[0] > o.sod) || !(o.sidRange[1] >= o.sidRange[0]))
-    throw InputError("--sid-range: expected LO HI with SOD " + fmt(o.sod) + " mm < LO <= HI");
-  const int n = o.count > 0 ? o.count : (o.full ? 30 : 4);
-  std::mt19937_64 rng(o.seed);
-  std::uniform_real_distribution<double> U(-1, 1), S(o.sidRange[0], o.sidRange[1]);
-  std::vector<StudyCase> cases;
-  for (int i = 0; i < n; ++i) {
-    StudyCase c = baseCase(o, "deepfluoro", ct);
-    c.scenario.primaryDeg = round2(o.angleRange * U(rng));
-    c.scenario.secondaryDeg = round2(o.angleRange * U(rng));
-    c.sid = std::round(S(rng));
-    c.scenario.seed = o.seed + i;
-    c.reference = i == 0;
-    c.frame = o.withFrame;
-    cases.push_back(c);
-  }
-  return cases;
-}
-
-// ---- The CSV: one row per line, appended with one write() each; resume reads it back ----
-
-class StudyCsv {
-public:
-  explicit StudyCsv(std::string path) : path_(std::move(path)) {
-    if (path_.empty()) return;
-    const fs::path p(path_);
-    if (p.has_parent_path() && !fs::is_directory(p.parent_path()))
-      throw InputError("--csv " + path_ + ": folder " + p.parent_path().string() + " does not exist");
-    if (!fs::exists(p)) {
-      writeTextAtomically(path_, studyCsvHeader() + "\n");
-      return;
-    }
-    std::ifstream in(path_, std::ios::binary);
-    if (!in) throw InputError("--csv " + path_ + ": cannot read it");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    const std::string text = ss.str();
-    size_t pos = 0;
-    int lineNo = 0, dropped = 0;
-    std::string kept, setAside;
-    while (pos < text.size()) {
-      const size_t nl = text.find('\n', pos);
-      const bool complete = nl != std::string::npos;
-      const std::string line = text.substr(pos, complete ? nl - pos : std::string::npos);
-      pos = complete ? nl + 1 : text.size();
-      ++lineNo;
-      if (lineNo == 1) {
-        if (line != studyCsvHeader())
-          throw InputError("--csv " + path_ + ": its header is not this version's registration-experiment header; "
-                           "use another file");
-        kept += line + "\n";
-        continue;
-      }
-      // A line without its newline was cut short by an interrupted run: redo that row.
-      std::optional<StudyRow> row = complete ? parseStudyCsvLine(line) : std::nullopt;
-      if (!row) {
-        log("--csv " + path_ + ": line " + std::to_string(lineNo) +
-            (complete ? " does not parse" : " is half-written") + ", its row will be run again (the line is kept in " +
-            path_ + ".unparsed)");
-        setAside += line + "\n";
-        ++dropped;
-        continue;
-      }
-      kept += line + "\n";
-      rows_.push_back(*row);
-    }
-    if (lineNo == 0) kept = studyCsvHeader() + "\n";
-    // Take the bad lines out before appending, so the file stays one row per line; they are
-    // kept aside, not lost (a row of another version's key, a damaged digit).
-    if (dropped) {
-      std::ofstream aside(path_ + ".unparsed", std::ios::app | std::ios::binary);
-      aside << setAside;
-      if (!aside) throw InputError("--csv " + path_ + ": cannot write " + path_ + ".unparsed");
-    }
-    if (dropped || lineNo == 0) writeTextAtomically(path_, kept);
-    for (const StudyRow& r : rows_) done_.insert(r.c.key() + "\n" + r.method);
-    log("--csv " + path_ + ": " + std::to_string(rows_.size()) + " rows already done");
-  }
-
-  bool done(const StudyCase& c, const std::string& method) const { return done_.count(c.key() + "\n" + method) > 0; }
-  const std::vector<StudyRow>& rows() const { return rows_; }
-
-  /// The pose-only correction stored with one of these cases' 'ours' row, and that case's key.
-  std::optional<std::pair<Mat4, std::string>> correction(const std::vector<StudyCase>& cases) const {
-    std::set<std::string> keys;
-    for (const StudyCase& c : cases) keys.insert(c.key());
-    for (const StudyRow& r : rows_)
-      if (r.method == "ours" && r.correction && keys.count(r.c.key())) return std::make_pair(*r.correction, r.c.key());
-    return std::nullopt;
-  }
-
-  /// Append one line with a single write(): a crash leaves at most a half-written last
-  /// line, which the next run drops and redoes.
-  void append(const StudyRow& row) {
-    rows_.push_back(row);
-    done_.insert(row.c.key() + "\n" + row.method);
-    if (path_.empty()) return;
-    const std::string line = studyCsvLine(row) + "\n";
-    const int fd = ::open(path_.c_str(), O_WRONLY | O_APPEND);
-    if (fd < 0) throw ProcessingError("--csv " + path_ + ": cannot open for appending: " + std::strerror(errno));
-    const ssize_t n = ::write(fd, line.data(), line.size());
-    ::fsync(fd);
-    ::close(fd);
-    if (n != static_cast<ssize_t>(line.size())) throw ProcessingError("--csv " + path_ + ": write failed");
-  }
-
-private:
-  std::string path_;
-  std::vector<StudyRow> rows_;
-  std::set<std::string> done_;
-};
 
 // ---- CTs: generated or read once, shared by every case ----
 
@@ -514,15 +268,17 @@ void keepCase(const SimulatedCase& sc, const LoadedCT& ct, const std::string& ro
   } else {
     ctFile = ct.path;
   }
-  linkCaseCT(ctFile.string(), dir);
+  CaseFolderContent content;
+  content.ctPath = ctFile.string();
+  content.carm = sc.image.carm;
   // Line-integral domain as float: registering the kept case sees exactly the study's image.
-  writeImage(sc.image.fluoroLineIntegral, (dir / "fluoro.mha").string(), ImageDepth::Float32);
-  writeCArm(sc.image.carm, (dir / "carm.json").string());
-  writeFrame(sc.image.frame, (dir / "frame.json").string());
-  writeInitPose(sc.image.initPatientToFG, (dir / "init.json").string());
-  writeTruth({sc.poses.FGToSource, sc.poses.patientToSource}, (dir / "truth.json").string());
-  writeTargets(sc.targets, (dir / "targets.csv").string());
-  for (const auto& [method, r] : sc.results) writeResult(r, (dir / ("result_" + method + ".json")).string());
+  content.fluoro = sc.image.fluoroLineIntegral;
+  content.frame = sc.image.frame;
+  content.initPatientToFG = sc.image.initPatientToFG;
+  content.truth = CaseTruth{sc.poses.FGToSource, sc.poses.patientToSource};
+  content.targets = sc.targets;
+  content.results.assign(sc.results.begin(), sc.results.end());
+  writeCase(dir.string(), content);
   const auto& s = sc.c->scenario;
   nlohmann::json j = {{"format", "mtfn-study-case/1"}, {"key", sc.c->key()}, {"experiment", sc.c->experiment},
                       {"ct", ct.path.empty() ? ctFile.string() : ct.path}, {"primary_deg", s.primaryDeg},
@@ -560,7 +316,7 @@ void printTables(const std::vector<StudyRow>& rows, const std::vector<std::strin
 
 // ---- Running one experiment ----
 
-using CaseMaker = std::vector<StudyCase> (*)(const ExperimentOptions&, const std::string&);
+using CaseMaker = std::vector<StudyCase> (*)(const StudyDesign&);
 
 void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string& name,
                    const std::string& defaultMethods) {
@@ -585,19 +341,19 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
   const std::vector<std::string> cts = o.cts.empty() ? std::vector<std::string>{"phantom"} : o.cts;
   for (const std::string& c : cts)
     if (c != "phantom" && !fs::exists(c)) throw InputError("--ct " + c + ": no such file or folder");
-  for (const std::string& c : cts) (void)make(o, c); // bad ranges fail here, before any work
+  for (const std::string& c : cts) (void)make(designOf(o, c)); // bad ranges fail here, before any work
   std::vector<Vec3> fixedTargets;
   if (!o.targetsFile.empty()) fixedTargets = readTargets(o.targetsFile);
   const FrameDefinition frame = readFrame(resourcesDir() + "/Frames/MountingFrame19.frame.json");
   if (!o.keepCases.empty()) fs::create_directories(o.keepCases);
 
-  StudyCsv csv(o.csv);
+  StudyCsv csv(o.csv, "--csv " + o.csv, [](const std::string& m) { log(m); });
   std::vector<StudyRow> runRows; // this run's cases only (done earlier or now)
   std::vector<std::string> referenceNotes;
   for (const std::string& spec : cts) {
     // Skip generating or reading a CT when all its rows are in the CSV already.
     const std::string label = ctLabel(spec, o);
-    const std::vector<StudyCase> cases = make(o, label);
+    const std::vector<StudyCase> cases = make(designOf(o, label));
     bool allDone = true;
     for (const StudyCase& c : cases)
       for (RegistrationMethod m : methods) allDone = allDone && csv.done(c, methodName(m));
