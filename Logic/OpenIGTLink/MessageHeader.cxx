@@ -3,7 +3,6 @@
 #include "Core/Error.h"
 
 #include <igtl_header.h>
-#include <igtl_util.h>
 
 #include <cmath>
 #include <cstring>
@@ -79,9 +78,40 @@ std::string headerProblem(const uint8_t* bytes) {
   return p;
 }
 
+// Written here rather than taken from libOpenIGTLink: its byte-at-a-time CRC costs a few ms
+// per megapixel frame (10 ms on a loaded 2-core machine), most of the navigation loop's 5 ms
+// latency budget. Slicing by 8 (eight tables, one 64-bit word per step) is several times
+// faster and gives the same ECMA-182 CRC (tested against libOpenIGTLink's and a bitwise one).
+namespace {
+constexpr uint64_t kCrc64Polynomial = 0x42F0E1EBA9EA3693ULL;
+struct Crc64Tables {
+  uint64_t t[8][256];
+  Crc64Tables() {
+    for (int b = 0; b < 256; ++b) {
+      uint64_t c = uint64_t(b) << 56;
+      for (int i = 0; i < 8; ++i) c = (c & 0x8000000000000000ULL) ? (c << 1) ^ kCrc64Polynomial : c << 1;
+      t[0][b] = c;
+    }
+    for (int k = 1; k < 8; ++k)
+      for (int b = 0; b < 256; ++b) t[k][b] = (t[k - 1][b] << 8) ^ t[0][t[k - 1][b] >> 56];
+  }
+};
+} // namespace
+
 uint64_t crc64(const uint8_t* data, size_t size, uint64_t crc) {
-  // libOpenIGTLink's table-driven ECMA-182 CRC; its pointer is not const-correct.
-  return ::crc64(const_cast<unsigned char*>(data), static_cast<igtl_uint64>(size), crc);
+  static const Crc64Tables tables;
+  const auto& t = tables.t;
+  while (size >= 8) {
+    uint64_t w = 0;
+    for (int i = 0; i < 8; ++i) w = (w << 8) | data[i];
+    const uint64_t x = crc ^ w;
+    crc = t[7][x >> 56] ^ t[6][(x >> 48) & 0xff] ^ t[5][(x >> 40) & 0xff] ^ t[4][(x >> 32) & 0xff] ^
+          t[3][(x >> 24) & 0xff] ^ t[2][(x >> 16) & 0xff] ^ t[1][(x >> 8) & 0xff] ^ t[0][x & 0xff];
+    data += 8;
+    size -= 8;
+  }
+  while (size-- > 0) crc = t[0][(crc >> 56) ^ *data++] ^ (crc << 8);
+  return crc;
 }
 
 double timestampToSeconds(uint64_t t) {

@@ -1,8 +1,8 @@
 #pragma once
 // The 58-byte OpenIGTLink message header (Docs/OpenIGTLink.md), common to header versions
 // 1 and 2: version, type name, device name, timestamp, body size, CRC-64 of the body, all
-// big-endian. The v1 layout and the CRC come from Debian's libOpenIGTLink 1.11 (igtlutil);
-// what it lacks (the v2 extended header and metadata) is in MessageFraming.h.
+// big-endian. The layout comes from Debian's libOpenIGTLink 1.11 (igtlutil); what it lacks
+// (the v2 extended header and metadata) is in MessageFraming.h.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -35,7 +35,8 @@ MessageHeader decodeHeader(const uint8_t* bytes);
 /// terminating zero. Checked on the raw bytes because decodeHeader() drops the padding.
 std::string headerProblem(const uint8_t* bytes);
 
-/// CRC-64 with the ECMA-182 polynomial, as OpenIGTLink computes it (initial value 0).
+/// CRC-64 with the ECMA-182 polynomial, as OpenIGTLink computes it (initial value 0, no
+/// reflection, no final xor).
 uint64_t crc64(const uint8_t* data, size_t size, uint64_t crc = 0);
 
 /// OpenIGTLink timestamps: upper 32 bits whole seconds, lower 32 bits the fraction.

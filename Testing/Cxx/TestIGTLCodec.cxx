@@ -15,6 +15,7 @@
 #include <igtlStringMessage.h>
 #include <igtlTrackingDataMessage.h>
 #include <igtlTransformMessage.h>
+#include <igtl_util.h>
 
 #include <gtest/gtest.h>
 
@@ -46,7 +47,7 @@ Parsed parse(const std::vector<uint8_t>& msg) {
 
 } // namespace
 
-TEST(IGTLCodec, Crc64MatchesTheEcma182CheckValueAndABitwiseImplementation) {
+TEST(IGTLCodec, Crc64MatchesTheEcma182CheckValueABitwiseImplementationAndLibOpenIGTLink) {
   const std::string check = "123456789";
   // CRC-64/ECMA-182 (no reflection, init 0, no final xor) of "123456789".
   EXPECT_EQ(crc64(reinterpret_cast<const uint8_t*>(check.data()), check.size()), 0x6C40DF5F0B497347ULL);
@@ -56,6 +57,8 @@ TEST(IGTLCodec, Crc64MatchesTheEcma182CheckValueAndABitwiseImplementation) {
     std::vector<uint8_t> b(n);
     for (auto& x : b) x = uint8_t(rng());
     EXPECT_EQ(crc64(b.data(), n), test::bitwiseCrc64(b.data(), n)) << n << " bytes";
+    EXPECT_EQ(crc64(b.data(), n), ::crc64(b.data(), n, 0)) << n << " bytes, libOpenIGTLink";
+    if (n >= 5) EXPECT_EQ(crc64(b.data() + 5, n - 5, crc64(b.data(), 5)), crc64(b.data(), n)) << "continued over two pieces";
   }
 }
 
