@@ -64,4 +64,4 @@ if(MTFN_BUILD_TESTING)
   add_subdirectory(Testing)
 endif()
 
-install(DIRECTORY Resources/Frames Resources/Phantoms DESTINATION ${CMAKE_INSTALL_DATADIR}/mtfluoronav)
+install(DIRECTORY Resources/Frames Resources/Phantoms Resources/Plus DESTINATION ${CMAKE_INSTALL_DATADIR}/mtfluoronav)
