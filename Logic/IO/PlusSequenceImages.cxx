@@ -1,11 +1,13 @@
 #include "IO/PlusSequenceImages.h"
 
 #include "Core/Error.h"
+#include "IO/AtomicFile.h"
 
 #include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
@@ -175,6 +177,112 @@ bool PlusImageReader::next(cv::Mat& frame) {
     for (size_t i = 0; i < bytes; i += s1) std::reverse(frame.data + i, frame.data + i + s1);
   ++next_;
   return true;
+}
+
+namespace {
+
+const char* metType(int depth) {
+  switch (depth) {
+  case CV_8U: return "MET_UCHAR";
+  case CV_8S: return "MET_CHAR";
+  case CV_16U: return "MET_USHORT";
+  case CV_16S: return "MET_SHORT";
+  case CV_32S: return "MET_INT";
+  case CV_32F: return "MET_FLOAT";
+  case CV_64F: return "MET_DOUBLE";
+  default: return nullptr;
+  }
+}
+
+} // namespace
+
+void writePlusSequenceWithImages(const PlusSequence& seq, int width, int height, int type, const Vec3& spacing,
+                                 const std::function<cv::Mat(int)>& frameAt, const std::string& path, bool compress) {
+  if (seq.timestamps.size() != static_cast<size_t>(seq.frameCount))
+    throw InputError("cannot write " + path + ": " + std::to_string(seq.timestamps.size()) + " timestamps for " +
+                     std::to_string(seq.frameCount) + " frames");
+  const char* met = metType(CV_MAT_DEPTH(type));
+  if (!met || width <= 0 || height <= 0 || CV_MAT_CN(type) > 4)
+    throw InputError("cannot write " + path + ": unsupported image type or size");
+  const size_t frameBytes = size_t(width) * height * CV_ELEM_SIZE(type);
+  // The pixel data first (compressed in memory: the header states its size).
+  std::vector<uint8_t> data;
+  std::vector<bool> valid(size_t(seq.frameCount), false);
+  z_stream z{};
+  if (compress && deflateInit(&z, 1) != Z_OK) throw ProcessingError("zlib: deflateInit failed");
+  std::vector<uint8_t> zeros(frameBytes, 0), out(1 << 20);
+  for (int f = 0; f < seq.frameCount; ++f) {
+    cv::Mat m = frameAt(f);
+    const uint8_t* p = zeros.data();
+    cv::Mat cont;
+    if (!m.empty()) {
+      if (m.cols != width || m.rows != height || m.type() != type) {
+        if (compress) deflateEnd(&z);
+        throw InputError("cannot write " + path + ": frame " + std::to_string(f) + " is " + std::to_string(m.cols) + "x" +
+                         std::to_string(m.rows) + " of another size or type than the sequence's " + std::to_string(width) + "x" +
+                         std::to_string(height));
+      }
+      cont = m.isContinuous() ? m : m.clone();
+      p = cont.data;
+      valid[size_t(f)] = true;
+    }
+    if (!compress) {
+      data.insert(data.end(), p, p + frameBytes);
+      continue;
+    }
+    z.next_in = const_cast<uint8_t*>(p);
+    z.avail_in = static_cast<uInt>(frameBytes);
+    const int flush = f + 1 == seq.frameCount ? Z_FINISH : Z_NO_FLUSH;
+    do {
+      z.next_out = out.data();
+      z.avail_out = static_cast<uInt>(out.size());
+      deflate(&z, flush);
+      data.insert(data.end(), out.data(), out.data() + (out.size() - z.avail_out));
+    } while (z.avail_out == 0 || (flush == Z_FINISH && z.avail_in > 0));
+  }
+  if (compress) {
+    if (seq.frameCount == 0) {
+      z.avail_in = 0;
+      z.next_out = out.data();
+      z.avail_out = static_cast<uInt>(out.size());
+      deflate(&z, Z_FINISH);
+      data.insert(data.end(), out.data(), out.data() + (out.size() - z.avail_out));
+    }
+    deflateEnd(&z);
+  }
+  std::ostringstream s;
+  s.precision(17);
+  s << "ObjectType = Image\nNDims = 3\nAnatomicalOrientation = RAI\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+    << "CompressedData = " << (compress ? "True" : "False") << "\n";
+  if (compress) s << "CompressedDataSize = " << data.size() << "\n";
+  s << "TransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = 0 0 0\nCenterOfRotation = 0 0 0\n"
+    << "ElementSpacing = " << spacing[0] << " " << spacing[1] << " " << spacing[2] << "\n"
+    << "DimSize = " << width << " " << height << " " << seq.frameCount << "\n"
+    << "ElementNumberOfChannels = " << CV_MAT_CN(type) << "\nElementType = " << met << "\n"
+    << "Kinds = domain domain list\nUltrasoundImageOrientation = MF\n";
+  for (int f = 0; f < seq.frameCount; ++f) {
+    char label[32];
+    std::snprintf(label, sizeof label, "Seq_Frame%04d_", f);
+    for (const auto& [name, t] : seq.transforms) {
+      if (t.matrices.size() != size_t(seq.frameCount) || t.status.size() != t.matrices.size())
+        throw InputError("cannot write " + path + ": transform '" + name + "' does not have one matrix and status per frame");
+      if (t.status[size_t(f)] == "ABSENT") continue;
+      s << label << name << "Transform =";
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) s << ' ' << t.matrices[size_t(f)](r, c);
+      s << '\n' << label << name << "TransformStatus = " << t.status[size_t(f)] << '\n';
+    }
+    s << label << "Timestamp = " << seq.timestamps[size_t(f)] << '\n'
+      << label << "ImageStatus = " << (valid[size_t(f)] ? "OK" : "INVALID") << '\n';
+  }
+  s << "ElementDataFile = LOCAL\n";
+  const std::string header = s.str();
+  writeAtomically(path, [&](const std::string& tmp) {
+    std::ofstream o(tmp, std::ios::binary);
+    o.write(header.data(), std::streamsize(header.size()));
+    o.write(reinterpret_cast<const char*>(data.data()), std::streamsize(data.size()));
+    if (!o) throw ProcessingError("cannot write " + path);
+  });
 }
 
 } // namespace mtfn

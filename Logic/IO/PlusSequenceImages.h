@@ -5,11 +5,13 @@
 // after another, so a recording of thousands of 1024^2 frames never sits in memory.
 // PlusSequence.h reads the tracker fields of the same header.
 #include "Geometry/RigidTransform.h"
+#include "IO/PlusSequence.h"
 
 #include <opencv2/core.hpp>
 
 #include <cstdint>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -61,5 +63,14 @@ private:
   std::unique_ptr<Inflater> zip_;
   int next_ = 0;
 };
+
+/// Write a Plus sequence with images, as Plus records one: the tracker fields of `sequence`
+/// (as writePlusSequence writes them) and one frame per sequence frame from frameAt(f), all
+/// `width` x `height` of OpenCV type `type` (CV_8UC1, CV_8UC3, CV_16UC1, ...); an empty Mat
+/// writes zeros with ImageStatus INVALID. zlib-compressed (CompressedData = True) when
+/// `compress`. Atomic. InputError for a frame of another size or type.
+void writePlusSequenceWithImages(const PlusSequence& sequence, int width, int height, int type, const Vec3& spacing,
+                                 const std::function<cv::Mat(int frame)>& frameAt, const std::string& path,
+                                 bool compress = true);
 
 } // namespace mtfn
