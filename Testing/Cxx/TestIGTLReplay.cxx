@@ -230,3 +230,88 @@ TEST(IGTLReplay, RealTrackerRecordingStatusCountsSurviveTheReplay) {
   client.stop();
   server.stop();
 }
+
+TEST(IGTLReplay, WrittenImageSequenceReadsBackWithItkOurReaderAndTheTrackerReader) {
+  test::TempDir dir;
+  PlusSequence seq;
+  seq.frameCount = 5;
+  for (int f = 0; f < 5; ++f) seq.timestamps.push_back(3 + 0.25 * f);
+  auto& t = seq.transforms["StylusToTracker"];
+  for (int f = 0; f < 5; ++f) {
+    t.matrices.push_back(makeTranslation(Vec3(f, 2 * f, 3)));
+    t.status.push_back(f == 2 ? "MISSING" : "OK");
+  }
+  std::vector<cv::Mat> frames;
+  for (int f = 0; f < 5; ++f) {
+    cv::Mat m(7, 9, CV_16UC1);
+    for (int i = 0; i < 63; ++i) m.at<uint16_t>(i / 9, i % 9) = uint16_t(1000 * f + 13 * i);
+    frames.push_back(m);
+  }
+  for (bool compress : {true, false}) {
+    const std::string path = dir.file(compress ? "z.igs.mha" : "raw.igs.mha");
+    writePlusSequenceWithImages(seq, 9, 7, CV_16UC1, Vec3(0.4, 0.5, 1), [&](int f) { return f == 3 ? cv::Mat() : frames[f]; },
+                                path, compress);
+    const VolumeF itk = readVolume(path);  // ITK's MetaImage reader, independently
+    ASSERT_EQ(itk.size[0], 9);
+    ASSERT_EQ(itk.size[1], 7);
+    ASSERT_EQ(itk.size[2], 5);
+    EXPECT_NEAR(itk.spacing[0], 0.4, 1e-12);
+    for (int f = 0; f < 5; ++f)
+      for (int i = 0; i < 63; ++i)
+        ASSERT_EQ(itk.at(i % 9, i / 9, f), f == 3 ? 0.0f : float(1000 * f + 13 * i)) << "frame " << f << " pixel " << i;
+    PlusImageReader reader(path);
+    EXPECT_FALSE(reader.layout().frameValid[3]);
+    EXPECT_TRUE(reader.layout().frameValid[4]);
+    cv::Mat got;
+    for (int f = 0; reader.next(got); ++f)
+      if (f != 3) EXPECT_EQ(cv::norm(got, frames[f], cv::NORM_INF), 0.0);
+    const PlusSequence back = readPlusSequence(path);
+    EXPECT_EQ(back.frameCount, 5);
+    EXPECT_EQ(back.transforms.at("StylusToTracker").status[2], "MISSING");
+    EXPECT_DOUBLE_EQ(back.timestamps[4], 4.0);
+    EXPECT_DOUBLE_EQ(back.transforms.at("StylusToTracker").matrices[4](1, 3), 8.0);
+  }
+}
+
+TEST(IGTLReplay, LoopingShiftsTimestampsByWholeRecordingLengths) {
+  test::TempDir dir;
+  std::vector<uint8_t> px(16 * 8 * 2, 9);
+  const std::string path = writeSequence(dir, "loop.igs.mha", 16, 8, 1, "MET_UCHAR", px, false);
+  ReplayOptions ro;
+  ro.loop = true;
+  ro.speed = 4;
+  ro.waitForClient = true;
+  SequenceReplay replay(path, ro);
+  ServerOptions so;
+  so.port = 0;
+  IgtlServer server(so);
+  server.start();
+  auto store = std::make_shared<DeviceStore>();
+  ClientOptions co;
+  co.port = server.port();
+  IgtlClient client(co, store);
+  std::mutex m;
+  std::vector<double> times;
+  client.setObserver([&](const std::shared_ptr<const DeviceSample>& s) {
+    std::lock_guard<std::mutex> lock(m);
+    if (s->type == "TRANSFORM") times.push_back(s->senderTime);
+  });
+  client.start();
+  std::atomic<bool> stop{false};
+  std::thread player([&] { replay.run(server, stop); });
+  const bool enough = test::waitUntil([&] {
+    std::lock_guard<std::mutex> lock(m);
+    return times.size() >= 3;  // frame 0 of each pass (frame 1 is MISSING: version 2 gets it too)
+  }, 20);
+  stop = true;
+  player.join();
+  client.stop();
+  server.stop();
+  ASSERT_TRUE(enough);
+  std::lock_guard<std::mutex> lock(m);
+  // Recording: 10.0 and 10.1 s; one pass = 0.1 s + one frame interval (0.1 s).
+  EXPECT_NEAR(times[0], 10.0, 1e-6);
+  EXPECT_NEAR(times[1], 10.1, 1e-6);
+  EXPECT_NEAR(times[2], 10.2, 1e-6);
+  for (size_t i = 1; i < times.size(); ++i) EXPECT_GT(times[i], times[i - 1]);
+}
