@@ -1,5 +1,5 @@
 #pragma once
-// The image frames of a Plus sequence metafile (.igs.mha, .seq.mha; DESIGN.md §4): the
+// The image frames of a Plus sequence metafile (.igs.mha, .seq.mha; Docs/OpenIGTLink.md): the
 // pixel data after "ElementDataFile = LOCAL", raw or zlib-compressed (CompressedData =
 // True, one zlib stream over all frames, as Plus and MetaIO write it). Frames are read one
 // after another, so a recording of thousands of 1024^2 frames never sits in memory.

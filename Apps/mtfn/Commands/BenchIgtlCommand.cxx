@@ -221,7 +221,7 @@ void addBenchIgtl(CLI::App& bench) {
   sub->add_option("--busy-threads", o->busyThreads, "Threads spinning meanwhile (a stand-in for a registration)")
       ->capture_default_str()
       ->check(CLI::Range(0, 64));
-  sub->add_flag("--json", o->json, "JSON lines on stdout (DESIGN.md §4); logs on stderr");
+  sub->add_flag("--json", o->json, "JSON lines on stdout (name, impl, threads, median_ms, ...); logs on stderr");
   sub->callback([o] { run(*o); });
 }
 
