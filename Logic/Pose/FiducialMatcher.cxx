@@ -2,6 +2,7 @@
 
 #include "Core/Error.h"
 #include "Core/Parallel.h"
+#include "Pose/FramePlanes.h"
 #include "Pose/Hungarian.h"
 #include "Pose/PnP.h"
 
@@ -166,7 +167,8 @@ bool fitPose(const std::vector<FiducialDetection>& dets, const FrameDefinition& 
 /// Starting poses from a few pairs: one layer only is a plane, whose two mirror-tilted
 /// poses (IPPE) both go forward, plus the prior refined on the pairs when there is one.
 std::vector<Mat4> initialPoses(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
-                               const CArmCamera& cam, const Pairs& pairs, const Mat4* prior) {
+                               const CArmCamera& cam, const Pairs& pairs, const Mat4* prior,
+                               const std::vector<int>& planeOf) {
   std::vector<Mat4> out;
   if (pairs.det.size() < 4) return out;
   std::vector<Vec2> uv;
@@ -175,7 +177,7 @@ std::vector<Mat4> initialPoses(const std::vector<FiducialDetection>& dets, const
   for (size_t n = 0; n < pairs.det.size(); ++n) {
     uv.push_back(dets[pairs.det[n]].uv);
     X.push_back(frame.fiducials[pairs.fid[n]].center);
-    planar = planar && frame.fiducials[pairs.fid[n]].layer == frame.fiducials[pairs.fid[0]].layer;
+    planar = planar && planeOf[pairs.fid[n]] >= 0 && planeOf[pairs.fid[n]] == planeOf[pairs.fid[0]];
   }
   try {
     if (planar) {
@@ -256,18 +258,93 @@ bool better(const FiducialMatch& a, const FiducialMatch& b) {
   return a.rmsPx < b.rmsPx;
 }
 
-/// refineFrom each start (on the available cores: they are independent), then the best of
-/// them and `best` (in the starts' order, so the thread count changes nothing).
-FiducialMatch bestRefinement(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
-                             const CArmCamera& cam, const std::vector<Mat4>& starts, const FiducialMatchOptions& o,
-                             FiducialMatch best) {
+/// Pairs of `a` that disagree with `b`: their detection has another label in b, or their
+/// fiducial another detection.
+size_t conflicts(const FiducialMatch& a, const FiducialMatch& b) {
+  size_t n = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+    for (size_t j = 0; j < b.size(); ++j)
+      if ((a.detection[i] == b.detection[j]) != (a.fiducial[i] == b.fiducial[j])) {
+        ++n;
+        break;
+      }
+  return n;
+}
+
+/// Another labelling, not the same one refined to a pair more or less: at least half of
+/// its pairs (and two) contradict the other.
+bool distinct(const FiducialMatch& a, const FiducialMatch& b) {
+  const size_t c = conflicts(a, b);
+  return c >= 2 && 2 * c >= a.size();
+}
+
+/// The best labelling found so far and the best one distinct from it (the runner-up that
+/// says how ambiguous the answer is).
+struct Candidates {
+  FiducialMatch best, alternative;
+  void consider(const FiducialMatch& r) {
+    if (r.size() < 4) return;
+    if (best.size() == 0) {
+      best = r;
+      return;
+    }
+    if (better(r, best)) {
+      if (distinct(best, r) && (alternative.size() == 0 || better(best, alternative))) alternative = best;
+      best = r;
+      if (alternative.size() && !distinct(alternative, best)) alternative = FiducialMatch();
+    } else if (distinct(r, best) && (alternative.size() == 0 || better(r, alternative))) {
+      alternative = r;
+    }
+  }
+};
+
+/// refineFrom each start (on the available cores: they are independent), then offer each
+/// result in the starts' order, so the thread count changes nothing.
+void refineAll(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame, const CArmCamera& cam,
+               const std::vector<Mat4>& starts, const FiducialMatchOptions& o, Candidates& c) {
   std::vector<FiducialMatch> m(starts.size());
   parallelFor(static_cast<long>(starts.size()), o.threads, [&](long b, long e) {
     for (long i = b; i < e; ++i) m[i] = refineFrom(dets, frame, cam, starts[i], o);
   }, 1);
-  for (const FiducialMatch& r : m)
-    if (r.size() >= 4 && (best.size() == 0 || better(r, best))) best = r;
-  return best;
+  for (const FiducialMatch& r : m) c.consider(r);
+}
+
+/// The planes of the layout and each fiducial's plane (-1: none).
+struct Layout {
+  std::vector<FiducialPlane> planes;
+  std::vector<int> planeOf;
+  std::vector<Vec2> inPlane; ///< each fiducial's coordinates in its plane (mm)
+};
+
+Layout layoutOf(const FrameDefinition& frame) {
+  Layout l;
+  l.planes = fiducialPlanes(frame);
+  l.planeOf.assign(frame.fiducials.size(), -1);
+  l.inPlane.assign(frame.fiducials.size(), Vec2::Zero());
+  for (size_t k = 0; k < l.planes.size(); ++k)
+    for (int m : l.planes[k].members) {
+      l.planeOf[m] = int(k);
+      l.inPlane[m] = l.planes[k].coordinates(frame.fiducials[m].center);
+    }
+  return l;
+}
+
+/// Fiducials whose prediction under T has a detection of about its size within a quarter
+/// of its diameter: how much of the image a starting pose explains before any refinement.
+int explainedBlobs(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame, const CArmCamera& cam,
+                   const Mat4& T) {
+  const Prediction pred = predict(frame, cam, T);
+  int n = 0;
+  for (size_t j = 0; j < pred.uv.size(); ++j) {
+    if (!pred.visible[j]) continue;
+    for (const auto& d : dets)
+      if ((d.uv - pred.uv[j]).norm() <= 0.25 * pred.diameter[j] &&
+          std::abs(d.diameterPx - pred.diameter[j]) <= 0.25 * pred.diameter[j]) {
+        ++n;
+        break;
+      }
+  }
+  return n;
 }
 
 } // namespace
@@ -283,11 +360,11 @@ bool convincing(const FiducialMatch& m, size_t detections) {
   return m.size() >= 12 || (m.size() >= 6 && m.size() + 3 >= detections);
 }
 
-FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
-                                 const CArmCamera& cam, const FiducialMatchOptions& o);
+Candidates searchWithoutPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
+                              const Layout& layout, const CArmCamera& cam, const FiducialMatchOptions& o);
 
-FiducialMatch matchFromPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
-                             const CArmCamera& cam, const Mat4& prior, const FiducialMatchOptions& o) {
+Candidates matchFromPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame, const Layout& layout,
+                          const CArmCamera& cam, const Mat4& prior, const FiducialMatchOptions& o) {
   // A far prior: register its predicted pattern to the detections in 2D first (best
   // shift, then a few rounds of closest-point similarity fits with a shrinking gate),
   // so that 20 mm / 10 deg of prior error (160 px, tens of px of rotation) is absorbed
@@ -311,9 +388,45 @@ FiducialMatch matchFromPrior(const std::vector<FiducialDetection>& dets, const F
   }
   gated.gateDiameters = 0.5;
   const Pairs seed = toPairs(assign(dets, pred, Vec2::Zero(), gated));
-  std::vector<Mat4> starts = initialPoses(dets, frame, cam, seed, &prior);
+  std::vector<Mat4> starts = initialPoses(dets, frame, cam, seed, &prior, layout.planeOf);
   starts.push_back(prior);
-  return bestRefinement(dets, frame, cam, starts, o, FiducialMatch());
+  Candidates c;
+  refineAll(dets, frame, cam, starts, o, c);
+  return c;
+}
+
+/// The refusals every match passes through (Docs/Pose.md "Matching"): too few pairs, all
+/// of them in one plane, or (without a prior) a distinct labelling nearly as good. A
+/// refused match keeps no pairs, only the reason, so nothing downstream can use it.
+FiducialMatch vetted(Candidates c, const FrameDefinition& frame, const FiducialMatchOptions& o, bool checkAmbiguity) {
+  FiducialMatch m = c.best;
+  if (c.alternative.size()) {
+    m.alternativePairs = c.alternative.size();
+    m.alternativeRmsPx = c.alternative.rmsPx;
+  }
+  if (m.size() == 0 || m.mirrored) return m;
+  auto refuse = [&](const std::string& why) {
+    FiducialMatch r;
+    r.refusal = why;
+    r.alternativePairs = m.alternativePairs;
+    r.alternativeRmsPx = m.alternativeRmsPx;
+    return r;
+  };
+  const std::string n = std::to_string(m.size());
+  if (static_cast<int>(m.size()) < o.minPairs)
+    return refuse("only " + n + " consistent fiducials matched (at least " + std::to_string(o.minPairs) +
+                  " needed: fewer fit some wrong labelling too)");
+  std::vector<Vec3> X;
+  for (int f : m.fiducial) X.push_back(frame.fiducials[f].center);
+  if (o.refuseFlat && flatness(X) < o.flatThreshold)
+    return refuse("the " + n + " fiducials matched lie in one plane (flat set): the pose has two mirror-tilted "
+                  "solutions and no DLT");
+  if (checkAmbiguity && c.alternative.size() >= 4 &&
+      c.alternative.size() + size_t(o.ambiguityPairs) > m.size() &&
+      c.alternative.rmsPx < std::max(1.5, 2 * m.rmsPx))
+    return refuse("ambiguous: " + n + " fiducials matched, but another labelling explains " +
+                  std::to_string(c.alternative.size()) + " of the blobs about as well");
+  return m;
 }
 
 } // namespace
@@ -321,37 +434,42 @@ FiducialMatch matchFromPrior(const std::vector<FiducialDetection>& dets, const F
 FiducialMatch matchFiducials(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
                              const CArmCamera& cam, const Mat4& prior, const FiducialMatchOptions& o) {
   if (dets.empty() || frame.fiducials.empty()) return {};
-  FiducialMatch m = matchFromPrior(dets, frame, cam, prior, o);
-  if (convincing(m, dets.size())) return m;
+  const Layout layout = layoutOf(frame);
+  Candidates m = matchFromPrior(dets, frame, layout, cam, prior, o);
+  if (convincing(m.best, dets.size())) return vetted(m, frame, o, false);
   // The prior led nowhere convincing: the prior-free search decides.
-  const FiducialMatch free = searchWithoutPrior(dets, frame, cam, o);
-  return (m.size() == 0 || better(free, m)) && free.size() >= 4 ? free : m;
+  Candidates free = searchWithoutPrior(dets, frame, layout, cam, o);
+  if ((m.best.size() == 0 || better(free.best, m.best)) && free.best.size() >= 4) return vetted(free, frame, o, true);
+  return vetted(m, frame, o, false);
 }
 
 namespace {
 
-FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
-                                 const CArmCamera& cam, const FiducialMatchOptions& o) {
-  if (dets.size() < 4 || frame.fiducials.size() < 4) return {};
-  // Hypotheses: detections (a, b) <-> spheres (p, q) of one layer define a 2D similarity
-  // from the layer's (x, y) to the image (weak perspective). Its scale s (px per mm) must
-  // agree with the blobs' sizes (diameter ~ s * D), which prunes most pairs.
+Candidates searchWithoutPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
+                              const Layout& layout, const CArmCamera& cam, const FiducialMatchOptions& o) {
+  Candidates cands;
+  if (dets.size() < 4 || frame.fiducials.size() < 4 || layout.planes.empty()) return cands;
+  // Hypotheses: detections (a, b) <-> spheres (p, q) of one plane define a 2D similarity
+  // from the plane's coordinates to the image (weak perspective). Its scale s (px per mm)
+  // must agree with the blobs' sizes (diameter ~ s * D), which prunes most pairs.
   struct Hypothesis {
     int inliers;
     double error;
-    Mat3 A; // image = A * (x, y, 1)
-    Fiducial::Layer layer;
+    Mat3 A; // image = A * (x, y, 1), (x, y) in the plane
+    int plane;
   };
   std::vector<Hypothesis> hyps;
   const auto& F = frame.fiducials;
-  // Inlier radius: a third of the closest spacing of two spheres of one layer (mm).
+  const auto& planeOf = layout.planeOf;
+  const auto& X2 = layout.inPlane;
+  // Inlier radius: a third of the closest spacing of two spheres of one plane (mm).
   double spacing = kInf;
   for (size_t p = 0; p < F.size(); ++p)
     for (size_t q = p + 1; q < F.size(); ++q)
-      if (F[p].layer == F[q].layer) spacing = std::min(spacing, (F[p].center - F[q].center).head<2>().norm());
+      if (planeOf[p] >= 0 && planeOf[p] == planeOf[q]) spacing = std::min(spacing, (X2[p] - X2[q]).norm());
   const double tauMm = 0.35 * spacing;
-  // Partners b among the 5 nearest detections of a: a layer's spheres have near
-  // neighbours of their own layer, and this keeps the search at O(19 x 5) image pairs.
+  // Partners b among the 5 nearest detections of a: a plane's spheres have near
+  // neighbours of their own plane, and this keeps the search at O(19 x 5) image pairs.
   std::vector<std::vector<size_t>> near(dets.size());
   for (size_t a = 0; a < dets.size(); ++a) {
     std::vector<size_t> idx;
@@ -387,12 +505,12 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
       // (b, a) onto (q, p) is the same map as (a, b) onto (p, q): score mutual neighbours once.
       if (b < a && std::find(near[b].begin(), near[b].end(), a) != near[b].end()) continue;
       const double da = dets[a].diameterPx, db = dets[b].diameterPx;
-      if (std::abs(da - db) > 0.2 * std::max(da, db)) continue; // one layer: similar sizes
+      if (std::abs(da - db) > 0.2 * std::max(da, db)) continue; // one plane: similar sizes
       const Vec2 du = dets[b].uv - dets[a].uv;
       for (size_t p = 0; p < F.size(); ++p)
         for (size_t q = 0; q < F.size(); ++q) {
-          if (p == q || F[p].layer != F[q].layer) continue;
-          const Vec2 dx = (F[q].center - F[p].center).head<2>();
+          if (p == q || planeOf[p] < 0 || planeOf[p] != planeOf[q]) continue;
+          const Vec2 dx = X2[q] - X2[p];
           const double s = du.norm() / dx.norm();
           const double sizeRatio = s * F[p].diameter / (0.5 * (da + db));
           if (sizeRatio < 0.75 || sizeRatio > 1.33) continue;
@@ -401,13 +519,12 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
           const double n2 = dx.squaredNorm(), sc = du.dot(dx) / n2, ss = (dx.x() * du.y() - dx.y() * du.x()) / n2;
           Eigen::Matrix2d M;
           M << sc, -ss, ss, sc;
-          const Vec2 t = dets[a].uv - M * F[p].center.head<2>();
+          const Vec2 t = dets[a].uv - M * X2[p];
           int inliers = 0;
           double err = 0;
           const double tau = tauMm * s;
-          for (size_t r = 0; r < F.size(); ++r) {
-            if (F[r].layer != F[p].layer) continue;
-            const double nearest = nearestWithin(M * F[r].center.head<2>() + t, tau);
+          for (int r : layout.planes[planeOf[p]].members) {
+            const double nearest = nearestWithin(M * X2[r] + t, tau);
             if (nearest < tau) {
               ++inliers;
               err += nearest / s;
@@ -416,7 +533,7 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
           Mat3 A = Mat3::Identity();
           A.topLeftCorner<2, 2>() = M;
           A.topRightCorner<2, 1>() = t;
-          perDet[a].push_back({inliers, err, A, F[p].layer});
+          perDet[a].push_back({inliers, err, A, planeOf[p]});
         }
     }
   });
@@ -427,13 +544,12 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
     return x.inliers != y.inliers ? x.inliers > y.inliers : x.error < y.error;
   });
   hyps.resize(top);
-  // Pairs of one layer under an image map A (3x3 affine) within tau px, nearest first.
-  auto layerPairs = [&](const Mat3& A, Fiducial::Layer layer, double tau) {
+  // Pairs of one plane under an image map A (3x3 affine) within tau px, nearest first.
+  auto planePairs = [&](const Mat3& A, int plane, double tau) {
     Pairs pairs;
     std::vector<char> usedDet(dets.size(), 0);
-    for (size_t r = 0; r < F.size(); ++r) {
-      if (F[r].layer != layer) continue;
-      const Vec2 pr = (A * Vec3(F[r].center.x(), F[r].center.y(), 1)).head<2>();
+    for (int r : layout.planes[plane].members) {
+      const Vec2 pr = (A * X2[r].homogeneous()).head<2>();
       int nearest = -1;
       double nd = kInf;
       for (size_t d = 0; d < dets.size(); ++d)
@@ -444,55 +560,84 @@ FiducialMatch searchWithoutPrior(const std::vector<FiducialDetection>& dets, con
       if (nearest >= 0 && nd < tau) {
         usedDet[nearest] = 1;
         pairs.det.push_back(nearest);
-        pairs.fid.push_back(static_cast<int>(r));
+        pairs.fid.push_back(r);
       }
     }
     return pairs;
   };
-  FiducialMatch best;
   int tried = 0;
   for (const auto& h : hyps) {
     if (h.inliers < 4) continue;
     if (++tried > 30) break;
     // The similarity ignores foreshortening (cos 20 deg = 0.94); an affine map fitted to
-    // its inliers does not, so re-gather the layer's pairs with it at a tighter radius.
+    // its inliers does not, so re-gather the plane's pairs with it at a tighter radius.
     const double scale = h.A.topLeftCorner<2, 2>().col(0).norm();
     Mat3 A = h.A;
-    Pairs pairs = layerPairs(A, h.layer, tauMm * scale);
+    Pairs pairs = planePairs(A, h.plane, tauMm * scale);
     for (int round = 0; round < 2 && pairs.det.size() >= 3; ++round) {
       Eigen::MatrixXd M(pairs.det.size(), 3);
       Eigen::MatrixXd Y(pairs.det.size(), 2);
       for (size_t n = 0; n < pairs.det.size(); ++n) {
-        M.row(n) << F[pairs.fid[n]].center.x(), F[pairs.fid[n]].center.y(), 1;
+        M.row(n) << X2[pairs.fid[n]].x(), X2[pairs.fid[n]].y(), 1;
         Y.row(n) = dets[pairs.det[n]].uv.transpose();
       }
       const Eigen::MatrixXd X = M.colPivHouseholderQr().solve(Y); // 3 x 2
       A.topRows<2>() = X.transpose();
-      pairs = layerPairs(A, h.layer, 0.6 * tauMm * scale);
+      pairs = planePairs(A, h.plane, 0.6 * tauMm * scale);
     }
-    best = bestRefinement(dets, frame, cam, initialPoses(dets, frame, cam, pairs, nullptr), o, best);
-    if (convincing(best, dets.size())) break;
+    // Once the answer is convincing, only a hypothesis that contradicts it is worth a
+    // refinement: it may be the runner-up that shows the answer ambiguous (a symmetric
+    // layout), whereas one that agrees would only find the same labelling again. And only
+    // one whose starting pose already explains nearly as many blobs could become a
+    // runner-up within o.ambiguityPairs (unless every alternative is wanted).
+    const bool runnerUpSearch = convincing(cands.best, dets.size());
+    if (runnerUpSearch) {
+      FiducialMatch seed;
+      seed.detection = pairs.det;
+      seed.fiducial = pairs.fid;
+      if (seed.size() < 4 || !distinct(seed, cands.best)) continue;
+    }
+    std::vector<Mat4> starts = initialPoses(dets, frame, cam, pairs, nullptr, planeOf);
+    if (runnerUpSearch && !o.exploreAlternatives) {
+      const int need = int(cands.best.size()) - o.ambiguityPairs - 3;
+      starts.erase(std::remove_if(starts.begin(), starts.end(),
+                                  [&](const Mat4& T) { return explainedBlobs(dets, frame, cam, T) < need; }),
+                   starts.end());
+    }
+    refineAll(dets, frame, cam, starts, o, cands);
   }
-  return best;
+  return cands;
+}
+
+/// Prior-free search plus the mirrored check, before the refusals.
+Candidates withoutPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame, const Layout& layout,
+                        const CArmCamera& cam, const FiducialMatchOptions& o) {
+  Candidates m = searchWithoutPrior(dets, frame, layout, cam, o);
+  if (convincing(m.best, dets.size()) || !o.searchMirrored) return m;
+  // A poor match may mean the image is stored mirrored: if the detections flipped in u are
+  // explained far better, say so instead of returning either answer.
+  std::vector<FiducialDetection> flipped = dets;
+  for (auto& d : flipped) d.uv.x() = cam.width() - 1 - d.uv.x();
+  const FiducialMatch f = searchWithoutPrior(flipped, frame, layout, cam, o).best;
+  if (f.size() >= 6 && f.rmsPx < 1.0 && f.size() >= m.best.size() + 3) {
+    Candidates mirrored;
+    mirrored.best.mirrored = true;
+    return mirrored;
+  }
+  // Explained about as well either way: a mirror-symmetric layout, whose labels cannot
+  // be trusted; the flipped answer is the runner-up.
+  if (f.size() >= 4 && (m.alternative.size() == 0 || better(f, m.alternative))) {
+    m.alternative = f;
+  }
+  return m;
 }
 
 } // namespace
 
 FiducialMatch matchFiducialsWithoutPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
                                          const CArmCamera& cam, const FiducialMatchOptions& o) {
-  FiducialMatch m = searchWithoutPrior(dets, frame, cam, o);
-  if (convincing(m, dets.size()) || !o.searchMirrored) return m;
-  // A poor match may mean the image is stored mirrored: if the detections flipped in u are
-  // explained far better, say so instead of returning either answer.
-  std::vector<FiducialDetection> flipped = dets;
-  for (auto& d : flipped) d.uv.x() = cam.width() - 1 - d.uv.x();
-  const FiducialMatch f = searchWithoutPrior(flipped, frame, cam, o);
-  if (f.size() >= 6 && f.rmsPx < 1.0 && f.size() >= m.size() + 3) {
-    FiducialMatch mirrored;
-    mirrored.mirrored = true;
-    return mirrored;
-  }
-  return m;
+  const Layout layout = layoutOf(frame);
+  return vetted(withoutPrior(dets, frame, layout, cam, o), frame, o, true);
 }
 
 } // namespace mtfn
