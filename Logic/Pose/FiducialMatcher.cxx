@@ -403,6 +403,7 @@ FiducialMatch vetted(Candidates c, const FrameDefinition& frame, const FiducialM
   if (c.alternative.size()) {
     m.alternativePairs = c.alternative.size();
     m.alternativeRmsPx = c.alternative.rmsPx;
+    m.alternativeFGToSource = c.alternative.FGToSource;
   }
   if (m.size() == 0 || m.mirrored) return m;
   auto refuse = [&](const std::string& why) {
@@ -410,6 +411,7 @@ FiducialMatch vetted(Candidates c, const FrameDefinition& frame, const FiducialM
     r.refusal = why;
     r.alternativePairs = m.alternativePairs;
     r.alternativeRmsPx = m.alternativeRmsPx;
+    r.alternativeFGToSource = m.alternativeFGToSource;
     return r;
   };
   const std::string n = std::to_string(m.size());

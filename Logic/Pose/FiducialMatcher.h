@@ -54,6 +54,7 @@ struct FiducialMatch {
   /// The runner-up: the best labelling found that contradicts the answer (0 pairs: none).
   size_t alternativePairs = 0;
   double alternativeRmsPx = std::numeric_limits<double>::infinity();
+  Mat4 alternativeFGToSource = Mat4::Identity(); ///< its pose (when alternativePairs > 0)
   size_t size() const { return detection.size(); }
 };
 
