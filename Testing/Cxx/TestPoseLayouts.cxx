@@ -4,6 +4,7 @@
 // the synthetic truth labels; a refusal is never a wrong label.
 #include "Pose/FiducialMatcher.h"
 #include "Pose/FrameLayoutGenerator.h"
+#include "Pose/MatchReport.h"
 #include "Pose/FramePlanes.h"
 #include "TestPoseSupport.h"
 
@@ -226,4 +227,49 @@ TEST(Matching, SymmetricLayoutIsRefusedAsAmbiguous) {
     EXPECT_EQ(m.size(), 0u);
     EXPECT_NE(m.refusal.find("ambiguous"), std::string::npos) << m.refusal;
   }
+}
+
+// The per-view report names each rejected blob's reason: spurious blobs far from any sphere
+// are "gate", a blob at a missing sphere's place but half its size is "size"; the counts
+// add up and the expected count is the truth's in-image count.
+TEST(MatchReport, CountsAndReasonsAgreeWithTheTruth) {
+  std::mt19937_64 rng(26);
+  const FrameDefinition f = test::bundledFrame();
+  const CArmCamera cam = test::paperCamera();
+  const Mat4 T = test::randomView(rng, 10, 10);
+  auto s = test::syntheticDetections(rng, f, cam, T, 0.3, 1, 3);
+  // The dropped sphere: the one in view whose id is absent; put a half-size blob there.
+  int missing = -1;
+  const double focal = cam.focalLengthPx().x();
+  auto blob = [&](const Fiducial& x) { return x.diameter * focal / transformPoint(T, x.center).z(); };
+  for (const Fiducial& fid : f.fiducials) {
+    if (std::find(s.truthId.begin(), s.truthId.end(), fid.id) != s.truthId.end()) continue;
+    bool overlaps = false; // spheres whose blobs merge are not detected, and not expected
+    for (const Fiducial& o : f.fiducials)
+      if (o.id != fid.id && (cam.project(T, o.center) - cam.project(T, fid.center)).norm() < 0.5 * (blob(o) + blob(fid)))
+        overlaps = true;
+    if (!overlaps) missing = fid.id;
+  }
+  ASSERT_GE(missing, 0);
+  const Fiducial& mf = *std::find_if(f.fiducials.begin(), f.fiducials.end(), [&](const Fiducial& x) { return x.id == missing; });
+  FiducialDetection half;
+  half.uv = cam.project(T, mf.center);
+  half.diameterPx = 0.5 * blob(mf);
+  s.detections.push_back(half);
+  s.truthId.push_back(-1);
+  const FiducialMatch m = matchFiducialsWithoutPrior(s.detections, f, cam);
+  const FiducialMatchReport r = reportMatch(s.detections, f, cam, m);
+  std::cout << r.summary() << "\n";
+  EXPECT_EQ(r.detected, int(s.detections.size()));
+  EXPECT_EQ(r.matched, int(s.detections.size()) - 4);
+  EXPECT_EQ(r.expectedInView, r.matched + 1);
+  EXPECT_EQ(r.count(FiducialMatchReport::Rejection::Gate), 3);
+  EXPECT_EQ(r.count(FiducialMatchReport::Rejection::Size), 1);
+  ASSERT_EQ(r.missedIds.size(), 1u);
+  EXPECT_EQ(r.missedIds[0], missing);
+  // A refused view: every blob "no pose", with the reason.
+  const FiducialMatch none = matchFiducialsWithoutPrior({s.detections.begin(), s.detections.begin() + 4}, f, cam);
+  const FiducialMatchReport rn = reportMatch({s.detections.begin(), s.detections.begin() + 4}, f, cam, none);
+  EXPECT_EQ(rn.count(FiducialMatchReport::Rejection::NoPose), 4);
+  EXPECT_EQ(rn.expectedInView, -1);
 }
