@@ -4,7 +4,8 @@ find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+# photo (inpainting) and dnn (the learned decomposition's ONNX model): Logic/Decomposition.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d photo dnn)
 # ITK only for I/O; its headers stay in their own translation units because
 # ITK 5.2 bundles Eigen 3.3 which clashes with the system Eigen 3.4 (DESIGN.md §6).
 find_package(ITK REQUIRED COMPONENTS

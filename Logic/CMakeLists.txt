@@ -1,6 +1,6 @@
 # The engine: Slicer-free C++17, namespace mtfn.
 # Each sub-folder is one responsibility; its sources are picked up here.
-set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation Detection Pose Calibration Navigation Similarity Optimization Registration Evaluation IO)
+set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation Detection Decomposition Pose Calibration Navigation Similarity Optimization Registration Evaluation IO)
 
 set(_sources)
 foreach(_d ${_engine_dirs})
@@ -35,6 +35,8 @@ target_link_libraries(mtfn
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json opencv_imgcodecs NLopt::nlopt ${ITK_LIBRARIES})
 target_compile_definitions(mtfn PUBLIC MTFN_VERSION="${PROJECT_VERSION}")
+# Decomposition (Logic/Decomposition): inpainting (photo) and the optional learned model (dnn).
+target_link_libraries(mtfn PRIVATE opencv_photo opencv_dnn)
 set_target_properties(mtfn PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
 install(TARGETS mtfn LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

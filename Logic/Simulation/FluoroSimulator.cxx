@@ -36,9 +36,14 @@ SimulatedFluoro simulateFluoro(const VolumeF& ct, const FrameDefinition& frame, 
   for (float& v : mu.voxels) v = huToMuWithAir(v, o.muWater, o.muAir);
   const AttenuationVolume att = AttenuationVolume::fromMu(mu);
   cv::Mat L = siddonDrr(att, cam, patientToSource, o.threads);
-  if (o.includeFrame) L += frameLineIntegral(frame, cam, FGToSource, o.frame);
-
   SimulatedFluoro out;
+  cv::Mat withoutArtifacts;
+  if (o.artifactsApart) {
+    FrameMaterials plain = o.frame;
+    plain.fiducials = plain.coils = false;
+    withoutArtifacts = o.includeFrame ? L + frameLineIntegral(frame, cam, FGToSource, plain) : L.clone();
+  }
+  if (o.includeFrame) L += frameLineIntegral(frame, cam, FGToSource, o.frame);
   out.noiseFree = L.clone();
 
   // Focal-spot blur acts on the transmitted intensity; its width depends on depth, so use
@@ -48,6 +53,14 @@ SimulatedFluoro simulateFluoro(const VolumeF& ct, const FrameDefinition& frame, 
   const double depth = transformPoint(patientToSource, ct.center()).z();
   const double sigma = focalSpotBlurSigmaPx(o.focalSpot, cam.sid(), depth, cam.pixelSpacing().minCoeff());
   if (sigma > 0.05) cv::GaussianBlur(I, I, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+  if (o.artifactsApart) {
+    out.artifacts = out.noiseFree - withoutArtifacts;
+    cv::Mat Ic;
+    cv::exp(-withoutArtifacts, Ic);
+    if (sigma > 0.05) cv::GaussianBlur(Ic, Ic, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+    cv::log(Ic, out.clean);
+    out.clean = -out.clean;
+  }
 
   // Poisson counts, k >= 1 so that -ln(k / N0) stays finite. One seeded generator per row
   // block keeps the result independent of the thread count.

@@ -21,6 +21,9 @@ struct SimulationOptions {
   FrameMaterials frame;          ///< the mounting frame's materials; frame.fiducials etc. toggle parts
   bool includeFrame = true;
   bool noise = true;
+  /// Also render the image without the fiducials and coil traces (SimulatedFluoro::clean,
+  /// ::artifacts): the truth a decomposition is tested against. Costs a second frame pass.
+  bool artifactsApart = false;
   std::uint64_t seed = 1;
   int threads = 0;               ///< 0 = all cores
 };
@@ -29,6 +32,9 @@ struct SimulatedFluoro {
   cv::Mat lineIntegral; ///< CV_32F: -ln(counts / N0), noisy (what a detector reports)
   cv::Mat counts;       ///< CV_32F photon counts k >= 1 (the display image, attenuating dark)
   cv::Mat noiseFree;    ///< CV_32F line integral before blur and noise
+  /// With artifactsApart: the line integral without the fiducials and coil traces, blurred
+  /// like the image, noise-free; and the fiducials' and traces' line integral (unblurred).
+  cv::Mat clean, artifacts;
 };
 
 /// HU -> mu with an air term: mu = muWater + HU (muWater - muAir) / 1000, clamped >= 0

@@ -1,6 +1,6 @@
 # One test executable per engine area; a file Test<Area>*.cxx joins the executable of its area.
 file(GLOB _all CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/Test*.cxx)
-set(_areas Geometry Volume IO Case Phantom DRR Simulation Detection Pose Calibration Navigation Similarity Optimization Registration CLI)
+set(_areas Geometry Volume IO Case Phantom DRR Simulation Detection Decomposition Pose Calibration Navigation Similarity Optimization Registration CLI)
 foreach(_area ${_areas})
   set(_srcs ${_all})
   list(FILTER _srcs INCLUDE REGEX "/Test${_area}[^/]*\\.cxx$")

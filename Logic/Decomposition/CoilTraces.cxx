@@ -1,0 +1,517 @@
+#include "Decomposition/CoilTraces.h"
+
+#include "Detection/FiducialDetector.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace mtfn {
+namespace {
+
+constexpr int kThetaBins = 360; // 0.5 degree
+
+double robustSigma(std::vector<float>& v) {
+  if (v.empty()) return 0.0;
+  auto mid = v.begin() + v.size() / 2;
+  std::nth_element(v.begin(), mid, v.end());
+  const float med = *mid;
+  for (float& x : v) x = std::abs(x - med);
+  std::nth_element(v.begin(), mid, v.end());
+  return 1.4826 * *mid;
+}
+
+/// A line x cos(theta) + y sin(theta) = rho (full-resolution px).
+struct Line {
+  double theta = 0, rho = 0;
+  Vec2 normal() const { return {std::cos(theta), std::sin(theta)}; }
+  Vec2 along() const { return {-std::sin(theta), std::cos(theta)}; }
+};
+
+/// Bilinear sample with the image edge as "no value".
+bool sample(const cv::Mat& L, const cv::Mat& ignore, double x, double y, float& out) {
+  const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= L.cols || y0 + 1 >= L.rows) return false;
+  if (!ignore.empty() && (ignore.at<uchar>(y0, x0) || ignore.at<uchar>(y0 + 1, x0 + 1))) return false;
+  const float fx = float(x - x0), fy = float(y - y0);
+  const float* r0 = L.ptr<float>(y0);
+  const float* r1 = L.ptr<float>(y0 + 1);
+  out = (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+  return true;
+}
+
+/// The band |d| <= half around a line sampled on an (s, d) grid: s in 1 px steps over the
+/// part of the line inside the image, d in `step` px. NaN where no value.
+struct Band {
+  double s0 = 0;        ///< s of row 0
+  int rows = 0, cols = 0;
+  double half = 0, step = 0.5;
+  std::vector<float> v; ///< rows x cols
+  float at(int r, int c) const { return v[size_t(r) * cols + c]; }
+  double d(int c) const { return -half + c * step; }
+};
+
+Band sampleBand(const cv::Mat& L, const cv::Mat& ignore, const Line& line, double half) {
+  Band b;
+  b.half = half;
+  b.cols = int(std::round(2 * half / b.step)) + 1;
+  const Vec2 n = line.normal(), e = line.along(), p0 = line.rho * n;
+  // s range: the part of the line within the image (clip against the four borders).
+  double lo = -1e9, hi = 1e9;
+  auto clip = [&](double p, double dir, double maxv) {
+    if (std::abs(dir) < 1e-12) {
+      if (p < 0 || p > maxv) lo = 1, hi = 0;
+      return;
+    }
+    double a = (0 - p) / dir, c = (maxv - p) / dir;
+    if (a > c) std::swap(a, c);
+    lo = std::max(lo, a);
+    hi = std::min(hi, c);
+  };
+  clip(p0.x(), e.x(), L.cols - 1);
+  clip(p0.y(), e.y(), L.rows - 1);
+  if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi) || hi - lo > 4.0 * (L.cols + L.rows)) return b;
+  b.s0 = std::ceil(lo);
+  b.rows = int(std::floor(hi) - b.s0) + 1;
+  b.v.assign(size_t(b.rows) * b.cols, std::numeric_limits<float>::quiet_NaN());
+  for (int r = 0; r < b.rows; ++r) {
+    const Vec2 c = p0 + (b.s0 + r) * e;
+    for (int k = 0; k < b.cols; ++k) {
+      const Vec2 p = c + b.d(k) * n;
+      float val;
+      if (sample(L, ignore, p.x(), p.y(), val)) b.v[size_t(r) * b.cols + k] = val;
+    }
+  }
+  return b;
+}
+
+/// Per chunk of rows: the background a + b d fitted outside the trace (|d| > w), removed,
+/// and the mean remaining profile; its noise from the background pixels' scatter.
+struct Chunk {
+  int r0 = 0, r1 = 0;        ///< rows [r0, r1)
+  std::vector<double> q;     ///< mean profile above the background (cols)
+  std::vector<int> count;
+  double amplitude = 0, sigma = 1e30, offset = 0; ///< template amplitude and its sigma; centroid offset (px)
+};
+
+Chunk measureChunk(const Band& b, int r0, int r1, double w, const std::vector<double>& templ) {
+  Chunk ch;
+  ch.r0 = r0;
+  ch.r1 = r1;
+  ch.q.assign(b.cols, 0.0);
+  ch.count.assign(b.cols, 0);
+  // Least squares a + b d over the outer pixels.
+  double S = 0, Sd = 0, Sdd = 0, Sv = 0, Svd = 0;
+  for (int r = r0; r < r1; ++r)
+    for (int c = 0; c < b.cols; ++c) {
+      const float v = b.at(r, c);
+      const double d = b.d(c);
+      if (std::isnan(v) || std::abs(d) <= w) continue;
+      S += 1, Sd += d, Sdd += d * d, Sv += v, Svd += v * d;
+    }
+  const double det = S * Sdd - Sd * Sd;
+  if (S < 10 || !(det > 0)) return ch;
+  const double bb = (S * Svd - Sd * Sv) / det, aa = (Sv - bb * Sd) / S;
+  std::vector<float> outer;
+  for (int r = r0; r < r1; ++r)
+    for (int c = 0; c < b.cols; ++c) {
+      const float v = b.at(r, c);
+      if (std::isnan(v)) continue;
+      const double d = b.d(c), e = v - (aa + bb * d);
+      ch.q[c] += e;
+      ++ch.count[c];
+      if (std::abs(d) > w) outer.push_back(float(e));
+    }
+  for (int c = 0; c < b.cols; ++c) ch.q[c] = ch.count[c] ? ch.q[c] / ch.count[c] : 0.0;
+  // One pixel's noise, over the number of independent pixels per d sample (rows x d
+  // samples per px, the 0.5 px grid samples each pixel twice).
+  const double pix = robustSigma(outer);
+  double tt = 0, tq = 0;
+  int nUsed = 0;
+  for (int c = 0; c < b.cols; ++c) {
+    if (!ch.count[c]) continue;
+    tt += templ[c] * templ[c];
+    tq += templ[c] * ch.q[c];
+    nUsed = std::max(nUsed, ch.count[c]);
+  }
+  if (!(tt > 0) || nUsed == 0) return ch;
+  ch.amplitude = tq / tt;
+  // Var(sum t q / sum t^2) = pix^2 / n_rows * (sum t^2 over px) / (sum t^2)^2, 2 samples per px.
+  ch.sigma = pix / std::sqrt(double(nUsed)) / std::sqrt(tt * b.step);
+  ch.sigma = std::max(ch.sigma, 1e-3 * std::abs(ch.amplitude) + 1e-12); // a noiseless image
+  double m = 0, mw = 0;
+  for (int c = 0; c < b.cols; ++c) {
+    const double d = b.d(c);
+    if (std::abs(d) > w || !ch.count[c]) continue;
+    const double q = std::max(0.0, ch.q[c]);
+    m += q * d;
+    mw += q;
+  }
+  ch.offset = mw > 0 ? m / mw : 0.0;
+  return ch;
+}
+
+} // namespace
+
+CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, const cv::Mat& ignore) {
+  CoilEstimate out;
+  out.image = cv::Mat::zeros(L.size(), CV_32F);
+  if (L.empty() || L.type() != CV_32FC1 || !(o.traceWidthPx > 0)) return out;
+  const int k = std::max(1, o.level);
+  const double w = o.traceWidthPx;
+
+  // 1. Ridge pixels at level k: the stronger (negative) Hessian curvature across a bright
+  // line, its orientation from the same Hessian.
+  const cv::Mat Lk = downsampleLevel(L, k);
+  cv::Mat g;
+  const double sr = std::max(0.8, 0.5 * w / k);
+  cv::GaussianBlur(Lk, g, cv::Size(0, 0), sr, sr, cv::BORDER_REPLICATE);
+  cv::Mat ignoreK;
+  if (!ignore.empty()) cv::resize(ignore(cv::Rect(0, 0, Lk.cols * k, Lk.rows * k)), ignoreK, Lk.size(), 0, 0, cv::INTER_NEAREST);
+  cv::Mat strength(g.size(), CV_32F, cv::Scalar(0)), theta(g.size(), CV_32F, cv::Scalar(0));
+  std::vector<float> lap;
+  lap.reserve(size_t(g.total() / 4 + 1));
+  for (int y = 1; y + 1 < g.rows; ++y) {
+    const float* a = g.ptr<float>(y - 1);
+    const float* b = g.ptr<float>(y);
+    const float* c = g.ptr<float>(y + 1);
+    float* s = strength.ptr<float>(y);
+    float* t = theta.ptr<float>(y);
+    for (int x = 1; x + 1 < g.cols; ++x) {
+      const double dxx = b[x - 1] - 2 * b[x] + b[x + 1], dyy = a[x] - 2 * b[x] + c[x];
+      const double dxy = 0.25 * (c[x + 1] - c[x - 1] - a[x + 1] + a[x - 1]);
+      if (((x ^ y) & 1) == 0 && (y & 1) == 0) lap.push_back(float(dxx + dyy));
+      const double m = 0.5 * (dxx + dyy), r = std::sqrt(0.25 * (dxx - dyy) * (dxx - dyy) + dxy * dxy);
+      const double l1 = m - r, l2 = m + r; // l1 <= l2
+      if (l1 >= 0 || std::abs(l2) > 0.5 * std::abs(l1)) continue;
+      s[x] = float(-l1);
+      // The eigenvector of l1 (across the line): (dxy, l1 - dxx), or (l1 - dyy, dxy).
+      const double nx = std::abs(dxx - l1) < std::abs(dyy - l1) ? dxy : l1 - dyy;
+      const double ny = std::abs(dxx - l1) < std::abs(dyy - l1) ? l1 - dxx : dxy;
+      double th = std::atan2(ny, nx);
+      if (th < 0) th += M_PI;
+      if (th >= M_PI) th -= M_PI;
+      t[x] = float(th);
+    }
+  }
+  // A curvature's noise from the Laplacian's; a noiseless image has none: a floor.
+  double strongest;
+  cv::minMaxLoc(strength, nullptr, &strongest);
+  const double sigma = std::max(robustSigma(lap) / std::sqrt(6.0), 1e-3 * strongest) + 1e-12;
+
+  // 2. Hough vote of each ridge pixel near its own orientation (+-8 degrees: the
+  // orientation of a faint line's pixel is noisy), weighted by its strength in sigmas.
+  const double diag = std::hypot(g.cols, g.rows);
+  const int rhoBins = int(2 * diag) + 3;
+  std::vector<float> acc(size_t(kThetaBins) * rhoBins, 0.0f);
+  std::vector<double> cosT(kThetaBins), sinT(kThetaBins);
+  for (int i = 0; i < kThetaBins; ++i) cosT[i] = std::cos(M_PI * i / kThetaBins), sinT[i] = std::sin(M_PI * i / kThetaBins);
+  const int spread = 16;
+  for (int y = 1; y + 1 < g.rows; ++y) {
+    const float* s = strength.ptr<float>(y);
+    const float* t = theta.ptr<float>(y);
+    const uchar* ig = ignoreK.empty() ? nullptr : ignoreK.ptr<uchar>(y);
+    for (int x = 1; x + 1 < g.cols; ++x) {
+      const double z = s[x] / sigma;
+      if (z < 1.5 || (ig && ig[x])) continue;
+      const float wgt = float(std::min(z, 4.0));
+      const int c = int(std::lround(t[x] / M_PI * kThetaBins));
+      for (int j = c - spread; j <= c + spread; ++j) {
+        const int i = (j + kThetaBins) % kThetaBins; // theta and theta + pi are one line
+        const double rho = x * cosT[i] + y * sinT[i];
+        const int rb = int(std::lround(rho + diag + 1));
+        acc[size_t(i) * rhoBins + rb] += wgt;
+      }
+    }
+  }
+  // 3. Peaks: local maxima above what a line of minLength pixels of weak ridge would
+  // collect, strongest first, neighbours in (theta, rho) suppressed.
+  const double minLenK = o.minLengthPx / k;
+  // (Noise alone collects a few units along a line: a few percent of pixels vote, into
+  // a tenth of the directions.)
+  const double peakMin = 0.5 * minLenK;
+  struct Peak { double value; int ti, ri; };
+  std::vector<Peak> peaks;
+  for (int i = 0; i < kThetaBins; ++i)
+    for (int r = 2; r + 2 < rhoBins; ++r) {
+      const float v = acc[size_t(i) * rhoBins + r];
+      if (v < peakMin) continue;
+      bool isMax = true;
+      for (int di = -2; di <= 2 && isMax; ++di)
+        for (int dr = -2; dr <= 2; ++dr) {
+          if (!di && !dr) continue;
+          const int ii = (i + di + kThetaBins) % kThetaBins;
+          const bool wrap = (i + di < 0) || (i + di >= kThetaBins);
+          const int rr = wrap ? rhoBins - 1 - (r + dr) : r + dr;
+          if (rr < 0 || rr >= rhoBins) continue;
+          const float u = acc[size_t(ii) * rhoBins + rr];
+          if (u > v || (u == v && (di < 0 || (di == 0 && dr < 0)))) {
+            isMax = false;
+            break;
+          }
+        }
+      if (isMax) peaks.push_back({v, i, r});
+    }
+  std::sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.value > b.value; });
+  if (int(peaks.size()) > 4 * o.maxTraces) peaks.resize(size_t(4 * o.maxTraces));
+
+  // 4. Each line at full resolution: chunks of rows along it, the stretches where the
+  // trace's template stands out, their averaged profile, centre and direction refined.
+  const double half = 1.5 * w + 4, tplSigma = std::max(0.5, w / 2.5);
+  const int chunkLen = 24;
+  std::vector<CoilTrace>& traces = out.traces;
+  for (const Peak& pk : peaks) {
+    if (int(traces.size()) >= o.maxTraces) break;
+    const double th = M_PI * pk.ti / kThetaBins, rhoK = pk.ri - diag - 1;
+    Line line{th, k * rhoK + 0.5 * (k - 1) * (std::cos(th) + std::sin(th))};
+    // A line already taken (its centre within w and direction within 2 degrees) is skipped.
+    bool known = false;
+    for (const CoilTrace& t : traces) {
+      const Vec2 dir = (t.b - t.a).normalized();
+      const double ang = std::acos(std::min(1.0, std::abs(dir.dot(line.along()))));
+      const Vec2 mid = 0.5 * (t.a + t.b);
+      if (ang < 2 * M_PI / 180 && std::abs(mid.dot(line.normal()) - line.rho) < w) known = true;
+    }
+    if (known) continue;
+    for (int pass = 0; pass < 3; ++pass) {
+      Band band = sampleBand(L, ignore, line, half);
+      if (band.rows < chunkLen) break;
+      std::vector<double> templ(band.cols);
+      for (int c = 0; c < band.cols; ++c) templ[c] = std::exp(-0.5 * std::pow(band.d(c) / tplSigma, 2));
+      std::vector<Chunk> chunks;
+      for (int r = 0; r + chunkLen / 2 <= band.rows; r += chunkLen) chunks.push_back(measureChunk(band, r, std::min(band.rows, r + chunkLen), w, templ));
+      // Runs of chunks above 2.5 sigma, bridging one weak chunk.
+      std::vector<char> on(chunks.size());
+      for (size_t i = 0; i < chunks.size(); ++i) on[i] = chunks[i].amplitude > 2.5 * chunks[i].sigma;
+      for (size_t i = 1; i + 1 < chunks.size(); ++i)
+        if (!on[i] && on[i - 1] && on[i + 1]) on[i] = 2;
+      // The longest run (others on the same line are found as their own peaks' lines).
+      size_t bestA = 0, bestB = 0;
+      for (size_t i = 0; i < chunks.size();) {
+        if (!on[i]) { ++i; continue; }
+        size_t j = i;
+        while (j < chunks.size() && on[j]) ++j;
+        if (j - i > bestB - bestA) bestA = i, bestB = j;
+        i = j;
+      }
+      if (bestB == bestA) break;
+      const double len = chunks[bestB - 1].r1 - chunks[bestA].r0;
+      if (len < o.minLengthPx) break;
+      // Refine: the chunks' centroid offsets against s, a straight line through them.
+      double S = 0, Ss = 0, Sss = 0, So = 0, Sso = 0;
+      for (size_t i = bestA; i < bestB; ++i) {
+        const Chunk& ch = chunks[i];
+        if (on[i] != 1) continue;
+        const double s = band.s0 + 0.5 * (ch.r0 + ch.r1), wt = std::pow(ch.amplitude / ch.sigma, 2);
+        S += wt, Ss += wt * s, Sss += wt * s * s, So += wt * ch.offset, Sso += wt * s * ch.offset;
+      }
+      const double det = S * Sss - Ss * Ss;
+      double slope = 0, icpt = S > 0 ? So / S : 0.0;
+      if (det > 1e-9 * S * S) slope = (S * Sso - Ss * So) / det, icpt = (So - slope * Ss) / S;
+      if (pass < 2) {
+        // Offset d = icpt + slope s: rotate by -atan(slope) and shift.
+        const Vec2 n = line.normal(), e = line.along();
+        const Vec2 p = line.rho * n + icpt * n, dir = (e + slope * n).normalized();
+        Line next;
+        next.theta = std::atan2(dir.x(), -dir.y()); // normal = (dir.y, -dir.x) rotated: n = (cos, sin)
+        Vec2 nn(std::cos(next.theta), std::sin(next.theta));
+        if (nn.dot(n) < 0) next.theta += M_PI, nn = -nn;
+        next.rho = nn.dot(p);
+        if (!std::isfinite(next.theta) || !std::isfinite(next.rho)) break;
+        line = next;
+        continue;
+      }
+      // Final pass: the stretch's profile over all its chunks, its noise, the gates.
+      CoilTrace tr;
+      tr.profileStepPx = band.step;
+      std::vector<double> q(band.cols, 0.0);
+      std::vector<double> amps;
+      double sumW = 0;
+      for (size_t i = bestA; i < bestB; ++i) {
+        const Chunk& ch = chunks[i];
+        const double n = ch.r1 - ch.r0;
+        for (int c = 0; c < band.cols; ++c) q[c] += n * ch.q[c];
+        sumW += n;
+        amps.push_back(ch.amplitude);
+      }
+      for (double& v : q) v /= sumW;
+      // The profile's noise: the chunks' amplitude scatter over sqrt(count), or their own
+      // sigmas when the scatter is smaller (few chunks).
+      double ampMean = std::accumulate(amps.begin(), amps.end(), 0.0) / amps.size(), var = 0, sig2 = 0;
+      for (size_t i = bestA; i < bestB; ++i) {
+        var += std::pow(chunks[i].amplitude - ampMean, 2);
+        sig2 += std::pow(std::min(chunks[i].sigma, 1e3), 2);
+      }
+      const double nC = double(amps.size());
+      const double ampSigma = std::sqrt(std::max(var / std::max(1.0, nC - 1), sig2 / nC) / nC);
+      // Symmetric about the centre: an anatomy's step edge leaves an odd profile.
+      double even = 0, odd = 0, peak = 0;
+      const int mid = band.cols / 2;
+      for (int c = 0; c <= mid; ++c) {
+        const int m = band.cols - 1 - c;
+        if (std::abs(band.d(c)) > w) continue;
+        even += std::pow(0.5 * (q[c] + q[m]), 2);
+        odd += std::pow(0.5 * (q[c] - q[m]), 2);
+        peak = std::max(peak, 0.5 * (q[c] + q[m]));
+      }
+      tr.snr = ampMean / ampSigma;
+      if (!(tr.snr >= o.minProfileSnr) || !(odd < 0.25 * even) || !(peak > 0)) break;
+      // A trace returns to one background on both sides; a step edge (a vertebra's, a
+      // plate's) leaves two levels: lines fitted to each side's outer profile, met at d = 0.
+      // Likewise a kink (a plate's edge seen obliquely: a ramp meeting a flat) leaves two
+      // slopes: the sides' lines must agree in slope as well.
+      auto sideLine = [&](double sign, double& slope) {
+        double S0 = 0, S1 = 0, S2 = 0, T0 = 0, T1 = 0;
+        for (int c = 0; c < band.cols; ++c) {
+          const double d = band.d(c);
+          if (d * sign <= w) continue;
+          S0 += 1, S1 += d, S2 += d * d, T0 += q[c], T1 += q[c] * d;
+        }
+        const double det = S0 * S2 - S1 * S1;
+        slope = det > 0 ? (S0 * T1 - S1 * T0) / det : 0.0;
+        return det > 0 ? (T0 * S2 - T1 * S1) / det : 0.0;
+      };
+      double slopeR, slopeL;
+      const double atR = sideLine(1, slopeR), atL = sideLine(-1, slopeL);
+      if (!(std::abs(atR - atL) < 0.35 * peak) || !(std::abs(slopeR - slopeL) * w < 0.35 * peak)) break;
+      // The ends at a finer step, sub-chunks of 6 rows (the chunks' 24 are too coarse for a
+      // loop's corner).
+      const int sub = 6;
+      auto subAmp = [&](int r0) {
+        if (r0 < 0 || r0 + sub > band.rows) return -1e30;
+        return measureChunk(band, r0, r0 + sub, w, templ).amplitude;
+      };
+      int first = chunks[bestA].r0, last = chunks[bestB - 1].r1; // rows [first, last)
+      // The reference: the median chunk (an end chunk may be half off the trace).
+      std::vector<double> sortedAmps = amps;
+      std::nth_element(sortedAmps.begin(), sortedAmps.begin() + sortedAmps.size() / 2, sortedAmps.end());
+      const double half = 0.5 * sortedAmps[sortedAmps.size() / 2];
+      // Each end where the sum of (sub-chunk amplitude - threshold) from a point well
+      // inside the run is largest: a change point, robust to one noisy sub-chunk either way.
+      {
+        const int in0 = std::min(first + 2 * chunkLen, (first + last) / 2) / sub * sub;
+        const int in1 = std::max(last - 2 * chunkLen, (first + last) / 2) / sub * sub;
+        double acc = 0, best = 0;
+        int arg = in0;
+        for (int r = in0 - sub; r >= first - chunkLen; r -= sub) {
+          const double am = subAmp(r);
+          if (am < -1e29) break;
+          acc += am - half;
+          if (acc > best) best = acc, arg = r;
+        }
+        const int newFirst = arg;
+        acc = best = 0;
+        arg = in1;
+        for (int r = in1; r + sub <= last + chunkLen; r += sub) {
+          const double am = subAmp(r);
+          if (am < -1e29) break;
+          acc += am - half;
+          if (acc > best) best = acc, arg = r + sub;
+        }
+        first = newFirst;
+        last = arg;
+      }
+      if (last - first < o.minLengthPx) break;
+      // Wider around, the background must still be one line: four levels beside the trace
+      // (near and far on each side, averaged over the stretch) collinear to within half the
+      // trace's peak. A plate's edge seen obliquely is a ramp wider than the band, which
+      // the test above cannot see; a trace on a sloped anatomy passes.
+      {
+        const double wide = 6 * w + 6;
+        const Band wb = sampleBand(L, ignore, line, wide);
+        double lv[4] = {0, 0, 0, 0}, ld[4] = {0, 0, 0, 0};
+        int ln[4] = {0, 0, 0, 0};
+        for (int r = std::max(0, first); r < std::min(last, wb.rows); ++r)
+          for (int c = 0; c < wb.cols; ++c) {
+            const float v = wb.at(r, c);
+            const double d = wb.d(c);
+            if (std::isnan(v)) continue;
+            const double ad = std::abs(d);
+            const int side = d < 0 ? 0 : 2;
+            int k = -1;
+            if (ad >= 3 * w) k = side == 0 ? 0 : 3;
+            else if (ad >= 1.5 * w) k = side == 0 ? 1 : 2;
+            if (k < 0) continue;
+            lv[k] += v, ld[k] += d, ++ln[k];
+          }
+        // Near the image's edge a far level may be missing: three suffice; fewer, no
+        // background to judge by, and the stretch is left alone.
+        int levels = 0;
+        double S0 = 0, S1 = 0, S2 = 0, T0 = 0, T1 = 0;
+        for (int k = 0; k < 4; ++k) {
+          if (ln[k] < 10 * (last - first) / 4) { ln[k] = 0; continue; }
+          lv[k] /= ln[k], ld[k] /= ln[k];
+          S0 += 1, S1 += ld[k], S2 += ld[k] * ld[k], T0 += lv[k], T1 += lv[k] * ld[k];
+          ++levels;
+        }
+        if (levels < 3) break;
+        const double det = S0 * S2 - S1 * S1, slope = (S0 * T1 - S1 * T0) / det, icpt = (T0 - slope * S1) / S0;
+        double worstDev = 0;
+        for (int k = 0; k < 4; ++k)
+          if (ln[k]) worstDev = std::max(worstDev, std::abs(lv[k] - (icpt + slope * ld[k])));
+        if (!(worstDev < 0.5 * peak)) break;
+      }
+      // Already taken: a stretch on (nearly) the same line overlapping this one by half.
+      const Vec2 nn = line.normal(), ee = line.along();
+      const Vec2 A = line.rho * nn + (band.s0 + first) * ee, B = line.rho * nn + (band.s0 + last - 1) * ee;
+      bool duplicate = false;
+      for (const CoilTrace& t : traces) {
+        const Vec2 te = (t.b - t.a).normalized();
+        if (std::abs(te.dot(ee)) < std::cos(3 * M_PI / 180)) continue;
+        const Vec2 tn(te.y(), -te.x());
+        if (std::abs((A - t.a).dot(tn)) > w || std::abs((B - t.a).dot(tn)) > w) continue;
+        double s0 = (A - t.a).dot(te), s1 = (B - t.a).dot(te);
+        if (s0 > s1) std::swap(s0, s1);
+        const double overlap = std::min(s1, (t.b - t.a).norm()) - std::max(s0, 0.0);
+        if (overlap > 0.5 * std::min(s1 - s0, (t.b - t.a).norm())) duplicate = true;
+      }
+      if (duplicate) break;
+      // The rendered profile: the measured one within the trace (|d| <= w), tapered to 0
+      // over the next pixel (beyond it, only noise and background remain).
+      tr.profile.resize(band.cols);
+      for (int c = 0; c < band.cols; ++c) {
+        const double ad = std::abs(band.d(c));
+        const double taper = ad <= w ? 1.0 : ad >= w + 1 ? 0.0 : 1.0 - (ad - w);
+        tr.profile[c] = float(std::max(0.0, taper * q[c]));
+      }
+      tr.peak = peak;
+      const Vec2 n = line.normal(), e = line.along();
+      tr.a = line.rho * n + (band.s0 + first) * e;
+      tr.b = line.rho * n + (band.s0 + last - 1) * e;
+      traces.push_back(tr);
+      break;
+    }
+  }
+
+  // 5. Render every stretch: the profile at each pixel's distance from its centre line,
+  // over its length (ends tapered over one trace width).
+  for (const CoilTrace& t : traces) {
+    // d was measured along the line's normal (cos theta, sin theta) = (e.y, -e.x).
+    const Vec2 e = (t.b - t.a).normalized(), n(e.y(), -e.x());
+    const double len = (t.b - t.a).norm(), halfP = 0.5 * (t.profile.size() - 1) * t.profileStepPx;
+    const double reach = halfP + 1;
+    const int x0 = std::max(0, int(std::floor(std::min(t.a.x(), t.b.x()) - reach - w)));
+    const int x1 = std::min(L.cols - 1, int(std::ceil(std::max(t.a.x(), t.b.x()) + reach + w)));
+    const int y0 = std::max(0, int(std::floor(std::min(t.a.y(), t.b.y()) - reach - w)));
+    const int y1 = std::min(L.rows - 1, int(std::ceil(std::max(t.a.y(), t.b.y()) + reach + w)));
+    for (int y = y0; y <= y1; ++y) {
+      float* row = out.image.ptr<float>(y);
+      for (int x = x0; x <= x1; ++x) {
+        const Vec2 p = Vec2(x, y) - t.a;
+        const double s = p.dot(e), d = p.dot(n);
+        if (std::abs(d) >= halfP || s < -0.5 * w || s > len + 0.5 * w) continue;
+        const double end = s < 0.5 * w ? (s + 0.5 * w) / w : s > len - 0.5 * w ? (len + 0.5 * w - s) / w : 1.0;
+        const double f = (d + halfP) / t.profileStepPx;
+        const int i = std::min(int(f), int(t.profile.size()) - 2);
+        const double a = f - i;
+        row[x] += float(std::clamp(end, 0.0, 1.0) * ((1 - a) * t.profile[i] + a * t.profile[i + 1]));
+      }
+    }
+  }
+  return out;
+}
+
+} // namespace mtfn

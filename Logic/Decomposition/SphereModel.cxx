@@ -1,0 +1,166 @@
+#include "Decomposition/SphereModel.h"
+
+#include "Decomposition/SphereProfile.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace mtfn {
+
+double SphereModel::at(double u, double v) const {
+  if (!(radiusPx > 0)) return 0.0;
+  const double rho = std::hypot(u - centre.x(), v - centre.y());
+  return amplitude * radiusPx * blurredSphereProfile(rho / radiusPx, sigmaPx / radiusPx);
+}
+
+void addSphereModel(cv::Mat& image, const SphereModel& m, double scale) {
+  const double reach = m.reachPx();
+  const int x0 = std::max(0, int(std::floor(m.centre.x() - reach))), x1 = std::min(image.cols - 1, int(std::ceil(m.centre.x() + reach)));
+  const int y0 = std::max(0, int(std::floor(m.centre.y() - reach))), y1 = std::min(image.rows - 1, int(std::ceil(m.centre.y() + reach)));
+  for (int y = y0; y <= y1; ++y) {
+    float* row = image.ptr<float>(y);
+    for (int x = x0; x <= x1; ++x) row[x] += float(scale * m.at(x, y));
+  }
+}
+
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  auto mid = v.begin() + v.size() / 2;
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+} // namespace
+
+SphereFit fitSphereModel(const cv::Mat& image, const SphereModel& start, const SphereFitOptions& o) {
+  SphereFit fit;
+  fit.model = start;
+  const Vec2 ref = start.centre;
+  const double R0 = start.radiusPx;
+  if (!(R0 > 0) || image.type() != CV_32FC1) return fit;
+  const double reach = start.reachPx() + o.marginPx;
+  const int x0 = std::max(0, int(std::floor(ref.x() - reach))), x1 = std::min(image.cols - 1, int(std::ceil(ref.x() + reach)));
+  const int y0 = std::max(0, int(std::floor(ref.y() - reach))), y1 = std::min(image.rows - 1, int(std::ceil(ref.y() + reach)));
+  std::vector<double> pu, pv, val;
+  for (int y = y0; y <= y1; ++y) {
+    const float* row = image.ptr<float>(y);
+    for (int x = x0; x <= x1; ++x) {
+      const double du = x - ref.x(), dv = y - ref.y();
+      if (du * du + dv * dv > reach * reach) continue;
+      pu.push_back(du);
+      pv.push_back(dv);
+      val.push_back(row[x]);
+    }
+  }
+  const size_t n = val.size();
+  if (n < 30) return fit;
+
+  // q = cx, cy (relative to ref), R, sigma, a, b0, bu, bv. The linear part starts from a
+  // plane through the window's outer pixels and the amplitude that matches its centre.
+  Eigen::Matrix<double, 8, 1> q;
+  {
+    std::vector<double> ring, core;
+    for (size_t i = 0; i < n; ++i) {
+      const double r = std::hypot(pu[i], pv[i]);
+      if (r > start.reachPx()) ring.push_back(val[i]);
+      if (r < 0.3 * R0) core.push_back(val[i]);
+    }
+    const double b0 = median(ring), c = core.empty() ? b0 : median(core);
+    const double a = start.amplitude > 0 ? start.amplitude : std::max(1e-4, (c - b0) / (2 * R0));
+    q << start.centre.x() - ref.x(), start.centre.y() - ref.y(), R0, start.sigmaPx, a, b0, 0, 0;
+  }
+  const bool fitSigma = o.fitSigma;
+  std::vector<double> r(n), w(n, 1.0);
+  double scale = 0;
+  Eigen::Matrix<double, 8, 1> J;
+  for (int iter = 0; iter < o.iterations; ++iter) {
+    // Residuals at q; from the third iteration Tukey weights on the residuals' robust scale.
+    const double R = q[2], sg = std::max(q[3], 0.05), a = q[4];
+    for (size_t i = 0; i < n; ++i) {
+      const double rho = std::hypot(pu[i] - q[0], pv[i] - q[1]);
+      const double P = blurredSphereProfile(rho / R, sg / R);
+      r[i] = val[i] - (a * R * P + q[5] + q[6] * pu[i] + q[7] * pv[i]);
+    }
+    {
+      std::vector<double> ab(n);
+      for (size_t i = 0; i < n; ++i) ab[i] = std::abs(r[i]);
+      scale = std::max(1.4826 * median(ab), 1e-6 * std::abs(a * R) + 1e-9);
+    }
+    if (iter >= 2) {
+      const double c = 4.685 * scale;
+      for (size_t i = 0; i < n; ++i) {
+        const double z = r[i] / c;
+        w[i] = std::abs(z) < 1 ? (1 - z * z) * (1 - z * z) : 0.0;
+      }
+    }
+    Eigen::Matrix<double, 8, 8> H = Eigen::Matrix<double, 8, 8>::Zero();
+    Eigen::Matrix<double, 8, 1> g = Eigen::Matrix<double, 8, 1>::Zero();
+    for (size_t i = 0; i < n; ++i) {
+      if (w[i] <= 0) continue;
+      const double du = pu[i] - q[0], dv = pv[i] - q[1], rho = std::hypot(du, dv);
+      const double t = rho / R, kappa = sg / R;
+      double Pt = 0, Pk = 0;
+      const double P = blurredSphereProfile(t, kappa, &Pt, &Pk);
+      const double inv = rho > 1e-9 ? 1 / rho : 0.0;
+      J << -a * Pt * du * inv, -a * Pt * dv * inv, a * (P - t * Pt - kappa * Pk), fitSigma ? a * Pk : 0.0, R * P, 1, pu[i],
+          pv[i];
+      H.selfadjointView<Eigen::Lower>().rankUpdate(J, w[i]);
+      g += w[i] * r[i] * J;
+    }
+    Eigen::Matrix<double, 8, 8> Hf = H.selfadjointView<Eigen::Lower>();
+    if (!fitSigma) Hf(3, 3) = 1;
+    if (o.radiusPrior > 0) {
+      // In the units of the (unit-weight) squared residuals: noise^2 / sigma_R^2.
+      const double lam = scale * scale / std::pow(o.radiusPrior * R0, 2);
+      Hf(2, 2) += lam;
+      g[2] += lam * (R0 - q[2]);
+    }
+    if (o.centrePriorPx > 0) {
+      const double lam = scale * scale / (o.centrePriorPx * o.centrePriorPx);
+      const Vec2 c0 = start.centre - ref;
+      for (int k = 0; k < 2; ++k) {
+        Hf(k, k) += lam;
+        g[k] += lam * (c0[k] - q[k]);
+      }
+    }
+    Hf.diagonal() *= 1.0 + 1e-6;
+    const Eigen::Matrix<double, 8, 1> step = Hf.ldlt().solve(g);
+    if (!step.allFinite()) return fit;
+    // Damped: at most a quarter radius per step in position and size, a third of sigma.
+    const double lim = 0.25 * q[2];
+    const double mv = std::max({std::abs(step[0]), std::abs(step[1]), std::abs(step[2]), 0.75 * std::abs(step[3])});
+    q += mv > lim ? (lim / mv) * step : step;
+    q[3] = std::clamp(q[3], 0.2, maxKappa() * q[2]);
+    if (!(q[2] > 0.5 * R0 && q[2] < 1.6 * R0) || !(q[4] > 0) || std::hypot(q[0], q[1]) > R0) return fit;
+    // Tukey's weights move a noisy fit by a few hundredths of a pixel per iteration.
+    if (mv < 1e-3 && iter >= 3) {
+      fit.converged = true;
+      break;
+    }
+    if (iter + 1 == o.iterations) fit.converged = mv < 0.05;
+  }
+  fit.model.centre = ref + Vec2(q[0], q[1]);
+  fit.model.radiusPx = q[2];
+  fit.model.sigmaPx = q[3];
+  fit.model.amplitude = q[4];
+  fit.noise = scale;
+  double s2 = 0;
+  int ni = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double du = pu[i] - q[0], dv = pv[i] - q[1];
+    if (du * du + dv * dv >= q[2] * q[2]) continue;
+    const double rho = std::hypot(du, dv);
+    const double e = val[i] - (q[4] * q[2] * blurredSphereProfile(rho / q[2], q[3] / q[2]) + q[5] + q[6] * pu[i] + q[7] * pv[i]);
+    s2 += e * e;
+    ++ni;
+  }
+  fit.rmsInside = ni ? std::sqrt(s2 / ni) : 0.0;
+  return fit;
+}
+
+} // namespace mtfn
