@@ -376,7 +376,10 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
       };
       double slopeR, slopeL;
       const double atR = sideLine(1, slopeR), atL = sideLine(-1, slopeL);
-      if (!(std::abs(atR - atL) < 0.35 * peak) || !(std::abs(slopeR - slopeL) * w < 0.35 * peak)) break;
+      // (The anatomy beside a faint trace tilts the sides by a good part of its peak; a
+      // kink tilts both away from the centre.)
+      const bool kink = slopeR * w < -0.3 * peak && slopeL * w > 0.3 * peak;
+      if (!(std::abs(atR - atL) < peak) || kink) break;
       // The ends at a finer step, sub-chunks of 6 rows (the chunks' 24 are too coarse for a
       // loop's corner).
       const int sub = 6;

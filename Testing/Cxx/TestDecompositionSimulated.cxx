@@ -93,8 +93,11 @@ TEST(DecompositionSimulated, FiducialsFoundAndTheImageCloserToTheTruth) {
               << " dB, in the artefacts' region " << beforeA << " -> " << afterA << " dB; flags";
     for (const auto& f : d.flags) std::cout << " " << f;
     std::cout << "\n";
-    EXPECT_GT(after - before, 0.0) << view;
-    EXPECT_GT(afterA - beforeA, 0.0) << view;
+    // Measured (2000 photons, this phantom): +0.05-0.06 dB over the image, +0.55-0.60 dB
+    // where the artefacts are; one pixel's quantum noise (~0.25 behind the spine) is the
+    // sphere's whole contrast, so most of the error is noise either way.
+    EXPECT_GT(after - before, 0.03) << view;
+    EXPECT_GT(afterA - beforeA, 0.4) << view;
     // The two parts add up to the input.
     EXPECT_LT(cv::norm(d.artifactFree + d.residual - v.sim.lineIntegral, cv::NORM_INF), 1e-5);
 
@@ -115,7 +118,7 @@ TEST(DecompositionSimulated, SphereFitsRecoverTheTrueProjections) {
   CaseScenario s;
   const test::DecompositionView v = test::simulateDecompositionView(s);
   const double f = v.cam.focalLengthPx().x();
-  std::vector<double> errs;
+  std::vector<double> errs, peaks;
   for (const Fiducial& fid : frame.fiducials) {
     const Vec3 p = transformPoint(v.poses.FGToSource, fid.center);
     SphereModel start;
@@ -127,5 +130,14 @@ TEST(DecompositionSimulated, SphereFitsRecoverTheTrueProjections) {
               << fit.model.sigmaPx << " peak " << fit.model.peak() << " err " << e << " noise " << fit.noise
               << (fit.converged ? "" : " NOT CONVERGED") << "\n";
     errs.push_back(e);
+    peaks.push_back(fit.model.peak());
+    EXPECT_LT(e, 0.25 * 2 * start.radiusPx / 1.05) << "id " << fid.id;
   }
+  // The aluminium's line integral mu D = 0.062 / mm x 4 mm (the simulator's), the centres
+  // at the noise's limit (the detector reaches ~1 px RMS on these images, Docs/Pose.md).
+  std::sort(errs.begin(), errs.end());
+  std::sort(peaks.begin(), peaks.end());
+  EXPECT_LT(errs[errs.size() / 2], 1.0);
+  EXPECT_NEAR(peaks[peaks.size() / 2], 0.062 * 4, 0.1 * 0.062 * 4);
 }
+
