@@ -1,6 +1,6 @@
 # The engine: Slicer-free C++17, namespace mtfn.
 # Each sub-folder is one responsibility; its sources are picked up here.
-set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation Detection Decomposition Pose Calibration Navigation Similarity Optimization Registration Evaluation IO)
+set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation Detection Decomposition Pose Calibration Navigation Similarity Optimization Registration Monitor Evaluation IO)
 
 set(_sources)
 foreach(_d ${_engine_dirs})
@@ -34,6 +34,11 @@ target_include_directories(mtfn PUBLIC
 target_link_libraries(mtfn
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json opencv_imgcodecs NLopt::nlopt ${ITK_LIBRARIES})
+# zlib: the compressed image data of Plus sequence files (IO/PlusSequenceImages.cxx).
+target_link_libraries(mtfn PRIVATE ZLIB::ZLIB)
+# --- monitor input (issue 12): Monitor/OverlayReader.cxx (Tesseract; dlsym for OpenMP),
+# Simulation/MonitorFrameSimulator.cxx (FreeType text).
+target_link_libraries(mtfn PRIVATE PkgConfig::TESSERACT opencv_freetype ${CMAKE_DL_LIBS})
 target_compile_definitions(mtfn PUBLIC MTFN_VERSION="${PROJECT_VERSION}")
 # Decomposition (Logic/Decomposition): inpainting (photo) and the optional learned model (dnn).
 target_link_libraries(mtfn PRIVATE opencv_photo opencv_dnn)
@@ -42,3 +47,8 @@ set_target_properties(mtfn PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PRO
 install(TARGETS mtfn LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mtfluoronav
   FILES_MATCHING PATTERN "*.h")
+
+# ---- OpenIGTLink (standalone only; its own target mtfn_igtl, Logic/OpenIGTLink/CMakeLists.txt)
+if(NOT MTFN_SLICER_MODE)
+  add_subdirectory(OpenIGTLink)
+endif()
