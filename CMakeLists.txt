@@ -59,9 +59,29 @@ include(MTFNDependencies)
 add_subdirectory(Logic)
 add_subdirectory(Apps/mtfn)
 
+# ---- Python bindings (VTK/ wrapped as the package mtfluoronav by Python/; Docs/Python.md).
+# On by default where Debian's VTK 9 with its Python wrapping is found (libvtk9-dev,
+# python3-vtk9); always with /usr/bin/python3, the interpreter python3-vtk9 is built for.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python for the bindings and their tests")
+endif()
+find_package(VTK 9 QUIET COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonMath Python WrappingPythonCore)
+option(MTFN_WRAP_PYTHON "Build the Python bindings (package mtfluoronav)" ${VTK_FOUND})
+if(MTFN_WRAP_PYTHON)
+  if(NOT VTK_FOUND)
+    message(FATAL_ERROR "MTFN_WRAP_PYTHON needs VTK 9 with Python wrapping (Debian: libvtk9-dev python3-vtk9): ${VTK_NOT_FOUND_MESSAGE}")
+  endif()
+  add_subdirectory(Python)
+endif()
+# ---- end of the Python bindings
+
+
 if(MTFN_BUILD_TESTING)
   enable_testing()
   add_subdirectory(Testing)
+  if(MTFN_WRAP_PYTHON)
+    add_subdirectory(Testing/Python)  # the bindings' tests (with the Python bindings block above)
+  endif()
 endif()
 
 install(DIRECTORY Resources/Frames Resources/Phantoms DESTINATION ${CMAKE_INSTALL_DATADIR}/mtfluoronav)

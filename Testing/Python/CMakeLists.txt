@@ -1,0 +1,18 @@
+# Tests of the Python bindings (package mtfluoronav), run by ctest with the interpreter the
+# bindings are built for, against the build tree's package (PYTHONPATH). A script exits 77
+# (ctest: skipped) when the data it needs is absent.
+get_filename_component(MTFN_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+
+function(mtfn_add_python_test name script)
+  add_test(NAME ${name} COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${ARGN})
+  set_tests_properties(${name} PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${MTFN_PYTHONPATH}:${CMAKE_CURRENT_SOURCE_DIR};MTFN_CLI=$<TARGET_FILE:mtfn_cli>;MTFN_SHARED_DATA=${MTFN_SHARED_DATA};MTFN_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+    SKIP_RETURN_CODE 77
+    TIMEOUT 300)
+endfunction()
+
+mtfn_add_python_test(Python.DRRFilter TestDRRFilter.py)
+mtfn_add_python_test(Python.DRRRealCT TestDRRRealCT.py)
+mtfn_add_python_test(Python.Errors TestErrors.py)
+mtfn_add_python_test(Python.PoseEstimator TestPoseEstimator.py)
+mtfn_add_python_test(Python.Calibration TestCalibration.py)
