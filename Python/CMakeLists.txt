@@ -52,3 +52,4 @@ add_custom_target(mtfluoronav_package ALL DEPENDS ${package_outputs})
 
 # Where tests find the package in the build tree.
 set(MTFN_PYTHONPATH ${CMAKE_BINARY_DIR}/${MTFN_PYTHON_DESTINATION} PARENT_SCOPE)
+set(MTFN_PYTHON_DESTINATION ${MTFN_PYTHON_DESTINATION} PARENT_SCOPE)
