@@ -13,6 +13,7 @@ set(classes
   vtkMTFNTrackerCalibration
   vtkMTFNPivotCalibration
   vtkMTFNMetrics
+  vtkMTFNRegistration
   )
 set(private_headers vtkMTFNConvert.h vtkMTFNErrorGuard.h)
 set(private_sources vtkMTFNConvert.cxx)
