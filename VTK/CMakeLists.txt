@@ -14,6 +14,7 @@ set(classes
   vtkMTFNPivotCalibration
   vtkMTFNMetrics
   vtkMTFNRegistration
+  vtkMTFNFluoroSimulator
   )
 set(private_headers vtkMTFNConvert.h vtkMTFNErrorGuard.h)
 set(private_sources vtkMTFNConvert.cxx)

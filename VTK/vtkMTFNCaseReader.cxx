@@ -49,7 +49,9 @@ bool vtkMTFNCaseReader::ReadCT(vtkImageData* out) {
 }
 
 void vtkMTFNCaseReader::GetFluoro(vtkImageData* out) {
-  if (out && this->Internal->read) mtfnvtk::fromImage(this->Internal->c.fluoroLineIntegral, 1, 1, out);
+  if (out && this->Internal->read)
+    mtfnvtk::fromImage(this->Internal->c.fluoroLineIntegral, this->Internal->c.carm.pixelSpacing.x(),
+                       this->Internal->c.carm.pixelSpacing.y(), out);
 }
 
 void vtkMTFNCaseReader::GetCamera(vtkMTFNCArmCamera* out) {

@@ -26,7 +26,7 @@ public:
   /// Read the CT (HU; LPS geometry with its direction matrix).
   bool ReadCT(vtkImageData* out);
 
-  /// The fluoro image in the line-integral domain (W x H x 1 float, spacing 1).
+  /// The fluoro image in the line-integral domain (W x H x 1 float, spacing the pixel spacing).
   void GetFluoro(vtkImageData* out);
   void GetCamera(vtkMTFNCArmCamera* out);
   void GetFrame(vtkMTFNFrameDefinition* out);
