@@ -21,3 +21,4 @@ set_property(TEST Python.Install APPEND PROPERTY ENVIRONMENT
   "MTFN_CMAKE=${CMAKE_COMMAND};MTFN_BUILD_DIR=${CMAKE_BINARY_DIR};MTFN_PYTHON_DESTINATION=${MTFN_PYTHON_DESTINATION}")
 mtfn_add_python_test(Python.Registration TestRegistration.py)
 mtfn_add_python_test(Python.Guide TestPythonGuide.py)
+mtfn_add_python_test(Python.ModuleLogic TestModuleLogic.py)
