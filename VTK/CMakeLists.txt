@@ -15,6 +15,7 @@ set(classes
   vtkMTFNMetrics
   vtkMTFNRegistration
   vtkMTFNFluoroSimulator
+  vtkMTFNFluoroImage
   )
 set(private_headers vtkMTFNConvert.h vtkMTFNErrorGuard.h)
 set(private_sources vtkMTFNConvert.cxx)

@@ -122,6 +122,26 @@ class PoseEstimatorTest(TempDirTestCase):
             e.Estimate()
         self.assertIn("fiducial", str(err.exception))
 
+    def test_display_image_conversion_equals_the_case_reader(self):
+        # The case's fluoro.png holds photon counts (attenuating dark); the reader converts by
+        # carm.json; vtkMTFNFluoroImage must give the same from the raw image and I0.
+        _, expected, _, _ = self.read_case()
+        with open(os.path.join(self.case, "carm.json")) as f:
+            carm = json.load(f)
+        self.assertEqual(carm["intensity"], "display")
+        raw = vtkImageData()
+        mt.vtkMTFNImageIO().ReadImage(os.path.join(self.case, "fluoro.png"), raw)
+        conv = mt.vtkMTFNFluoroImage()
+        i0 = carm["display"]["i0"]
+        conv.SetI0(0 if i0 == "max" else i0)
+        out = vtkImageData()
+        conv.ToLineIntegral(raw, out)
+        np.testing.assert_array_equal(mt.image_to_numpy(out), mt.image_to_numpy(expected))
+        # A flip mirrors it.
+        conv.SetFlip(mt.vtkMTFNFluoroImage.FlipU)
+        conv.ToLineIntegral(raw, out)
+        np.testing.assert_array_equal(mt.image_to_numpy(out), mt.image_to_numpy(expected)[:, ::-1])
+
     def test_wrong_image_size_is_an_input_error(self):
         _, image, camera, frame = self.read_case()
         e = mt.vtkMTFNCArmPoseEstimator()
