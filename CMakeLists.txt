@@ -33,6 +33,7 @@ if(Slicer_DIR)
   include(MTFNDependencies)
   add_subdirectory(Logic)
   add_subdirectory(MRML)
+  add_subdirectory(MTFluoroNavEngine)  # the hidden loadable module: logic, nodes, the vtkMTFN classes
   add_subdirectory(Widgets)
   add_subdirectory(MTFluoroNav)
   include(${Slicer_EXTENSION_GENERATE_CONFIG})

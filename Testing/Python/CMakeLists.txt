@@ -22,3 +22,14 @@ set_property(TEST Python.Install APPEND PROPERTY ENVIRONMENT
 mtfn_add_python_test(Python.Registration TestRegistration.py)
 mtfn_add_python_test(Python.Guide TestPythonGuide.py)
 mtfn_add_python_test(Python.ModuleLogic TestModuleLogic.py)
+
+# The scripted module's .ui parses for Qt's uic (qtbase5-dev-tools); ../shared/tools/slicer-syntax
+# compiles the generated header against Slicer's and CTK's headers (Docs/Slicer.md).
+find_program(MTFN_UIC NAMES uic uic-qt5 PATHS /usr/lib/qt5/bin /usr/lib/x86_64-linux-gnu/qt5/bin)
+if(MTFN_UIC)
+  add_test(NAME Slicer.UiFile COMMAND ${MTFN_UIC} ${PROJECT_SOURCE_DIR}/MTFluoroNav/Resources/UI/MTFluoroNav.ui
+    -o ${CMAKE_CURRENT_BINARY_DIR}/ui_MTFluoroNav.h)
+else()
+  add_test(NAME Slicer.UiFile COMMAND ${CMAKE_COMMAND} -E echo "skipped: uic not found (Debian: qtbase5-dev-tools)")
+  set_tests_properties(Slicer.UiFile PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
+endif()
