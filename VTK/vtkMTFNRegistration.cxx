@@ -7,12 +7,22 @@
 #include "Registration/CaseRegistration.h"
 #include "Registration/FluoroCTRegistration.h"
 
+#include <vtkCommand.h>
 #include <vtkImageData.h>
 #include <vtkMatrix4x4.h>
 #include <vtkObjectFactory.h>
 
 #include <limits>
 #include <optional>
+
+// The engine's progress and cancellation (Core/RunControl.h) arrive with the registration
+// stages' work; until the engine has them Run() reports nothing and Cancel() does nothing.
+#if __has_include("Core/RunControl.h")
+#include "Core/RunControl.h"
+#define MTFN_HAVE_RUN_CONTROL 1
+#else
+#define MTFN_HAVE_RUN_CONTROL 0
+#endif
 
 vtkStandardNewMacro(vtkMTFNRegistration);
 vtkCxxSetObjectMacro(vtkMTFNRegistration, FixedImage, vtkImageData);
@@ -31,6 +41,9 @@ struct vtkMTFNRegistration::Internals {
   bool ijkSet = false;
   double sod = 0;
   int coarseLevel = 0, fineLevel = 0;
+#if MTFN_HAVE_RUN_CONTROL
+  mtfn::CancellationToken token; ///< the running Run()'s
+#endif
 
   /// The volumes for r's CT, camera, SOD and levels, prepared when any changed.
   const mtfn::LevelVolumes& prepare(vtkMTFNRegistration& r);
@@ -115,11 +128,39 @@ const mtfn::LevelVolumes& vtkMTFNRegistration::Internals::prepare(vtkMTFNRegistr
 
 bool vtkMTFNRegistration::Run() {
   this->ClearLastError();
-  return mtfnvtk::guard(MTFN_RECORDER, [&] {
+  this->Cancelled = false;
+  this->Progress = 0;
+  this->ProgressStage.clear();
+  this->ProgressEvaluations = 0;
+  this->ProgressBestCost = std::numeric_limits<double>::quiet_NaN();
+  bool cancelled = false;
+  const bool ok = mtfnvtk::guard(MTFN_RECORDER, [&] {
     const mtfn::LevelVolumes& volumes = this->Internal->prepare(*this);
     const cv::Mat fixed = mtfnvtk::toImage(this->FixedImage, "vtkMTFNRegistration: FixedImage");
     const mtfn::Mat4 initial = mtfnvtk::toMat4(this->InitialPatientToSource, "vtkMTFNRegistration: InitialPatientToSource");
-    const mtfn::FluoroCTRegistrationResult r = mtfn::registerFluoroToCT(fixed, volumes, this->Internal->centre, initial, optionsOf(this));
+#if MTFN_HAVE_RUN_CONTROL
+    mtfn::RunControl control;
+    this->Internal->token = control.cancel;
+    // The engine reports on this thread, between units of work: observers may update a
+    // progress bar, process GUI events and call Cancel().
+    control.progress = [this](const mtfn::ProgressUpdate& u) {
+      this->Progress = u.fraction;
+      this->ProgressStage.assign(u.stage.data(), u.stage.size());
+      this->ProgressEvaluations = static_cast<int>(u.evaluations);
+      this->ProgressBestCost = u.bestCost;
+      double fraction = u.fraction;
+      this->InvokeEvent(vtkCommand::ProgressEvent, &fraction);
+    };
+    const mtfn::FluoroCTRegistrationResult r =
+        mtfn::registerFluoroToCT(fixed, volumes, this->Internal->centre, initial, optionsOf(this), control);
+    if (r.cancelled) {
+      cancelled = true;
+      return;
+    }
+#else
+    const mtfn::FluoroCTRegistrationResult r =
+        mtfn::registerFluoroToCT(fixed, volumes, this->Internal->centre, initial, optionsOf(this));
+#endif
     mtfnvtk::fromMat4(r.patientToSource, this->PatientToSource);
     this->InitialCost = r.initialCost;
     this->CoarseCost = r.coarseCost;
@@ -131,6 +172,14 @@ bool vtkMTFNRegistration::Run() {
     this->FineStop = r.fineStop;
     this->Modified();
   });
+  this->Cancelled = cancelled;
+  return ok && !cancelled;
+}
+
+void vtkMTFNRegistration::Cancel() {
+#if MTFN_HAVE_RUN_CONTROL
+  this->Internal->token.cancel();
+#endif
 }
 
 double vtkMTFNRegistration::CostAt(vtkMatrix4x4* patientToSource, int stage) {

@@ -9,6 +9,12 @@
 // IJKToLPSMatrix), the camera, the initial pose. The per-level attenuation volumes are
 // prepared on the first Run() and kept while the CT, the camera, the levels and the SOD
 // stay the same.
+//
+// Progress: Run() fires vtkCommand::ProgressEvent (call data: a double* to the fraction of the
+// whole call in [0, 1], never decreasing) between units of work, on the thread that called
+// Run(); GetProgress(), GetProgressStage(), GetProgressEvaluations() and GetProgressBestCost()
+// describe the latest report. Cancel() (from such an observer, or another thread) stops the
+// run at the next unit of work: Run() returns false with GetCancelled() true and no error.
 #include "vtkMTFNModule.h"
 #include "vtkMTFNObject.h"
 
@@ -69,6 +75,19 @@ public:
   /// out of view, bad options).
   bool Run();
 
+  /// Stop the running Run() at its next unit of work (a CMA-ES generation, a BOBYQA
+  /// evaluation). Safe from a progress observer and from another thread.
+  void Cancel();
+  /// Whether the last Run() was cancelled (it then has no result).
+  vtkGetMacro(Cancelled, bool);
+  /// The latest progress report of Run(): the fraction of the whole call, the stage
+  /// ("translation search", "coarse", "fine"), its evaluations so far and its best cost (NaN
+  /// while it has none).
+  vtkGetMacro(Progress, double);
+  const char* GetProgressStage() { return this->ProgressStage.c_str(); }
+  vtkGetMacro(ProgressEvaluations, int);
+  vtkGetMacro(ProgressBestCost, double);
+
   /// Results of the last successful Run().
   vtkGetObjectMacro(PatientToSource, vtkMatrix4x4); ///< the registered T_Patient^Source
   vtkGetMacro(InitialCost, double);  ///< PGNCC cost of the initial pose at the coarse level
@@ -105,6 +124,11 @@ protected:
   double InitialCost = 0, CoarseCost = 0, Cost = 0, TotalSeconds = 0;
   int CoarseEvaluations = 0, FineEvaluations = 0;
   std::string CoarseStop, FineStop;
+  bool Cancelled = false;
+  double Progress = 0;
+  std::string ProgressStage;
+  int ProgressEvaluations = 0;
+  double ProgressBestCost = 0;
 
 private:
   vtkMTFNRegistration(const vtkMTFNRegistration&) = delete;

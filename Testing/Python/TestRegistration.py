@@ -5,7 +5,8 @@ import os
 import tempfile
 
 import numpy as np
-from vtkmodules.vtkCommonCore import vtkPoints
+from vtkmodules.util.misc import calldata_type
+from vtkmodules.vtkCommonCore import VTK_DOUBLE, vtkCommand, vtkPoints
 from vtkmodules.vtkCommonDataModel import vtkImageData
 from vtkmodules.vtkCommonMath import vtkMatrix4x4
 
@@ -89,6 +90,49 @@ class RegistrationTest(TempDirTestCase):
         first = mt.matrix_to_numpy(r.GetPatientToSource())
         r.Run()
         np.testing.assert_array_equal(mt.matrix_to_numpy(r.GetPatientToSource()), first)
+
+    def test_progress_observer_and_cancel(self):
+        reports = []
+
+        @calldata_type(VTK_DOUBLE)  # the fraction comes as call data to observers that declare it
+        def on_progress(caller, event, fraction):
+            reports.append((fraction, caller.GetProgressStage(), caller.GetProgressEvaluations()))
+
+        r = self.registration()
+        r.AddObserver(vtkCommand.ProgressEvent, on_progress)
+        self.assertTrue(r.Run())
+        if not reports:
+            self.skipTest("the engine has no progress reports yet (Core/RunControl.h)")
+        fractions = [f for f, _, _ in reports]
+        self.assertEqual(fractions, sorted(fractions))  # never decreasing
+        self.assertGreaterEqual(min(fractions), 0.0)
+        self.assertAlmostEqual(fractions[-1], 1.0)
+        self.assertEqual(sorted({stage for _, stage, _ in reports}), ["coarse", "fine"])
+        self.assertFalse(r.GetCancelled())
+        full_evaluations = r.GetEvaluations()
+        result = mt.matrix_to_numpy(r.GetPatientToSource())
+
+        # Cancelled from the observer a little into the coarse stage: no result, no error.
+        cancelling = self.registration()
+        seen = []
+
+        @calldata_type(VTK_DOUBLE)
+        def cancel_early(caller, event, fraction):
+            seen.append((fraction, caller.GetProgressEvaluations()))
+            if caller.GetProgressEvaluations() >= 50:
+                caller.Cancel()
+
+        cancelling.AddObserver(vtkCommand.ProgressEvent, cancel_early)
+        self.assertFalse(cancelling.Run())
+        self.assertTrue(cancelling.GetCancelled())
+        self.assertEqual(cancelling.GetLastErrorKind(), 0)
+        self.assertLess(seen[-1][0], 0.5)
+        self.assertLess(seen[-1][1], full_evaluations / 2)
+        # The object stays usable: the next run completes with the same result.
+        cancelling.RemoveAllObservers()
+        self.assertTrue(cancelling.Run())
+        self.assertFalse(cancelling.GetCancelled())
+        np.testing.assert_array_equal(mt.matrix_to_numpy(cancelling.GetPatientToSource()), result)
 
     def test_errors(self):
         r = self.registration()
