@@ -349,20 +349,27 @@ class MTFluoroNavLogic(ScriptedLoadableModuleLogic):
             pass  # SlicerIGT absent: the needle moves, the slices stay
 
     def start_2d_navigation(self, needle_node, fluoro_node):
-        """The needle over the fluoro image: its tip and shaft projected with the shot's P."""
+        """The needle over the fluoro image: its tip and a point 50 mm up the shaft projected
+        with the shot's P by the engine (vtkMTFNToolProjection), drawn as a line in RAS."""
         if self.pose is None or self.tracker_to_fg is None:
             raise RuntimeError("calibrate the tracker and estimate the pose first")
         line = self.node("vtkMRMLMarkupsLineNode", "Needle2D")
         tip = slicer.mrmlScene.GetFirstNodeByName("NeedleTipToNeedle")
         tip_in_tool = array_from_matrix(self.matrix_to_parent(tip))[:3, 3] if tip else np.array([0.0, 0.0, 0.0])
-        P = array_from_matrix(self.pose.GetProjectionMatrix())[:3]
+        axis = tip_in_tool / np.linalg.norm(tip_in_tool) if np.linalg.norm(tip_in_tool) > 0 else np.array([0, 0, 1.0])
+        projection = slicer.vtkMTFNToolProjection()
+        projection.SetProjectionMatrix(self.pose.GetProjectionMatrix())
+        projection.SetTrackerToFG(matrix_from_array(self.tracker_to_fg))
+        projection.SetTipInTool(*tip_in_tool)
+        projection.SetShaftInTool(*(tip_in_tool - 50.0 * axis))
         ijk_to_ras = vtk.vtkMatrix4x4()
         fluoro_node.GetIJKToRASMatrix(ijk_to_ras)
 
         def update(caller=None, event=None):
-            o = frames.needle_overlay(P, self.tracker_to_fg, array_from_matrix(self.matrix_to_parent(needle_node)),
-                                      tip_in_tool)
-            ras = frames.pixels_to_ras(array_from_matrix(ijk_to_ras), [o["tip"], o["back"]])
+            projection.SetToolToTracker(self.matrix_to_parent(needle_node))
+            if not projection.Project() or not projection.GetInFront():
+                return
+            ras = frames.pixels_to_ras(array_from_matrix(ijk_to_ras), [projection.GetTip(), projection.GetShaft()])
             line.RemoveAllControlPoints()
             for p in ras:
                 line.AddControlPoint(vtk.vtkVector3d(*p))

@@ -16,6 +16,7 @@ set(classes
   vtkMTFNRegistration
   vtkMTFNFluoroSimulator
   vtkMTFNFluoroImage
+  vtkMTFNToolProjection
   )
 set(private_headers vtkMTFNConvert.h vtkMTFNErrorGuard.h)
 set(private_sources vtkMTFNConvert.cxx)

@@ -64,19 +64,6 @@ def project(P, points):
     return h[:, :2] / h[:, 2:3]
 
 
-def needle_overlay(P, tracker_to_fg, tool_to_tracker, tip_in_tool, length_mm=60.0):
-    """2D navigation: the needle drawn over the fluoro image, as pixels of its tip and of a
-    point length_mm back along the shaft (the tool's -z from the tip, the tip frame's
-    convention). u ~ P T_MT^FG T_Tool^MT x_tool."""
-    tip = np.asarray(tip_in_tool, dtype=float)
-    axis = tip / np.linalg.norm(tip) if np.linalg.norm(tip) > 0 else np.array([0.0, 0.0, 1.0])
-    points_tool = np.array([tip, tip - length_mm * axis, [0.0, 0.0, 0.0]])
-    T = _m(tracker_to_fg) @ _m(tool_to_tracker)
-    points_fg = points_tool @ T[:3, :3].T + T[:3, 3]
-    uv = project(P, points_fg)
-    return {"tip": uv[0], "back": uv[1]}
-
-
 def pixels_to_ras(ijk_to_ras, uv):
     """Points of an image slice (pixel u, v at k = 0) in RAS through its volume's IJK-to-RAS:
     where to draw the overlay in the slice view that shows the fluoro image."""

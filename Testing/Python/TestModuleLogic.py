@@ -52,7 +52,7 @@ class FramesTest(TempDirTestCase):
         ijk_to_ras = np.diag([-0.8, -0.8, 2.0, 1.0])
         np.testing.assert_allclose(frames.ijk_to_lps(ijk_to_ras)[:3, :3], np.diag([0.8, 0.8, 2.0]))
 
-    def test_needle_overlay_matches_the_engine_camera(self):
+    def test_projection_matches_the_engine_camera(self):
         cam = mt.vtkMTFNCArmCamera()
         cam.SetImageSize(1017, 1017)
         cam.SetPixelSpacing(0.29, 0.29)
@@ -60,17 +60,65 @@ class FramesTest(TempDirTestCase):
         Pm = mt.numpy_to_matrix(np.eye(4))
         cam.GetProjectionMatrix(mt.numpy_to_matrix(self.fg_to_source), Pm)
         P = mt.matrix_to_numpy(Pm)[:3]
-        tip = np.array([0.0, 0.0, 150.0])
-        overlay = frames.needle_overlay(P, self.tracker_to_fg, self.tool_to_tracker, tip, length_mm=50)
-        tool_to_source = self.fg_to_source @ self.tracker_to_fg @ self.tool_to_tracker
-        for key, point in (("tip", tip), ("back", tip - [0, 0, 50.0])):
+        p_fg = np.array([[10.0, -20.0, 30.0], [0.0, 0.0, 0.0]])
+        for p, uv_p in zip(p_fg, frames.project(P, p_fg)):
             uv = [0.0, 0.0]
-            cam.ProjectPoint(mt.numpy_to_matrix(tool_to_source), point, uv)
-            np.testing.assert_allclose(overlay[key], uv, atol=1e-6)
-        ras = frames.pixels_to_ras(np.diag([-0.29, -0.29, 1.0, 1.0]), [overlay["tip"]])
-        np.testing.assert_allclose(ras[0, :2], -0.29 * overlay["tip"])
+            cam.ProjectPoint(mt.numpy_to_matrix(self.fg_to_source), p, uv)
+            np.testing.assert_allclose(uv_p, uv, atol=1e-6)
+        ras = frames.pixels_to_ras(np.diag([-0.29, -0.29, 1.0, 1.0]), [[100.0, 50.0]])
+        np.testing.assert_allclose(ras[0], [-29.0, -14.5, 0.0])
         with self.assertRaises(ValueError):
             frames.project(P, [[0.0, 0.0, 1000.0]])  # behind the focal spot (FG z points at the source here)
+
+    def test_engine_roadmap(self):
+        # vtkMTFNToolProjection (what the panel draws in 2D navigation) against the chain
+        # u ~ P T_MT^FG T_Tool^MT x_tool written out here.
+        cam = mt.vtkMTFNCArmCamera()
+        cam.SetImageSize(400, 300)
+        cam.SetPixelSpacing(0.5, 0.5)
+        cam.SetSID(1000)
+        Pm = mt.numpy_to_matrix(np.eye(4))
+        cam.GetProjectionMatrix(mt.numpy_to_matrix(self.fg_to_source), Pm)
+        tip = np.array([0.0, 0.0, 150.0])
+        # The tool placed so that its tip is at (0, 0, -20) in FG: in the picture.
+        self.tool_to_tracker = np.linalg.inv(self.tracker_to_fg) @ rigid(np.eye(3), (0.0, 0.0, -170.0))
+        proj = mt.vtkMTFNToolProjection()
+        proj.SetProjectionMatrix(Pm)
+        proj.SetTrackerToFG(mt.numpy_to_matrix(self.tracker_to_fg))
+        proj.SetToolToTracker(mt.numpy_to_matrix(self.tool_to_tracker))
+        proj.SetTipInTool(*tip)
+        proj.SetShaftInTool(0.0, 0.0, 100.0)
+        proj.Project()
+        chain = mt.matrix_to_numpy(Pm)[:3] @ self.tracker_to_fg @ self.tool_to_tracker
+        for got, x in ((proj.GetTip(), tip), (proj.GetShaft(), [0.0, 0.0, 100.0])):
+            h = chain @ np.append(x, 1.0)
+            np.testing.assert_allclose(got, h[:2] / h[2], atol=1e-9)
+        self.assertTrue(proj.GetInFront())
+        # The roadmap error against a tool 2 mm off in the tracker: the tip distance in
+        # detector-plane mm is the pixel distance times the spacing.
+        moved = self.tool_to_tracker.copy()
+        moved[:3, 3] += [2.0, 0.0, 0.0]
+        truth = mt.vtkMTFNToolProjection()
+        truth.SetProjectionMatrix(Pm)
+        truth.SetTrackerToFG(mt.numpy_to_matrix(self.tracker_to_fg))
+        truth.SetToolToTracker(mt.numpy_to_matrix(moved))
+        truth.SetTipInTool(*tip)
+        truth.SetShaftInTool(0.0, 0.0, 100.0)
+        truth.Project()
+        proj.ComputeRoadmapError(truth, 0.5, 0.5)
+        self.assertAlmostEqual(proj.GetTipDistanceMm(),
+                               0.5 * np.linalg.norm(np.subtract(proj.GetTip(), truth.GetTip())), places=9)
+        self.assertGreater(proj.GetTipDistanceMm(), 0.5)
+        # The picture: an RGB image of the shot's size with the needle in colour.
+        from vtkmodules.vtkCommonDataModel import vtkImageData
+        shot = mt.numpy_to_image(np.random.default_rng(1).uniform(0, 3, (300, 400)).astype(np.float32))
+        picture = vtkImageData()
+        proj.DrawRoadmap(shot, picture)
+        self.assertEqual(picture.GetDimensions(), (400, 300, 1))
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+        a = vtk_to_numpy(picture.GetPointData().GetScalars()).reshape(300, 400, 3).astype(int)
+        coloured = np.abs(a[..., 0] - a[..., 1]) + np.abs(a[..., 1] - a[..., 2]) > 30
+        self.assertGreater(coloured.sum(), 20)
 
 
 class DevicesTest(TempDirTestCase):
