@@ -147,6 +147,11 @@ class FlagsTest(TempDirTestCase):
         self.assertGreaterEqual(len(found), 5)
         missing = sorted(found - set(flags.FLAGS))
         self.assertEqual(missing, [], "add a plain-words entry to MTFluoroNav/MTFluoroNavLib/flags.py")
+        # The user guide's table lists every flag with the panel's words.
+        with open(os.path.join(SOURCE_DIR, "Docs", "UserGuide.md")) as f:
+            guide = f.read()
+        for name, (what, todo) in flags.FLAGS.items():
+            self.assertIn("| `%s` | %s | %s |" % (name, what, todo), guide, "Docs/UserGuide.md's flag table")
         what, todo = flags.describe("sid_mismatch")
         self.assertIn("SID", todo)
         self.assertIn("unheard_of", flags.describe("unheard_of")[0])
