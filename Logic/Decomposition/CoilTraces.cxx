@@ -1,6 +1,6 @@
 #include "Decomposition/CoilTraces.h"
 
-#include "Detection/FiducialDetector.h"
+#include "Geometry/ImageLevels.h"
 
 #include <opencv2/imgproc.hpp>
 
