@@ -18,6 +18,10 @@ public:
   ScopedSignalCancellation(const ScopedSignalCancellation&) = delete;
   ScopedSignalCancellation& operator=(const ScopedSignalCancellation&) = delete;
 
+  /// Seconds since the signal arrived (the handler reads the monotonic clock), for reporting
+  /// how promptly the work stopped; negative when no signal came.
+  double secondsSinceSignal() const;
+
 private:
   CancellationToken token_; ///< keeps the state the handler writes alive
   int signal_;

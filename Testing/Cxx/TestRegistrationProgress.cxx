@@ -300,8 +300,10 @@ TEST(RegistrationProgress, SignalCancelsTheToken) {
     const ScopedSignalCancellation guard(token);
     EXPECT_THROW({ ScopedSignalCancellation second{CancellationToken()}; }, std::logic_error); // one at a time
     EXPECT_FALSE(token.cancelled());
+    EXPECT_LT(guard.secondsSinceSignal(), 0);
     std::raise(SIGINT);
     EXPECT_TRUE(token.cancelled());
+    EXPECT_GE(guard.secondsSinceSignal(), 0);
   }
   EXPECT_EQ(std::signal(SIGINT, previous), previous); // the handler before was restored
 }

@@ -54,8 +54,11 @@ ProgressCallback progressLog() {
 }
 
 /// Interrupted: nothing is written, the exit code says so.
-void reportCancelled(const std::string& method) {
-  log("register (" + method + "): cancelled, no result written");
+void reportCancelled(const std::string& method, const ScopedSignalCancellation& ctrlC) {
+  const double s = ctrlC.secondsSinceSignal();
+  log("register (" + method + "): cancelled" +
+      (s >= 0 ? " " + std::to_string(std::lround(1e3 * s)) + " ms after the interrupt" : std::string()) +
+      ", no result written");
   setExitCode(Cancelled);
 }
 
@@ -97,7 +100,7 @@ void run(const RegisterOptions& o) {
     rep = registerCase(image, nullptr, Vec3::Zero(), ro, control);
   } else {
     const VolumeF ct = readVolume(c.ctPath);
-    if (control.cancelled()) return reportCancelled(o.method);
+    if (control.cancelled()) return reportCancelled(o.method, ctrlC);
     const auto t = std::chrono::steady_clock::now();
     const LevelVolumes volumes = prepareLevelVolumes(ct, c.carm, ro.intensity, o.threads);
     const double prepare = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -107,7 +110,7 @@ void run(const RegisterOptions& o) {
   RegistrationResult& r = rep.result;
   // Also when the interrupt came after the registration: the user asked for no result.
   if (r.status == statusName(RegistrationStatus::Cancelled) || control.cancelled())
-    return reportCancelled(o.method);
+    return reportCancelled(o.method, ctrlC);
   if (!o.maskOut.empty()) {
     if (rep.intensity && !rep.intensity->mask.empty()) {
       cv::Mat m;
