@@ -12,7 +12,7 @@
 namespace mtfn {
 namespace {
 
-cv::Mat maskAtLevel(const cv::Mat& mask, int level) {
+cv::Mat usedAtLevel(const cv::Mat& mask, int level) {
   if (mask.empty()) return cv::Mat();
   if (mask.type() != CV_8UC1) throw InputError("registration: the mask must be CV_8UC1");
   cv::Mat used = mask != 0, f; // 255 where used
@@ -40,7 +40,7 @@ RegistrationLevel::RegistrationLevel(const cv::Mat& fixedFull, const LevelVolume
   po.patchRadius = radius;
   po.weighting = weighting;
   po.threads = metricThreads;
-  const cv::Mat used = maskAtLevel(maskFull, level);
+  const cv::Mat used = usedAtLevel(maskFull, level);
   if (!used.empty()) {
     // The DRR is traced only where used (zero elsewhere); the similarity takes the used
     // region less the 3 px its gradients reach (5x5 smoothing + 3x3 Sobel), so neither
