@@ -263,8 +263,9 @@ TEST(IGTLReplay, WrittenImageSequenceReadsBackWithItkOurReaderAndTheTrackerReade
     EXPECT_FALSE(reader.layout().frameValid[3]);
     EXPECT_TRUE(reader.layout().frameValid[4]);
     cv::Mat got;
-    for (int f = 0; reader.next(got); ++f)
+    for (int f = 0; reader.next(got); ++f) {
       if (f != 3) EXPECT_EQ(cv::norm(got, frames[f], cv::NORM_INF), 0.0);
+    }
     const PlusSequence back = readPlusSequence(path);
     EXPECT_EQ(back.frameCount, 5);
     EXPECT_EQ(back.transforms.at("StylusToTracker").status[2], "MISSING");
