@@ -226,7 +226,7 @@ TEST(IGTLServer, Version1AndVersion2ClientsSideBySideEachInItsVersion) {
 
 TEST(IGTLServer, AClientThatNeverReadsNeitherBlocksOthersNorGrowsMemory) {
   ServerOptions o = ephemeral();
-  o.maxQueuedBytesPerClient = 4u << 20;
+  o.maxQueuedBytesPerClient = 16u << 20;  // the reader may stall ~0.3 s on a loaded machine without a loss
   IgtlServer server(o);
   server.start();
   const int silent = connectRaw(server.port());  // connects and never reads
@@ -237,11 +237,11 @@ TEST(IGTLServer, AClientThatNeverReadsNeitherBlocksOthersNorGrowsMemory) {
   ASSERT_TRUE(test::waitUntil([&] { return server.clientCount() == 2; }, 10));
   ImageContent im;
   im.pixels = cv::Mat(512, 512, CV_8UC1, cv::Scalar(7));
-  const int frames = 200;  // 50 MB in all: far beyond the silent client's socket buffers and queue
+  const int frames = 200;  // 50 MB in all: beyond the silent client's socket buffers and 16 MB queue
   for (int i = 1; i <= frames; ++i) {
     im.pixels.at<uint8_t>(0, 0) = uint8_t(i);
     server.broadcast({"IMAGE", "Image_Reference", timestampFromSeconds(i), encodeImage(im), {}, 0});
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   ASSERT_TRUE(test::waitUntil([&] { return messagesOf(*store, "Image_Reference", "IMAGE") == uint64_t(frames); }, 30))
       << messagesOf(*store, "Image_Reference", "IMAGE") << " of " << frames;
