@@ -264,7 +264,9 @@ TEST(IGTLReplay, WrittenImageSequenceReadsBackWithItkOurReaderAndTheTrackerReade
     EXPECT_TRUE(reader.layout().frameValid[4]);
     cv::Mat got;
     for (int f = 0; reader.next(got); ++f) {
-      if (f != 3) EXPECT_EQ(cv::norm(got, frames[f], cv::NORM_INF), 0.0);
+      if (f != 3) {
+        EXPECT_EQ(cv::norm(got, frames[f], cv::NORM_INF), 0.0);
+      }
     }
     const PlusSequence back = readPlusSequence(path);
     EXPECT_EQ(back.frameCount, 5);
