@@ -6,6 +6,9 @@
 #include "Core/Error.h"
 #include "IO/XRayDicomBridge.h"
 
+#include <gdcm-3.0/gdcmReader.h> // GDCM through ITK: its include folder is not on our path
+#include <gdcm-3.0/gdcmTrace.h>
+#include <gdcm-3.0/gdcmTransferSyntax.h>
 #include <itkGDCMImageIO.h>
 #include <itkImage.h>
 #include <itkImageFileReader.h>
@@ -16,6 +19,9 @@
 namespace mtfn::itkbridge {
 
 XRayDicomRaw readXRayDicomFile(const std::string& path, int frame, const std::vector<std::string>& tagKeys) {
+  // GDCM reports vendors' private tags it does not know ("Missing dict entry", "Inconsistent
+  // VR") as warnings on stderr: nothing a user can act on, and noise beside the tool's output.
+  gdcm::Trace::WarningOff();
   try {
     auto io = itk::GDCMImageIO::New();
     if (!io->CanReadFile(path.c_str())) throw InputError("not a DICOM file GDCM can read");
@@ -39,6 +45,18 @@ XRayDicomRaw readXRayDicomFile(const std::string& path, int frame, const std::ve
         const auto e = v.find_last_not_of(std::string(" \t\r\n\0", 5));
         v = b == std::string::npos ? "" : v.substr(b, e - b + 1);
         raw.tags[key] = v;
+      }
+    }
+
+    // GDCMImageIO's dictionary holds the data set only, not the file meta information
+    // (group 0002) where the transfer syntax is: read that header from the file.
+    for (const std::string& key : tagKeys) {
+      if (key != "0002|0010" || raw.tags.count(key)) continue;
+      gdcm::Reader meta;
+      meta.SetFileName(path.c_str());
+      if (meta.ReadUpToTag(gdcm::Tag(0x0008, 0x0000))) {
+        const gdcm::TransferSyntax& ts = meta.GetFile().GetHeader().GetDataSetTransferSyntax();
+        if (ts.IsValid() && ts.GetString()) raw.tags[key] = ts.GetString();
       }
     }
 
