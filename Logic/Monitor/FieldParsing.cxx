@@ -33,8 +33,8 @@ int directionSign(const std::string& s) {
 
 /// mm per unit, 0 when not a length unit.
 double unitScale(const std::string& s) {
-  if (s == "MM" || s == "mm") return 1.0;
-  if (s == "CM" || s == "cm") return 10.0;
+  if (s == "MM" || s == "mm" || s == "M") return 1.0; // "M": "MM" with its second letter lost
+  if (s == "CM" || s == "cm" || s == "C") return 10.0;
   if (s == "IN" || s == "in" || s == "\"") return 25.4;
   return 0.0;
 }
@@ -65,14 +65,16 @@ std::string defaultFieldPattern(MonitorFieldKind kind) {
   const std::string n = kNumber, s = kSigned;
   switch (kind) {
   case MonitorFieldKind::Sid:
-    return "(?:SID|FDA|FFA|SID\\.)(?: ?[:=])? ?" + n + " ?(CM|MM)?";
+    // The label's letters are not needed for the value: I/1 and D/0 confusions in it are
+    // taken ("S1D", "S10"), and a unit cut to its first letter ("C", "M") still tells cm from mm.
+    return "(?:SID|S1D|SI0|S10|5ID|FDA|FFA)(?: ?[:=])? ?" + n + " ?(CM|MM|C|M)?";
   case MonitorFieldKind::Primary:
     return "(LAO|RAO)(?: ?:)? ?" + n + "|" + n + " ?(LAO|RAO)|(?:PRIM(?:ARY|AER)?|ROT|P)?(?: ?:)? ?" + s;
   case MonitorFieldKind::Secondary:
     return "(CRAN|CRA|CAUD|CAU|KRAN|KRA|KAUD|KAU)(?: ?:)? ?" + n + "|" + n +
            " ?(CRAN|CRA|CAUD|CAU|KRAN|KRA|KAUD|KAU)|(?:SEC(?:ONDARY)?|SEK(?:UNDAER)?|ANG|S)?(?: ?:)? ?" + s;
   case MonitorFieldKind::Zoom:
-    return "(?:ZOOM|FD|FOV|FIELD|FELD|FORMAT)(?: ?:)? ?" + n + " ?(CM|MM|IN)?";
+    return "(?:ZOOM|FD|FOV|FIELD|FELD|FORMAT)(?: ?:)? ?" + n + " ?(CM|MM|IN|C|M)?";
   case MonitorFieldKind::Extra: return "";
   }
   return "";
@@ -85,7 +87,8 @@ std::string defaultFieldWhitelist(MonitorFieldKind kind) {
   // Upper case only but for "cm": lower-case letters are where Tesseract puts misreadings
   // ("crr" for "cm" when 'r' is allowed).
   case MonitorFieldKind::Primary: return digits + "LAORPIMY\xC2\xB0";
-  case MonitorFieldKind::Secondary: return digits + "CRAUDNKSE\xC2\xB0";
+  // No S: it reads "CRA 5" as "CRAS". Layouts with SEC/SEK labels give their own whitelist.
+  case MonitorFieldKind::Secondary: return digits + "CRAUDNK\xC2\xB0";
   case MonitorFieldKind::Zoom: return digits + "ZOMFDVIELRATcmCMN\"";
   case MonitorFieldKind::Extra: return "";
   }
@@ -105,7 +108,10 @@ std::pair<double, double> defaultFieldRange(MonitorFieldKind kind) {
 
 ParsedField parseFieldText(const MonitorField& field, const std::string& text) {
   ParsedField r;
-  const std::string t = normalizeOverlayText(text);
+  std::string t = normalizeOverlayText(text);
+  // Trailing punctuation is noise Tesseract adds after the last glyph ("LAO 46.", "RAO 95,").
+  while (!t.empty() && std::string(".:;'`").find(t.back()) != std::string::npos) t.pop_back();
+  while (!t.empty() && t.back() == ' ') t.pop_back();
   const std::string pattern = field.pattern.empty() ? defaultFieldPattern(field.kind) : field.pattern;
   if (pattern.empty()) return r; // an extra field without a pattern: text only
   std::smatch m;

@@ -101,35 +101,72 @@ LayoutSearchResult discoverMonitorLayout(OverlayReader& reader, const cv::Mat& f
   const std::vector<cv::Rect> lines = textLines(g, search);
   struct Claim { MonitorField field; double confidence = -1; };
   std::map<MonitorFieldKind, Claim> claims;
+  const MonitorFieldKind kinds[] = {MonitorFieldKind::Sid, MonitorFieldKind::Primary, MonitorFieldKind::Secondary,
+                                    MonitorFieldKind::Zoom};
+  // Each line is read once with every label's letters allowed, which finds its label; only
+  // lines with a known label are read again with that kind's own whitelist (a union of all
+  // labels' letters lets Tesseract misread values: "SID 110 c" for "SID 110 cm"). A line
+  // per kind of field, read once or twice, keeps the search near 0.2 s where reading every
+  // line with every kind's whitelist took a second.
+  std::string anyLabel;
+  for (MonitorFieldKind k : kinds)
+    for (char c : defaultFieldWhitelist(k))
+      if (anyLabel.find(c) == std::string::npos) anyLabel.push_back(c);
+  // Tries `k` on a line; true when the line claims (or already claimed) the kind.
+  auto tryKind = [&](MonitorFieldKind k, const cv::Rect& region, LayoutSearchLine& l) {
+    const LineRead read = reader.readLine(g(region), defaultFieldWhitelist(k));
+    if (read.absent) return false;
+    MonitorField f;
+    f.kind = k;
+    f.name = monitorFieldKindName(k);
+    f.region = normalizedRegion(region, g.size());
+    const ParsedField p = parseFieldText(f, read.text);
+    // A SID label with a number claims the field even when the unit was misread here: the
+    // reads with the layout check the whole line again.
+    static const std::regex sidLike("(SID|S1D|S10|FDA|FFA)[: ]*[0-9]{2,4}.*");
+    const bool sidClaim = k == MonitorFieldKind::Sid && std::regex_match(normalizeOverlayText(read.text), sidLike);
+    if (!p.value && !sidClaim) return false;
+    // Signed angles without a label are too ambiguous to claim a field from.
+    if ((k == MonitorFieldKind::Primary || k == MonitorFieldKind::Secondary) && p.labelText.empty()) return false;
+    l.text = read.text;
+    l.kind = f.name;
+    Claim& c = claims[k];
+    if (read.confidence > c.confidence) c = {f, read.confidence};
+    return true;
+  };
+  std::vector<std::pair<cv::Rect, size_t>> unlabelled; // region, index into out.lines
   for (const cv::Rect& line : lines) {
     const cv::Rect region = fieldRegion(line, lines, search);
     LayoutSearchLine l{line, "", ""};
-    // Each kind read with its own whitelist: a union of all labels' letters lets Tesseract
-    // misread more ("SID 110 c" for "SID 110 cm").
-    for (MonitorFieldKind k : {MonitorFieldKind::Sid, MonitorFieldKind::Primary, MonitorFieldKind::Secondary,
-                               MonitorFieldKind::Zoom}) {
-      const LineRead read = reader.readLine(g(region), defaultFieldWhitelist(k));
-      if (read.absent) break;
-      if (l.text.empty()) l.text = read.text;
-      MonitorField f;
-      f.kind = k;
-      f.name = monitorFieldKindName(k);
-      f.region = normalizedRegion(region, g.size());
-      const ParsedField p = parseFieldText(f, read.text);
-      // A SID label with a number claims the field even when the unit was misread here: the
-      // reads with the layout check the whole line again.
-      static const std::regex sidLike("(SID|FDA|FFA)[: ]*[0-9]{2,4}.*");
-      const bool sidClaim = k == MonitorFieldKind::Sid && std::regex_match(normalizeOverlayText(read.text), sidLike);
-      if (!p.value && !sidClaim) continue;
-      // Signed angles without a label are too ambiguous to claim a field from.
-      if ((k == MonitorFieldKind::Primary || k == MonitorFieldKind::Secondary) && p.labelText.empty()) continue;
-      l.text = read.text;
-      l.kind = f.name;
-      Claim& c = claims[k];
-      if (read.confidence > c.confidence) c = {f, read.confidence};
-      break;
+    const LineRead first = reader.readLine(g(region), anyLabel);
+    if (first.absent) {
+      out.lines.push_back(l);
+      continue;
     }
+    l.text = first.text;
+    const std::string t = normalizeOverlayText(first.text);
+    std::vector<MonitorFieldKind> labelled;
+    static const std::regex sidLabel("(^|[^A-Z])(SID|S1D|S10|SI0|FDA|FFA)"), primaryLabel("LAO|RAO"),
+        secondaryLabel("CRA|CAU|KRA|KAU"), zoomLabel("ZOOM|FOV|FORMAT|FELD|FIELD|(^|[^A-Z])FD");
+    if (std::regex_search(t, sidLabel)) labelled.push_back(MonitorFieldKind::Sid);
+    if (std::regex_search(t, primaryLabel)) labelled.push_back(MonitorFieldKind::Primary);
+    if (std::regex_search(t, secondaryLabel)) labelled.push_back(MonitorFieldKind::Secondary);
+    if (std::regex_search(t, zoomLabel)) labelled.push_back(MonitorFieldKind::Zoom);
+    bool claimed = false;
+    for (MonitorFieldKind k : labelled)
+      if (tryKind(k, region, l)) {
+        claimed = true;
+        break;
+      }
+    if (!claimed && labelled.empty()) unlabelled.emplace_back(region, out.lines.size());
     out.lines.push_back(l);
+  }
+  // A kind still missing: its label may have been misread in the first pass, so the lines
+  // without a label are tried with that kind's own whitelist (the slow path).
+  for (MonitorFieldKind k : kinds) {
+    if (claims.count(k) || k == MonitorFieldKind::Zoom) continue;
+    for (const auto& [region, index] : unlabelled)
+      if (out.lines[index].kind.empty() && tryKind(k, region, out.lines[index])) break;
   }
   for (auto& [kind, claim] : claims) out.layout.fields.push_back(claim.field);
   return out;

@@ -19,6 +19,7 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -98,10 +99,12 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
+/// A text line normalised once: dark ink on white, the ink's box with a margin, the contrast
+/// stretched so that the background is 255 and the ink's mean 0; at the frame's scale.
 struct Prepared {
   bool absent = true;
-  cv::Mat line;   ///< CV_8U, dark ink on white, padded, cap height about 36 px
-  cv::Mat second; ///< the same line binarised at mid-contrast, cap height about 26 px
+  cv::Mat normal;
+  int inkHeight = 0; ///< px of the frame: the ink box's height, about the cap height
   cv::Rect inkBox;
 };
 
@@ -109,13 +112,13 @@ Prepared prepareLine(const cv::Mat& grey) {
   Prepared p;
   if (grey.rows < 4 || grey.cols < 4) return p;
   cv::Mat bin;
-  const double t = cv::threshold(grey, bin, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+  cv::threshold(grey, bin, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+  // The background is the larger class: the polarity follows from the histogram.
   const int bright = cv::countNonZero(bin);
   const bool darkBackground = bright < static_cast<int>(grey.total()) - bright;
   cv::Mat ink = darkBackground ? bin : ~bin;
   const double inkMean = cv::mean(grey, ink)[0], bgMean = cv::mean(grey, ~ink)[0];
   if (std::abs(bgMean - inkMean) < 25 || cv::countNonZero(ink) < 6) return p;
-  (void)t;
   // Specks of one or two pixels (noise) do not make the ink box.
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(ink, labels, stats, centroids, 8, CV_32S);
@@ -129,24 +132,58 @@ Prepared prepareLine(const cv::Mat& grey) {
   }
   if (!kept || box.height < 4) return p;
   p.inkBox = box;
+  p.inkHeight = box.height;
   const int margin = std::max(2, box.height / 4);
   const cv::Rect padded = (box + cv::Size(2 * margin, 2 * margin) - cv::Point(margin, margin)) &
                           cv::Rect(0, 0, grey.cols, grey.rows);
-  // Dark ink on white; the grey levels kept (Tesseract binarises better than a fixed cut).
-  cv::Mat g = grey(padded).clone();
-  if (darkBackground) g = 255 - g;
-  const double scale = std::clamp(30.0 / box.height, 0.5, 6.0);
-  cv::Mat big;
-  cv::resize(g, big, cv::Size(), scale, scale, scale > 1 ? cv::INTER_CUBIC : cv::INTER_AREA);
-  cv::copyMakeBorder(big, p.line, 12, 12, 12, 12, cv::BORDER_CONSTANT, cv::Scalar(darkBackground ? 255 - bgMean : bgMean));
-  // The second rendering: larger, linear interpolation, so its errors differ from the first's.
-  const double scale2 = std::clamp(44.0 / box.height, 0.5, 8.0);
-  cv::Mat other;
-  cv::resize(g, other, cv::Size(), scale2, scale2, scale2 > 1 ? cv::INTER_LINEAR : cv::INTER_AREA);
-  cv::copyMakeBorder(other, p.second, 16, 16, 16, 16, cv::BORDER_CONSTANT, cv::Scalar(darkBackground ? 255 - bgMean : bgMean));
+  cv::Mat g;
+  grey(padded).convertTo(g, CV_32F);
+  // Ink mean -> 0, background mean -> 255, either polarity.
+  const double gain = 255.0 / (bgMean - inkMean);
+  g = (g - inkMean) * gain;
+  g.convertTo(p.normal, CV_8U);
   p.absent = false;
   return p;
 }
+
+/// The renderings of a prepared line Tesseract is shown in turn, each with errors of its own:
+/// different cap heights and interpolations, a binarised one, and for a blurred bold font one
+/// whose strokes are thinned. Tesseract's LSTM reads best at a cap height of 30-40 px.
+constexpr int kRenderings = 5;
+
+cv::Mat rendering(const Prepared& p, int i) {
+  static const double capPx[kRenderings] = {34, 46, 28, 40, 38};
+  const double scale = std::clamp(capPx[i] / p.inkHeight, 0.5, 8.0);
+  cv::Mat big;
+  const int interpolation = scale <= 1 ? cv::INTER_AREA : i == 2 ? cv::INTER_LINEAR : cv::INTER_CUBIC;
+  cv::resize(p.normal, big, cv::Size(), scale, scale, interpolation);
+  if (i == 1) cv::threshold(big, big, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+  if (i == 3) { // thinner strokes: bold fonts run together under blur
+    cv::dilate(big, big, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
+  }
+  if (i == 4) { // thicker strokes: thin fonts fade under blur and JPEG
+    cv::erode(big, big, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
+  }
+  const int border = 10;
+  cv::Mat out;
+  cv::copyMakeBorder(big, out, border, border, border, border, cv::BORDER_CONSTANT, cv::Scalar(255));
+  return out;
+}
+
+/// The value of a geometry field decided from its renderings, read one after another until
+/// two confident ones agree (then no more are needed) or two disagree (then none can be
+/// trusted). A rendering agrees when it parses to the same value, or when it holds the same
+/// number, label and unit tokens with other letters misread (confirmsReading). A wrong value
+/// thus needs two renderings that misread it the same way while no other rendering reads a
+/// different plausible value.
+struct Decision {
+  std::optional<double> value;
+  std::string flag; ///< "" when decided
+  LineText first;   ///< the first rendering's text (the field's raw text)
+  double confidence = 0, minSymbolConfidence = 0;
+  int renderings = 0;
+};
+
 
 struct FieldCache {
   bool valid = false;
@@ -163,6 +200,10 @@ struct OverlayReader::Impl {
   tesseract::TessBaseAPI api;
   std::map<std::string, FieldCache> cache;
   long recognitions = 0;
+  /// One rendering through Tesseract (the whitelist set beforehand).
+  LineText recognise(const cv::Mat& line);
+  /// A field's value from as many renderings as it takes (at most kRenderings).
+  Decision decide(const MonitorField& f, const cv::Mat& grey);
 };
 
 OverlayReader::OverlayReader(const OverlayReaderOptions& options) : impl_(std::make_unique<Impl>()) {
@@ -184,10 +225,16 @@ OverlayReader::OverlayReader(const OverlayReaderOptions& options) : impl_(std::m
     b = e + 1;
   }
   limitOpenMPToOneThread();
-  if (impl_->api.Init(dir.c_str(), langs.c_str(), tesseract::OEM_LSTM_ONLY) != 0)
+  // No dictionaries: overlay text is labels and numbers, and a word list only pulls digits
+  // towards words. They must be off at Init (they are loaded then).
+  const std::vector<std::string> names{"load_system_dawg", "load_freq_dawg", "load_punc_dawg", "load_number_dawg",
+                                       "load_unambig_dawg", "load_bigram_dawg"};
+  const std::vector<std::string> values(names.size(), "F");
+  if (impl_->api.Init(dir.c_str(), langs.c_str(), tesseract::OEM_LSTM_ONLY, nullptr, 0, &names, &values, false) != 0)
     throw InputError("tessdata: Tesseract could not start with language '" + langs + "' from " + dir);
-  impl_->api.SetPageSegMode(tesseract::PSM_SINGLE_LINE);
   impl_->api.SetVariable("debug_file", "/dev/null");
+  // Each symbol's rival candidates, for the digit-ambiguity test (OverlayReaderOptions).
+  impl_->api.SetVariable("lstm_choice_mode", "2");
 }
 
 OverlayReader::~OverlayReader() { impl_->api.End(); }
@@ -196,8 +243,56 @@ const OverlayReaderOptions& OverlayReader::options() const { return impl_->optio
 long OverlayReader::recognitions() const { return impl_->recognitions; }
 void OverlayReader::reset() { impl_->cache.clear(); }
 
-LineRead OverlayReader::readLine(const cv::Mat& greyRegion, const std::string& whitelist, bool secondOpinion) {
+LineText OverlayReader::Impl::recognise(const cv::Mat& line) {
+  LineText r;
+  for (tesseract::PageSegMode mode : {tesseract::PSM_SINGLE_LINE, tesseract::PSM_RAW_LINE}) {
+    // A bold font under blur can make the single-line layout analysis drop every blob; the
+    // raw-line mode skips that analysis (its text has more stray marks, so it comes second).
+    api.SetPageSegMode(mode);
+    api.SetImage(line.data, line.cols, line.rows, 1, static_cast<int>(line.step));
+    api.SetSourceResolution(300);
+    ++recognitions;
+    std::unique_ptr<char[]> t(api.GetUTF8Text());
+    r.text = trim(t ? t.get() : "");
+    if (!r.text.empty()) break;
+  }
+  r.confidence = std::max(0, api.MeanTextConf());
+  r.minSymbolConfidence = r.text.empty() ? 0 : 100;
+  r.minDigitConfidence = r.minLetterConfidence = 100;
+  std::unique_ptr<tesseract::ResultIterator> it(api.GetIterator());
+  if (it && !r.text.empty()) {
+    do {
+      const double c = it->Confidence(tesseract::RIL_SYMBOL);
+      r.minSymbolConfidence = std::min(r.minSymbolConfidence, c);
+      std::unique_ptr<char[]> sym(it->GetUTF8Text(tesseract::RIL_SYMBOL));
+      const unsigned char ch = sym && sym[0] ? static_cast<unsigned char>(sym[0]) : 0;
+      if (std::isdigit(ch) || ch == '.' || ch == ',' || ch == '+' || ch == '-') {
+        r.minDigitConfidence = std::min(r.minDigitConfidence, c);
+        // The LSTM's other candidates for this symbol (lstm_choice_mode 2), best first.
+        tesseract::ChoiceIterator choice(*it);
+        double best = -1;
+        do {
+          const char* alt = choice.GetUTF8Text();
+          const double ac = choice.Confidence();
+          if (best < 0) {
+            best = std::max(ac, 1e-6);
+            continue;
+          }
+          const unsigned char a = alt && alt[0] ? static_cast<unsigned char>(alt[0]) : 0;
+          if ((std::isdigit(a) || a == '.' || a == ',') && a != ch) r.digitAmbiguity = std::max(r.digitAmbiguity, ac / best);
+        } while (choice.Next());
+      }
+      else if (std::isalpha(ch)) r.minLetterConfidence = std::min(r.minLetterConfidence, c);
+    } while (it->Next(tesseract::RIL_SYMBOL));
+  }
+  api.Clear();
+  return r;
+}
+
+LineRead OverlayReader::readLine(const cv::Mat& greyRegion, const std::string& whitelist, int renderings) {
   if (greyRegion.type() != CV_8UC1) throw InputError("readLine needs a CV_8U grey region");
+  if (renderings < 1 || renderings > kRenderings)
+    throw InputError("readLine: renderings must lie in 1.." + std::to_string(kRenderings));
   LineRead r;
   const Prepared p = prepareLine(greyRegion);
   r.inkBox = p.inkBox;
@@ -205,28 +300,14 @@ LineRead OverlayReader::readLine(const cv::Mat& greyRegion, const std::string& w
     r.absent = true;
     return r;
   }
-  tesseract::TessBaseAPI& api = impl_->api;
-  api.SetVariable("tessedit_char_whitelist", whitelist.c_str());
-  auto recognise = [&](const cv::Mat& line, std::string& text, double& confidence, double& minSymbol) {
-    api.SetImage(line.data, line.cols, line.rows, 1, static_cast<int>(line.step));
-    api.SetSourceResolution(300);
-    ++impl_->recognitions;
-    std::unique_ptr<char[]> t(api.GetUTF8Text());
-    text = trim(t ? t.get() : "");
-    confidence = std::max(0, api.MeanTextConf());
-    minSymbol = text.empty() ? 0 : 100;
-    std::unique_ptr<tesseract::ResultIterator> it(api.GetIterator());
-    if (it && !text.empty()) {
-      do {
-        minSymbol = std::min(minSymbol, static_cast<double>(it->Confidence(tesseract::RIL_SYMBOL)));
-      } while (it->Next(tesseract::RIL_SYMBOL));
-    }
-    api.Clear();
-  };
-  recognise(p.line, r.text, r.confidence, r.minSymbolConfidence);
-  if (secondOpinion) recognise(p.second, r.secondText, r.secondConfidence, r.secondMinSymbolConfidence);
+  impl_->api.SetVariable("tessedit_char_whitelist", whitelist.c_str());
+  for (int i = 0; i < renderings; ++i) r.readings.push_back(impl_->recognise(rendering(p, i)));
+  r.text = r.readings.front().text;
+  r.confidence = r.readings.front().confidence;
+  r.minSymbolConfidence = r.readings.front().minSymbolConfidence;
   return r;
 }
+
 
 MonitorReading OverlayReader::read(const cv::Mat& frame, const MonitorLayout& layout) {
   const std::string problem = monitorLayoutProblem(layout);
@@ -242,37 +323,21 @@ MonitorReading OverlayReader::read(const cv::Mat& frame, const MonitorLayout& la
     if (c.valid && c.reading.region == region && (h == c.hash || sameContent(g, c.grey))) {
       fr = c.reading;
       fr.reread = false;
+      fr.renderingsRead = 0;
     } else {
       fr.name = f.name;
       fr.kind = f.kind;
       fr.region = region;
-      const bool geometry = f.kind != MonitorFieldKind::Extra;
-      const LineRead line = readLine(g, f.whitelist.empty() ? defaultFieldWhitelist(f.kind) : f.whitelist, geometry);
-      fr.rawText = line.text;
-      fr.confidence = line.confidence;
-      fr.minSymbolConfidence = line.minSymbolConfidence;
-      if (line.absent || line.text.empty()) {
-        fr.flags.push_back("absent");
-      } else {
-        const ParsedField parsed = parseFieldText(f, line.text);
-        if (!parsed.flag.empty()) fr.flags.push_back(parsed.flag);
-        bool agreed = true;
-        if (geometry && parsed.flag.empty()) {
-          // Two renderings of the line must give the same value: a misread digit under blur
-          // or at 10 px rarely repeats in both, and a wrong value must never pass as valid.
-          agreed = confirmsReading(f, parsed, line.secondText);
-          fr.confidence = std::min(line.confidence, line.secondConfidence);
-          fr.minSymbolConfidence = std::min(line.minSymbolConfidence, line.secondMinSymbolConfidence);
-          if (!agreed) fr.flags.push_back("disagreement");
-        }
-        const bool confident = fr.confidence >= impl_->options.minConfidence &&
-                               fr.minSymbolConfidence >= impl_->options.minSymbolConfidence;
-        if (parsed.flag.empty() && agreed && !confident) fr.flags.push_back("low_confidence");
-        if (parsed.flag.empty() && agreed && confident && (parsed.value || f.kind == MonitorFieldKind::Extra)) {
-          fr.valid = true;
-          fr.value = parsed.value;
-          if (parsed.value) c.lastGood = parsed.value;
-        }
+      const Decision d = impl_->decide(f, g);
+      fr.rawText = d.first.text;
+      fr.confidence = d.confidence;
+      fr.minSymbolConfidence = d.minSymbolConfidence;
+      fr.renderingsRead = d.renderings;
+      if (!d.flag.empty()) fr.flags.push_back(d.flag);
+      if (d.flag.empty() && (d.value || f.kind == MonitorFieldKind::Extra)) {
+        fr.valid = true;
+        fr.value = d.value;
+        if (d.value) c.lastGood = d.value;
       }
       if (!fr.valid && c.lastGood) {
         fr.value = c.lastGood;
@@ -297,6 +362,102 @@ MonitorReading OverlayReader::read(const cv::Mat& frame, const MonitorLayout& la
     out.fields.push_back(std::move(fr));
   }
   return out;
+}
+
+Decision OverlayReader::Impl::decide(const MonitorField& f, const cv::Mat& g) {
+  Decision d;
+  const Prepared p = prepareLine(g);
+  if (p.absent) {
+    d.flag = "absent";
+    return d;
+  }
+  api.SetVariable("tessedit_char_whitelist", (f.whitelist.empty() ? defaultFieldWhitelist(f.kind) : f.whitelist).c_str());
+  const bool geometry = f.kind != MonitorFieldKind::Extra;
+  const bool angle = f.kind == MonitorFieldKind::Primary || f.kind == MonitorFieldKind::Secondary;
+  const auto confident = [&](const LineText& t) {
+    const double symbols = angle ? std::min(t.minDigitConfidence, t.minLetterConfidence) : t.minDigitConfidence;
+    return t.confidence >= options.minConfidence && symbols >= options.minSymbolConfidence &&
+           t.digitAmbiguity < options.maxDigitAmbiguity;
+  };
+  d.first = recognise(rendering(p, 0));
+  d.renderings = 1;
+  d.confidence = d.first.confidence;
+  d.minSymbolConfidence = d.first.minSymbolConfidence;
+  if (d.first.text.empty()) {
+    d.flag = "absent";
+    return d;
+  }
+  const ParsedField firstParse = parseFieldText(f, d.first.text);
+  if (!geometry) { // extra fields: one reading, its text (and a value when the pattern yields one)
+    d.flag = firstParse.flag;
+    if (d.flag.empty() && !confident(d.first)) d.flag = "low_confidence";
+    if (d.flag.empty()) d.value = firstParse.value;
+    return d;
+  }
+  // Candidates: each distinct plausible value read, with its parse and its confident votes.
+  struct Candidate {
+    ParsedField parsed;
+    int votes = 0, lowConfidence = 0;
+    double confidence = 100, minSymbol = 100;
+  };
+  std::vector<Candidate> candidates;
+  std::vector<std::string> seen{normalizeOverlayText(d.first.text)};
+  std::vector<LineText> unparsed; // may confirm a value a later rendering parses
+  const auto count = [&](Candidate& into, const LineText& t) {
+    if (!confident(t)) {
+      ++into.lowConfidence;
+      return;
+    }
+    ++into.votes;
+    into.confidence = std::min(into.confidence, t.confidence);
+    into.minSymbol = std::min(into.minSymbol, t.minSymbolConfidence);
+  };
+  const auto vote = [&](const LineText& t, const ParsedField& parsed) {
+    Candidate* into = nullptr;
+    if (parsed.value) {
+      for (Candidate& c : candidates)
+        if (*c.parsed.value == *parsed.value) into = &c;
+      if (!into) {
+        candidates.push_back({parsed});
+        into = &candidates.back();
+        // Not parsed: a text still confirms a value whose number, label and unit it holds.
+        for (const LineText& u : unparsed)
+          if (confirmsReading(f, parsed, u.text)) count(*into, u);
+      }
+      count(*into, t);
+      return;
+    }
+    for (Candidate& c : candidates)
+      if (confirmsReading(f, c.parsed, t.text)) into = &c;
+    if (!into) {
+      unparsed.push_back(t);
+      return;
+    }
+    count(*into, t);
+  };
+  vote(d.first, firstParse);
+  for (int i = 1; i < kRenderings; ++i) {
+    const LineText t = recognise(rendering(p, i));
+    ++d.renderings;
+    const ParsedField parsed = parseFieldText(f, t.text);
+    vote(t, parsed);
+    if (candidates.size() > 1) break; // two plausible values: neither can be trusted
+    if (!candidates.empty() && candidates[0].votes >= 2) break;
+    // The same implausible or unparsed text twice: more renderings rarely change it.
+    const std::string n = normalizeOverlayText(t.text);
+    if (candidates.empty() && std::find(seen.begin(), seen.end(), n) != seen.end()) break;
+    seen.push_back(n);
+  }
+  if (candidates.size() == 1 && candidates[0].votes >= 2) {
+    d.value = candidates[0].parsed.value;
+    d.confidence = candidates[0].confidence;
+    d.minSymbolConfidence = candidates[0].minSymbol;
+    return d;
+  }
+  if (candidates.size() > 1) d.flag = "disagreement";
+  else if (candidates.size() == 1) d.flag = candidates[0].votes + candidates[0].lowConfidence >= 2 ? "low_confidence" : "disagreement";
+  else d.flag = firstParse.flag.empty() ? "unparsed" : firstParse.flag;
+  return d;
 }
 
 } // namespace mtfn

@@ -27,10 +27,11 @@ struct FieldReading {
   bool valid = false;      ///< the value was read from this frame's text and is plausible
   bool held = false;       ///< the value is the last good one; this frame's read failed
   bool reread = true;      ///< false: the region's pixels were unchanged, the earlier reading is returned
-  double confidence = 0;   ///< Tesseract's mean word confidence, 0..100
-  double minSymbolConfidence = 0; ///< the least confident character, 0..100
+  int renderingsRead = 0;  ///< renderings of the line Tesseract read for this frame (0 when unchanged)
+  double confidence = 0;   ///< Tesseract's mean word confidence, 0..100 (the least of the agreeing renderings)
+  double minSymbolConfidence = 0; ///< the least confident character, 0..100 (of the agreeing renderings)
   /// Why the value is not valid: "absent" (no text in the region), "unparsed", "no_unit",
-  /// "out_of_range", "disagreement" (the two readings differ), "low_confidence"; and
+  /// "out_of_range", "disagreement" (no two renderings agree, or two differ), "low_confidence"; and
   /// "held_last_good" with a held value.
   std::vector<std::string> flags;
 };
@@ -49,26 +50,41 @@ struct MonitorReading {
 struct OverlayReaderOptions {
   std::string tessdataDir;        ///< empty: defaultTessdataDir()
   std::string language = "eng";   ///< Tesseract language(s), e.g. "eng" or "eng+deu"
-  double minConfidence = 0;       ///< mean word confidence below this: "low_confidence" (Tesseract's word mean is erratic; the agreement of two readings decides)
-  double minSymbolConfidence = 30; ///< any character below this (in either reading): "low_confidence"
+  double minConfidence = 0;       ///< mean word confidence below this: "low_confidence" (Tesseract's word mean is erratic; the agreement of renderings decides)
+  /// A rendering with a digit (SID, zoom; digits and the direction label for angles) below
+  /// this does not count as agreeing. Units and the SID label do not count: a misread unit
+  /// gives a value out of range, and the label carries no value.
+  double minSymbolConfidence = 30;
+  /// A rendering whose digitAmbiguity reaches this does not count as agreeing: a digit that
+  /// could as well be another ("47" for "4.3" under blur) is misread alike in every rendering.
+  double maxDigitAmbiguity = 0.5;
 };
 
 /// $TESSDATA_PREFIX when set, else Debian's /usr/share/tesseract-ocr/5/tessdata (then
 /// 4.00/tessdata) when present, else "".
 std::string defaultTessdataDir();
 
+/// What Tesseract returned for one rendering of a line.
+struct LineText {
+  std::string text;              ///< trimmed
+  double confidence = 0;         ///< mean word confidence, 0..100
+  double minSymbolConfidence = 0; ///< the least confident character, 0..100
+  double minDigitConfidence = 0;  ///< the least confident of the digits, '.', '+', '-' (100 when none)
+  double minLetterConfidence = 0; ///< the least confident of the letters (100 when none)
+  /// The strongest rival of a digit or decimal point read: another digit or a point that
+  /// Tesseract's LSTM also saw there, its confidence over the chosen one's (0 none, 1 a tie).
+  double digitAmbiguity = 0;
+};
+
 /// One line of text read from a grey region: the building block of read() and of the
 /// layout search (Monitor/LayoutDiscovery.h).
 struct LineRead {
   bool absent = false;           ///< no text-like contrast in the region
-  std::string text;              ///< trimmed
-  double confidence = 0, minSymbolConfidence = 0;
-  /// The second opinion: the line binarised and read at a smaller scale ("" when not asked).
-  std::string secondText;
-  double secondConfidence = 0, secondMinSymbolConfidence = 0;
+  std::string text;              ///< the first rendering's text, trimmed
+  double confidence = 0, minSymbolConfidence = 0; ///< the first rendering's
+  std::vector<LineText> readings; ///< every rendering read, in order (the first included)
   cv::Rect inkBox;               ///< the text's bounding box inside the region, px
 };
-
 class OverlayReader {
 public:
   /// Starts Tesseract (about 0.1 s). A missing tessdata folder or language file is an
@@ -82,10 +98,10 @@ public:
   /// region outside the frame is an InputError naming the field; a failed read is flagged.
   MonitorReading read(const cv::Mat& frame, const MonitorLayout& layout);
 
-  /// Read one line from a grey CV_8U region (any polarity) with a character whitelist ("" none);
-  /// with `secondOpinion` also a second rendering of it (read() asks for one for the SID,
-  /// angles and zoom and accepts a value only when both readings agree).
-  LineRead readLine(const cv::Mat& greyRegion, const std::string& whitelist, bool secondOpinion = false);
+  /// Read one line from a grey CV_8U region (any polarity) with a character whitelist ("" none),
+  /// in `renderings` (1..5) renderings of it (read() reads the SID, angles and zoom in up to
+  /// five and accepts a value only when two of them agree and none differs).
+  LineRead readLine(const cv::Mat& greyRegion, const std::string& whitelist, int renderings = 1);
 
   /// Forget the cached regions and the last good values (a new C-arm, a new session).
   void reset();
