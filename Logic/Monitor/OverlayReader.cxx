@@ -1,6 +1,8 @@
 // Tesseract is given each field's text line normalised the way its LSTM reads best: dark
-// ink on white, cropped to the ink with a margin and scaled to a cap height of about 36 px
-// (small monitor text at 10-13 px is read poorly otherwise). Tesseract 5.3 spreads its
+// ink on white (the polarity from the region's histogram), cropped to the ink with a
+// margin, the contrast stretched, scaled to a cap height of 28-46 px with a white border
+// (small monitor text at 10-13 px is read poorly otherwise), in several renderings whose
+// agreement decides (Docs/Monitor.md). Tesseract 5.3 spreads its
 // LSTM over an OpenMP team, which costs more than it gains on a single line (about 6 ms
 // with one thread, 30-45 ms with the default team; Docs/Monitor.md), so OpenMP is held to
 // one thread before the engine starts.

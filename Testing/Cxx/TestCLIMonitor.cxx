@@ -6,7 +6,11 @@
 #include "IO/CaseIO.h"
 #include "IO/ImageIO.h"
 #include "IO/MonitorLayoutIO.h"
+#include "Simulation/CaseScenario.h"
+#include "Simulation/FrameProjector.h"
 #include "Simulation/MonitorFrameSimulator.h"
+
+#include <opencv2/imgproc.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -174,6 +178,45 @@ TEST(CLIMonitor, CarmFromDicomNamesAMissingTagAndExitsWith2) {
   const auto bad = runCli("carm-from-dicom " + tmp.file("x.dcm") + " --out " + tmp.file("c2.json"));
   EXPECT_EQ(bad.exitCode, 2);
   EXPECT_NE(bad.err.find("x.dcm"), std::string::npos) << bad.err;
+}
+
+// Oracle: the detector spacing of the rendered frame image times the simulator's scale into
+// the monitor's fluoroscopic rectangle (as in TestMonitorSpacing.cxx).
+TEST(CLIMonitor, CalibrateMonitorWritesTheSpacingToCarmJson) {
+  test::TempDir tmp;
+  const FrameDefinition def = readFrame(MTFN_SOURCE_DIR "/Resources/Frames/MountingFrame19.frame.json");
+  const CArmCamera detector(700, 700, 1000.0, Vec2(0.4, 0.4));
+  cv::Mat I;
+  cv::exp(-frameLineIntegral(def, detector, makeCasePoses(CaseScenario{}, Vec3::Zero()).FGToSource), I);
+  MonitorFrameSpec s;
+  s.fluoroRect = cv::Rect(38, 76, 870, 870);
+  s.texts = {{"sid", "SID 100 cm"}, {"primary", "LAO 0\xC2\xB0"}, {"secondary", "CRA 0\xC2\xB0"}};
+  const SimulatedMonitorFrame f = simulateMonitorFrame(I * 230, readMonitorLayout(kLayouts + "simulated.json"), s);
+  const std::string frame = tmp.file("fiducials.png");
+  writeColorImage(f.bgr, frame);
+  const double truth = 0.4 * 700 / 870;
+  // The SID given, then read from the frame with the layout.
+  for (const std::string& sid : {std::string("--sid 1000"), std::string("--layout simulated")}) {
+    const auto r = runCli("calibrate-monitor " + frame + " " + sid + " --out " + tmp.file("carm.json") + " --json");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const CArmSpec c = readCArm(tmp.file("carm.json"));
+    EXPECT_EQ(c.width, 870);
+    EXPECT_DOUBLE_EQ(c.sid, 1000);
+    EXPECT_NEAR(c.pixelSpacing.x() / truth, 1.0, 0.01) << sid;
+    EXPECT_NEAR(c.pixelSpacing.y() / truth, 1.0, 0.01) << sid;
+    EXPECT_EQ(parseJson(r.out)["fiducials"].get<int>() >= 12, true) << r.out;
+  }
+  // No SID at all; a frame without fiducials.
+  EXPECT_EQ(runCli("calibrate-monitor " + frame + " --out " + tmp.file("c.json")).exitCode, 2);
+  cv::Mat ramp(600, 600, CV_32F);
+  for (int r = 0; r < ramp.rows; ++r) ramp.row(r).setTo(120 + 0.15 * r);
+  MonitorFrameSpec p;
+  p.texts = {{"sid", "SID 100 cm"}};
+  const std::string plain = tmp.file("plain.png");
+  writeColorImage(simulateMonitorFrame(ramp, readMonitorLayout(kLayouts + "simulated.json"), p).bgr, plain);
+  const auto none = runCli("calibrate-monitor " + plain + " --sid 1000 --out " + tmp.file("c.json"));
+  EXPECT_EQ(none.exitCode, 3) << none.err;
+  EXPECT_NE(none.err.find("fiducials"), std::string::npos) << none.err;
 }
 
 } // namespace

@@ -24,6 +24,7 @@ namespace {
 struct MonitorOcrOptions {
   bool full = false, json = false, failures = false;
   std::uint64_t seed = 7;
+  int every = 1; ///< every n-th case only (a sample of the sweep on a busy machine)
   std::string tessdata;
 };
 
@@ -37,7 +38,9 @@ void runMonitorOcrExperiment(const MonitorOcrOptions& o) {
   OverlayReader reader(ro);
   const MonitorLayout layout = simulatedLayout();
   const cv::Mat picture = syntheticFluoroPicture({700, 700}, 11);
-  const std::vector<MonitorOcrCase> cases = monitorOcrCases(o.full, o.seed);
+  std::vector<MonitorOcrCase> cases;
+  const std::vector<MonitorOcrCase> all = monitorOcrCases(o.full, o.seed);
+  for (size_t i = 0; i < all.size(); i += static_cast<size_t>(o.every)) cases.push_back(all[i]);
   log("monitor-ocr: " + std::to_string(cases.size()) + " frames (" + (o.full ? "full sweep" : "small set") + ")");
   std::vector<MonitorOcrOutcome> outcomes;
   const auto t0 = std::chrono::steady_clock::now();
@@ -66,6 +69,7 @@ void runMonitorOcrExperiment(const MonitorOcrOptions& o) {
     nlohmann::json j = {{"name", "monitor-ocr"},
                         {"set", o.full ? "full" : "small"},
                         {"seed", o.seed},
+                        {"every", o.every},
                         {"frames", cases.size()},
                         {"seconds", seconds},
                         {"read_median_ms", t.median},
@@ -80,8 +84,10 @@ void runMonitorOcrExperiment(const MonitorOcrOptions& o) {
                             {"recall", s.correctFraction()}});
     std::cout << j.dump() << "\n";
   } else {
-    std::printf("monitor OCR, %s (%zu frames, seed %llu): SID, primary and secondary per frame\n",
-                o.full ? "full sweep" : "small set", cases.size(), static_cast<unsigned long long>(o.seed));
+    std::printf("monitor OCR, %s (%zu frames%s, seed %llu): SID, primary and secondary per frame\n",
+                o.full ? "full sweep" : "small set", cases.size(),
+                o.every > 1 ? (", every " + std::to_string(o.every) + "th").c_str() : "",
+                static_cast<unsigned long long>(o.seed));
     std::printf("  %-9s %7s %7s %7s %8s %12s %8s\n", "text", "frames", "fields", "right", "flagged", "wrong-valid",
                 "recall");
     for (const MonitorOcrSummary& s : bands)
@@ -103,6 +109,9 @@ void addMonitorOcrExperiment(CLI::App& parent) {
                                    "small set the tests use");
   sub->add_option("--seed", o->seed, "Seed of the shown values and degradations")->capture_default_str();
   sub->add_flag("--failures", o->failures, "Log every frame with a field not read right");
+  sub->add_option("--every", o->every, "Every n-th frame of the set only (a sample)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   sub->add_option("--tessdata", o->tessdata, "Tesseract's tessdata folder (default $TESSDATA_PREFIX, else Debian's)");
   sub->add_flag("--json", o->json, "One JSON object on stdout; logs on stderr");
   sub->callback([o] { runMonitorOcrExperiment(*o); });
@@ -133,13 +142,15 @@ void runBenchOcr(const BenchOcrOptions& o) {
     frames.push_back(simulateMonitorFrame(picture, layout, s).bgr);
   }
   reader.read(frames.back(), layout); // warm-up: Tesseract's first recognition allocates
-  std::vector<double> changed, perField, unchanged, renderings;
+  std::vector<double> changed, perField, unchanged, renderings, cpuPerField, cpuUnchanged;
   int geometryFields = 0;
   for (const MonitorField& f : layout.fields) geometryFields += f.kind != MonitorFieldKind::Extra ? 1 : 0;
   for (const cv::Mat& frame : frames) {
     auto t0 = std::chrono::steady_clock::now();
+    double c0 = processCpuMs();
     const MonitorReading r = reader.read(frame, layout);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double cpu = processCpuMs() - c0;
     int changedFields = 0, rendered = 0;
     for (const FieldReading& f : r.fields)
       if (f.reread && f.kind != MonitorFieldKind::Extra && !f.rawText.empty()) {
@@ -149,22 +160,27 @@ void runBenchOcr(const BenchOcrOptions& o) {
     changed.push_back(ms);
     if (changedFields) {
       perField.push_back(ms / changedFields);
+      cpuPerField.push_back(cpu / changedFields);
       renderings.push_back(double(rendered) / changedFields);
     }
     // The same frame again: every region unchanged, so no recognition at all.
     t0 = std::chrono::steady_clock::now();
+    c0 = processCpuMs();
     reader.read(frame, layout);
     unchanged.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    cpuUnchanged.push_back(processCpuMs() - c0);
   }
-  const Stats C = summarise(changed), F = summarise(perField), U = summarise(unchanged), R = summarise(renderings);
+  const Stats C = summarise(changed), F = summarise(perField), U = summarise(unchanged), R = summarise(renderings),
+              CF = summarise(cpuPerField), CU = summarise(cpuUnchanged);
   const std::string frameSize = std::to_string(frames.front().cols) + "x" + std::to_string(frames.front().rows);
   if (o.json) {
-    const auto line = [&](const std::string& impl, const Stats& s, int fields) {
+    const auto line = [&](const std::string& impl, const Stats& s, int fields, double cpuMedian) {
       nlohmann::json j = {{"name", "ocr"},
                           {"impl", impl},
                           {"threads", 1},
                           {"median_ms", s.median},
                           {"p90_ms", s.p90},
+                          {"cpu_median_ms", cpuMedian},
                           {"peak_rss_mb", peakRssMb()},
                           {"frame", {frames.front().cols, frames.front().rows}},
                           {"text_px", o.textPx},
@@ -173,18 +189,21 @@ void runBenchOcr(const BenchOcrOptions& o) {
       if (impl == "tesseract-lstm changed field") j["renderings_median"] = R.median;
       std::cout << j.dump() << "\n";
     };
-    line("tesseract-lstm changed field", F, 1);
-    line("tesseract-lstm changed frame", C, static_cast<int>(layout.fields.size()));
-    line("unchanged frame", U, static_cast<int>(layout.fields.size()));
+    line("tesseract-lstm changed field", F, 1, CF.median);
+    line("tesseract-lstm changed frame", C, static_cast<int>(layout.fields.size()), CF.median * geometryFields);
+    line("unchanged frame", U, static_cast<int>(layout.fields.size()), CU.median);
   } else {
     std::printf("OCR read, simulated layout (%zu fields, %d of them SID/angles/zoom), %s frame, %d px text, %d runs, "
                 "frames resident, 1 thread\n",
                 layout.fields.size(), geometryFields, frameSize.c_str(), o.textPx, o.runs);
-    std::printf("  changed field    median %7.2f ms  p90 %7.2f ms  (%.0f renderings read, median)\n", F.median, F.p90,
-                R.median);
+    std::printf("  changed field    median %7.2f ms  p90 %7.2f ms  CPU median %7.2f ms  (%.0f renderings read, median)\n",
+                F.median, F.p90, CF.median, R.median);
     std::printf("  changed frame    median %7.2f ms  p90 %7.2f ms  (every field read)\n", C.median, C.p90);
-    std::printf("  unchanged frame  median %7.3f ms  p90 %7.3f ms  (no recognition: the regions' pixels compared)\n",
-                U.median, U.p90);
+    std::printf("  unchanged frame  median %7.3f ms  p90 %7.3f ms  CPU median %7.3f ms  (no recognition: the regions' "
+                "pixels compared)\n",
+                U.median, U.p90, CU.median);
+    std::printf("  (wall times on a loaded machine run far above the CPU times; the CPU time of one thread is what an "
+                "idle core takes)\n");
   }
 }
 
