@@ -66,8 +66,11 @@ std::string defaultFieldPattern(MonitorFieldKind kind) {
   switch (kind) {
   case MonitorFieldKind::Sid:
     // The label's letters are not needed for the value: I/1 and D/0 confusions in it are
-    // taken ("S1D", "S10"), and a unit cut to its first letter ("C", "M") still tells cm from mm.
-    return "(?:SID|S1D|SI0|S10|5ID|FDA|FFA)(?: ?[:=])? ?" + n + " ?(CM|MM|C|M)?";
+    // taken ("S1D", "S10"), and a unit cut to its first letter ("C", "M") still tells cm from mm
+    // (and a wrong unit gives a value out of the SID's range).
+    // Any other short label ("SD", "SS" for a misread "SID") only before a space or colon:
+    // the field's region says what it shows, and glued to the digits it could swallow one.
+    return "(?:(?:SID|S1D|SI0|S10|5ID|FDA|FFA)(?: ?[:=])? ?|[A-Z5][A-Z0-9]{0,3}(?: ?[:=] ?| ))" + n + " ?(CM|MM|C|M)?";
   case MonitorFieldKind::Primary:
     return "(LAO|RAO)(?: ?:)? ?" + n + "|" + n + " ?(LAO|RAO)|(?:PRIM(?:ARY|AER)?|ROT|P)?(?: ?:)? ?" + s;
   case MonitorFieldKind::Secondary:
@@ -123,6 +126,8 @@ ParsedField parseFieldText(const MonitorField& field, const std::string& text) {
   }
   std::string number, unit;
   int sign = 0;
+  // A monitor never prints a leading zero before another digit ("04.4", "06"): such a
+  // number is a misread (a "9" or "1" read as "0").
   for (size_t g = 1; g < m.size(); ++g) {
     if (!m[g].matched) continue;
     const std::string s = m[g].str();
@@ -134,6 +139,15 @@ ParsedField parseFieldText(const MonitorField& field, const std::string& text) {
   }
   r.numberText = number;
   r.unitText = unit;
+  {
+    const size_t d = number.find_first_of("0123456789");
+    if (d != std::string::npos && number[d] == '0' && d + 1 < number.size() &&
+        std::isdigit(static_cast<unsigned char>(number[d + 1]))) {
+      r.flag = "unparsed";
+      r.problem = "\"" + t + "\" has a number with a leading zero, which a monitor does not show";
+      return r;
+    }
+  }
   if (number.empty()) {
     if (field.kind == MonitorFieldKind::Extra) return r;
     r.flag = "unparsed";

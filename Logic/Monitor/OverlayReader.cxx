@@ -26,6 +26,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
+#include <regex>
 
 namespace mtfn {
 
@@ -437,27 +438,57 @@ Decision OverlayReader::Impl::decide(const MonitorField& f, const cv::Mat& g) {
     }
     count(*into, t);
   };
+  // The unparsed renderings that confirm no value are evidence too: one that reads other
+  // digits (an implausible number, "962" where another reads "62") contradicts the value, and
+  // one that reads no digit at all means the digits are hard to see, so each such rendering
+  // asks for one more agreeing vote.
+  const auto numbersIn = [](const std::string& text) {
+    std::vector<std::string> out;
+    static const std::regex number("[0-9]+(?:\\.[0-9]+)?");
+    const std::string t = normalizeOverlayText(text);
+    for (auto it = std::sregex_iterator(t.begin(), t.end(), number); it != std::sregex_iterator(); ++it)
+      out.push_back(it->str());
+    return out;
+  };
+  const auto state = [&](int& need) {
+    need = 2;
+    bool conflict = candidates.size() > 1;
+    for (const LineText& u : unparsed) {
+      const std::vector<std::string> numbers = numbersIn(u.text);
+      if (numbers.empty()) {
+        ++need;
+        continue;
+      }
+      if (candidates.size() == 1 && !confirmsReading(f, candidates[0].parsed, u.text) &&
+          std::find(numbers.begin(), numbers.end(), candidates[0].parsed.numberText) == numbers.end())
+        conflict = true;
+    }
+    return conflict;
+  };
   vote(d.first, firstParse);
+  int need = 2;
+  bool conflict = false;
   for (int i = 1; i < kRenderings; ++i) {
     const LineText t = recognise(rendering(p, i));
     ++d.renderings;
     const ParsedField parsed = parseFieldText(f, t.text);
     vote(t, parsed);
-    if (candidates.size() > 1) break; // two plausible values: neither can be trusted
-    if (!candidates.empty() && candidates[0].votes >= 2) break;
+    conflict = state(need);
+    if (conflict) break; // two values read: neither can be trusted
+    if (!candidates.empty() && candidates[0].votes >= need) break;
     // The same implausible or unparsed text twice: more renderings rarely change it.
     const std::string n = normalizeOverlayText(t.text);
     if (candidates.empty() && std::find(seen.begin(), seen.end(), n) != seen.end()) break;
     seen.push_back(n);
   }
-  if (candidates.size() == 1 && candidates[0].votes >= 2) {
+  if (!conflict && candidates.size() == 1 && candidates[0].votes >= need) {
     d.value = candidates[0].parsed.value;
     d.confidence = candidates[0].confidence;
     d.minSymbolConfidence = candidates[0].minSymbol;
     return d;
   }
-  if (candidates.size() > 1) d.flag = "disagreement";
-  else if (candidates.size() == 1) d.flag = candidates[0].votes + candidates[0].lowConfidence >= 2 ? "low_confidence" : "disagreement";
+  if (conflict) d.flag = "disagreement";
+  else if (candidates.size() == 1) d.flag = candidates[0].votes + candidates[0].lowConfidence >= need ? "low_confidence" : "disagreement";
   else d.flag = firstParse.flag.empty() ? "unparsed" : firstParse.flag;
   return d;
 }

@@ -87,3 +87,45 @@ TEST(MonitorParsing, LayoutPatternAndRange) {
 }
 
 } // namespace
+
+namespace {
+
+// Misreadings that cannot change the value are taken (a SID label's letters, a unit cut to
+// its first letter, punctuation after the last glyph); those that could are not.
+TEST(MonitorParsing, TakesConfusionsThatCannotChangeTheValue) {
+  using mtfn::MonitorField;
+  using mtfn::MonitorFieldKind;
+  auto value = [](MonitorFieldKind k, const std::string& text) {
+    MonitorField f;
+    f.name = "f";
+    f.kind = k;
+    return mtfn::parseFieldText(f, text);
+  };
+  EXPECT_DOUBLE_EQ(*value(MonitorFieldKind::Sid, "S1D 100 cm").value, 1000);
+  EXPECT_DOUBLE_EQ(*value(MonitorFieldKind::Sid, "SD: 111 cm").value, 1110);
+  EXPECT_DOUBLE_EQ(*value(MonitorFieldKind::Sid, "SS 971 mm").value, 971);
+  EXPECT_DOUBLE_EQ(*value(MonitorFieldKind::Sid, "SID 113c").value, 1130);
+  EXPECT_DOUBLE_EQ(*value(MonitorFieldKind::Sid, "SID: 959 m").value, 959);
+  EXPECT_DOUBLE_EQ(*value(MonitorFieldKind::Primary, "LAO 46.").value, 46);
+  EXPECT_DOUBLE_EQ(*value(MonitorFieldKind::Primary, "RAO 95,").value, -95);
+  // A unit read as the other one lands outside the SID's range; a label glued to the digits
+  // could have swallowed one.
+  EXPECT_EQ(value(MonitorFieldKind::Sid, "SID 91 m").flag, "out_of_range");
+  EXPECT_EQ(value(MonitorFieldKind::Sid, "SS100 cm").flag, "unparsed");
+}
+
+} // namespace
+
+namespace {
+
+TEST(MonitorParsing, RefusesALeadingZero) {
+  mtfn::MonitorField f;
+  f.name = "primary";
+  f.kind = mtfn::MonitorFieldKind::Primary;
+  EXPECT_EQ(mtfn::parseFieldText(f, "LAO 04.4").flag, "unparsed"); // "94.4" with its 9 misread
+  EXPECT_EQ(mtfn::parseFieldText(f, "LAO 06").flag, "unparsed");
+  EXPECT_DOUBLE_EQ(*mtfn::parseFieldText(f, "LAO 0.4").value, 0.4);
+  EXPECT_DOUBLE_EQ(*mtfn::parseFieldText(f, "LAO 0").value, 0);
+}
+
+} // namespace
