@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 
@@ -57,8 +58,10 @@ void run(const ReadMonitorOptions& o) {
     crop = cropForLayout(frame, layout);
   } else {
     ScopedTimer t("layout search");
+    const std::clock_t cpu0 = std::clock(); // CPU time beside the wall time: a busy machine inflates the latter
     crop = findFluoroRegion(frame);
     const LayoutSearchResult found = discoverMonitorLayout(reader, frame, crop);
+    log("layout search CPU: " + std::to_string(double(std::clock() - cpu0) / CLOCKS_PER_SEC) + " s");
     search = nlohmann::json::array();
     for (const LayoutSearchLine& l : found.lines)
       search.push_back({{"box", rectJson(l.box)}, {"text", l.text}, {"kind", l.kind}});
