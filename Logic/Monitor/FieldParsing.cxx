@@ -33,8 +33,8 @@ int directionSign(const std::string& s) {
 
 /// mm per unit, 0 when not a length unit.
 double unitScale(const std::string& s) {
-  if (s == "MM" || s == "mm") return 1.0;
-  if (s == "CM" || s == "cm") return 10.0;
+  if (s == "MM" || s == "mm" || s == "M") return 1.0; // "M": "MM" with its second letter lost
+  if (s == "CM" || s == "cm" || s == "C") return 10.0;
   if (s == "IN" || s == "in" || s == "\"") return 25.4;
   return 0.0;
 }
@@ -65,14 +65,19 @@ std::string defaultFieldPattern(MonitorFieldKind kind) {
   const std::string n = kNumber, s = kSigned;
   switch (kind) {
   case MonitorFieldKind::Sid:
-    return "(?:SID|FDA|FFA|SID\\.)(?: ?[:=])? ?" + n + " ?(CM|MM)?";
+    // The label's letters are not needed for the value: I/1 and D/0 confusions in it are
+    // taken ("S1D", "S10"), and a unit cut to its first letter ("C", "M") still tells cm from mm
+    // (and a wrong unit gives a value out of the SID's range).
+    // Any other short label ("SD", "SS" for a misread "SID") only before a space or colon:
+    // the field's region says what it shows, and glued to the digits it could swallow one.
+    return "(?:(?:SID|S1D|SI0|S10|5ID|FDA|FFA)(?: ?[:=])? ?|[A-Z5][A-Z0-9]{0,3}(?: ?[:=] ?| ))" + n + " ?(CM|MM|C|M)?";
   case MonitorFieldKind::Primary:
     return "(LAO|RAO)(?: ?:)? ?" + n + "|" + n + " ?(LAO|RAO)|(?:PRIM(?:ARY|AER)?|ROT|P)?(?: ?:)? ?" + s;
   case MonitorFieldKind::Secondary:
     return "(CRAN|CRA|CAUD|CAU|KRAN|KRA|KAUD|KAU)(?: ?:)? ?" + n + "|" + n +
            " ?(CRAN|CRA|CAUD|CAU|KRAN|KRA|KAUD|KAU)|(?:SEC(?:ONDARY)?|SEK(?:UNDAER)?|ANG|S)?(?: ?:)? ?" + s;
   case MonitorFieldKind::Zoom:
-    return "(?:ZOOM|FD|FOV|FIELD|FELD|FORMAT)(?: ?:)? ?" + n + " ?(CM|MM|IN)?";
+    return "(?:ZOOM|FD|FOV|FIELD|FELD|FORMAT)(?: ?:)? ?" + n + " ?(CM|MM|IN|C|M)?";
   case MonitorFieldKind::Extra: return "";
   }
   return "";
@@ -85,7 +90,8 @@ std::string defaultFieldWhitelist(MonitorFieldKind kind) {
   // Upper case only but for "cm": lower-case letters are where Tesseract puts misreadings
   // ("crr" for "cm" when 'r' is allowed).
   case MonitorFieldKind::Primary: return digits + "LAORPIMY\xC2\xB0";
-  case MonitorFieldKind::Secondary: return digits + "CRAUDNKSE\xC2\xB0";
+  // No S: it reads "CRA 5" as "CRAS". Layouts with SEC/SEK labels give their own whitelist.
+  case MonitorFieldKind::Secondary: return digits + "CRAUDNK\xC2\xB0";
   case MonitorFieldKind::Zoom: return digits + "ZOMFDVIELRATcmCMN\"";
   case MonitorFieldKind::Extra: return "";
   }
@@ -105,7 +111,10 @@ std::pair<double, double> defaultFieldRange(MonitorFieldKind kind) {
 
 ParsedField parseFieldText(const MonitorField& field, const std::string& text) {
   ParsedField r;
-  const std::string t = normalizeOverlayText(text);
+  std::string t = normalizeOverlayText(text);
+  // Trailing punctuation is noise Tesseract adds after the last glyph ("LAO 46.", "RAO 95,").
+  while (!t.empty() && std::string(".:;'`").find(t.back()) != std::string::npos) t.pop_back();
+  while (!t.empty() && t.back() == ' ') t.pop_back();
   const std::string pattern = field.pattern.empty() ? defaultFieldPattern(field.kind) : field.pattern;
   if (pattern.empty()) return r; // an extra field without a pattern: text only
   std::smatch m;
@@ -117,6 +126,8 @@ ParsedField parseFieldText(const MonitorField& field, const std::string& text) {
   }
   std::string number, unit;
   int sign = 0;
+  // A monitor never prints a leading zero before another digit ("04.4", "06"): such a
+  // number is a misread (a "9" or "1" read as "0").
   for (size_t g = 1; g < m.size(); ++g) {
     if (!m[g].matched) continue;
     const std::string s = m[g].str();
@@ -128,6 +139,15 @@ ParsedField parseFieldText(const MonitorField& field, const std::string& text) {
   }
   r.numberText = number;
   r.unitText = unit;
+  {
+    const size_t d = number.find_first_of("0123456789");
+    if (d != std::string::npos && number[d] == '0' && d + 1 < number.size() &&
+        std::isdigit(static_cast<unsigned char>(number[d + 1]))) {
+      r.flag = "unparsed";
+      r.problem = "\"" + t + "\" has a number with a leading zero, which a monitor does not show";
+      return r;
+    }
+  }
   if (number.empty()) {
     if (field.kind == MonitorFieldKind::Extra) return r;
     r.flag = "unparsed";
