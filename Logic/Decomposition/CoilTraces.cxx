@@ -49,14 +49,19 @@ struct Band {
   double s0 = 0;        ///< s of row 0
   int rows = 0, cols = 0;
   double half = 0, step = 0.5;
+  int rowStep = 1;      ///< px of s per row
   std::vector<float> v; ///< rows x cols
+  double s(double r) const { return s0 + r * rowStep; }
   float at(int r, int c) const { return v[size_t(r) * cols + c]; }
   double d(int c) const { return -half + c * step; }
 };
 
-Band sampleBand(const cv::Mat& L, const cv::Mat& ignore, const Line& line, double half) {
+Band sampleBand(const cv::Mat& L, const cv::Mat& ignore, const Line& line, double half, int rowStep = 1,
+                double step = 0.5) {
   Band b;
   b.half = half;
+  b.step = step;
+  b.rowStep = rowStep;
   b.cols = int(std::round(2 * half / b.step)) + 1;
   const Vec2 n = line.normal(), e = line.along(), p0 = line.rho * n;
   // s range: the part of the line within the image (clip against the four borders).
@@ -75,10 +80,10 @@ Band sampleBand(const cv::Mat& L, const cv::Mat& ignore, const Line& line, doubl
   clip(p0.y(), e.y(), L.rows - 1);
   if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi) || hi - lo > 4.0 * (L.cols + L.rows)) return b;
   b.s0 = std::ceil(lo);
-  b.rows = int(std::floor(hi) - b.s0) + 1;
+  b.rows = int((std::floor(hi) - b.s0) / rowStep) + 1;
   b.v.assign(size_t(b.rows) * b.cols, std::numeric_limits<float>::quiet_NaN());
   for (int r = 0; r < b.rows; ++r) {
-    const Vec2 c = p0 + (b.s0 + r) * e;
+    const Vec2 c = p0 + b.s(r) * e;
     for (int k = 0; k < b.cols; ++k) {
       const Vec2 p = c + b.d(k) * n;
       float val;
@@ -256,7 +261,23 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
       if (isMax) peaks.push_back({v, i, r});
     }
   std::sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.value > b.value; });
-  if (int(peaks.size()) > 4 * o.maxTraces) peaks.resize(size_t(4 * o.maxTraces));
+  // One line collects votes over a few degrees and its width: keep the strongest peak
+  // within 3 degrees and one trace width (the refinement finds the exact line).
+  {
+    std::vector<Peak> kept;
+    const int dt = 6, dr = std::max(2, int(std::ceil(w / k)));
+    for (const Peak& p : peaks) {
+      bool near = false;
+      for (const Peak& q : kept) {
+        int di = std::abs(p.ti - q.ti), rr = std::abs(p.ri - q.ri);
+        if (di > kThetaBins / 2) di = kThetaBins - di, rr = std::abs(p.ri - (rhoBins - 1 - q.ri)); // across theta = 0 / pi
+        if (di <= dt && rr <= dr) near = true;
+      }
+      if (!near) kept.push_back(p);
+      if (int(kept.size()) >= 4 * o.maxTraces) break;
+    }
+    peaks = kept;
+  }
 
   // 4. Each line at full resolution: chunks of rows along it, the stretches where the
   // trace's template stands out, their averaged profile, centre and direction refined.
@@ -277,15 +298,25 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
     }
     if (known) continue;
     for (int pass = 0; pass < 3; ++pass) {
-      Band band = sampleBand(L, ignore, line, half);
-      if (band.rows < chunkLen) break;
+      const int rs = 1, cl = chunkLen;
+      Band band = sampleBand(L, ignore, line, half, rs, rs == 2 ? 1.0 : 0.5);
+      if (band.rows < cl) break;
       std::vector<double> templ(band.cols);
       for (int c = 0; c < band.cols; ++c) templ[c] = std::exp(-0.5 * std::pow(band.d(c) / tplSigma, 2));
       std::vector<Chunk> chunks;
-      for (int r = 0; r + chunkLen / 2 <= band.rows; r += chunkLen) chunks.push_back(measureChunk(band, r, std::min(band.rows, r + chunkLen), w, templ));
-      // Runs of chunks above 2.5 sigma, bridging one weak chunk.
+      for (int r = 0; r + cl / 2 <= band.rows; r += cl) chunks.push_back(measureChunk(band, r, std::min(band.rows, r + cl), w, templ));
+      // Runs of chunks whose mean with their two neighbours stands 2.5 sigma out (behind the
+      // patient one chunk of a faint trace may not), bridging one weak chunk; the chunks
+      // that stand out alone (1) steer the centre line, the others (2) only extend the run.
       std::vector<char> on(chunks.size());
-      for (size_t i = 0; i < chunks.size(); ++i) on[i] = chunks[i].amplitude > 2.5 * chunks[i].sigma;
+      for (size_t i = 0; i < chunks.size(); ++i) {
+        double a3 = 0, v3 = 0;
+        int n3 = 0;
+        for (size_t j = i == 0 ? 0 : i - 1; j <= std::min(chunks.size() - 1, i + 1); ++j, ++n3)
+          a3 += chunks[j].amplitude, v3 += std::pow(std::min(chunks[j].sigma, 1e3), 2);
+        const bool alone = chunks[i].amplitude > 2.5 * chunks[i].sigma;
+        on[i] = alone ? 1 : (a3 / n3 > 2.5 * std::sqrt(v3) / n3 && chunks[i].amplitude > 0) ? 2 : 0;
+      }
       for (size_t i = 1; i + 1 < chunks.size(); ++i)
         if (!on[i] && on[i - 1] && on[i + 1]) on[i] = 2;
       // The longest run (others on the same line are found as their own peaks' lines).
@@ -297,15 +328,18 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
         if (j - i > bestB - bestA) bestA = i, bestB = j;
         i = j;
       }
+      // A run ends where a chunk stands out alone: the neighbours' mean only bridges.
+      while (bestB > bestA && on[bestA] == 2) ++bestA;
+      while (bestB > bestA && on[bestB - 1] == 2) --bestB;
       if (bestB == bestA) break;
-      const double len = chunks[bestB - 1].r1 - chunks[bestA].r0;
+      const double len = double(chunks[bestB - 1].r1 - chunks[bestA].r0) * rs;
       if (len < o.minLengthPx) break;
       // Refine: the chunks' centroid offsets against s, a straight line through them.
       double S = 0, Ss = 0, Sss = 0, So = 0, Sso = 0;
       for (size_t i = bestA; i < bestB; ++i) {
         const Chunk& ch = chunks[i];
         if (on[i] != 1) continue;
-        const double s = band.s0 + 0.5 * (ch.r0 + ch.r1), wt = std::pow(ch.amplitude / ch.sigma, 2);
+        const double s = band.s(0.5 * (ch.r0 + ch.r1)), wt = std::pow(ch.amplitude / ch.sigma, 2);
         S += wt, Ss += wt * s, Sss += wt * s * s, So += wt * ch.offset, Sso += wt * s * ch.offset;
       }
       const double det = S * Sss - Ss * Ss;

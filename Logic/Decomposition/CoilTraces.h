@@ -27,7 +27,7 @@ struct CoilTraceOptions {
   double minProfileSnr = 6;
   /// Level for the line search (the profile is estimated at full resolution).
   int level = 2;
-  int maxTraces = 64;
+  int maxTraces = 32; ///< at most this many stretches (a loop has 4; 4 x as many candidate lines are examined)
 };
 
 /// One straight stretch of trace.

@@ -202,6 +202,7 @@ FluoroDecomposition decomposeFluoro(const cv::Mat& L, const std::vector<Fiducial
 
   // 3. Spheres the first detection missed (a trace across one hides it), then all of them
   // again on the image without the traces, the blur fixed.
+  const size_t seeded = models.size();
   if (o.redetect && o.fiducials && o.coils && kind == SeedKind::Detected && !out.coilTraces.empty()) {
     const std::vector<FiducialDetection> more = detectFiducials(L - out.coilImage, o.detection);
     for (const FiducialDetection& s : more) {
@@ -220,7 +221,8 @@ FluoroDecomposition decomposeFluoro(const cv::Mat& L, const std::vector<Fiducial
       fits.push_back(SphereFit{});
     }
   }
-  if (!models.empty()) {
+  // (Nothing changed for the fits when no trace was found and no sphere added.)
+  if (!models.empty() && (!out.coilTraces.empty() || models.size() > seeded || o.blurSigmaPx < 0)) {
     std::vector<SphereModel> cur = current();
     for (SphereModel& m : cur) m.sigmaPx = out.blurSigmaPx;
     const cv::Mat noCoils = L - out.coilImage;
