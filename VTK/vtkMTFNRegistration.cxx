@@ -4,6 +4,7 @@
 #include "vtkMTFNConvert.h"
 #include "vtkMTFNErrorGuard.h"
 
+#include "Core/RunControl.h"
 #include "Registration/CaseRegistration.h"
 #include "Registration/FluoroCTRegistration.h"
 
@@ -14,15 +15,6 @@
 
 #include <limits>
 #include <optional>
-
-// The engine's progress and cancellation (Core/RunControl.h) arrive with the registration
-// stages' work; until the engine has them Run() reports nothing and Cancel() does nothing.
-#if __has_include("Core/RunControl.h")
-#include "Core/RunControl.h"
-#define MTFN_HAVE_RUN_CONTROL 1
-#else
-#define MTFN_HAVE_RUN_CONTROL 0
-#endif
 
 vtkStandardNewMacro(vtkMTFNRegistration);
 vtkCxxSetObjectMacro(vtkMTFNRegistration, FixedImage, vtkImageData);
@@ -41,9 +33,7 @@ struct vtkMTFNRegistration::Internals {
   bool ijkSet = false;
   double sod = 0;
   int coarseLevel = 0, fineLevel = 0;
-#if MTFN_HAVE_RUN_CONTROL
   mtfn::CancellationToken token; ///< the running Run()'s
-#endif
 
   /// The volumes for r's CT, camera, SOD and levels, prepared when any changed.
   const mtfn::LevelVolumes& prepare(vtkMTFNRegistration& r);
@@ -138,7 +128,6 @@ bool vtkMTFNRegistration::Run() {
     const mtfn::LevelVolumes& volumes = this->Internal->prepare(*this);
     const cv::Mat fixed = mtfnvtk::toImage(this->FixedImage, "vtkMTFNRegistration: FixedImage");
     const mtfn::Mat4 initial = mtfnvtk::toMat4(this->InitialPatientToSource, "vtkMTFNRegistration: InitialPatientToSource");
-#if MTFN_HAVE_RUN_CONTROL
     mtfn::RunControl control;
     this->Internal->token = control.cancel;
     // The engine reports on this thread, between units of work: observers may update a
@@ -157,10 +146,6 @@ bool vtkMTFNRegistration::Run() {
       cancelled = true;
       return;
     }
-#else
-    const mtfn::FluoroCTRegistrationResult r =
-        mtfn::registerFluoroToCT(fixed, volumes, this->Internal->centre, initial, optionsOf(this));
-#endif
     mtfnvtk::fromMat4(r.patientToSource, this->PatientToSource);
     this->InitialCost = r.initialCost;
     this->CoarseCost = r.coarseCost;
@@ -176,11 +161,7 @@ bool vtkMTFNRegistration::Run() {
   return ok && !cancelled;
 }
 
-void vtkMTFNRegistration::Cancel() {
-#if MTFN_HAVE_RUN_CONTROL
-  this->Internal->token.cancel();
-#endif
-}
+void vtkMTFNRegistration::Cancel() { this->Internal->token.cancel(); }
 
 double vtkMTFNRegistration::CostAt(vtkMatrix4x4* patientToSource, int stage) {
   this->ClearLastError();

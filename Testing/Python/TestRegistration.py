@@ -101,8 +101,7 @@ class RegistrationTest(TempDirTestCase):
         r = self.registration()
         r.AddObserver(vtkCommand.ProgressEvent, on_progress)
         self.assertTrue(r.Run())
-        if not reports:
-            self.skipTest("the engine has no progress reports yet (Core/RunControl.h)")
+        self.assertGreater(len(reports), 10)
         fractions = [f for f, _, _ in reports]
         self.assertEqual(fractions, sorted(fractions))  # never decreasing
         self.assertGreaterEqual(min(fractions), 0.0)
