@@ -60,6 +60,12 @@ include(MTFNDependencies)
 add_subdirectory(Logic)
 add_subdirectory(Apps/mtfn)
 
+# ---- MRML nodes against MRMLCoreStandalone (Utilities/MRMLCoreStandalone/build.sh; build.sh
+# passes MRMLCoreStandalone_DIR). Found before the bindings' VTK: its config finds all of VTK,
+# whose imported targets must be defined here, at the top, with every dependency they name.
+find_package(MRMLCoreStandalone QUIET
+  HINTS "$ENV{MRML_STANDALONE_ROOT}/build" "$ENV{HOME}/.cache/mrmlcore-standalone-5.2.2/build")
+
 # ---- Python bindings (VTK/ wrapped as the package mtfluoronav by Python/; Docs/Python.md).
 # On by default where Debian's VTK 9 with its Python wrapping is found (libvtk9-dev,
 # python3-vtk9); always with /usr/bin/python3, the interpreter python3-vtk9 is built for.
@@ -84,5 +90,9 @@ if(MTFN_BUILD_TESTING)
     add_subdirectory(Testing/Python)  # the bindings' tests (with the Python bindings block above)
   endif()
 endif()
+
+# The MRML nodes (after enable_testing: their tests are ctest's; skipped, with the reason,
+# without MRMLCoreStandalone).
+add_subdirectory(MRML)
 
 install(DIRECTORY Resources/Frames Resources/Phantoms DESTINATION ${CMAKE_INSTALL_DATADIR}/mtfluoronav)

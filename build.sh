@@ -36,10 +36,28 @@ install_packages() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 }
 
+# Slicer 5.2.2's MRMLCore built standalone, for the MRML node tests (about 13 min on 2 cores
+# the first time, cached outside the clone, seconds afterwards). Prints its folder, or nothing
+# when it cannot be had (the node tests then report themselves skipped). MTFN_MRML=OFF skips it.
+mrml_standalone_dir() {
+  [ "${MTFN_MRML:-ON}" = OFF ] && return 0
+  mkdir -p "$BUILD_DIR"
+  local log="$BUILD_DIR/mrml-standalone.log" out
+  echo "== MRMLCoreStandalone (log: $log)" >&2
+  if out=$("$ROOT/Utilities/MRMLCoreStandalone/build.sh" 2>"$log"); then
+    sed -n 's/^MRMLCoreStandalone_DIR=//p' <<<"$out" | tail -1
+  else
+    echo "   not available, the MRML node tests will be skipped: $(tail -1 "$log")" >&2
+  fi
+}
+
 configure_and_build() {
-  if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
+  local mrml
+  mrml=$(mrml_standalone_dir)
+  if [ ! -f "$BUILD_DIR/CMakeCache.txt" ] ||
+     { [ -n "$mrml" ] && ! grep -q "^MRMLCoreStandalone_DIR:[A-Z]*=$mrml\$" "$BUILD_DIR/CMakeCache.txt"; }; then
     echo "== configuring in $BUILD_DIR"
-    cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
+    cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release ${mrml:+-DMRMLCoreStandalone_DIR="$mrml"} >/dev/null
   fi
   echo "== building ($JOBS jobs)"
   if ! cmake --build "$BUILD_DIR" -j "$JOBS" >"$BUILD_DIR/build.log" 2>&1; then

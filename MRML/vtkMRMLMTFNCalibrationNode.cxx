@@ -54,6 +54,9 @@ void vtkMRMLMTFNCalibrationNode::ReadXMLAttributes(const char** atts) {
 
 void vtkMRMLMTFNCalibrationNode::WriteXML(ostream& of, int nIndent) {
   Superclass::WriteXML(of, nIndent);
+  // Calibration values at full double precision (the stream's default, 6 digits, would move
+  // an SID of 1100/3 mm by 3e-4 mm); the caller's precision is restored below.
+  const std::streamsize precision = of.precision(17);
   vtkMRMLWriteXMLBeginMacro(of);
   vtkMRMLWriteXMLVectorMacro(imageSize, ImageSize, int, 2);
   vtkMRMLWriteXMLVectorMacro(pixelSpacing, PixelSpacing, double, 2);
@@ -69,6 +72,7 @@ void vtkMRMLMTFNCalibrationNode::WriteXML(ostream& of, int nIndent) {
   of << " " << kProjection.name << "=\"" << mtfnmrml::matrixToString(this->ProjectionMatrix, kProjection.rows) << "\"";
   of << " " << kFGToSource.name << "=\"" << mtfnmrml::matrixToString(this->FGToSource) << "\"";
   of << " " << kTrackerToFG.name << "=\"" << mtfnmrml::matrixToString(this->TrackerToFG) << "\"";
+  of.precision(precision);
 }
 
 void vtkMRMLMTFNCalibrationNode::CopyContent(vtkMRMLNode* anode, bool deepCopy /*=true*/) {

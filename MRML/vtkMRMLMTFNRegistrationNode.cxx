@@ -61,6 +61,7 @@ void vtkMRMLMTFNRegistrationNode::ReadXMLAttributes(const char** atts) {
 
 void vtkMRMLMTFNRegistrationNode::WriteXML(ostream& of, int nIndent) {
   Superclass::WriteXML(of, nIndent);
+  const std::streamsize precision = of.precision(17); // costs and bounds as they are, restored below
   vtkMRMLWriteXMLBeginMacro(of);
   vtkMRMLWriteXMLEnumMacro(method, Method);
   vtkMRMLWriteXMLEnumMacro(status, Status);
@@ -73,6 +74,7 @@ void vtkMRMLMTFNRegistrationNode::WriteXML(ostream& of, int nIndent) {
   vtkMRMLWriteXMLFloatMacro(reprojectionRMSPx, ReprojectionRMSPx);
   vtkMRMLWriteXMLStdStringVectorMacro(flags, Flags, std::vector);
   vtkMRMLWriteXMLEndMacro();
+  of.precision(precision);
 }
 
 void vtkMRMLMTFNRegistrationNode::CopyContent(vtkMRMLNode* anode, bool deepCopy /*=true*/) {

@@ -32,7 +32,7 @@ int vtkMRMLMTFNRegistrationNodeTest1(int argc, char* argv[]) {
   node->SetFineLevel(2);
   node->SetRotationBoundsDeg(10, 11, 12.5);
   node->SetTranslationBoundsMm(15, 16, 40);
-  node->SetSimilarityCost(-0.8125);
+  node->SetSimilarityCost(-0.8125 - 1.0 / 3e5); // more digits than the stream default
   node->SetEvaluations(1234);
   node->SetReprojectionRMSPx(0.375);
   node->AddFlag("registration_suspect");
@@ -53,7 +53,7 @@ int vtkMRMLMTFNRegistrationNodeTest1(int argc, char* argv[]) {
   CHECK_INT(back->GetFineLevel(), 2);
   CHECK_DOUBLE(back->GetRotationBoundsDeg()[2], 12.5);
   CHECK_DOUBLE(back->GetTranslationBoundsMm()[2], 40);
-  CHECK_DOUBLE(back->GetSimilarityCost(), -0.8125);
+  CHECK_DOUBLE(back->GetSimilarityCost(), -0.8125 - 1.0 / 3e5);
   CHECK_INT(back->GetEvaluations(), 1234);
   CHECK_DOUBLE(back->GetReprojectionRMSPx(), 0.375);
   CHECK_INT(back->GetNumberOfFlags(), 2);
