@@ -67,7 +67,9 @@ TEST(EvaluationDesigns, SidReferenceIsNearestTheMiddle) {
   ASSERT_EQ(cases.size(), 3u);
   EXPECT_EQ(references(cases), 1);
   for (const StudyCase& c : cases)
-    if (c.reference) EXPECT_EQ(c.sid, 1050);
+    if (c.reference) {
+      EXPECT_EQ(c.sid, 1050);
+    }
   StudyDesign d = design();
   d.range = {500, 800, 100};
   EXPECT_THROW(sidCases(d), InputError) << "an SID at or below the SOD";
