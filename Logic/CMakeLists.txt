@@ -1,33 +1,91 @@
-# The engine: Slicer-free C++17, namespace mtfn.
-# Each sub-folder is one responsibility; its sources are picked up here.
-set(_engine_dirs Core Geometry Volume Case Phantom DRR Simulation Detection Pose Calibration Navigation Similarity Optimization Registration Evaluation IO)
+# The engine: Slicer-free C++17, namespace mtfn. Each sub-folder is one area with one
+# responsibility, built as its own object library; the shared library `mtfn` is all of them.
+#
+# The layering. An area links only the areas below it, and sees only their headers: each
+# area has an include root that holds itself alone, and an area's compile gets the roots
+# of the areas it links (directly or through them), so `#include "Registration/..."` in
+# Detection/ is a compile error ("No such file"), not a review comment. The graph, each
+# area with the areas it links directly (lowest first):
+#
+#   Core                                   errors, threads, CPU features
+#   Geometry      Core                     rigid transforms, the C-arm camera and its levels
+#   Volume        Geometry                 the volume type
+#   Case          Geometry                 a case's values, its input conditioning
+#   Similarity    Core                     image similarity (PGNCC)
+#   Optimization  Core                     CMA-ES, BOBYQA
+#   Phantom       Case Volume              digital phantoms
+#   DRR           Volume                   ray casting, the exact Siddon tracer
+#   Simulation    Case DRR                 the fluoroscopy simulator
+#   Detection     Geometry                 2D fiducial blobs
+#   Pose          Case Detection           matching, DLT, PnP, the C-arm pose pipeline
+#   Calibration   Case Volume              pivot, paired points, CT spheres
+#   Navigation    Case                     the 2D roadmap
+#   Registration  Pose DRR Similarity Optimization   fluoro-CT registration
+#   Evaluation    Registration Simulation Navigation the experiments' designs, runs, statistics
+#   IO            Evaluation               files of every area's values (the edge)
+#
+# Above the engine: the CLI (Apps/mtfn), then the bindings and the Slicer layer, which see
+# every area through `mtfn`. A new folder in Logic/ must be added here (configure fails
+# otherwise); a new dependency is a new name in its area's line below, which is the point:
+# it is visible in review. Testing/Layering proves that an upward include fails.
+include(MTFNLayers)
 
-set(_sources)
-foreach(_d ${_engine_dirs})
-  file(GLOB _s CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${_d}/*.cxx)
-  list(APPEND _sources ${_s})
+# area  areas it links (directly)
+mtfn_area(Core)
+mtfn_area(Geometry     Core)
+mtfn_area(Volume       Geometry)
+mtfn_area(Case         Geometry)
+mtfn_area(Similarity   Core)
+mtfn_area(Optimization Core)
+mtfn_area(Phantom      Case Volume)
+mtfn_area(DRR          Volume)
+mtfn_area(Simulation   Case DRR)
+mtfn_area(Detection    Geometry)
+mtfn_area(Pose         Case Detection)
+mtfn_area(Calibration  Case Volume)
+mtfn_area(Navigation   Case)
+mtfn_area(Registration Pose DRR Similarity Optimization)
+mtfn_area(Evaluation   Registration Simulation Navigation)
+mtfn_area(IO           Evaluation)
+mtfn_check_area_folders(${CMAKE_CURRENT_SOURCE_DIR} ${MTFN_AREAS})
+
+# What the areas use from outside. Eigen and OpenCV everywhere (the engine's value types);
+# the rest only where it belongs: NLopt behind BOBYQA, JSON, image codecs and ITK in IO.
+foreach(_a ${MTFN_AREAS})
+  target_link_libraries(mtfn_${_a} PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d Threads::Threads)
 endforeach()
-# Translation units that include ITK headers end in *ITK.cxx: they are compiled apart
-# with ITK's include paths, which must never reach Eigen-using code (DESIGN.md §6).
-set(_itk_sources ${_sources})
-list(FILTER _itk_sources INCLUDE REGEX "ITK\\.cxx$")
-list(FILTER _sources EXCLUDE REGEX "ITK\\.cxx$")
+target_link_libraries(mtfn_Optimization PRIVATE NLopt::nlopt)
+target_link_libraries(mtfn_IO PUBLIC nlohmann_json::nlohmann_json PRIVATE opencv_imgcodecs)
 
+# Translation units that include ITK headers end in *ITK.cxx: they are compiled apart
+# with ITK's include paths, which must never reach Eigen-using code (DESIGN.md §6). They
+# see the IO and Core roots only, without the areas' Eigen.
 set(_itk_objects)
-if(_itk_sources)
-  add_library(mtfn_itk_io OBJECT ${_itk_sources})
-  target_include_directories(mtfn_itk_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+if(MTFN_IO_ITK_SOURCES)
+  add_library(mtfn_itk_io OBJECT ${MTFN_IO_ITK_SOURCES})
+  target_include_directories(mtfn_itk_io PRIVATE ${MTFN_AREA_ROOT_IO} ${MTFN_AREA_ROOT_Core})
   target_link_libraries(mtfn_itk_io PRIVATE ${ITK_LIBRARIES} opencv_core)
   set(_itk_objects $<TARGET_OBJECTS:mtfn_itk_io>)
 endif()
+foreach(_a ${MTFN_AREAS})
+  if(MTFN_${_a}_ITK_SOURCES AND NOT _a STREQUAL "IO")
+    message(FATAL_ERROR "Logic/${_a}: *ITK.cxx units belong in IO/ (ITK is for files only)")
+  endif()
+endforeach()
 
-add_library(mtfn SHARED ${_sources} ${_itk_objects})
 # The sphere fit's AVX2 kernel, chosen at run time (Detection/SphereFitKernels.h): only
 # that file is built with AVX2, the rest keeps the x86-64 baseline.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/Detection/SphereFitKernelsAVX2.cxx PROPERTIES COMPILE_OPTIONS "-mavx2")
-  target_compile_definitions(mtfn PRIVATE MTFN_SPHERE_FIT_AVX2=1)
+  target_compile_definitions(mtfn_Detection PRIVATE MTFN_SPHERE_FIT_AVX2=1)
 endif()
+
+set(_objects)
+foreach(_a ${MTFN_AREAS})
+  list(APPEND _objects $<TARGET_OBJECTS:mtfn_${_a}>)
+endforeach()
+add_library(mtfn SHARED ${_objects} ${_itk_objects})
+# Users (the CLI, the tests, the bindings) see every area from the top of Logic/.
 target_include_directories(mtfn PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/mtfluoronav>)

@@ -17,6 +17,7 @@ function(mtfn_add_gtest name)
 endfunction()
 
 add_subdirectory(Cxx)
+add_subdirectory(Layering)
 if(MTFN_BUILD_BENCHMARKS)
   add_subdirectory(Benchmarks)
 endif()

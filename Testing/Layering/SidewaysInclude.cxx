@@ -1,0 +1,3 @@
+// Compiled as part of Similarity, which does not link Optimization (both sit on Core):
+// this include must fail.
+#include "Optimization/CmaEs.h"
