@@ -21,8 +21,10 @@ PROJECT=$(cd "$HERE/../.." && pwd)
 JOBS=${JOBS:-$(nproc)}
 export JOBS
 
-LOCAL_TOOL="$PROJECT/../shared/tools/mrml-standalone"
-if [ -x "$LOCAL_TOOL/build.sh" ] && [ -f "$LOCAL_TOOL/sources.tar.xz" ]; then
+# Its physical path: the tool's cache stamp includes the path it runs from, so reaching it
+# through a symbolic link (../shared -> /work/shared) would discard a finished build.
+LOCAL_TOOL=$(cd "$PROJECT/../shared/tools/mrml-standalone" 2>/dev/null && pwd -P || true)
+if [ -n "$LOCAL_TOOL" ] && [ -x "$LOCAL_TOOL/build.sh" ] && [ -f "$LOCAL_TOOL/sources.tar.xz" ]; then
   echo "== MRMLCoreStandalone from the local copy $LOCAL_TOOL" >&2
   exec "$LOCAL_TOOL/build.sh"
 fi
