@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.16)
 
-# C must be enabled or find_package(ITK) fails on Debian 12 (DESIGN.md §6).
+# C must be enabled or find_package(ITK) fails on Debian 12 (Docs/Dependencies.md).
 project(MTFluoroNav VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)

@@ -7,7 +7,7 @@ find_package(CLI11 REQUIRED)
 # photo (inpainting) and dnn (the learned decomposition's ONNX model): Logic/Decomposition.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d photo dnn)
 # ITK only for I/O; its headers stay in their own translation units because
-# ITK 5.2 bundles Eigen 3.3 which clashes with the system Eigen 3.4 (DESIGN.md §6).
+# ITK 5.2 bundles Eigen 3.3 which clashes with the system Eigen 3.4 (Docs/Dependencies.md).
 find_package(ITK REQUIRED COMPONENTS
   ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKIOPNG ITKIOTIFF ITKZLIB)
 # BOBYQA (fine registration stage).
@@ -15,7 +15,7 @@ find_package(NLopt 2.7 REQUIRED)
 # zlib-compressed Plus sequence files (Logic/IO/PlusSequenceImages).
 find_package(ZLIB REQUIRED)
 # --- monitor input (issue 12): Tesseract for the overlay text (pkg-config only on
-# Debian 12, DESIGN.md §6), OpenCV's FreeType module for the monitor-frame simulator.
+# Debian 12, Docs/Dependencies.md), OpenCV's FreeType module for the monitor-frame simulator.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TESSERACT REQUIRED IMPORTED_TARGET tesseract lept)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d freetype)

@@ -69,7 +69,7 @@ target_link_libraries(mtfn_Simulation PRIVATE opencv_freetype)
 target_link_libraries(mtfn_Decomposition PRIVATE opencv_photo opencv_dnn)
 
 # Translation units that include ITK headers end in *ITK.cxx: they are compiled apart
-# with ITK's include paths, which must never reach Eigen-using code (DESIGN.md §6). They
+# with ITK's include paths, which must never reach Eigen-using code (Docs/Dependencies.md). They
 # see the IO and Core roots only, without the areas' Eigen.
 set(_itk_objects)
 if(MTFN_IO_ITK_SOURCES)

@@ -1,5 +1,5 @@
 #pragma once
-// What the benchmarks share (DESIGN.md §4 bench conventions): robust summaries of timings,
+// What the benchmarks share (Docs/Formats.md "Benchmark JSON lines"): robust summaries of timings,
 // the process's peak memory, the paper-sized phantom CT.
 #include "Volume/Volume.h"
 

@@ -1,5 +1,5 @@
 #pragma once
-// What every mtfn subcommand shares: exit codes (DESIGN.md §4), progress on stderr,
+// What every mtfn subcommand shares: exit codes (Docs/Formats.md), progress on stderr,
 // where the bundled Resources/ live.
 #include <CLI/CLI.hpp>
 

@@ -1,6 +1,6 @@
 // mtfn: command-line front end of the MTFluoroNav engine.
 // Exit codes: 0 ok, 1 usage error, 2 invalid input, 3 processing failed,
-// 4 result produced but flagged (DESIGN.md §4).
+// 4 result produced but flagged (Docs/Formats.md).
 #include "CommandSupport.h"
 
 #include "Core/Error.h"

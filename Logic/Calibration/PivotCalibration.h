@@ -3,7 +3,7 @@
 // which rests in a divot, while the tracker records T_Tool^MT ("StylusToTracker"). Every
 // pose k satisfies R_k r + t_k = p, with r the tip in the tool frame and p the pivot point
 // in the tracker frame, so [R_k  -I][r; p] = -t_k stacked over k is solved by linear least
-// squares (SVD; algorithms.md §6). Units: mm, the reported angles in degrees.
+// squares (SVD; Docs/Algorithms.md §6). Units: mm, the reported angles in degrees.
 //
 // Behaviour modelled on SlicerIGT's Pivot Calibration (through IGSIO's
 // vtkIGSIOPivotCalibrationAlgo): at least 10 poses, a minimum orientation variation,

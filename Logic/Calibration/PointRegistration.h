@@ -1,5 +1,5 @@
 #pragma once
-// Paired-point rigid registration (Arun 1987 / Umeyama 1991, algorithms.md §1): the rigid
+// Paired-point rigid registration (Arun 1987 / Umeyama 1991, Docs/Algorithms.md §1): the rigid
 // transform T that maps a "moving" point set onto a "fixed" one, x_fixed ~ T x_moving.
 // For the tracker calibration the moving set is the stylus-digitised sphere centres in MT
 // and the fixed set their CT centroids in FG, so T = T_MT^FG ("TrackerToFG"). Units: mm.

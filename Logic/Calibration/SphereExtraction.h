@@ -3,7 +3,7 @@
 // aluminium fiducials of the mounting frame or the 13 acetal spheres of the pyramid).
 // Positions are in the CT's physical space (LPS, mm); definitions are in FG (mm).
 //
-// Extraction (algorithms.md §1, "CT centroid extraction"):
+// Extraction (Docs/Algorithms.md §1, "CT centroid extraction"):
 //  1. Threshold from the histogram (5 HU bins, binomial smoothing): L_t = the mode inside
 //     the caller's expected HU window [lo, hi] of the target material (the spheres' core);
 //     L_b = the highest-HU histogram peak below lo that holds at least as many voxels as

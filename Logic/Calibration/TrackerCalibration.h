@@ -1,6 +1,6 @@
 #pragma once
 // Tracker-to-frame calibration T_MT^FG ("TrackerToFG"): maps tracker (MT) coordinates to
-// the mounting-frame design frame FG (DESIGN.md §3), in mm.
+// the mounting-frame design frame FG (Docs/Conventions.md "The mounting frame (FG)"), in mm.
 //
 // FG side: a CT of the pyramid standing on the physical frame. The 19 aluminium
 // fiducials register the CT to the frame definition (T_FG^CT, by order-free matching),

@@ -1,5 +1,5 @@
 #pragma once
-// Plain values of an evaluation case and of the project's JSON files (DESIGN.md §4).
+// Plain values of an evaluation case and of the project's JSON files (Docs/Formats.md).
 // Readers and writers live in IO/CaseIO.h; nothing here touches a file.
 #include "Geometry/CArmCamera.h"
 

@@ -1,6 +1,6 @@
 #pragma once
 // The one place a stored fluoroscopy image becomes the engine's line-integral image
-// (DESIGN.md §3-4): flip as carm.json says, then map display values to -ln(I / I0).
+// (Docs/Conventions.md, Docs/Formats.md): flip as carm.json says, then map display values to -ln(I / I0).
 #include "Case/CaseData.h"
 
 #include <opencv2/core.hpp>

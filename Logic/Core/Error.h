@@ -1,6 +1,6 @@
 #pragma once
 // Error types of the engine. The command-line tool maps them to exit codes
-// (DESIGN.md §4): InputError -> 2 (invalid input), ProcessingError -> 3.
+// (Docs/Formats.md): InputError -> 2 (invalid input), ProcessingError -> 3.
 #include <stdexcept>
 #include <string>
 

@@ -16,7 +16,7 @@
 
 namespace mtfn {
 
-/// mu_water of the project's default HU -> mu map (DESIGN.md §3): water at about 70 keV, 1/mm.
+/// mu_water of the project's default HU -> mu map (Docs/Conventions.md "Intensities"): water at about 70 keV, 1/mm.
 constexpr double kMuWater70keV = 0.0194;
 
 /// HU -> linear attenuation (1/mm): mu = mu_water * max(0, 1 + HU / 1000).
@@ -46,7 +46,7 @@ class AttenuationVolume {
 public:
   AttenuationVolume() = default;
 
-  /// mu from a CT in HU (DESIGN.md §3 map), then optional block averaging (averaging in the
+  /// mu from a CT in HU (Docs/Conventions.md "Intensities"), then optional block averaging (averaging in the
   /// mu domain, after the clamp at 0). Throws InputError for an unusable volume (no voxels,
   /// bad spacing or direction) or bad options.
   static AttenuationVolume fromCT(const VolumeF& ctHU, const AttenuationOptions& options = {});

@@ -3,7 +3,7 @@
 // continuous voxel-index space of an attenuation volume, and the checks every DRR input
 // must pass.
 //
-// Frames (DESIGN.md §3): Patient = CT physical space (LPS, mm); Source = C-arm camera frame
+// Frames (Docs/Conventions.md): Patient = CT physical space (LPS, mm); Source = C-arm camera frame
 // (focal spot at the origin, detector plane z = SID). The pose is T_Patient^Source
 // (x_Source = T x_Patient). Each ray is the segment from the focal spot to the centre of
 // its detector pixel: attenuation behind the detector does not reach it.

@@ -1,5 +1,5 @@
 #pragma once
-// Attenuation volumes for the pyramid levels of one C-arm camera (DESIGN.md §3 "Levels"),
+// Attenuation volumes for the pyramid levels of one C-arm camera (Docs/Conventions.md "Levels"),
 // prepared once per CT: a level-k DRR has pixels k times larger, so tracing the
 // full-resolution CT for it wastes work and memory bandwidth on detail the pixel averages
 // away. Each level gets the CT block-averaged by the integer factor per axis that brings

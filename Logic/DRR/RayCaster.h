@@ -1,5 +1,5 @@
 #pragma once
-// The fast DRR: trilinear ray marching through an attenuation volume (algorithms.md §7.4).
+// The fast DRR: trilinear ray marching through an attenuation volume (Docs/Algorithms.md §7.4).
 //
 // For every pixel of a C-arm camera (any level, CArmCamera::atLevel), the line integral
 // of mu (dimensionless, mu * mm) along the segment from the focal spot to the pixel centre,

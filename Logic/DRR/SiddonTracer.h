@@ -1,6 +1,6 @@
 #pragma once
 // Exact radiological path (Siddon 1985, with the incremental voxel walk of Jacobs et al.
-// 1998; algorithms.md §7.3) through an attenuation volume: the line integral of the
+// 1998; Docs/Algorithms.md §7.3) through an attenuation volume: the line integral of the
 // piecewise-constant field whose voxels are boxes bounded by the planes half a voxel
 // either side of the voxel centres. Double precision, one ray at a time. Slow next to the
 // ray caster, and meant to be: it is the reference the tests hold the ray caster to, and

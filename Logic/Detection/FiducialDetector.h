@@ -1,6 +1,6 @@
 #pragma once
 // 2D detection of the mounting frame's aluminium spheres in a fluoroscopic image, in the
-// line-integral domain where a sphere is a positive bump (algorithms.md §2). Candidates
+// line-integral domain where a sphere is a positive bump (Docs/Algorithms.md §2). Candidates
 // come from a scale-space blob measure (the weaker Hessian curvature at scales matched to
 // the expected diameters, on down-sampled copies) of the image with its background
 // removed by a grey top-hat (or of the decomposition's residual when one exists), are

@@ -6,7 +6,7 @@
 // caller decides what to do with a row (the CLI appends it to a CSV) and which rows are
 // already done (resume).
 //
-// Frames and units as DESIGN.md §3: mm, degrees only in the case description (as
+// Frames and units as Docs/Conventions.md: mm, degrees only in the case description (as
 // CaseScenario), Patient = the CT's LPS space, Source = the C-arm camera.
 //
 // Pose-only needs a fixed correction T_Patient^FG. It is estimated once from the 'ours'
@@ -145,7 +145,7 @@ StudyOutcome runRegistrationStudy(const VolumeF& ctHU, const FrameDefinition& fr
                                   const std::vector<StudyCase>& cases, const StudyOptions& options,
                                   const StudyCallbacks& callbacks, const RunControl& control = {});
 
-// ---- Rows as CSV (DESIGN.md §4 style: a header line, then one line per row) ----
+// ---- Rows as CSV (Docs/Formats.md style: a header line, then one line per row) ----
 
 /// The CSV header (column names, comma-separated, no newline).
 std::string studyCsvHeader();

@@ -1,5 +1,5 @@
 #pragma once
-// Pinhole model of a C-arm in the Source frame (DESIGN.md §3): origin at the focal spot,
+// Pinhole model of a C-arm in the Source frame (Docs/Conventions.md): origin at the focal spot,
 // +z along the principal ray toward the detector, detector plane z = SID, +x along image
 // columns u, +y along image rows v, pixel centres at integer (u, v).
 #include "Geometry/RigidTransform.h"
@@ -43,7 +43,7 @@ public:
   /// Ray from the focal spot through pixel (u, v), Source frame.
   Ray rayThroughPixel(double u, double v) const;
 
-  /// The camera of down-sampling level k (DESIGN.md §3): crop to k*floor(W/k) x k*floor(H/k),
+  /// The camera of down-sampling level k (Docs/Conventions.md "Levels"): crop to k*floor(W/k) x k*floor(H/k),
   /// image size floor(W/k) x floor(H/k), spacing k*s, c' = (c + 0.5)/k - 0.5.
   CArmCamera atLevel(int k) const;
 

@@ -1,5 +1,5 @@
 #pragma once
-// Nominal C-arm poses from gantry angles (DESIGN.md §3), for simulators, the naive
+// Nominal C-arm poses from gantry angles (Docs/Conventions.md "C-arm angles"), for simulators, the naive
 // baseline and descriptions. Algorithms work with matrices, never with these angles.
 #include "Geometry/RigidTransform.h"
 

@@ -1,5 +1,5 @@
 #pragma once
-// Down-sampling level k of an image, the pixel side of CArmCamera::atLevel (DESIGN.md §3
+// Down-sampling level k of an image, the pixel side of CArmCamera::atLevel (Docs/Conventions.md
 // "Levels"): crop to k * floor(W/k) x k * floor(H/k), then average k x k blocks, so that a
 // level pixel's centre is where atLevel's camera puts it. One rule for detection and
 // registration.

@@ -1,6 +1,6 @@
 #pragma once
 // Rigid transforms as 4x4 homogeneous matrices, Plus style: T_B^A ("BToA") maps
-// coordinates in frame B to frame A, x_A = T_B^A x_B (DESIGN.md §3). Units: mm, rad.
+// coordinates in frame B to frame A, x_A = T_B^A x_B (Docs/Conventions.md "Transforms"). Units: mm, rad.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <string>

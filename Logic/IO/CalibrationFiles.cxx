@@ -111,7 +111,7 @@ TrackerCalibrationRecord readTrackerCalibration(const std::string& path) {
 }
 
 std::string tipTransformName(const std::string& tool) {
-  // Frame names never contain "To" (DESIGN.md §3), so the last "To" splits tool and frame.
+  // Frame names never contain "To" (Docs/Conventions.md "Tracker names"), so the last "To" splits tool and frame.
   const auto to = tool.rfind("To");
   const std::string base = to == std::string::npos || to == 0 ? tool : tool.substr(0, to);
   return base + "TipTo" + base;

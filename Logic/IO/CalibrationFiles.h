@@ -1,5 +1,5 @@
 #pragma once
-// The calibration files (DESIGN.md §4 conventions: "format", 4x4 nested arrays, atomic
+// The calibration files (Docs/Formats.md conventions: "format", 4x4 nested arrays, atomic
 // writes, readers naming the file and the field). Documented in Docs/Calibration.md.
 //   mtfn-calibration/1       TrackerToFG (T_MT^FG) with its fit statistics
 //   mtfn-tool-calibration/1  <Tool>TipTo<Tool> (for example StylusTipToStylus) from pivoting

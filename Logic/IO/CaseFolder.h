@@ -1,5 +1,5 @@
 #pragma once
-// An evaluation case folder (DESIGN.md §4) read into memory, and written (by the simulator,
+// An evaluation case folder (Docs/Formats.md) read into memory, and written (by the simulator,
 // the demo and the experiments' kept cases).
 #include "Case/CaseData.h"
 #include "Volume/Volume.h"

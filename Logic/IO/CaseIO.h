@@ -1,5 +1,5 @@
 #pragma once
-// The project's JSON and CSV files (DESIGN.md §4). Readers validate every field and throw
+// The project's JSON and CSV files (Docs/Formats.md). Readers validate every field and throw
 // InputError naming the file and the field; writers add "format": "<name>/<version>" and
 // write atomically (temporary name, then rename).
 #include "Case/CaseData.h"

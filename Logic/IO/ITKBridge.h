@@ -1,7 +1,7 @@
 #pragma once
 // Plain-data boundary between the engine and the translation units that include ITK
 // (*ITK.cxx). ITK 5.2 bundles Eigen 3.3, which breaks any translation unit that also
-// includes the system Eigen 3.4 (DESIGN.md §6), so this header includes neither: the
+// includes the system Eigen 3.4 (Docs/Dependencies.md), so this header includes neither: the
 // ITK side sees only arrays and vectors, VolumeIO.cxx / ImageIO.cxx convert.
 // Every function throws mtfn::InputError whose message says what is wrong; the caller
 // prefixes the path (the write functions may be given a temporary sibling name).

@@ -1,6 +1,6 @@
 #pragma once
 // Helpers shared by the ITK translation units. This header includes ITK: include it
-// only from *ITK.cxx files, never from code that sees Eigen (DESIGN.md §6).
+// only from *ITK.cxx files, never from code that sees Eigen (Docs/Dependencies.md).
 #include <itkImageIOBase.h>
 #include <itkMacro.h>
 

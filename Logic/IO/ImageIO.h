@@ -1,7 +1,7 @@
 #pragma once
 // 2D images from and to files: PNG and TIFF (8/16-bit) through OpenCV, MetaImage
 // (.mha/.mhd, any scalar type incl. float) through ITK. Images are single-channel
-// cv::Mat of CV_32F in the engine: row 0 first, column = u, row = v (DESIGN.md §3).
+// cv::Mat of CV_32F in the engine: row 0 first, column = u, row = v (Docs/Conventions.md).
 #include <opencv2/core.hpp>
 
 #include <string>

@@ -1,7 +1,7 @@
 #pragma once
 // Reading and writing the fields of the project's JSON files, shared by every reader:
 // each function names the file and the field when the value is missing or malformed
-// (DESIGN.md §4), and throws InputError.
+// (Docs/Formats.md), and throws InputError.
 #include "Geometry/RigidTransform.h"
 
 #include <nlohmann/json.hpp>

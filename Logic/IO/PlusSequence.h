@@ -1,5 +1,5 @@
 #pragma once
-// Tracker data from Plus sequence metafiles (.igs.mha, .seq.mha, .mha; DESIGN.md §4): the
+// Tracker data from Plus sequence metafiles (.igs.mha, .seq.mha, .mha; Docs/Formats.md): the
 // text header only. Plus writes one line per frame field,
 //   Seq_Frame0000_StylusToTrackerTransform = 16 numbers (row-major 4x4, mm)
 //   Seq_Frame0000_StylusToTrackerTransformStatus = OK | INVALID | MISSING | ...

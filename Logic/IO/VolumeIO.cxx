@@ -1,6 +1,6 @@
 // VolumeIO.h: format choice, validation and atomic writing on the engine's side; the
 // ITK work happens behind ITKBridge.h (ITK and the system Eigen cannot share a
-// translation unit, DESIGN.md §6).
+// translation unit, Docs/Dependencies.md).
 #include "IO/VolumeIO.h"
 
 #include "Core/Error.h"

@@ -1,6 +1,6 @@
 #pragma once
 // Plain-data boundary to XRayDicomITK.cxx (ITK/GDCM): like ITKBridge.h this header
-// includes neither ITK nor Eigen (DESIGN.md §6).
+// includes neither ITK nor Eigen (Docs/Dependencies.md).
 #include <map>
 #include <string>
 #include <vector>

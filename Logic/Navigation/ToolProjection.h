@@ -1,6 +1,6 @@
 #pragma once
 // 2D navigation (virtual roadmap): a tracked tool drawn on the last fluoroscopic frame,
-// u ~ P T_MT^FG T_Tool^MT x_tool (DESIGN.md §3), and the paper's Table II error metrics.
+// u ~ P T_MT^FG T_Tool^MT x_tool (Docs/Conventions.md "Transforms"), and the paper's Table II error metrics.
 #include "Geometry/RigidTransform.h"
 
 #include <opencv2/core.hpp>

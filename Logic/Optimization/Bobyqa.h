@@ -1,6 +1,6 @@
 #pragma once
 // A thin wrapper on NLopt's LN_BOBYQA (Powell's bound-constrained quadratic-model
-// method; algorithms.md §11), used for the fine registration level. Minimises.
+// method; Docs/Algorithms.md §11), used for the fine registration level. Minimises.
 //
 // NLopt stays out of this header (the engine links it privately). Units: the caller's
 // parameters (registration: PoseParameterization's scaled parameters).

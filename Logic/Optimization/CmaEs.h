@@ -1,5 +1,5 @@
 #pragma once
-// (mu/mu_w, lambda)-CMA-ES with Hansen's defaults (algorithms.md §10; Hansen, "The CMA
+// (mu/mu_w, lambda)-CMA-ES with Hansen's defaults (Docs/Algorithms.md §10; Hansen, "The CMA
 // Evolution Strategy: A Tutorial", arXiv:1604.00772, 2016): weighted recombination,
 // cumulative step-size adaptation (CSA), rank-one + rank-mu covariance update, optional
 // active update (negative weights), lazy eigendecomposition. Minimises.

@@ -142,7 +142,7 @@ void requireEnoughPairs(const FiducialMatch& m, const FrameDefinition& frame, si
                           std::to_string(frame.fiducials.size()) + " fiducials matched (" +
                           std::to_string(detections) + " blobs detected); PnP needs 4");
   // Four or five pairs fit some wrong pose too; below six, only a near-exact fit is
-  // believed (algorithms.md 3.3: do not navigate on a bad match).
+  // believed (Docs/Algorithms.md 3.3: do not navigate on a bad match).
   if (m.size() < 6 && m.rmsPx > 1.0)
     throw ProcessingError("C-arm pose: only " + std::to_string(m.size()) + " fiducials matched, at " +
                           std::to_string(m.rmsPx) + " px RMS: not trustworthy (" + std::to_string(detections) +

@@ -1,5 +1,5 @@
 #pragma once
-// 2D<->3D correspondence of the frame's fiducials without manual labels (algorithms.md §3):
+// 2D<->3D correspondence of the frame's fiducials without manual labels (Docs/Algorithms.md §3):
 // predict-and-assign (Hungarian) iterated with the pose from a rough prior, and a
 // prior-free search over plane-wise similarity hypotheses (two detections, two spheres of
 // one plane of the layout, blob size consistent with the scale) refined the same way. The

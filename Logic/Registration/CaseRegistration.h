@@ -1,5 +1,5 @@
 #pragma once
-// One case registered by one of the paper's three methods (algorithms.md §12), from plain
+// One case registered by one of the paper's three methods (Docs/Algorithms.md §12), from plain
 // values: what `mtfn register`, the experiments and the benchmark share.
 //   Ours      C-arm pose by PnP on the frame's fiducials (estimateCArmPose), composed with
 //             the initial T_Patient^FG; the frame masked out; CMA-ES then BOBYQA. When the

@@ -1,6 +1,6 @@
 #pragma once
 // Two-level intensity-based 2D/3D registration of one fluoroscopy image to a CT
-// (algorithms.md §12), after an optional translation grid search (stage 0): stage 1 = CMA-ES at level 8 with PGNCC r = 5, stage 2 = BOBYQA at
+// (Docs/Algorithms.md §12), after an optional translation grid search (stage 0): stage 1 = CMA-ES at level 8 with PGNCC r = 5, stage 2 = BOBYQA at
 // level 4 with PGNCC r = 16 (xreg: 10), each optimising a 6-parameter correction in the Source-aligned
 // frame about the CT centre, recomputed at the start of each stage (PoseParameterization,
 // xreg's CamAlignRefFrameWithCurPose). DRRs from the fast ray caster through the

@@ -1,7 +1,7 @@
 #pragma once
 // Where the mounting frame shows in a fluoroscopy image but not in the patient CT: the
 // aluminium fiducials, the FG's coil traces and the edges of its plates. Their strong
-// edges would pull the DRR toward them, so the similarity leaves them out (algorithms.md §8,
+// edges would pull the DRR toward them, so the similarity leaves them out (Docs/Algorithms.md §8,
 // "mask"). The regions are drawn where a C-arm pose T_FG^Source (PnP) projects them.
 #include "Case/CaseData.h"
 #include "Geometry/CArmCamera.h"

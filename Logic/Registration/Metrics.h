@@ -1,11 +1,11 @@
 #pragma once
-// Registration error metrics (algorithms.md §14, DESIGN.md §4 `mtfn evaluate`). Pure
+// Registration error metrics (Docs/Algorithms.md §14, Docs/Formats.md `mtfn evaluate`). Pure
 // functions on plain values; the truth G and the estimate T are T_Patient^Source.
 //
 // - mTRE = mean_i ||T p_i - G p_i|| (3D, mm).
 // - mPD  = mean_i ||pi(T p_i) - pi(G p_i)|| in the *detector plane* (mm at z = SID, i.e.
 //   pixel distance times pixel spacing; not divided by the magnification).
-// - mRPD (the seed paper's wording, DESIGN.md §4): the distance from the true 3D target
+// - mRPD (the seed paper's wording, Docs/Algorithms.md §14): the distance from the true 3D target
 //   G p_i to the ray from the source (the origin of Source) through the registered
 //   projection pi(T p_i), i.e. through T p_i: ||(I - d d^T) G p_i||, d = T p_i / ||T p_i||.
 //   Insensitive to a depth error along the ray.

@@ -1,5 +1,5 @@
 #pragma once
-// The 6 pose parameters the optimisers move (algorithms.md §9, xreg's SE3OptVarsLieAlg
+// The 6 pose parameters the optimisers move (Docs/Algorithms.md §9, xreg's SE3OptVarsLieAlg
 // with CamAlignRefFrameWithCurPose).
 //
 // A correction D is applied to a reference pose T_ref = T_Patient^Source in a frame whose

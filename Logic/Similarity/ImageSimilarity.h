@@ -1,5 +1,5 @@
 #pragma once
-// Image similarity costs for 2D/3D registration (algorithms.md §8). Each metric is built
+// Image similarity costs for 2D/3D registration (Docs/Algorithms.md §8). Each metric is built
 // once from the fixed image (the fluoroscopy image in the line-integral domain, at one
 // level) and then evaluated on many moving images (DRRs of the same size and level).
 // Every cost is minimised; 0 is a perfect match.
@@ -37,7 +37,7 @@ public:
 /// Note: for odd sizes <= 7 and sigma <= 0, OpenCV's getGaussianKernel returns a fixed
 /// table, not a sampled Gaussian; for size 5 that is the binomial 1/16 (1, 4, 6, 4, 1)
 /// (sigma = 1 px), not the sigma = 0.3*((5-1)/2 - 1) + 0.8 = 1.1 px Gaussian that
-/// algorithms.md §8 derives from the sigma rule. What xreg computes is the table.
+/// Docs/Algorithms.md §8 derives from the sigma rule. What xreg computes is the table.
 void smoothedSobel(const cv::Mat& image, cv::Mat& gx, cv::Mat& gy);
 
 struct PatchGradNccOptions {
@@ -72,7 +72,7 @@ const std::vector<std::string>& patchWeightingNames();
 PatchGradNccOptions::PatchWeighting parsePatchWeighting(const std::string& name);
 std::string patchWeightingName(PatchGradNccOptions::PatchWeighting weighting);
 
-/// Patch-based gradient NCC (PGNCC, Grupp et al. 2020, as in xreg; algorithms.md §8).
+/// Patch-based gradient NCC (PGNCC, Grupp et al. 2020, as in xreg; Docs/Algorithms.md §8).
 /// For each stride-1 patch p and gradient component (gx, gy) with N = (2r+1)^2 pixels:
 ///   rho_p = sum_k ((m_k - mean_m)/sd_m) * ((f_k - mean_f)/(sd_f * N)),
 /// sample standard deviations (divisor N - 1) clamped to >= 1e-6, cost c_p = 1 - rho_p

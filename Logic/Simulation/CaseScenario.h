@@ -5,7 +5,7 @@
 // Frames: Patient = the CT's physical LPS space. Table = an LPS-aligned frame fixed to the
 // table (and the FG on it) in which the unmoved patient is the identity. The C-arm is
 // placed in Table by its angles about the isocentre; the FG lies under the table, its
-// origin `fgDepth` mm posterior of the isocentre, axes nominal (DESIGN.md §3).
+// origin `fgDepth` mm posterior of the isocentre, axes nominal (Docs/Conventions.md).
 #include "Geometry/RigidTransform.h"
 
 #include <cstdint>

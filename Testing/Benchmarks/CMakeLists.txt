@@ -1,4 +1,4 @@
-# Benchmarks print figures and never pass or fail (DESIGN.md §5), so none is a ctest test.
+# Benchmarks print figures and never pass or fail (Docs/Architecture.md "Quality bar"), so none is a ctest test.
 #
 # DRR (issue 3): mtfnBenchDRR is the engine alone under Google Benchmark (per level,
 # configuration and thread count); `mtfn bench drr` is the full run with plastimatch in

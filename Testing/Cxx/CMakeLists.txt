@@ -10,7 +10,7 @@ foreach(_area ${_areas})
 endforeach()
 
 # Oracle 1.d's independent reference (ITK's landmark initializer) is compiled apart with
-# ITK's include paths, which must not reach Eigen-using test code (DESIGN.md §6); it
+# ITK's include paths, which must not reach Eigen-using test code (Docs/Dependencies.md); it
 # exchanges plain arrays (ITKLandmarkReference.h).
 if(TARGET mtfnTestCalibration)
   add_library(mtfnTestITKReference STATIC ITKLandmarkReferenceITK.cxx)

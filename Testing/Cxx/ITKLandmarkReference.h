@@ -1,8 +1,8 @@
 #pragma once
-// Independent reference for the paired-point fit (algorithms.md oracle 1.d): ITK's
+// Independent reference for the paired-point fit (Docs/Algorithms.md oracle 1.d): ITK's
 // itk::LandmarkBasedTransformInitializer with a VersorRigid3DTransform (Horn's
 // quaternion method). Plain types only: the ITK side lives in ITKLandmarkReferenceITK.cxx,
-// compiled apart because ITK bundles its own Eigen (DESIGN.md §6).
+// compiled apart because ITK bundles its own Eigen (Docs/Dependencies.md).
 namespace mtfn::test {
 
 /// Rigid transform (row-major R, t) that maps `from[i]` onto `to[i]` in the least-squares

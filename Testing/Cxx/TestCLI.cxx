@@ -1,4 +1,4 @@
-// The mtfn tool end to end: exit codes (DESIGN.md §4), phantoms, simulated case folders.
+// The mtfn tool end to end: exit codes (Docs/Formats.md), phantoms, simulated case folders.
 #include "Core/Error.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"

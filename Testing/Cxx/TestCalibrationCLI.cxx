@@ -1,5 +1,5 @@
 // mtfn calibrate-pivot and mtfn calibrate-tracker end to end: files in, calibration files
-// out, exit codes 1/2/3 for usage errors, bad input and failed fits (DESIGN.md §4).
+// out, exit codes 1/2/3 for usage errors, bad input and failed fits (Docs/Formats.md).
 #include "IO/CalibrationFiles.h"
 #include "IO/PoseCsv.h"
 #include "IO/VolumeIO.h"

@@ -1,4 +1,4 @@
-// Paired-point registration (algorithms.md §1): oracles 1.a-1.d, refusals, leave-one-out
+// Paired-point registration (Docs/Algorithms.md §1): oracles 1.a-1.d, refusals, leave-one-out
 // TRE and the units check.
 #include "Calibration/PointRegistration.h"
 #include "Core/Error.h"
@@ -128,7 +128,7 @@ TEST(CalibrationRegistration, FreStatisticsMatchTheClosedForm) {
     const double measured = std::sqrt(sumFre2 / trials);
     const double expected = std::sqrt((1.0 - 2.0 / N) * 6 * sigma * sigma);
     if (N == 13) {
-      EXPECT_NEAR(expected, 0.5634, 5e-4); // the figure algorithms.md quotes (0.56)
+      EXPECT_NEAR(expected, 0.5634, 5e-4); // the figure Docs/Algorithms.md quotes (0.56)
     }
     EXPECT_NEAR(measured / expected, 1.0, 0.05) << "N = " << N << ": FRE_rms " << measured << " vs " << expected;
     std::cout << "[ FRE statistics ] N = " << N << ": FRE_rms " << measured << " mm, closed form " << expected << " mm\n";

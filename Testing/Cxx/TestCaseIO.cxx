@@ -1,4 +1,4 @@
-// JSON and CSV files of DESIGN.md §4: round trips and one clear error per malformed input.
+// JSON and CSV files of Docs/Formats.md: round trips and one clear error per malformed input.
 #include "Core/Error.h"
 #include "IO/CaseIO.h"
 #include "TestSupport.h"

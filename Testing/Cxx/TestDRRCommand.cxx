@@ -1,5 +1,5 @@
 // mtfn drr: the command writes the same DRR the engine computes, and maps bad input to the
-// documented exit codes (DESIGN.md §4).
+// documented exit codes (Docs/Formats.md).
 #include "DRR/RayCaster.h"
 #include "DRR/SiddonTracer.h"
 #include "IO/CaseIO.h"

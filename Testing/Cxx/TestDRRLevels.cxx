@@ -1,6 +1,6 @@
 // Per-level attenuation volumes: the factor rule, sharing between levels, and that a
 // level's DRR from its coarse volume stays close to the block average of the
-// full-resolution DRR (the fixed image is made that way, DESIGN.md §3).
+// full-resolution DRR (the fixed image is made that way, Docs/Conventions.md "Levels").
 #include "Core/Error.h"
 #include "DRR/LevelVolumes.h"
 #include "DRR/RayCaster.h"

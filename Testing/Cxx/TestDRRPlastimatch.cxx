@@ -1,9 +1,9 @@
 // Independent implementation check: our DRRs against `plastimatch drr` (Debian package
 // plastimatch) on the same CT and geometry. This is the test that proves the geometry
-// convention (DESIGN.md §3) end to end: pose, detector axes, principal point, pixel
+// convention (Docs/Conventions.md) end to end: pose, detector axes, principal point, pixel
 // spacing, volume origin and spacing.
 //
-// plastimatch 1.9.4 (DESIGN.md §6): mu = 0.022/mm (1 + HU/1000) above -800 HU and 0 at or
+// plastimatch 1.9.4 (Docs/Dependencies.md): mu = 0.022/mm (1 + HU/1000) above -800 HU and 0 at or
 // below; output = line integral / 10; the first number of -r, -z and -c is the image
 // column; it ignores the volume's direction matrix (so the CT here has identity
 // direction) and takes the geometry as isocentre, source-axis distance, detector normal

@@ -1,6 +1,6 @@
 // Trilinear ray caster: closed forms (box, sphere, ellipsoid), agreement with the exact
 // tracer, independence of threads and SIMD kernel, misses, rotation invariance
-// (algorithms.md 7.d), pyramid levels, bad input.
+// (Docs/Algorithms.md 7.d), pyramid levels, bad input.
 #include "Core/Error.h"
 #include "DRR/RayCaster.h"
 #include "DRR/SiddonTracer.h"
@@ -125,7 +125,7 @@ TEST_P(DRRRayCasterSampling, BoxAlongAxesAndObliqueMatchesChord) {
   }
 }
 
-TEST_P(DRRRayCasterSampling, SphereAndEllipsoidMatchChords) { // algorithms.md 7.c
+TEST_P(DRRRayCasterSampling, SphereAndEllipsoidMatchChords) { // Docs/Algorithms.md 7.c
   // Sphere r = 50 mm, mu = 0.02/mm, 0.5 mm voxels with partial-volume edges; a ray's depth
   // is r minus its perpendicular distance from the centre.
   const Vec3 sc(1.0, -1.0, 1.5);
@@ -269,7 +269,7 @@ TEST_P(DRRRayCasterSampling, RaysThatMissGiveExactlyZero) {
   EXPECT_EQ(cv::countNonZero(castDrr(air, cam, lookAt(Vec3(5, 5, -500), Vec3(5, 5, 5), Vec3(0, 1, 0)), opt())), 0);
 }
 
-TEST_P(DRRRayCasterSampling, RotatingVolumeAndCameraTogetherChangesNothing) { // algorithms.md 7.d
+TEST_P(DRRRayCasterSampling, RotatingVolumeAndCameraTogetherChangesNothing) { // Docs/Algorithms.md 7.d
   const CArmCamera cam = torsoCamera();
   const Mat4 pose = torsoPose();
   const cv::Mat ref = castDrr(torso(), cam, pose, opt());

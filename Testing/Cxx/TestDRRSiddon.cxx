@@ -1,5 +1,5 @@
 // Exact path-length tracer (Siddon / Jacobs): closed-form oracles on boxes whose faces lie
-// on voxel boundaries (algorithms.md 7.a, 7.b), where the exact answer is attainable to
+// on voxel boundaries (Docs/Algorithms.md 7.a, 7.b), where the exact answer is attainable to
 // rounding.
 #include "Core/Error.h"
 #include "DRR/SiddonTracer.h"
@@ -37,7 +37,7 @@ BoxVolume makeBox(std::array<int, 3> n, const Vec3& spacing, const Vec3& origin,
 
 } // namespace
 
-TEST(DRRSiddon, CubeAlongAxisThroughCentre) { // algorithms.md 7.a
+TEST(DRRSiddon, CubeAlongAxisThroughCentre) { // Docs/Algorithms.md 7.a
   // 100 mm cube of 1 mm voxels, mu = 0.02/mm: L = 2 exactly.
   const BoxVolume b = makeBox({100, 100, 100}, Vec3(1, 1, 1), Vec3(0.5, 0.5, 0.5), {0, 0, 0}, {100, 100, 100}, 0.02f);
   const double mu = static_cast<double>(0.02f);
@@ -54,7 +54,7 @@ TEST(DRRSiddon, CubeAlongAxisThroughCentre) { // algorithms.md 7.a
   }
 }
 
-TEST(DRRSiddon, CubeBodyDiagonal) { // algorithms.md 7.b
+TEST(DRRSiddon, CubeBodyDiagonal) { // Docs/Algorithms.md 7.b
   const BoxVolume b = makeBox({100, 100, 100}, Vec3(1, 1, 1), Vec3(0.5, 0.5, 0.5), {0, 0, 0}, {100, 100, 100}, 0.02f);
   const double mu = static_cast<double>(0.02f);
   const Vec3 dir = Vec3(1, 1, 1).normalized();

@@ -144,7 +144,7 @@ inline double maxValue(const cv::Mat& a) {
 }
 
 /// Area average of k x k blocks after cropping to k * floor(W / k) x k * floor(H / k)
-/// (the level rule of DESIGN.md §3).
+/// (the level rule of Docs/Conventions.md "Levels").
 inline cv::Mat blockAverage(const cv::Mat& img, int k) {
   const int W = img.cols / k, H = img.rows / k;
   cv::Mat out(H, W, CV_32F, cv::Scalar(0));

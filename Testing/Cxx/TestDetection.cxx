@@ -1,4 +1,4 @@
-// 2D fiducial detection (algorithms.md oracles 2.a, 2.b) on analytic sphere projections,
+// 2D fiducial detection (Docs/Algorithms.md oracles 2.a, 2.b) on analytic sphere projections,
 // and on full simulated fluoroscopy with anatomy behind the frame.
 #include "Core/Error.h"
 #include "Detection/FiducialDetector.h"

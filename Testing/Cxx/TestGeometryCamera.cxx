@@ -1,4 +1,4 @@
-// Camera oracles (algorithms.md 0.a, 0.b; DESIGN.md §3 levels).
+// Camera oracles (Docs/Algorithms.md 0.a, 0.b; Docs/Conventions.md "Levels").
 #include "Core/Error.h"
 #include "Geometry/CArmCamera.h"
 #include "Geometry/CArmPose.h"

@@ -8,7 +8,7 @@
 using namespace mtfn;
 
 TEST(Navigation, ToolAtAFiducialProjectsOntoItsBlob) {
-  // algorithms.md 6.b: the tip placed at a fiducial's FG position lands on its projection.
+  // Docs/Algorithms.md 6.b: the tip placed at a fiducial's FG position lands on its projection.
   std::mt19937_64 rng(31);
   const CArmCamera cam = test::paperCamera();
   const FrameDefinition f = test::bundledFrame();

@@ -1,4 +1,4 @@
-// Oracles of algorithms.md §11 for the NLopt BOBYQA wrapper.
+// Oracles of Docs/Algorithms.md §11 for the NLopt BOBYQA wrapper.
 #include "Core/Error.h"
 #include "Optimization/Bobyqa.h"
 

@@ -1,4 +1,4 @@
-// Oracles of algorithms.md §10 for CMA-ES, with python3-cmaes (CyberAgent's cmaes 0.9.1,
+// Oracles of Docs/Algorithms.md §10 for CMA-ES, with python3-cmaes (CyberAgent's cmaes 0.9.1,
 // Debian package python3-cmaes) as the independent implementation. Both use the 2016
 // tutorial formulas with active (negative) weights.
 #include "Core/Error.h"

@@ -1,4 +1,4 @@
-// Normalised DLT, its decomposition and PnP (algorithms.md oracles 4.a-4.d, 5.a-5.b).
+// Normalised DLT, its decomposition and PnP (Docs/Algorithms.md oracles 4.a-4.d, 5.a-5.b).
 #include "Core/Error.h"
 #include "Pose/Hungarian.h"
 #include "Pose/PnP.h"
@@ -31,7 +31,7 @@ Views project(const FrameDefinition& f, const CArmCamera& cam, const Mat4& T, do
 }
 
 /// A pose with the frame about 800 mm from the source, near the principal ray, turned up
-/// to 25 degrees about its own centre (algorithms.md 4.a).
+/// to 25 degrees about its own centre (Docs/Algorithms.md 4.a).
 Mat4 poseAt800(std::mt19937_64& rng) {
   return makeTranslation(Vec3(0, 0, 800)) * test::perturbation(rng, 25, 0) * test::perturbation(rng, 0, 15) *
          makeTranslation(Vec3(0, 0, -20));
@@ -112,7 +112,7 @@ TEST(Dlt, RefusesDegenerateInput) {
 }
 
 TEST(PnP, RecoversThePoseUnderNoise) {
-  // algorithms.md 5.a: sigma 0.3 px, rotation within 0.05 deg, in-plane within 0.1 mm,
+  // Docs/Algorithms.md 5.a: sigma 0.3 px, rotation within 0.05 deg, in-plane within 0.1 mm,
   // depth < 1 mm RMS.
   std::mt19937_64 rng(6);
   const FrameDefinition f = test::bundledFrame();

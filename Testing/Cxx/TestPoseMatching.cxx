@@ -1,4 +1,4 @@
-// 2D<->3D fiducial correspondence (algorithms.md oracle 3.a): noisy, permuted, incomplete
+// 2D<->3D fiducial correspondence (Docs/Algorithms.md oracle 3.a): noisy, permuted, incomplete
 // detections with spurious blobs, from a perturbed prior and with no prior at all.
 #include "Pose/FiducialMatcher.h"
 #include "TestPoseSupport.h"

@@ -16,7 +16,7 @@ inline CArmCamera paperCamera() { return CArmCamera(1017, 1017, 1000.0, Vec2(0.2
 
 /// T_FG^Source of a view within +-maxDeg of AP (both angles) about an isocentre within
 /// +-maxShift mm of the frame's centre, 600 mm from the source (the phantom near the
-/// isocentre, algorithms.md oracle 3.a).
+/// isocentre, Docs/Algorithms.md oracle 3.a).
 inline Mat4 randomView(std::mt19937_64& rng, double maxDeg = 20, double maxShift = 30) {
   std::uniform_real_distribution<double> A(-maxDeg, maxDeg), S(-maxShift, maxShift);
   const double deg = M_PI / 180;

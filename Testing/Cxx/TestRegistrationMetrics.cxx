@@ -1,4 +1,4 @@
-// Registration metrics (algorithms.md §14 oracles 14.a-14.d) and `mtfn evaluate`.
+// Registration metrics (Docs/Algorithms.md §14 oracles 14.a-14.d) and `mtfn evaluate`.
 #include "Core/Error.h"
 #include "IO/CaseIO.h"
 #include "Registration/Metrics.h"

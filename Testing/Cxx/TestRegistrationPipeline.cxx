@@ -1,4 +1,4 @@
-// The two-level fluoroscopy-to-CT registration (algorithms.md §12) and `mtfn register`.
+// The two-level fluoroscopy-to-CT registration (Docs/Algorithms.md §12) and `mtfn register`.
 #include "Core/Error.h"
 #include "DRR/LevelVolumes.h"
 #include "DRR/RayCaster.h"
@@ -124,7 +124,7 @@ TEST_F(RegistrationTorsoCase, AWrongLevelResultIsFlaggedSuspect) {
   EXPECT_EQ(suspectCostThreshold(o), 0.5);
 }
 
-// mtfn bench register --json prints one line with the keys of DESIGN.md §4 (figures are
+// mtfn bench register --json prints one line with the keys of Docs/Formats.md "Benchmark JSON lines" (figures are
 // not checked, only that the run registered: mPD well inside success).
 TEST_F(RegistrationTorsoCase, BenchRegisterJsonLine) {
   const auto b = runCli("bench register --json --runs 1 --ct " + tmp_->file("torso.nrrd"));

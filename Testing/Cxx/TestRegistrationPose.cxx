@@ -1,4 +1,4 @@
-// Oracles of algorithms.md §9 for the optimisers' pose parameters.
+// Oracles of Docs/Algorithms.md §9 for the optimisers' pose parameters.
 #include "Core/Error.h"
 #include "Registration/PoseParameterization.h"
 

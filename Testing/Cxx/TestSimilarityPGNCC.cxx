@@ -1,4 +1,4 @@
-// Oracles of algorithms.md §8 for the similarity metrics (PGNCC as in xreg, NCC, gradient NCC).
+// Oracles of Docs/Algorithms.md §8 for the similarity metrics (PGNCC as in xreg, NCC, gradient NCC).
 #include "Core/Error.h"
 #include "Similarity/ImageSimilarity.h"
 

@@ -1,4 +1,4 @@
-// Fluoroscopy simulator: noise statistics (algorithms.md 7.f), poses of a case, and
+// Fluoroscopy simulator: noise statistics (Docs/Algorithms.md 7.f), poses of a case, and
 // fiducial blobs where the truth projects the sphere centres.
 #include "Core/Error.h"
 #include "IO/CaseIO.h"
@@ -46,7 +46,7 @@ TEST(Simulation, PoissonCountsHaveTheRightMeanAndVariance) {
 }
 
 TEST(Simulation, NoisyLineIntegralHasTheDeltaMethodBias) {
-  // algorithms.md 7.f: with L == 1 and N0 = 2000 the mean of -ln(k / N0) is about
+  // Docs/Algorithms.md 7.f: with L == 1 and N0 = 2000 the mean of -ln(k / N0) is about
   // 1 + 1 / (2 lambda), lambda = N0 e^-1 = 735.8. The estimator's bias depends on lambda
   // only, so the same holds for L == 0 with N0 = lambda: mean of -ln(k / lambda) = 1 / (2 lambda).
   const CArmCamera cam(1000, 1000, 1000, Vec2(0.3, 0.3));

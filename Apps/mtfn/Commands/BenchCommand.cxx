@@ -1,5 +1,5 @@
 // mtfn bench drr: DRR speed on the paper's geometry, the engine against plastimatch drr
-// in the same run (DESIGN.md §4 bench conventions). Figures only, never pass/fail.
+// in the same run (Docs/Formats.md "Benchmark JSON lines"). Figures only, never pass/fail.
 //
 // What is timed: castDrr on data resident in memory (the attenuation volumes are prepared
 // once beforehand, as the registration does); plastimatch's figure is its own "Total time"
@@ -217,7 +217,7 @@ DrrBench setUpDrrBench(const BenchDrrOptions& o) {
 }
 
 /// Relative RMS of a level-k DRR against the reference block-averaged to level k, the way a
-/// level's fixed image is made (DESIGN.md §3).
+/// level's fixed image is made (Docs/Conventions.md "Levels").
 double rmsVsReference(const DrrBench& b, const cv::Mat& img, int k) {
   const cv::Mat crop = b.reference(cv::Rect(0, 0, img.cols * k, img.rows * k));
   cv::Mat avg;
@@ -346,7 +346,7 @@ void addBenchCommand(CLI::App& app) {
              "the CT centre), 1 and 2 threads, against plastimatch drr -i exact / uniform in the same run");
   drr->add_option("--ct", o->ct, "CT to use (default: the torso phantom on a 365x280x797, 0.8x0.8x0.5 mm grid)")
       ->check(CLI::ExistingPath);
-  drr->add_flag("--json", o->json, "One JSON object per line on stdout (DESIGN.md §4); logs on stderr");
+  drr->add_flag("--json", o->json, "One JSON object per line on stdout (Docs/Formats.md); logs on stderr");
   drr->add_option("--threads", o->threads, "Only this thread count (default: 1 and 2)")->check(CLI::PositiveNumber);
   drr->add_flag("--quick", o->quick, "Fewer repetitions; plastimatch at levels 8 and 4 only");
   drr->add_flag("--no-plastimatch", o->noPlastimatch, "Leave plastimatch out");

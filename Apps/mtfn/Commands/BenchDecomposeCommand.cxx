@@ -1,6 +1,6 @@
 // mtfn bench decompose: crop + decomposition + detection of a 1017^2 fluoroscopy image
 // grabbed from a 1280x1024 monitor (issue 12 goal: <= 30 ms; the paper's network: 70 ms on
-// a GPU). Figures only, never pass/fail (DESIGN.md §5).
+// a GPU). Figures only, never pass/fail (Docs/Architecture.md "Quality bar").
 //
 // What is timed, per run, with the frame in memory: findFluoroRegion + croppedFluoro + the
 // display-to-line-integral map (crop), decomposeFluoro seeded by its own detection

@@ -290,7 +290,7 @@ void addBenchRegister(CLI::App& bench) {
          "PGNCC patch weighting of both stages: signal (default) | uniform (xreg's)")
       ->check(CLI::IsMember(patchWeightingNames()));
   sub->add_flag("--given-carm-pose", o->givenPose, "Use the true C-arm pose instead of PnP (times the intensity step alone)");
-  sub->add_flag("--json", o->json, "One JSON object on stdout (DESIGN.md §4); logs on stderr");
+  sub->add_flag("--json", o->json, "One JSON object on stdout (Docs/Formats.md); logs on stderr");
   sub->callback([o] { runBenchRegister(*o); });
 }
 

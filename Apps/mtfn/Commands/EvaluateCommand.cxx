@@ -1,5 +1,5 @@
 // mtfn evaluate CASE result.json: registration errors against the case's truth.json
-// (DESIGN.md §4; algorithms.md §14). Prints one JSON object on stdout.
+// (Docs/Formats.md; Docs/Algorithms.md §14). Prints one JSON object on stdout.
 #include "CommandSupport.h"
 
 #include "Core/Error.h"

@@ -1,5 +1,5 @@
 // mtfn register CASE --method ours|naive|pose-only: fluoroscopy-to-CT registration of a
-// case (algorithms.md §12) into result.json (DESIGN.md §4).
+// case (Docs/Algorithms.md §12) into result.json (Docs/Formats.md).
 //   ours      PnP pose of the frame (estimateCArmPose) composed with init.json's
 //             PatientToFG, T_Patient^Source = T_FG^Source T_Patient^FG, then the two-level
 //             intensity registration. When PnP fails: the naive start, status

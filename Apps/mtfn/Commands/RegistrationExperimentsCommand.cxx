@@ -241,7 +241,7 @@ LoadedCT loadCT(const std::string& spec, const ExperimentOptions& o) {
   return ct;
 }
 
-// ---- --keep-cases: case folders (DESIGN.md §4) for inspection and independent checks ----
+// ---- --keep-cases: case folders (Docs/Formats.md) for inspection and independent checks ----
 
 std::string caseFolderName(const StudyCase& c) {
   // Readable parameters plus a hash of the full key (unique whatever the parameters).

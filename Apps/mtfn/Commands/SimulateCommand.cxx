@@ -41,7 +41,7 @@ void run(SimulateOptions& o) {
 void addSimulateCommand(CLI::App& app) {
   auto o = std::make_shared<SimulateOptions>();
   CaseRequest& r = o->request;
-  auto* sub = app.add_subcommand("simulate", "Render an evaluation case (DESIGN.md §4) from a CT and a C-arm pose");
+  auto* sub = app.add_subcommand("simulate", "Render an evaluation case (Docs/Formats.md) from a CT and a C-arm pose");
   sub->add_option("--ct", r.ctPath, "Patient CT (HU): NRRD, MHA, NIfTI or a DICOM folder")->required()->check(CLI::ExistingPath);
   sub->add_option("-o,--out", r.outDir, "Case folder to write")->required();
   sub->add_option("--frame", o->frameFile, "Mounting-frame definition (default: the bundled 19-fiducial frame)");
