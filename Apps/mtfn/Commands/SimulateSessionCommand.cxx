@@ -5,12 +5,12 @@
 // evaluation case folder per shot.
 #include "CaseSimulation.h"
 #include "CommandSupport.h"
-#include "JsonOutput.h"
 
 #include "Core/Error.h"
 #include "IO/AtomicFile.h"
 #include "IO/CaseIO.h"
 #include "IO/ImageIO.h"
+#include "IO/JsonFields.h"
 #include "IO/PlusSequenceImages.h"
 #include "IO/VolumeIO.h"
 
@@ -150,8 +150,8 @@ void run(const SessionOptions& o) {
   nlohmann::json shotsJson = nlohmann::json::array();
   for (const auto& s : shots)
     shotsJson.push_back({{"time_s", s.time}, {"timestamp", t0 + s.time}, {"case", fs::path(s.dir).filename().string()},
-                         {"primary_deg", s.primary}, {"FGToSource", toJsonMatrix(s.FGToSource)},
-                         {"PatientToSource", toJsonMatrix(s.patientToSource)}});
+                         {"primary_deg", s.primary}, {"FGToSource", jsonfields::toJson(s.FGToSource)},
+                         {"PatientToSource", jsonfields::toJson(s.patientToSource)}});
   const nlohmann::json session{
       {"format", "mtfn-session/1"},
       {"recording", "session.igs.mha"},
@@ -163,14 +163,14 @@ void run(const SessionOptions& o) {
       {"monitor", {{"image_size", {o.size, o.size}}, {"pixel_spacing", {o.pixelSpacing, o.pixelSpacing}}, {"i0", 255},
                    {"gamma", kMonitorGamma}, {"polarity", "attenuating_dark"},
                    {"line_integral", "-ln(v / i0) / gamma"}, {"fluoro_region", {0, 0, o.size, o.size}}}},
-      {"TrackerToFG", toJsonMatrix(trackerToFG)},
-      {"PatientToFG", toJsonMatrix(patientToFG)},
-      {"NeedleTipToNeedle", toJsonMatrix(Mat4::Identity())},
+      {"TrackerToFG", jsonfields::toJson(trackerToFG)},
+      {"PatientToFG", jsonfields::toJson(patientToFG)},
+      {"NeedleTipToNeedle", jsonfields::toJson(Mat4::Identity())},
       {"needle", {{"tool", "NeedleToTracker"}, {"entry_ct_mm", {entry.x(), entry.y(), entry.z()}},
                   {"target_ct_mm", {target.x(), target.y(), target.z()}}, {"insert_start_s", o.insertStart},
                   {"insert_end_s", insertEnd},
                   {"tip", "entry + clamp((t - insert_start_s) / (insert_end_s - insert_start_s), 0, 1) (target - entry), t = timestamp - first_timestamp"}}},
-      {"reference", {{"tool", "ReferenceToTracker"}, {"ReferenceToFG", toJsonMatrix(makeTranslation(Vec3(0, 70, 12)))}}},
+      {"reference", {{"tool", "ReferenceToTracker"}, {"ReferenceToFG", jsonfields::toJson(makeTranslation(Vec3(0, 70, 12)))}}},
       {"shots", shotsJson}};
   writeTextAtomically((fs::path(o.out) / "session.json").string(), session.dump(2) + "\n");
   if (o.json) {
