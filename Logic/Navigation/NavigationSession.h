@@ -1,0 +1,176 @@
+#pragma once
+// The headless navigation session (Docs/Navigation.md): monitor frames and tracker samples
+// in, as plain values with their timestamps; the 2D roadmap (Eq. 1), the tool in the CT
+// (Eq. 2), the reslice planes through its tip and the distance to a target out, with the
+// flags that say how far to trust them. No network types: a thin adapter at the network's
+// edge (Logic/OpenIGTLink/NavigationFeed.h) polls the receiver and calls onFrame /
+// onToolSample / onReferenceSample.
+//
+// Threads: the caller's loop calls onFrame, onToolSample, onReferenceSample and state();
+// one background worker estimates the C-arm pose of each new shot and registers it to the
+// CT (one core), so the loop never waits for either. A newer shot cancels the running one.
+#include "Case/CaseData.h"
+#include "Core/Cancellation.h"
+#include "Monitor/MonitorLayout.h"
+#include "Navigation/ReslicePlanes.h"
+#include "Navigation/ToolPose.h"
+#include "Navigation/ToolProjection.h"
+#include "Registration/FluoroCTRegistration.h"
+#include "Volume/Volume.h"
+
+#include <opencv2/core.hpp>
+
+#include <chrono>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace mtfn {
+
+using NavClock = std::chrono::steady_clock;
+
+/// One monitor frame as grabbed: 8-bit grey (or BGR), the sender's timestamp (Plus, s) and
+/// the local monotonic time it arrived.
+struct MonitorFrame {
+  cv::Mat image;
+  double senderTime = 0;
+  NavClock::time_point received;
+};
+
+/// One tracker sample: ToolToTracker (T_Tool^MT, mm), Plus's tool status ("" when the sender
+/// does not say), the sender's timestamp (s) and the local arrival time.
+struct TrackerSample {
+  Mat4 toolToTracker = Mat4::Identity();
+  std::string status;
+  double senderTime = 0;
+  NavClock::time_point received;
+};
+
+struct NavigationConfig {
+  CArmSpec carm;            ///< the fluoro image's geometry (after the layout's crop); SID re-read when a layout is given
+  FrameDefinition frame;
+  Mat4 trackerToFG = Mat4::Identity();   ///< T_MT^FG, the tracker calibration
+  Mat4 initialPatientToFG = Mat4::Identity(); ///< the registration's first start (init.json)
+  Vec3 tipInTool{0, 0, 0}, shaftInTool{0, 0, 50}; ///< tool frame, mm (NeedleTipToNeedle)
+  std::optional<Vec3> target;            ///< planned target, Patient mm
+  /// Monitor grey v -> line integral: L = -ln(v / i0) / gamma (gamma 1: a linear display).
+  double monitorI0 = 255, monitorGamma = 1;
+  std::optional<MonitorLayout> layout;   ///< crop the fluoro region and read the SID by OCR
+  /// A frame is a new shot when more than newShotFraction of its 64 x 64 thumbnail's pixels
+  /// differ from the last shot's by more than newShotGreyLevels (a grabber's noise stays below;
+  /// a new exposure, even of a thin object, moves edges).
+  double newShotGreyLevels = 3, newShotFraction = 0.005;
+  double staleSeconds = 0.5;             ///< no tool sample for longer: "stale_tool"
+  double trackerTimeOffset = 0;          ///< s added to tracker timestamps to compare them with the image's
+  /// ReferenceToTracker moving between shots by more than this: "frame_or_patient_moved".
+  double referenceMovedMm = 2, referenceMovedDeg = 1;
+  /// The patient pose in FG (T_Patient^FG) of a new registration differing from the last good
+  /// one by more than this, or the new shot's fiducials off the last pose's projection
+  /// while the C-arm reads unchanged: "frame_or_patient_moved".
+  double patientMovedMm = 3, patientMovedDeg = 2;
+  /// A registration is suspect when its cost exceeds the absolute threshold, or this
+  /// patient's earlier good costs' median by more than max(suspectMinMargin, suspectMads x MAD).
+  double suspectAbsoluteCost = 0.35, suspectMinMargin = 0.05, suspectMads = 4;
+  FluoroCTRegistrationOptions registration; ///< threads forced to 1 (the loop keeps its core)
+  /// A warm start (a good earlier result exists): stage 1 skipped, stage 2's box narrowed to this.
+  Vec6 warmHalfWidth = (Vec6() << 6 * M_PI / 180, 6 * M_PI / 180, 6 * M_PI / 180, 6, 6, 10).finished();
+  long warmMaxEvaluations = 150;
+};
+
+/// Whether a registration's final cost is suspect: above the absolute threshold, or (with at
+/// least two earlier good registrations of this patient) above their median by more than
+/// max(suspectMinMargin, suspectMads x their median absolute deviation). `why` gets the reason.
+bool registrationCostSuspect(double cost, const std::vector<double>& goodCosts, const NavigationConfig& config,
+                             std::string* why = nullptr);
+
+/// What the worker made of one shot.
+struct ShotReport {
+  int index = 0;
+  double senderTime = 0;
+  std::optional<double> sidReadMm;      ///< OCR, when a layout is given and the read is valid
+  int fiducials = 0;
+  double pnpRmsPx = 0;
+  bool poseOk = false;
+  Mat34 P = Mat34::Zero();
+  Mat4 FGToSource = Mat4::Identity();
+  bool registered = false, warmStart = false, cancelled = false;
+  Mat4 patientToSource = Mat4::Identity(); ///< the registration's, or FGToSource x last good PatientToFG
+  double cost = 0, seconds = 0, poseSeconds = 0;
+  long evaluations = 0;
+  double shotToReadySeconds = 0;           ///< shot frame received -> calibration in use
+  std::optional<Mat4> referenceToTracker;  ///< matched by timestamp
+  std::vector<std::string> flags, notes;
+};
+
+/// The navigation's answer for the latest tool sample.
+struct NavigationState {
+  bool haveCalibration = false, haveTool = false;
+  int shot = -1;                        ///< the shot whose calibration is in use
+  double toolSenderTime = 0, frameSenderTime = 0;
+  ProjectedTool eq1;                    ///< 2D roadmap, px of the fluoro image
+  ToolInPatient eq2;                    ///< tip in the CT (Patient mm), direction, target distance
+  std::array<ReslicePlane, 4> planes;
+  std::vector<std::string> flags;       ///< sorted, unique
+  bool hasFlag(const std::string& f) const;
+};
+
+class NavigationSession {
+public:
+  /// `ct` (HU) may be null: then no intensity registration (Eq. 2 uses initialPatientToFG).
+  NavigationSession(NavigationConfig config, std::shared_ptr<const VolumeF> ct);
+  ~NavigationSession();
+  NavigationSession(const NavigationSession&) = delete;
+  NavigationSession& operator=(const NavigationSession&) = delete;
+
+  /// A monitor frame: true when it is a new shot (then handed to the worker).
+  bool onFrame(const MonitorFrame& frame);
+  /// A sample of the navigated tool: updates Eq. 1, Eq. 2, planes, distance, flags.
+  NavigationState onToolSample(const TrackerSample& sample);
+  void onReferenceSample(const TrackerSample& sample);
+  /// The latest state with the flags as of `now` (staleness).
+  NavigationState state(NavClock::time_point now = NavClock::now()) const;
+  /// The fluoro image of the shot in use (line integral, CV_32F), empty before the first.
+  cv::Mat shotImage() const;
+  std::vector<ShotReport> shotReports() const;
+  /// Whether the worker is processing a shot now (pose or registration).
+  bool busy() const;
+  /// Waits until the worker has nothing queued or running (false on timeout).
+  bool waitIdle(double timeoutSeconds) const;
+  /// The monitor grey -> line integral conversion and the crop, as the worker does it.
+  cv::Mat conditionFrame(const cv::Mat& image) const;
+
+private:
+  struct Calibration;
+  struct Job;
+  void work();
+  void processShot(Job& job);
+  NavigationState compute(const TrackerSample& s, const std::shared_ptr<const Calibration>& cal) const;
+
+  NavigationConfig config_;
+  std::shared_ptr<const VolumeF> ct_;
+  struct Prepared;
+  std::unique_ptr<Prepared> prepared_;  // level volumes, built on the worker at the first shot
+
+  mutable std::mutex mutex_;
+  mutable std::condition_variable cv_;
+  std::shared_ptr<const Calibration> calibration_;
+  std::unique_ptr<Job> pending_;
+  bool busy_ = false, stop_ = false;
+  std::optional<CancellationToken> runningCancel_;
+  cv::Mat lastThumb_;
+  int shotCount_ = 0;
+  std::vector<TrackerSample> referenceHistory_;
+  std::optional<TrackerSample> lastTool_;
+  NavigationState last_;
+  std::vector<ShotReport> reports_;
+  std::vector<double> goodCosts_;
+  std::optional<Mat4> lastGoodPatientToFG_;
+  std::optional<Mat4> lastShotReference_;
+  std::thread worker_;
+};
+
+} // namespace mtfn
