@@ -20,8 +20,8 @@
 #   Monitor       Pose                     the grabbed monitor: crop, overlay text (OCR), spacing
 #   Simulation    Case DRR Monitor         the fluoroscopy and monitor-frame simulators
 #   Calibration   Case Volume              pivot, paired points, CT spheres
-#   Navigation    Case                     the 2D roadmap
 #   Registration  Pose DRR Similarity Optimization   fluoro-CT registration
+#   Navigation    Registration Monitor     Eq. 1 roadmap, Eq. 2 3D chain, reslices, the live session
 #   Decomposition Registration             artifact-free image and residual (fiducials, coils)
 #   Evaluation    Registration Simulation Navigation Monitor   the experiments
 #   IO            Evaluation Decomposition files of every area's values (the edge)
@@ -46,8 +46,8 @@ mtfn_area(Pose          Case Detection)
 mtfn_area(Monitor       Pose)
 mtfn_area(Simulation    Case DRR Monitor)
 mtfn_area(Calibration   Case Volume)
-mtfn_area(Navigation    Case)
 mtfn_area(Registration  Pose DRR Similarity Optimization)
+mtfn_area(Navigation    Registration Monitor)
 mtfn_area(Decomposition Registration)
 mtfn_area(Evaluation    Registration Simulation Navigation Monitor)
 mtfn_area(IO            Evaluation Decomposition)
