@@ -24,6 +24,41 @@ FLAGS = {
     # Pivot calibration
     "many_outliers": ("Many tool poses were rejected during pivot calibration.",
                       "Keep the tip in the divot while pivoting and repeat the calibration."),
+    # Monitor input (each grabbed frame)
+    "distortion_uncorrected": ('The X-ray image comes from an image intensifier whose distortion is not corrected.',
+           'Expect lower accuracy towards the edge of the circular field; prefer a flat-panel C-arm or a distortion-corrected output.'),
+    "irregular_field": ('The X-ray region on the monitor does not look like a clean rectangle or circle.',
+           'Check the monitor crop (or configure the fluoro rectangle in the monitor layout) before navigating.'),
+    "held_last_good": ('A value shown on the C-arm monitor could not be read; the last good reading is used.',
+           "Check the SID and angles on the C-arm's display; if they changed, read them off and enter them."),
+    # Decomposition (artefact removal)
+    "fiducial_inpainted": ('A frame fiducial could not be modelled and was filled in from its surroundings.',
+           'No action needed; if it happens on many shots, check that the frame file matches the mounted frame.'),
+    "no_fiducials": ('No frame fiducials were found to remove from the image.',
+           'Make sure the mounting frame is in the field of view.'),
+    "no_coil_traces": ('No field-generator coil traces were found to remove.',
+           'No action needed unless coil shadows are visible in the image; then report the C-arm and FG model.'),
+    "learned_model": ('The artefacts were removed by the learned model loaded from a file.',
+           'No action needed; this tells which method produced the artefact-free image.'),
+    # Live navigation
+    "no_shot": ('No X-ray shot has been processed yet.',
+           'Take a fluoroscopy shot with the mounting frame in view.'),
+    "shot_failed": ('The last X-ray shot could not be processed (no C-arm pose).',
+           "Navigation continues on the previous shot's calibration; take another shot with the frame in view."),
+    "no_tool": ('No position has been received for the tracked tool.',
+           "Check that the tool is plugged in, in the field generator's volume, and named as configured in Plus."),
+    "stale_tool": ("The tracked tool's position has not been updated for more than half a second.",
+           "Bring the tool back into the field generator's volume and check the tracker connection; do not advance the needle meanwhile."),
+    "tool_not_ok": ("The tracker reports the tool's position as not valid.",
+           'Move metal away from the field generator and keep the tool inside its volume; do not trust the overlay until the flag clears.'),
+    "missing_fiducials": ('Too few frame fiducials were found in the new shot; the last good calibration is kept.',
+           'Take another shot with more of the mounting frame in view.'),
+    "registration_pending": ('The CT registration for the new shot is still running; the previous patient pose is shown.',
+           'Wait a moment before relying on the 3D view.'),
+    "registration_failed": ('The fluoro-CT registration of the new shot failed; the last good registration is kept.',
+           'Take another shot; if it fails again, restart the registration from a corrected start.'),
+    "frame_or_patient_moved": ('The mounting frame or the patient seems to have moved since the last shot.',
+           'Take a new shot and let the registration finish before navigating on it; check the frame is fixed to the table.'),
 }
 
 STATUS = {

@@ -139,11 +139,14 @@ class DevicesTest(TempDirTestCase):
 
 class FlagsTest(TempDirTestCase):
     def test_every_engine_flag_has_plain_words(self):
-        # Flags the engine pushes into a `flags` list anywhere in Logic/.
+        # Flags the engine pushes into a `flags` list anywhere in Logic/ (directly or by addFlag).
         found = set()
         for path in glob.glob(os.path.join(SOURCE_DIR, "Logic", "**", "*.cxx"), recursive=True):
             with open(path, errors="replace") as f:
-                found |= set(re.findall(r'flags\.(?:push_back|emplace_back)\("([a-z0-9_]+)"\)', f.read()))
+                text = f.read()
+            found |= set(re.findall(r'flags\.(?:push_back|emplace_back)\("([a-z0-9_]+)"\)', text))
+            # the navigation session's helper: addFlag(<list>, "name")
+            found |= set(re.findall(r'addFlag\([^,()]+,\s*"([a-z0-9_]+)"\)', text))
         self.assertGreaterEqual(len(found), 5)
         missing = sorted(found - set(flags.FLAGS))
         self.assertEqual(missing, [], "add a plain-words entry to MTFluoroNav/MTFluoroNavLib/flags.py")
