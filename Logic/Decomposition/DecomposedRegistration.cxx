@@ -15,7 +15,8 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 
 CaseRegistrationReport registerCaseDecomposed(const CaseImage& image, const LevelVolumes* volumes, const Vec3& ctCentre,
                                               const CaseRegistrationOptions& options,
-                                              const DecomposedRegistrationOptions& dopt, FluoroDecomposition* out) {
+                                              const DecomposedRegistrationOptions& dopt, FluoroDecomposition* out,
+                                              const RunControl& control) {
   const auto t0 = Clock::now();
   const CArmCamera cam = image.carm.camera();
   // 1. The pose on the raw image (or the given one).
@@ -24,7 +25,7 @@ CaseRegistrationReport registerCaseDecomposed(const CaseImage& image, const Leve
   std::string poseError;
   if (!FGToSource && options.method != RegistrationMethod::Naive) {
     try {
-      est = estimateCArmPose(image.fluoroLineIntegral, cam, image.frame, options.pose);
+      est = estimateCArmPose(image.fluoroLineIntegral, cam, image.frame, options.pose, cv::Mat(), control);
       FGToSource = est->FGToSource;
     } catch (const ProcessingError& e) {
       poseError = e.what();
@@ -55,7 +56,7 @@ CaseRegistrationReport registerCaseDecomposed(const CaseImage& image, const Leve
   if (FGToSource) o.givenFGToSource = FGToSource;
   // Without a pose, registerCase tries its own on the artifact-free image (no spheres
   // left): it fails and falls back to the naive start, as on the raw image.
-  CaseRegistrationReport rep = registerCase(clean, volumes, ctCentre, o);
+  CaseRegistrationReport rep = registerCase(clean, volumes, ctCentre, o, control);
   RegistrationResult& r = rep.result;
   if (est) {
     // The pose was estimated here, not given: report it as registerCase would have.

@@ -19,10 +19,12 @@ struct DecomposedRegistrationOptions {
 /// As registerCase, on the artifact-free image. The report's result carries the pose's
 /// fields (fiducials used, RMS, flags) and seconds["decompose"]; `decomposition`, when not
 /// null, receives the decomposition. When the pose fails, the image is decomposed with
-/// detected seeds and the registration falls back as registerCase does.
+/// detected seeds and the registration falls back as registerCase does. `control` reaches the
+/// pose and the registration (progress, cancel: a cancelled call returns status cancelled).
 CaseRegistrationReport registerCaseDecomposed(const CaseImage& image, const LevelVolumes* volumes, const Vec3& ctCentre,
                                               const CaseRegistrationOptions& options = {},
                                               const DecomposedRegistrationOptions& decomposed = {},
-                                              FluoroDecomposition* decomposition = nullptr);
+                                              FluoroDecomposition* decomposition = nullptr,
+                                              const RunControl& control = {});
 
 } // namespace mtfn

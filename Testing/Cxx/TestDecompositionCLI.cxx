@@ -51,6 +51,24 @@ TEST(DecompositionCLI, DecomposeACaseAndRefuseBadInput) {
   EXPECT_EQ(n.exitCode, 2) << n.err;
 }
 
+// mtfn register --decompose registers the artifact-free image: the result says so, and its
+// registration succeeds against the simulated truth (mtfn evaluate, mPD < 5 mm).
+TEST(DecompositionCLI, RegisterTheArtifactFreeImage) {
+  test::TempDir tmp;
+  ASSERT_EQ(runCli("phantom torso --size 92 70 100 --spacing 3.2 3.2 4 -o " + tmp.file("torso.nrrd")).exitCode, 0);
+  const auto s = runCli("simulate --ct " + tmp.file("torso.nrrd") + " --out " + tmp.file("case") +
+                        " --width 1017 --height 1017 --pixel-spacing 0.29");
+  ASSERT_EQ(s.exitCode, 0) << s.err;
+  const auto r = runCli("register " + tmp.file("case") + " --decompose --out " + tmp.file("r.json"));
+  ASSERT_TRUE(r.exitCode == 0 || r.exitCode == 4) << r.err;
+  EXPECT_NE(r.err.find("artifact-free image"), std::string::npos) << r.err;
+  const auto e = runCli("evaluate " + tmp.file("case") + " " + tmp.file("r.json"));
+  ASSERT_EQ(e.exitCode, 0) << e.err;
+  const auto j = nlohmann::json::parse(e.out);
+  EXPECT_TRUE(j.at("success").get<bool>()) << e.out;
+  EXPECT_LT(j.at("mPD_mm").get<double>(), 1.0) << e.out;
+}
+
 TEST(DecompositionCLI, ConditionAMonitorFrame) {
   test::TempDir tmp;
   CaseScenario s;

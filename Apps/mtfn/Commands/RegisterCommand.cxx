@@ -15,6 +15,7 @@
 
 #include "Core/Error.h"
 #include "Core/SignalCancellation.h"
+#include "Decomposition/DecomposedRegistration.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
 #include "IO/ImageIO.h"
@@ -65,7 +66,7 @@ void reportCancelled(const std::string& method, const ScopedSignalCancellation& 
 struct RegisterOptions {
   std::string caseDir, out, method = "ours", correction, carmPose, maskOut, saveCorrection, maskParts = "fiducials,coils,plates";
   std::string weighting; ///< PGNCC patch weighting of both stages; empty = the default (signal)
-  bool json = false, keepFrame = false;
+  bool json = false, keepFrame = false, decompose = false;
   int threads = 0, population = 0;
   std::vector<double> searchMm; ///< stage 0 half-widths (Source x, y; mm); empty = off
   std::uint64_t seed = 1;
@@ -104,7 +105,8 @@ void run(const RegisterOptions& o) {
     const auto t = std::chrono::steady_clock::now();
     const LevelVolumes volumes = prepareLevelVolumes(ct, c.carm, ro.intensity, o.threads);
     const double prepare = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-    rep = registerCase(image, &volumes, ct.center(), ro, control);
+    rep = o.decompose ? registerCaseDecomposed(image, &volumes, ct.center(), ro, {}, nullptr, control)
+                      : registerCase(image, &volumes, ct.center(), ro, control);
     rep.result.seconds["prepare"] = prepare;
   }
   RegistrationResult& r = rep.result;
@@ -178,6 +180,9 @@ void addRegisterCommand(CLI::App& app) {
   sub->add_flag("--keep-frame,--keep-fiducials", o->keepFrame,
                 "Do not mask the frame (fiducials, coils, plate edges, projected with the PnP pose) out of the "
                 "similarity");
+  sub->add_flag("--decompose", o->decompose,
+                "Register the artifact-free image: fiducials and coil traces removed by the decomposition "
+                "(Docs/Decomposition.md); the C-arm pose still comes from the raw image");
   sub->add_option("--save-correction", o->saveCorrection,
                   "ours: write correction.json (T_Patient^FG) from this result, for pose-only on later images");
   sub->add_option("--mask", o->maskParts,
