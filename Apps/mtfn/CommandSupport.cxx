@@ -64,4 +64,12 @@ std::string resourcesDir() {
   return MTFN_SOURCE_RESOURCES;
 }
 
+std::string monitorLayoutPath(const std::string& given) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(given, ec) || given.find('/') != std::string::npos) return given;
+  const fs::path bundled = fs::path(resourcesDir()) / "MonitorLayouts" / (given + ".json");
+  return fs::exists(bundled, ec) ? bundled.string() : given;
+}
+
 } // namespace mtfn::cli

@@ -35,6 +35,11 @@ private:
 /// <exe>/../share/mtfluoronav if it exists (installed), else the source tree's Resources/.
 std::string resourcesDir();
 
+/// A monitor layout argument: a file (as given: it exists or names a folder), or the name of a
+/// bundled layout, Resources/MonitorLayouts/<name>.json, when that exists; else as given, so
+/// the reader's error names what the user typed.
+std::string monitorLayoutPath(const std::string& given);
+
 /// Each subcommand lives in its own file in Commands/ and registers itself with a
 /// file-scope `static const CommandRegistration reg{"name", &addNameCommand};`.
 /// main() adds all registered commands in name order.

@@ -28,16 +28,10 @@ struct CalibrateMonitorOptions {
   bool json = false;
 };
 
-std::string layoutFile(const std::string& given) {
-  std::error_code ec;
-  if (std::filesystem::exists(given, ec) || given.find('/') != std::string::npos) return given;
-  return resourcesDir() + "/MonitorLayouts/" + given + ".json";
-}
-
 void run(const CalibrateMonitorOptions& o) {
   const cv::Mat frame = readMonitorFrame(o.frame);
   MonitorLayout layout;
-  if (!o.layout.empty()) layout = readMonitorLayout(layoutFile(o.layout));
+  if (!o.layout.empty()) layout = readMonitorLayout(monitorLayoutPath(o.layout));
   double sid = o.sid;
   std::string sidSource = "--sid";
   if (sid <= 0) {

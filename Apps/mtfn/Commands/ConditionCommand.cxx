@@ -31,15 +31,6 @@ struct ConditionOptions {
   bool json = false;
 };
 
-/// A layout file, or the name of a bundled one (Resources/MonitorLayouts/<name>.json).
-std::string layoutPath(const std::string& given) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::exists(given, ec) || given.find('/') != std::string::npos) return given;
-  const fs::path bundled = fs::path(resourcesDir()) / "MonitorLayouts" / (given + ".json");
-  return fs::exists(bundled, ec) ? bundled.string() : given;
-}
-
 nlohmann::json optionalJson(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
 
 void run(const ConditionOptions& o) {
@@ -47,7 +38,7 @@ void run(const ConditionOptions& o) {
   auto ms = [](Clock::time_point a) { return 1e3 * std::chrono::duration<double>(Clock::now() - a).count(); };
   std::map<std::string, double> timing;
   const cv::Mat monitor = readMonitorFrame(o.frame);
-  const MonitorLayout layout = readMonitorLayout(layoutPath(o.layout));
+  const MonitorLayout layout = readMonitorLayout(monitorLayoutPath(o.layout));
   CArmSpec carm = readCArm(o.carm);
   const FrameDefinition frame =
       readFrame(o.fiducialFrame.empty() ? resourcesDir() + "/Frames/MountingFrame19.frame.json" : o.fiducialFrame);

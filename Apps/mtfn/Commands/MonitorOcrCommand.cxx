@@ -30,7 +30,7 @@ struct MonitorOcrOptions {
 
 std::string fontName(const std::string& path) { return path.substr(path.rfind('/') + 1); }
 
-MonitorLayout simulatedLayout() { return readMonitorLayout(resourcesDir() + "/MonitorLayouts/simulated.json"); }
+MonitorLayout simulatedLayout() { return readMonitorLayout(monitorLayoutPath("simulated")); }
 
 void runMonitorOcrExperiment(const MonitorOcrOptions& o) {
   OverlayReaderOptions ro;

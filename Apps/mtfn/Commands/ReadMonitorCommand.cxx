@@ -22,15 +22,6 @@ struct ReadMonitorOptions {
   bool json = false;
 };
 
-/// A layout file, or the name of a bundled one (Resources/MonitorLayouts/<name>.json).
-std::string layoutPath(const std::string& given) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::exists(given, ec) || given.find('/') != std::string::npos) return given;
-  const fs::path bundled = fs::path(resourcesDir()) / "MonitorLayouts" / (given + ".json");
-  return fs::exists(bundled, ec) ? bundled.string() : given;
-}
-
 nlohmann::json rectJson(const cv::Rect& r) { return {r.x, r.y, r.width, r.height}; }
 nlohmann::json optionalJson(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
 
@@ -54,7 +45,7 @@ void run(const ReadMonitorOptions& o) {
   MonitorCrop crop;
   nlohmann::json search;
   if (!o.layout.empty()) {
-    layout = readMonitorLayout(layoutPath(o.layout));
+    layout = readMonitorLayout(monitorLayoutPath(o.layout));
     crop = cropForLayout(frame, layout);
   } else {
     ScopedTimer t("layout search");
