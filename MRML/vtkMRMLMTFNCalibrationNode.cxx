@@ -43,12 +43,12 @@ void vtkMRMLMTFNCalibrationNode::ReadXMLAttributes(const char** atts) {
   vtkMRMLReadXMLBooleanMacro(trackerToFGValid, TrackerToFGValid);
   vtkMRMLReadXMLFloatMacro(trackerCalibrationFREMm, TrackerCalibrationFREMm);
   vtkMRMLReadXMLIntMacro(trackerCalibrationPointCount, TrackerCalibrationPointCount);
-  for (const auto& [attribute, matrix] : {std::make_pair(kProjection, this->ProjectionMatrix),
-                                          std::make_pair(kFGToSource, this->FGToSource),
-                                          std::make_pair(kTrackerToFG, this->TrackerToFG)})
+  for (const auto& [attribute, matrix] :
+       {std::make_pair(kProjection, this->ProjectionMatrix), std::make_pair(kFGToSource, this->FGToSource),
+        std::make_pair(kTrackerToFG, this->TrackerToFG)})
     if (!strcmp(xmlReadAttName, attribute.name) && !mtfnmrml::matrixFromString(xmlReadAttValue, matrix, attribute.rows))
-      vtkErrorMacro("ReadXMLAttributes: " << attribute.name << " must hold " << 4 * attribute.rows
-                                          << " numbers (got '" << xmlReadAttValue << "')");
+      vtkErrorMacro("ReadXMLAttributes: " << attribute.name << " must hold " << 4 * attribute.rows << " numbers (got '"
+                                          << xmlReadAttValue << "')");
   vtkMRMLReadXMLEndMacro();
 }
 

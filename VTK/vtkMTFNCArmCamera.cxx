@@ -79,8 +79,8 @@ bool vtkMTFNCArmCamera::ProjectPoint(vtkMatrix4x4* XToSource, const double p[3],
   this->ClearLastError();
   return mtfnvtk::guard(MTFN_RECORDER, [&] {
     const mtfn::CArmCamera camera = mtfnvtk::toCamera(this, "ProjectPoint");
-    const mtfn::Vec3 x = mtfn::transformPoint(mtfnvtk::toMat4(XToSource, "ProjectPoint: XToSource"),
-                                              mtfn::Vec3(p[0], p[1], p[2]));
+    const mtfn::Vec3 x =
+        mtfn::transformPoint(mtfnvtk::toMat4(XToSource, "ProjectPoint: XToSource"), mtfn::Vec3(p[0], p[1], p[2]));
     if (!(x.z() > 0))
       throw mtfn::InputError("ProjectPoint: the point is at or behind the focal spot (z = " + std::to_string(x.z()) +
                              " mm in Source)");

@@ -49,7 +49,7 @@ public:
   /// ran, else PnP's; PnPRMSPx is PnP's (nominal intrinsics) in either case.
   vtkGetMacro(ReprojectionRMSPx, double);
   vtkGetMacro(PnPRMSPx, double);
-  vtkGetMacro(DLTSID, double);                       ///< SID implied by the DLT (mm); 0 without DLT
+  vtkGetMacro(DLTSID, double); ///< SID implied by the DLT (mm); 0 without DLT
   int GetNumberOfMatchedFiducials();
   /// Ids of the matched fiducials and their detected centres (u, v, 0) in px.
   void GetMatchedFiducialIds(vtkIntArray* out);

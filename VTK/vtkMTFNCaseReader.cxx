@@ -42,7 +42,8 @@ bool vtkMTFNCaseReader::ReadCT(vtkImageData* out) {
   this->ClearLastError();
   return mtfnvtk::guard(MTFN_RECORDER, [&] {
     if (!this->Internal->read) throw mtfn::InputError("ReadCT: no case read (call ReadCase first)");
-    if (this->Internal->c.ctPath.empty()) throw mtfn::InputError("ReadCT: the case " + this->Internal->c.folder + " has no CT");
+    if (this->Internal->c.ctPath.empty())
+      throw mtfn::InputError("ReadCT: the case " + this->Internal->c.folder + " has no CT");
     if (!out) throw mtfn::InputError("ReadCT: no output image given");
     mtfnvtk::fromVolume(mtfn::readVolume(this->Internal->c.ctPath), out);
   });

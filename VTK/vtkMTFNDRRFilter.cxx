@@ -90,20 +90,26 @@ int vtkMTFNDRRFilter::RequestInformation(vtkInformation*, vtkInformationVector**
   // Each pipeline pass starts here: an error of an earlier pass is forgotten.
   this->ClearLastError();
   vtkInformation* outInfo = outputVector->GetInformationObject(0);
-  return mtfnvtk::guard(MTFN_RECORDER, [&] {
-    if (this->Level < 1)
-      throw mtfn::InputError("vtkMTFNDRRFilter: Level must be >= 1 (got " + std::to_string(this->Level) + ")");
-    const mtfn::CArmCamera camera = mtfnvtk::toCamera(this->Camera, "vtkMTFNDRRFilter: Camera").atLevel(this->Level);
-    if (camera.width() < 1 || camera.height() < 1)
-      throw mtfn::InputError("vtkMTFNDRRFilter: the camera has no pixels at level " + std::to_string(this->Level));
-    int extent[6] = {0, camera.width() - 1, 0, camera.height() - 1, 0, 0};
-    double spacing[3] = {camera.pixelSpacing().x(), camera.pixelSpacing().y(), 1};
-    double origin[3] = {0, 0, 0};
-    outInfo->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), extent, 6);
-    outInfo->Set(vtkDataObject::SPACING(), spacing, 3);
-    outInfo->Set(vtkDataObject::ORIGIN(), origin, 3);
-    vtkDataObject::SetPointDataActiveScalarInfo(outInfo, VTK_FLOAT, 1);
-  }) ? 1 : 0;
+  return mtfnvtk::guard(MTFN_RECORDER,
+                        [&] {
+                          if (this->Level < 1)
+                            throw mtfn::InputError("vtkMTFNDRRFilter: Level must be >= 1 (got " +
+                                                   std::to_string(this->Level) + ")");
+                          const mtfn::CArmCamera camera =
+                              mtfnvtk::toCamera(this->Camera, "vtkMTFNDRRFilter: Camera").atLevel(this->Level);
+                          if (camera.width() < 1 || camera.height() < 1)
+                            throw mtfn::InputError("vtkMTFNDRRFilter: the camera has no pixels at level " +
+                                                   std::to_string(this->Level));
+                          int extent[6] = {0, camera.width() - 1, 0, camera.height() - 1, 0, 0};
+                          double spacing[3] = {camera.pixelSpacing().x(), camera.pixelSpacing().y(), 1};
+                          double origin[3] = {0, 0, 0};
+                          outInfo->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), extent, 6);
+                          outInfo->Set(vtkDataObject::SPACING(), spacing, 3);
+                          outInfo->Set(vtkDataObject::ORIGIN(), origin, 3);
+                          vtkDataObject::SetPointDataActiveScalarInfo(outInfo, VTK_FLOAT, 1);
+                        })
+             ? 1
+             : 0;
 }
 
 int vtkMTFNDRRFilter::RequestUpdateExtent(vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector*) {
@@ -115,7 +121,8 @@ int vtkMTFNDRRFilter::RequestUpdateExtent(vtkInformation*, vtkInformationVector*
   return 1;
 }
 
-int vtkMTFNDRRFilter::RequestData(vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector* outputVector) {
+int vtkMTFNDRRFilter::RequestData(vtkInformation*, vtkInformationVector** inputVector,
+                                  vtkInformationVector* outputVector) {
   vtkImageData* output = vtkImageData::GetData(outputVector);
   vtkImageData* input = vtkImageData::GetData(inputVector[0]);
   const bool ok = mtfnvtk::guard(MTFN_RECORDER, [&] {
@@ -124,14 +131,15 @@ int vtkMTFNDRRFilter::RequestData(vtkInformation*, vtkInformationVector** inputV
     const mtfn::Mat4 patientToSource = mtfnvtk::toMat4(this->PatientToSource, "vtkMTFNDRRFilter: PatientToSource");
     Internals& c = *this->Internal;
     const vtkMTimeType ijkTime = this->IJKToLPSMatrix ? this->IJKToLPSMatrix->GetMTime() : 0;
-    if (!c.valid || c.image != input || c.imageTime != input->GetMTime() || c.ijkSet != (this->IJKToLPSMatrix != nullptr) ||
-        c.ijkTime != ijkTime || c.muWater != this->MuWater) {
+    if (!c.valid || c.image != input || c.imageTime != input->GetMTime() ||
+        c.ijkSet != (this->IJKToLPSMatrix != nullptr) || c.ijkTime != ijkTime || c.muWater != this->MuWater) {
       c.valid = false;
       c.volume = mtfn::AttenuationVolume();
       mtfn::AttenuationOptions ao;
       ao.muWater = this->MuWater;
       ao.threads = this->NumberOfThreads;
-      c.volume = mtfn::AttenuationVolume::fromCT(mtfnvtk::toVolume(input, this->IJKToLPSMatrix, "vtkMTFNDRRFilter: input CT"), ao);
+      c.volume = mtfn::AttenuationVolume::fromCT(
+          mtfnvtk::toVolume(input, this->IJKToLPSMatrix, "vtkMTFNDRRFilter: input CT"), ao);
       c.image = input;
       c.imageTime = input->GetMTime();
       c.ijkSet = this->IJKToLPSMatrix != nullptr;

@@ -24,17 +24,11 @@ bool guard(Record&& record, F&& f) {
   try {
     f();
     return true;
-  } catch (const mtfn::InputError& e) {
-    record(InputErrorKind, e.what());
-  } catch (const mtfn::ProcessingError& e) {
+  } catch (const mtfn::InputError& e) { record(InputErrorKind, e.what()); } catch (const mtfn::ProcessingError& e) {
     record(ProcessingErrorKind, e.what());
-  } catch (const std::bad_alloc&) {
-    record(OtherError, "out of memory");
-  } catch (const std::exception& e) {
+  } catch (const std::bad_alloc&) { record(OtherError, "out of memory"); } catch (const std::exception& e) {
     record(OtherError, e.what());
-  } catch (...) {
-    record(OtherError, "unknown error");
-  }
+  } catch (...) { record(OtherError, "unknown error"); }
   return false;
 }
 

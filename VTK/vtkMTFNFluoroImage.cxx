@@ -23,11 +23,12 @@ bool vtkMTFNFluoroImage::ToLineIntegral(vtkImageData* stored, vtkImageData* out)
     if (!out) throw mtfn::InputError("ToLineIntegral: no output image given");
     const cv::Mat image = mtfnvtk::toImage(stored, "ToLineIntegral: stored image");
     if (this->I0 < 0) throw mtfn::InputError("ToLineIntegral: I0 must be > 0, or 0 for the image maximum");
-    mtfn::CArmSpec spec;  // only the fields the conversion reads
+    mtfn::CArmSpec spec; // only the fields the conversion reads
     spec.width = image.cols;
     spec.height = image.rows;
     spec.intensity = mtfn::CArmSpec::Intensity::Display;
-    spec.polarity = this->Polarity ? mtfn::CArmSpec::Polarity::AttenuatingBright : mtfn::CArmSpec::Polarity::AttenuatingDark;
+    spec.polarity =
+        this->Polarity ? mtfn::CArmSpec::Polarity::AttenuatingBright : mtfn::CArmSpec::Polarity::AttenuatingDark;
     if (this->I0 > 0) spec.i0 = this->I0;
     spec.flip = static_cast<mtfn::CArmSpec::Flip>(this->Flip);
     double sp[3];

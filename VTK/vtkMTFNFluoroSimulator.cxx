@@ -47,7 +47,8 @@ void vtkMTFNFluoroSimulator::PrintSelf(ostream& os, vtkIndent indent) {
   os << indent << "Noise: " << this->Noise << "\n";
 }
 
-bool vtkMTFNFluoroSimulator::SetPosesFromAngles(double primaryDeg, double secondaryDeg, double sodMm, double fgDepthMm) {
+bool vtkMTFNFluoroSimulator::SetPosesFromAngles(double primaryDeg, double secondaryDeg, double sodMm,
+                                                double fgDepthMm) {
   this->ClearLastError();
   return mtfnvtk::guard(MTFN_RECORDER, [&] {
     const mtfn::VolumeF ct = mtfnvtk::toVolume(this->CTImage, this->IJKToLPSMatrix, "SetPosesFromAngles: CTImage");
@@ -76,10 +77,10 @@ bool vtkMTFNFluoroSimulator::Simulate() {
     o.threads = this->NumberOfThreads;
     o.includeFrame = this->Frame != nullptr;
     const mtfn::FrameDefinition none;
-    this->Internal->image = mtfn::simulateFluoro(
-        ct, this->Frame ? this->Frame->GetDefinition() : none, camera,
-        mtfnvtk::toMat4(this->PatientToSource, "vtkMTFNFluoroSimulator: PatientToSource"),
-        mtfnvtk::toMat4(this->FGToSource, "vtkMTFNFluoroSimulator: FGToSource"), o);
+    this->Internal->image =
+        mtfn::simulateFluoro(ct, this->Frame ? this->Frame->GetDefinition() : none, camera,
+                             mtfnvtk::toMat4(this->PatientToSource, "vtkMTFNFluoroSimulator: PatientToSource"),
+                             mtfnvtk::toMat4(this->FGToSource, "vtkMTFNFluoroSimulator: FGToSource"), o);
     this->Internal->su = camera.pixelSpacing().x();
     this->Internal->sv = camera.pixelSpacing().y();
     this->Modified();

@@ -38,11 +38,11 @@ public:
   /// fgDepth mm posterior of it (Docs/Conventions.md). Needs the CT.
   bool SetPosesFromAngles(double primaryDeg, double secondaryDeg, double sodMm, double fgDepthMm);
 
-  vtkSetMacro(Photons, double);   ///< counts per pixel without attenuation (default 2000)
+  vtkSetMacro(Photons, double); ///< counts per pixel without attenuation (default 2000)
   vtkGetMacro(Photons, double);
   vtkSetMacro(FocalSpotMm, double); ///< focal-spot FWHM (default 0.6 mm)
   vtkGetMacro(FocalSpotMm, double);
-  vtkSetMacro(Noise, bool);       ///< Poisson noise (default on)
+  vtkSetMacro(Noise, bool); ///< Poisson noise (default on)
   vtkGetMacro(Noise, bool);
   vtkBooleanMacro(Noise, bool);
   vtkSetMacro(Seed, int);

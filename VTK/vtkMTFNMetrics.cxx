@@ -36,7 +36,8 @@ double vtkMTFNMetrics::MeanTargetRegistrationError(vtkMatrix4x4* truth, vtkMatri
   double v = kNaN;
   mtfnvtk::guard(MTFN_RECORDER, [&] {
     v = mtfn::meanTargetRegistrationError(mtfnvtk::toPoints(this->Targets, "mTRE: Targets"),
-                                          mtfnvtk::toMat4(truth, "mTRE: truth"), mtfnvtk::toMat4(estimate, "mTRE: estimate"));
+                                          mtfnvtk::toMat4(truth, "mTRE: truth"),
+                                          mtfnvtk::toMat4(estimate, "mTRE: estimate"));
   });
   return v;
 }
@@ -45,8 +46,9 @@ double vtkMTFNMetrics::MeanProjectionDistance(vtkMatrix4x4* truth, vtkMatrix4x4*
   this->ClearLastError();
   double v = kNaN;
   mtfnvtk::guard(MTFN_RECORDER, [&] {
-    v = mtfn::meanProjectionDistance(mtfnvtk::toPoints(this->Targets, "mPD: Targets"), mtfnvtk::toMat4(truth, "mPD: truth"),
-                                     mtfnvtk::toMat4(estimate, "mPD: estimate"), mtfnvtk::toCamera(this->Camera, "mPD: Camera"));
+    v = mtfn::meanProjectionDistance(mtfnvtk::toPoints(this->Targets, "mPD: Targets"),
+                                     mtfnvtk::toMat4(truth, "mPD: truth"), mtfnvtk::toMat4(estimate, "mPD: estimate"),
+                                     mtfnvtk::toCamera(this->Camera, "mPD: Camera"));
   });
   return v;
 }
@@ -56,7 +58,8 @@ double vtkMTFNMetrics::MeanReprojectionDistance(vtkMatrix4x4* truth, vtkMatrix4x
   double v = kNaN;
   mtfnvtk::guard(MTFN_RECORDER, [&] {
     v = mtfn::meanReprojectionDistance(mtfnvtk::toPoints(this->Targets, "mRPD: Targets"),
-                                       mtfnvtk::toMat4(truth, "mRPD: truth"), mtfnvtk::toMat4(estimate, "mRPD: estimate"));
+                                       mtfnvtk::toMat4(truth, "mRPD: truth"),
+                                       mtfnvtk::toMat4(estimate, "mRPD: estimate"));
   });
   return v;
 }

@@ -23,7 +23,8 @@ vtkMTFNPivotCalibration::~vtkMTFNPivotCalibration() { this->TipToTool->Delete();
 void vtkMTFNPivotCalibration::PrintSelf(ostream& os, vtkIndent indent) {
   this->Superclass::PrintSelf(os, indent);
   os << indent << "NumberOfPoses: " << this->Internal->poses.size() << "\n";
-  os << indent << "TipInTool: " << this->TipInTool[0] << ", " << this->TipInTool[1] << ", " << this->TipInTool[2] << "\n";
+  os << indent << "TipInTool: " << this->TipInTool[0] << ", " << this->TipInTool[1] << ", " << this->TipInTool[2]
+     << "\n";
   os << indent << "RMSErrorMm: " << this->RMSErrorMm << "\n";
 }
 

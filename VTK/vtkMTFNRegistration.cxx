@@ -127,7 +127,8 @@ bool vtkMTFNRegistration::Run() {
   const bool ok = mtfnvtk::guard(MTFN_RECORDER, [&] {
     const mtfn::LevelVolumes& volumes = this->Internal->prepare(*this);
     const cv::Mat fixed = mtfnvtk::toImage(this->FixedImage, "vtkMTFNRegistration: FixedImage");
-    const mtfn::Mat4 initial = mtfnvtk::toMat4(this->InitialPatientToSource, "vtkMTFNRegistration: InitialPatientToSource");
+    const mtfn::Mat4 initial =
+        mtfnvtk::toMat4(this->InitialPatientToSource, "vtkMTFNRegistration: InitialPatientToSource");
     mtfn::RunControl control;
     this->Internal->token = control.cancel;
     // The engine reports on this thread, between units of work: observers may update a

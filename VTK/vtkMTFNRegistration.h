@@ -90,9 +90,9 @@ public:
 
   /// Results of the last successful Run().
   vtkGetObjectMacro(PatientToSource, vtkMatrix4x4); ///< the registered T_Patient^Source
-  vtkGetMacro(InitialCost, double);  ///< PGNCC cost of the initial pose at the coarse level
-  vtkGetMacro(CoarseCost, double);   ///< after the coarse stage
-  vtkGetMacro(Cost, double);         ///< final (fine level when the fine stage ran); lower is better
+  vtkGetMacro(InitialCost, double);                 ///< PGNCC cost of the initial pose at the coarse level
+  vtkGetMacro(CoarseCost, double);                  ///< after the coarse stage
+  vtkGetMacro(Cost, double);                        ///< final (fine level when the fine stage ran); lower is better
   vtkGetMacro(CoarseEvaluations, int);
   vtkGetMacro(FineEvaluations, int);
   int GetEvaluations() { return this->CoarseEvaluations + this->FineEvaluations; }

@@ -79,7 +79,7 @@ bool vtkMTFNToolProjection::DrawRoadmap(vtkImageData* lineIntegral, vtkImageData
     for (int r = 0; r < bgr.rows; ++r)
       for (int c = 0; c < bgr.cols; ++c, dst += 3) {
         const cv::Vec3b& px = bgr.at<cv::Vec3b>(r, c);
-        dst[0] = px[2];  // OpenCV's BGR to VTK's RGB
+        dst[0] = px[2]; // OpenCV's BGR to VTK's RGB
         dst[1] = px[1];
         dst[2] = px[0];
       }

@@ -53,25 +53,34 @@ CaseSummary simulateCaseFolder(const CaseRequest& r, const VolumeF& ct) {
   content.frame = r.frame;
   content.initPatientToFG = poses.initPatientToFG;
   content.truth = CaseTruth{poses.FGToSource, poses.patientToSource};
-  content.targets =
-      r.targets.empty() ? sampleBoneTargets(ct, camera, poses.patientToSource, r.targetCount, 300, r.scenario.seed)
+  content.targets = r.targets.empty()
+                        ? sampleBoneTargets(ct, camera, poses.patientToSource, r.targetCount, 300, r.scenario.seed)
                         : r.targets;
   writeCase(r.outDir, content);
   const std::vector<Vec3>& targets = content.targets;
 
   // Provenance: how this case was made, so a run can be reproduced.
   const auto& s = r.scenario;
-  nlohmann::json j = {{"format", "mtfn-simulation/1"},
-                      {"ct", fs::absolute(r.ctPath).string()},
-                      {"primary_deg", s.primaryDeg}, {"secondary_deg", s.secondaryDeg},
-                      {"sid", r.sid}, {"sod", s.sod}, {"fg_depth", s.fgDepth},
-                      {"patient_shift", {s.patientShift.x(), s.patientShift.y(), s.patientShift.z()}},
-                      {"patient_rotation_deg", {s.patientRotationDeg.x(), s.patientRotationDeg.y(), s.patientRotationDeg.z()}},
-                      {"init_error_mm", s.initErrorMm}, {"init_error_deg", s.initErrorDeg}, {"seed", s.seed},
-                      {"photons", r.simulation.photons}, {"noise", r.simulation.noise},
-                      {"focal_spot_mm", r.simulation.focalSpot}, {"mu_water", r.simulation.muWater},
-                      {"mu_air", r.simulation.muAir}, {"frame_included", r.simulation.includeFrame},
-                      {"projector", "siddon"}};
+  nlohmann::json j = {
+      {"format", "mtfn-simulation/1"},
+      {"ct", fs::absolute(r.ctPath).string()},
+      {"primary_deg", s.primaryDeg},
+      {"secondary_deg", s.secondaryDeg},
+      {"sid", r.sid},
+      {"sod", s.sod},
+      {"fg_depth", s.fgDepth},
+      {"patient_shift", {s.patientShift.x(), s.patientShift.y(), s.patientShift.z()}},
+      {"patient_rotation_deg", {s.patientRotationDeg.x(), s.patientRotationDeg.y(), s.patientRotationDeg.z()}},
+      {"init_error_mm", s.initErrorMm},
+      {"init_error_deg", s.initErrorDeg},
+      {"seed", s.seed},
+      {"photons", r.simulation.photons},
+      {"noise", r.simulation.noise},
+      {"focal_spot_mm", r.simulation.focalSpot},
+      {"mu_water", r.simulation.muWater},
+      {"mu_air", r.simulation.muAir},
+      {"frame_included", r.simulation.includeFrame},
+      {"projector", "siddon"}};
   writeTextAtomically((dir / "simulation.json").string(), j.dump(2) + "\n");
 
   for (const Fiducial& f : r.frame.fiducials) {

@@ -11,16 +11,16 @@
 namespace mtfn::cli {
 
 struct CaseRequest {
-  std::string ctPath;            ///< the CT file or DICOM folder (linked, never copied)
+  std::string ctPath; ///< the CT file or DICOM folder (linked, never copied)
   std::string outDir;
   FrameDefinition frame;
   CaseScenario scenario;
   int width = 1017, height = 1017;
-  double pixelSpacing = 0.29;    ///< mm at the detector
-  double sid = 1000;             ///< mm
+  double pixelSpacing = 0.29; ///< mm at the detector
+  double sid = 1000;          ///< mm
   SimulationOptions simulation;
-  bool displayDomain = true;     ///< fluoro.png (uint16 counts) or fluoro.mha (line integral)
-  std::vector<Vec3> targets;     ///< empty: sample bone targets from the CT
+  bool displayDomain = true; ///< fluoro.png (uint16 counts) or fluoro.mha (line integral)
+  std::vector<Vec3> targets; ///< empty: sample bone targets from the CT
   int targetCount = 20;
 };
 

@@ -1,11 +1,11 @@
 #include "CommandSupport.h"
 
+#include <unistd.h>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <map>
-#include <unistd.h>
 
 namespace mtfn::cli {
 

@@ -26,6 +26,7 @@ public:
   explicit ScopedTimer(std::string what);
   ~ScopedTimer();
   double seconds() const;
+
 private:
   std::string what_;
   std::chrono::steady_clock::time_point start_;

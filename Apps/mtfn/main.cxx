@@ -9,8 +9,9 @@
 
 int main(int argc, char** argv) {
   using namespace mtfn::cli;
-  CLI::App app{"MTFluoroNav: magnetic-tracking-assisted fluoroscopy navigation engine.\n"
-               "Exit codes: 0 ok, 1 usage error, 2 invalid input, 3 processing failed, 4 flagged result."};
+  CLI::App app{
+      "MTFluoroNav: magnetic-tracking-assisted fluoroscopy navigation engine.\n"
+      "Exit codes: 0 ok, 1 usage error, 2 invalid input, 3 processing failed, 4 flagged result."};
   app.set_version_flag("--version", std::string("mtfn ") + MTFN_VERSION);
   app.require_subcommand(1);
   addRegisteredCommands(app);

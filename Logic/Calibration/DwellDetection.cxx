@@ -51,8 +51,7 @@ std::vector<Dwell> findDwells(const std::vector<double>& t, const std::vector<Ve
   for (size_t k = 0; k < n; ++k) {
     if (!std::isfinite(t[k]) || !p[k].allFinite())
       throw InputError("dwell detection: sample " + std::to_string(k) + " is not finite");
-    if (k && t[k] < t[k - 1])
-      throw InputError("dwell detection: timestamps decrease at sample " + std::to_string(k));
+    if (k && t[k] < t[k - 1]) throw InputError("dwell detection: timestamps decrease at sample " + std::to_string(k));
   }
   // Centred window [t_k - w/2, t_k + w/2], two moving pointers.
   std::vector<bool> still(n, false);

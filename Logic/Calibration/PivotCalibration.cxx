@@ -88,7 +88,8 @@ PivotCalibrationResult calibratePivot(const std::vector<Mat4>& poses, const Pivo
   for (int k = 0; k < n; ++k) {
     // 1e-3: trackers report rotations in single precision.
     const std::string problem = rigidTransformProblem(poses[k], 1e-3);
-    if (!problem.empty()) throw InputError("pivot calibration: pose " + std::to_string(k) + " is not rigid: " + problem);
+    if (!problem.empty())
+      throw InputError("pivot calibration: pose " + std::to_string(k) + " is not rigid: " + problem);
   }
 
   PivotCalibrationResult res;
@@ -134,9 +135,10 @@ PivotCalibrationResult calibratePivot(const std::vector<Mat4>& poses, const Pivo
     keep = std::move(next);
     const double weak = weakestAxisSpread(poses, keep) * kDeg;
     if (weak < o.minWeakestAxisSpreadDeg)
-      throw ProcessingError("pivot calibration: after rejecting outlier poses the rotation about the weakest "
-                            "axis is only " + fmt(weak) + " deg RMS (at least " + fmt(o.minWeakestAxisSpreadDeg) +
-                            " deg needed)");
+      throw ProcessingError(
+          "pivot calibration: after rejecting outlier poses the rotation about the weakest "
+          "axis is only " +
+          fmt(weak) + " deg RMS (at least " + fmt(o.minWeakestAxisSpreadDeg) + " deg needed)");
   }
 
   res.tipInTool = s.r;

@@ -17,7 +17,7 @@
 namespace mtfn {
 
 struct PivotCalibrationOptions {
-  int minPoses = 10;                 ///< as SlicerIGT
+  int minPoses = 10; ///< as SlicerIGT
   /// Largest rotation angle between any two poses must reach this (SlicerIGT: 15 deg).
   double minRotationSpreadDeg = 15;
   /// RMS rotation about the worst-covered direction (see weakestAxisSpreadDeg) must reach
@@ -51,13 +51,13 @@ struct PivotCalibrationResult {
   /// the tool origin toward the tip), x from the tool's x axis (y when x is within 20 deg
   /// of r), as Plus/SlicerIGT define the tip frame. Identity rotation when |r| ~ 0.
   Mat4 tipToTool = Mat4::Identity();
-  double rmsErrorMm = 0;        ///< RMS over the kept poses of ||R_k r + t_k - p||
-  double meanErrorMm = 0;       ///< mean of the same distances (SlicerIGT's "calibration error")
+  double rmsErrorMm = 0;  ///< RMS over the kept poses of ||R_k r + t_k - p||
+  double meanErrorMm = 0; ///< mean of the same distances (SlicerIGT's "calibration error")
   double maxErrorMm = 0;
   std::vector<double> residualsMm; ///< per input pose (outliers included)
   std::vector<int> outliers;       ///< indices of the rejected poses
   int posesUsed = 0;
-  double rotationSpreadDeg = 0;    ///< largest angle between two poses
+  double rotationSpreadDeg = 0; ///< largest angle between two poses
   /// sqrt of the smallest eigenvalue of I - M^T M, M the mean of the rotation matrices
   /// R_k: the tip's least-squares precision in its worst direction scales with its inverse.
   /// For small deviations w_k from the mean orientation, I - M^T M ~ cov-form
@@ -70,7 +70,8 @@ struct PivotCalibrationResult {
 /// before). InputError: fewer than minPoses poses or a non-rigid matrix (index named).
 /// ProcessingError: too little rotation (the spread is reported), too many outliers, or
 /// an RMS error above maxRmsErrorMm.
-PivotCalibrationResult calibratePivot(const std::vector<Mat4>& toolToTracker, const PivotCalibrationOptions& options = {});
+PivotCalibrationResult calibratePivot(const std::vector<Mat4>& toolToTracker,
+                                      const PivotCalibrationOptions& options = {});
 
 /// T_ToolTip^Tool for a tip offset r, oriented as described in PivotCalibrationResult.
 Mat4 tipFrameFromOffset(const Vec3& tipInTool);

@@ -89,7 +89,10 @@ PointMatchResult matchPointSets(const std::vector<Vec3>& measured, const std::ve
 
   // Hypotheses from every well-shaped measured triangle against every definition triangle
   // of the same side lengths (within 2 tol: both sides carry errors).
-  struct Hypothesis { Mat4 T; Assignment a; };
+  struct Hypothesis {
+    Mat4 T;
+    Assignment a;
+  };
   std::vector<Hypothesis> good; // those matching at least minMatched points
   Hypothesis best{Mat4::Identity(), Assignment{}};
   const double sideTol = 2 * tol, minSide = 4 * tol;
@@ -107,7 +110,8 @@ PointMatchResult matchPointSets(const std::vector<Vec3>& measured, const std::ve
           for (int b = 0; b < N; ++b) {
             if (b == a || std::abs(dd[a][b] - sij) > sideTol) continue;
             for (int c = 0; c < N; ++c) {
-              if (c == a || c == b || std::abs(dd[b][c] - sjk) > sideTol || std::abs(dd[a][c] - sik) > sideTol) continue;
+              if (c == a || c == b || std::abs(dd[b][c] - sjk) > sideTol || std::abs(dd[a][c] - sik) > sideTol)
+                continue;
               Mat4 T;
               if (!fitRigid({definition[a], definition[b], definition[c]}, {pi, pj, pk}, w3, T)) continue;
               Assignment as = assign(T, measured, definition, tol);

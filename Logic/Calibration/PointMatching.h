@@ -18,7 +18,7 @@ struct PointMatchOptions {
   double maxRmsMm = 1.0;          ///< the final fit must be within this (RMS), else ProcessingError
   /// Fewest definition points that must be matched; 0 means max(4, ceil(0.75 N)).
   int minMatched = 0;
-  int maxMeasured = 60;           ///< more candidates than this is refused (search cost grows as M^3)
+  int maxMeasured = 60; ///< more candidates than this is refused (search cost grows as M^3)
   /// Names of the definition points in messages (their ids); default: 1-based index.
   std::vector<int> labels;
 };
@@ -29,7 +29,7 @@ struct PointMatchResult {
   Mat4 definitionToMeasured = Mat4::Identity();
   double rmsMm = 0;
   int matched = 0;
-  std::vector<double> residualsMm;       ///< per definition point, NaN when unmatched
+  std::vector<double> residualsMm; ///< per definition point, NaN when unmatched
 };
 
 /// Throws ProcessingError when fewer than minMatched definition points can be matched,

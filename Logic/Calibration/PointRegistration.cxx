@@ -69,8 +69,7 @@ bool fitRigid(const std::vector<Vec3>& moving, const std::vector<Vec3>& fixed, c
 }
 
 PointRegistrationResult registerPoints(const std::vector<Vec3>& moving, const std::vector<Vec3>& fixed,
-                                       const std::vector<double>& weightsIn,
-                                       const PointRegistrationOptions& options) {
+                                       const std::vector<double>& weightsIn, const PointRegistrationOptions& options) {
   const size_t n = moving.size();
   if (fixed.size() != n) {
     std::ostringstream s;
@@ -100,8 +99,8 @@ PointRegistrationResult registerPoints(const std::vector<Vec3>& moving, const st
     std::ostringstream s;
     s << "point registration: the points are collinear or coincide, so the rotation is undetermined "
          "(singular values of the cross-covariance "
-      << c.sigma.transpose() << " mm^2, sigma2/sigma1 = "
-      << (c.sigma[0] > 0 ? c.sigma[1] / c.sigma[0] : 0.0) << " < " << options.minSingularRatio << ")";
+      << c.sigma.transpose() << " mm^2, sigma2/sigma1 = " << (c.sigma[0] > 0 ? c.sigma[1] / c.sigma[0] : 0.0) << " < "
+      << options.minSingularRatio << ")";
     throw ProcessingError(s.str());
   }
 

@@ -30,11 +30,11 @@ struct PointRegistrationResult {
   /// ||T_(-i) p_i - q_i|| with T_(-i) fitted without point i (a TRE estimate); NaN where the
   /// other points cannot be fitted (fewer than 3, or degenerate). Empty when not computed.
   std::vector<double> treLeaveOneOutMm;
-  double treLeaveOneOutRmsMm = 0;        ///< RMS of the finite leave-one-out errors (NaN if none)
-  double scale = 1;                      ///< Umeyama's similarity scale (a units check)
-  bool scaleSuspicious = false;          ///< |scale - 1| > options.scaleTolerance
-  Vec3 singularValues{0, 0, 0};          ///< of H / sum(w), mm^2, descending
-  int pointsUsed = 0;                    ///< points with weight > 0
+  double treLeaveOneOutRmsMm = 0; ///< RMS of the finite leave-one-out errors (NaN if none)
+  double scale = 1;               ///< Umeyama's similarity scale (a units check)
+  bool scaleSuspicious = false;   ///< |scale - 1| > options.scaleTolerance
+  Vec3 singularValues{0, 0, 0};   ///< of H / sum(w), mm^2, descending
+  int pointsUsed = 0;             ///< points with weight > 0
 };
 
 /// Weighted rigid fit of `moving` onto `fixed` (same length, paired by index). Weights

@@ -17,7 +17,9 @@ struct Histogram {
   double lo = 0, width = 1;
   std::vector<double> count; // smoothed
   double centre(int b) const { return lo + (b + 0.5) * width; }
-  int bin(double v) const { return std::clamp(static_cast<int>((v - lo) / width), 0, static_cast<int>(count.size()) - 1); }
+  int bin(double v) const {
+    return std::clamp(static_cast<int>((v - lo) / width), 0, static_cast<int>(count.size()) - 1);
+  }
 };
 
 /// 5 HU bins (wider when the range would need more than 20000 bins), smoothed with the
@@ -72,9 +74,9 @@ SphereExtractionOptions sphereOptionsFor(double nominalHU, double diameterMm) {
 std::string SphereExtractionResult::summary() const {
   std::ostringstream s;
   s << spheres.size() << " spheres; threshold " << fmt(thresholdHU) << " HU (target level " << fmt(targetLevelHU)
-    << ", background level " << fmt(backgroundLevelHU) << "); " << components << " components, rejected: "
-    << rejectedVolume << " by volume, " << rejectedPeak << " by peak HU, " << rejectedShape << " by shape, "
-    << rejectedBorder << " at the border";
+    << ", background level " << fmt(backgroundLevelHU) << "); " << components
+    << " components, rejected: " << rejectedVolume << " by volume, " << rejectedPeak << " by peak HU, " << rejectedShape
+    << " by shape, " << rejectedBorder << " at the border";
   return s.str();
 }
 
@@ -138,7 +140,8 @@ SphereExtractionResult extractSpheres(const VolumeF& ct, const SphereExtractionO
           const size_t n = stack.back();
           stack.pop_back();
           members.push_back(n);
-          const int i = static_cast<int>(n % nx), j = static_cast<int>((n / nx) % ny), k = static_cast<int>(n / (static_cast<size_t>(nx) * ny));
+          const int i = static_cast<int>(n % nx), j = static_cast<int>((n / nx) % ny),
+                    k = static_cast<int>(n / (static_cast<size_t>(nx) * ny));
           const double v = ct.voxels[n];
           const double w = v - res.thresholdHU;
           sw += w;

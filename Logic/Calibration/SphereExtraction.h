@@ -27,10 +27,10 @@
 namespace mtfn {
 
 struct SphereExtractionOptions {
-  double expectedLowHU = 0;   ///< window of the target material's core HU
+  double expectedLowHU = 0; ///< window of the target material's core HU
   double expectedHighHU = 0;
   double nominalDiameterMm = 0;
-  double volumeTolerance = 0.4; ///< relative, on (4/3) pi r^3
+  double volumeTolerance = 0.4;      ///< relative, on (4/3) pi r^3
   std::optional<double> thresholdHU; ///< imposes t instead of the histogram rule
 };
 
@@ -79,7 +79,7 @@ struct SphereIdentification {
   std::vector<int> missingIds;            ///< definition ids with no extracted sphere
   /// CT centroid of definition sphere k (definition order); NaN when missing.
   std::vector<Vec3> centroidOfDefinition;
-  std::vector<double> residualsMm;        ///< per definition sphere (NaN when missing)
+  std::vector<double> residualsMm; ///< per definition sphere (NaN when missing)
 };
 
 /// Extract the spheres of `definition` from `ct` and identify them without relying on

@@ -66,10 +66,11 @@ PyramidInFG locatePyramidInFG(const VolumeF& ct, const FrameDefinition& frame, c
   return r;
 }
 
-DistanceCheck checkDistanceConsistency(const std::vector<Vec3>& a, const std::vector<Vec3>& b, const std::vector<int>& ids,
-                                       double tol) {
+DistanceCheck checkDistanceConsistency(const std::vector<Vec3>& a, const std::vector<Vec3>& b,
+                                       const std::vector<int>& ids, double tol) {
   const size_t n = a.size();
-  if (b.size() != n || ids.size() != n) throw InputError("distance check: the point sets are not paired (sizes differ)");
+  if (b.size() != n || ids.size() != n)
+    throw InputError("distance check: the point sets are not paired (sizes differ)");
   DistanceCheck c;
   c.medianDisagreementMm.assign(n, 0.0);
   if (n < 3) return c;
@@ -108,7 +109,8 @@ TrackerCalibrationResult calibrateTracker(const std::vector<Vec3>& mt, const std
     throw InputError("tracker calibration: " + std::to_string(mt.size()) + " stylus points for " +
                      std::to_string(fg.size()) + " spheres");
   if (mt.size() < 3)
-    throw InputError("tracker calibration needs at least 3 sphere/stylus pairs (got " + std::to_string(mt.size()) + ")");
+    throw InputError("tracker calibration needs at least 3 sphere/stylus pairs (got " + std::to_string(mt.size()) +
+                     ")");
   TrackerCalibrationResult r;
   r.ids = ids;
   r.trackerPoints = mt;
@@ -121,8 +123,8 @@ TrackerCalibrationResult calibrateTracker(const std::vector<Vec3>& mt, const std
   return r;
 }
 
-void pairWithSpheres(const std::vector<Vec3>& stylus, const PyramidInFG& p, std::vector<Vec3>& mt, std::vector<Vec3>& fg,
-                     std::vector<int>& ids, std::vector<int>* dropped) {
+void pairWithSpheres(const std::vector<Vec3>& stylus, const PyramidInFG& p, std::vector<Vec3>& mt,
+                     std::vector<Vec3>& fg, std::vector<int>& ids, std::vector<int>* dropped) {
   if (stylus.size() != p.ids.size())
     throw InputError("tracker calibration: " + std::to_string(stylus.size()) + " stylus points, but the pyramid has " +
                      std::to_string(p.ids.size()) + " spheres (one point per sphere, ascending id order)");

@@ -30,12 +30,12 @@ struct PyramidLocationOptions {
 };
 
 struct PyramidInFG {
-  Mat4 ctToFG = Mat4::Identity();  ///< T_CT^FG from the aluminium fiducials
-  SphereIdentification fiducials;  ///< the 19 Al fiducials in the CT
-  SphereIdentification spheres;    ///< the pyramid's acetal spheres in the CT
+  Mat4 ctToFG = Mat4::Identity(); ///< T_CT^FG from the aluminium fiducials
+  SphereIdentification fiducials; ///< the 19 Al fiducials in the CT
+  SphereIdentification spheres;   ///< the pyramid's acetal spheres in the CT
   /// Pyramid spheres in ascending id order (the digitisation protocol order):
   std::vector<int> ids;
-  std::vector<Vec3> centersFG;     ///< T_CT^FG * CT centroid; NaN when not found in the CT
+  std::vector<Vec3> centersFG; ///< T_CT^FG * CT centroid; NaN when not found in the CT
   std::vector<bool> found;
 };
 
@@ -45,7 +45,7 @@ PyramidInFG locatePyramidInFG(const VolumeF& ct, const FrameDefinition& frame, c
                               const PyramidLocationOptions& options = {});
 
 struct DistanceCheck {
-  double maxDisagreementMm = 0;          ///< max over pairs of |d_MT(i,j) - d_FG(i,j)|
+  double maxDisagreementMm = 0;             ///< max over pairs of |d_MT(i,j) - d_FG(i,j)|
   std::vector<double> medianDisagreementMm; ///< per point, median over its pairs
 };
 
@@ -66,9 +66,9 @@ struct TrackerCalibrationResult {
   Mat4 trackerToFG = Mat4::Identity(); ///< T_MT^FG
   PointRegistrationResult fit;         ///< moving = MT points, fixed = FG points
   DistanceCheck distances;
-  std::vector<int> ids;                ///< sphere id of each fitted pair
+  std::vector<int> ids; ///< sphere id of each fitted pair
   std::vector<Vec3> trackerPoints, fgPoints;
-  std::vector<std::string> flags;      ///< "fre_high", "scale_far_from_1"
+  std::vector<std::string> flags; ///< "fre_high", "scale_far_from_1"
 };
 
 /// Fit T_MT^FG to paired points (same order, `ids` naming them). InputError for

@@ -13,16 +13,18 @@ namespace mtfn {
 
 /// carm.json: the C-arm for one image.
 struct CArmSpec {
-  int width = 0, height = 0;     ///< image_size, px
-  Vec2 pixelSpacing{1, 1};       ///< mm per image pixel at the detector plane
-  double sid = 0;                ///< mm
+  int width = 0, height = 0;          ///< image_size, px
+  Vec2 pixelSpacing{1, 1};            ///< mm per image pixel at the detector plane
+  double sid = 0;                     ///< mm
   std::optional<Vec2> principalPoint; ///< px; default the image centre
-  std::optional<double> sod;     ///< source-isocentre distance, mm
-  struct Angles { double primary = 0, secondary = 0; }; ///< degrees, LAO/CRA > 0
+  std::optional<double> sod;          ///< source-isocentre distance, mm
+  struct Angles {
+    double primary = 0, secondary = 0;
+  }; ///< degrees, LAO/CRA > 0
   std::optional<Angles> angles;
   enum class Intensity { LineIntegral, Display } intensity = Intensity::LineIntegral;
   enum class Polarity { AttenuatingDark, AttenuatingBright } polarity = Polarity::AttenuatingDark;
-  std::optional<double> i0;      ///< display only; absent means "max" (the image maximum)
+  std::optional<double> i0; ///< display only; absent means "max" (the image maximum)
   enum class Flip { None, U, V, Rot180 } flip = Flip::None;
 
   CArmCamera camera() const {
@@ -45,10 +47,15 @@ struct FrameDefinition {
   std::vector<Fiducial> fiducials;
   /// Geometry of the frame's bodies, used by the phantom generator and simulator (mm, FG).
   /// Absent in a minimal frame.json (only fiducials are required there).
-  struct Plate { Vec3 center{0, 0, 0}; Vec3 size{0, 0, 0}; double hu = 0; std::string material; };
+  struct Plate {
+    Vec3 center{0, 0, 0};
+    Vec3 size{0, 0, 0};
+    double hu = 0;
+    std::string material;
+  };
   std::vector<Plate> plates;
-  double layerGap = 0;       ///< mm between the fiducial-centre planes of the two layers
-  double fiducialHU = 2200;  ///< CT number of the aluminium spheres
+  double layerGap = 0;      ///< mm between the fiducial-centre planes of the two layers
+  double fiducialHU = 2200; ///< CT number of the aluminium spheres
 };
 
 /// Half-sizes (mm) of the square coil loops modelled in an FG slab (material "fg"), centred
@@ -64,10 +71,18 @@ inline std::vector<double> coilLoopHalfSizes(const FrameDefinition::Plate& fgSla
 /// The pyramid phantom used for tracker-to-frame calibration (FG frame, mm).
 struct PyramidDefinition {
   std::string name;
-  struct Sphere { int id = 0; int tier = 0; Vec3 center{0, 0, 0}; double diameter = 0; };
+  struct Sphere {
+    int id = 0;
+    int tier = 0;
+    Vec3 center{0, 0, 0};
+    double diameter = 0;
+  };
   std::vector<Sphere> spheres;
   double sphereHU = 0;
-  struct Step { Vec3 center{0, 0, 0}; Vec3 size{0, 0, 0}; };
+  struct Step {
+    Vec3 center{0, 0, 0};
+    Vec3 size{0, 0, 0};
+  };
   std::vector<Step> steps; ///< the pyramid body, one box per tier
   double bodyHU = 0;
 };
@@ -80,8 +95,8 @@ struct CaseTruth {
 
 /// result.json (fields a command cannot produce are left empty and not written).
 struct RegistrationResult {
-  std::string method;                  ///< "pose" | "ours" | "naive" | "pose-only"
-  std::string status = "ok";           ///< "ok" | "flagged" | "fallback_naive" | "failed"
+  std::string method;        ///< "pose" | "ours" | "naive" | "pose-only"
+  std::string status = "ok"; ///< "ok" | "flagged" | "fallback_naive" | "failed"
   std::vector<std::string> flags;
   std::optional<Mat4> FGToSource;
   std::optional<Mat34> P;

@@ -11,17 +11,16 @@ namespace mtfn {
 cv::Mat applyFlip(const cv::Mat& image, CArmSpec::Flip flip) {
   cv::Mat out;
   switch (flip) {
-  case CArmSpec::Flip::None: return image.clone();
-  case CArmSpec::Flip::U: cv::flip(image, out, 1); return out;
-  case CArmSpec::Flip::V: cv::flip(image, out, 0); return out;
-  case CArmSpec::Flip::Rot180: cv::flip(image, out, -1); return out;
+    case CArmSpec::Flip::None: return image.clone();
+    case CArmSpec::Flip::U: cv::flip(image, out, 1); return out;
+    case CArmSpec::Flip::V: cv::flip(image, out, 0); return out;
+    case CArmSpec::Flip::Rot180: cv::flip(image, out, -1); return out;
   }
   return image.clone();
 }
 
 cv::Mat toLineIntegral(const cv::Mat& stored, const CArmSpec& carm, const std::string& what) {
-  if (stored.empty() || stored.channels() != 1)
-    throw InputError(what + ": expected a single-channel image");
+  if (stored.empty() || stored.channels() != 1) throw InputError(what + ": expected a single-channel image");
   if (stored.cols != carm.width || stored.rows != carm.height)
     throw InputError(what + ": image is " + std::to_string(stored.cols) + "x" + std::to_string(stored.rows) +
                      " px but carm.json's image_size is " + std::to_string(carm.width) + "x" +

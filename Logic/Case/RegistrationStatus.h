@@ -16,11 +16,11 @@ enum class RegistrationStatus { Ok, Flagged, FallbackNaive, Failed, Cancelled };
 
 inline std::string statusName(RegistrationStatus s) {
   switch (s) {
-  case RegistrationStatus::Ok: return "ok";
-  case RegistrationStatus::Flagged: return "flagged";
-  case RegistrationStatus::FallbackNaive: return "fallback_naive";
-  case RegistrationStatus::Failed: return "failed";
-  case RegistrationStatus::Cancelled: return "cancelled";
+    case RegistrationStatus::Ok: return "ok";
+    case RegistrationStatus::Flagged: return "flagged";
+    case RegistrationStatus::FallbackNaive: return "fallback_naive";
+    case RegistrationStatus::Failed: return "failed";
+    case RegistrationStatus::Cancelled: return "cancelled";
   }
   return "?";
 }

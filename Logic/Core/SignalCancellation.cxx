@@ -1,7 +1,7 @@
 #include "Core/SignalCancellation.h"
 
-#include <stdexcept>
 #include <time.h>
+#include <stdexcept>
 #include <string>
 
 namespace mtfn {
@@ -25,7 +25,8 @@ long long monotonicNs() {
 int slotOf(int signal) {
   if (signal == SIGINT) return 0;
   if (signal == SIGTERM) return 1;
-  throw std::invalid_argument("ScopedSignalCancellation: only SIGINT and SIGTERM, not signal " + std::to_string(signal));
+  throw std::invalid_argument("ScopedSignalCancellation: only SIGINT and SIGTERM, not signal " +
+                              std::to_string(signal));
 }
 
 extern "C" void cancelOnSignal(int signal) {

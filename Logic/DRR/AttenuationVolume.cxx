@@ -21,8 +21,8 @@ void checkOptions(const AttenuationOptions& o, bool needMuWater) {
   }
   for (int a = 0; a < 3; ++a)
     if (o.downsample[a] < 1)
-      throw InputError("attenuation volume: down-sampling factor " + std::to_string(o.downsample[a]) +
-                       " along axis " + std::to_string(a) + " is not >= 1");
+      throw InputError("attenuation volume: down-sampling factor " + std::to_string(o.downsample[a]) + " along axis " +
+                       std::to_string(a) + " is not >= 1");
 }
 
 struct SliceBox {

@@ -17,8 +17,8 @@ void checkDrrInputs(const char* who, const AttenuationVolume& volume, const CArm
   if (!rigid.empty()) throw InputError(pre + "the pose T_Patient^Source is not rigid: " + rigid);
   if (!mask.empty() && (mask.type() != CV_8UC1 || mask.cols != camera.width() || mask.rows != camera.height())) {
     std::ostringstream s;
-    s << pre << "the detector mask must be CV_8UC1 of " << camera.width() << "x" << camera.height()
-      << " px, got type " << mask.type() << " of " << mask.cols << "x" << mask.rows;
+    s << pre << "the detector mask must be CV_8UC1 of " << camera.width() << "x" << camera.height() << " px, got type "
+      << mask.type() << " of " << mask.cols << "x" << mask.rows;
     throw InputError(s.str());
   }
   // The focal spot must lie outside the voxel-boundary box: inside it, part of the volume
@@ -28,8 +28,8 @@ void checkDrrInputs(const char* who, const AttenuationVolume& volume, const CArm
   for (int a = 0; a < 3; ++a) inside = inside && src[a] > -0.5 && src[a] < volume.size()[a] - 0.5;
   if (inside) {
     std::ostringstream s;
-    s << pre << "the focal spot lies inside the volume (continuous index " << src.transpose()
-      << " of a " << volume.size()[0] << "x" << volume.size()[1] << "x" << volume.size()[2]
+    s << pre << "the focal spot lies inside the volume (continuous index " << src.transpose() << " of a "
+      << volume.size()[0] << "x" << volume.size()[1] << "x" << volume.size()[2]
       << " grid); the source must be outside the CT";
     throw InputError(s.str());
   }

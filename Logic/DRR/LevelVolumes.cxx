@@ -11,8 +11,7 @@ namespace mtfn {
 double pixelFootprintMm(const CArmCamera& camera, double sodMm) {
   if (!std::isfinite(sodMm) || sodMm <= 0.0 || sodMm > camera.sid()) {
     std::ostringstream s;
-    s << "pixel footprint: source-isocentre distance " << sodMm << " mm is not in (0, SID = " << camera.sid()
-      << " mm]";
+    s << "pixel footprint: source-isocentre distance " << sodMm << " mm is not in (0, SID = " << camera.sid() << " mm]";
     throw InputError(s.str());
   }
   return camera.pixelSpacing().minCoeff() * sodMm / camera.sid();

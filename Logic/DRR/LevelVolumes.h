@@ -28,8 +28,8 @@ std::array<int, 3> downsampleForFootprint(const Vec3& spacing, double footprintM
 class LevelVolumes {
 public:
   struct Options {
-    AttenuationOptions attenuation; ///< HU -> mu and threads; its downsample is ignored
-    double ratio = 1.0;             ///< aimed-at coarse voxel side / pixel footprint
+    AttenuationOptions attenuation;   ///< HU -> mu and threads; its downsample is ignored
+    double ratio = 1.0;               ///< aimed-at coarse voxel side / pixel footprint
     std::map<int, double> levelRatio; ///< per level, overriding `ratio` (e.g. a cheaper fine level)
   };
 

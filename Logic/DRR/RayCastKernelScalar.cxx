@@ -16,8 +16,7 @@ void marchScalar(const KernelVolume& vol, const RayGroup& g, int lanes, float* s
       const float x = bx + tf * ix, y = by + tf * iy, z = bz + tf * iz;
       // Positions are >= 0 (caller's contract), so truncation is floor.
       const int xi = static_cast<int>(x), yi = static_cast<int>(y), zi = static_cast<int>(z);
-      const float fx = x - static_cast<float>(xi), fy = y - static_cast<float>(yi),
-                  fz = z - static_cast<float>(zi);
+      const float fx = x - static_cast<float>(xi), fy = y - static_cast<float>(yi), fz = z - static_cast<float>(zi);
       const float* p = data + (xi + yi * sj + zi * sk);
       const float c00 = p[0] + fx * (p[1] - p[0]);
       const float c10 = p[sj] + fx * (p[sj + 1] - p[sj]);

@@ -37,9 +37,10 @@ constexpr int kPrefetchAhead = 16;
 // The lanes' offsets may be garbage for inactive lanes: a prefetch never faults, and the
 // address is formed as an integer so no out-of-range pointer is ever made.
 inline void prefetch(const float* base, std::ptrdiff_t offset) {
-  _mm_prefetch(reinterpret_cast<const char*>(reinterpret_cast<std::uintptr_t>(base) +
-                                             static_cast<std::uintptr_t>(offset * static_cast<std::ptrdiff_t>(sizeof(float)))),
-               _MM_HINT_T0);
+  _mm_prefetch(
+      reinterpret_cast<const char*>(reinterpret_cast<std::uintptr_t>(base) +
+                                    static_cast<std::uintptr_t>(offset * static_cast<std::ptrdiff_t>(sizeof(float)))),
+      _MM_HINT_T0);
 }
 
 // ------------------------------------------------------------------------------ AVX2
@@ -91,8 +92,8 @@ MTFN_AVX512 void pairsAVX512(const float* base, __m512i o, __mmask16 active, __m
   const __m512d z = _mm512_setzero_pd();
   const __m512 a = _mm512_castpd_ps(
       _mm512_mask_i32gather_pd(z, static_cast<__mmask8>(active), _mm512_maskz_extracti64x4_epi64(0xFF, o, 0), b, 4));
-  const __m512 c = _mm512_castpd_ps(
-      _mm512_mask_i32gather_pd(z, static_cast<__mmask8>(active >> 8), _mm512_maskz_extracti64x4_epi64(0xFF, o, 1), b, 4));
+  const __m512 c = _mm512_castpd_ps(_mm512_mask_i32gather_pd(z, static_cast<__mmask8>(active >> 8),
+                                                             _mm512_maskz_extracti64x4_epi64(0xFF, o, 1), b, 4));
   const __m512i evens = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
   const __m512i odds = _mm512_setr_epi32(1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31);
   lo = _mm512_permutex2var_ps(a, evens, c);
@@ -125,14 +126,13 @@ __attribute__((target("avx2,fma"))) void marchAVX2(const KernelVolume& vol, cons
     const __m256 fx = _mm256_sub_ps(x, _mm256_cvtepi32_ps(xi));
     const __m256 fy = _mm256_sub_ps(y, _mm256_cvtepi32_ps(yi));
     const __m256 fz = _mm256_sub_ps(z, _mm256_cvtepi32_ps(zi));
-    const __m256i o =
-        _mm256_add_epi32(xi, _mm256_add_epi32(_mm256_mullo_epi32(yi, vsj), _mm256_mullo_epi32(zi, vsk)));
+    const __m256i o = _mm256_add_epi32(xi, _mm256_add_epi32(_mm256_mullo_epi32(yi, vsj), _mm256_mullo_epi32(zi, vsk)));
     {
       const __m256 tp = _mm256_set1_ps(static_cast<float>(t + kPrefetchAhead));
-      const __m256i op = _mm256_add_epi32(
-          _mm256_cvttps_epi32(_mm256_fmadd_ps(tp, ix, bx)),
-          _mm256_add_epi32(_mm256_mullo_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, iy, by)), vsj),
-                           _mm256_mullo_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, iz, bz)), vsk)));
+      const __m256i op =
+          _mm256_add_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, ix, bx)),
+                           _mm256_add_epi32(_mm256_mullo_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, iy, by)), vsj),
+                                            _mm256_mullo_epi32(_mm256_cvttps_epi32(_mm256_fmadd_ps(tp, iz, bz)), vsk)));
       const int first = _mm256_extract_epi32(op, 0), last = _mm256_extract_epi32(op, 7);
       for (const float* r : {r00, r10, r01, r11}) {
         prefetch(r, first);
@@ -214,14 +214,13 @@ __attribute__((target("avx512f"))) void marchAVX512(const KernelVolume& vol, con
     const __m512 x = _mm512_fmadd_ps(tf, ix, bx), y = _mm512_fmadd_ps(tf, iy, by), z = _mm512_fmadd_ps(tf, iz, bz);
     const __m512i xi = truncAVX512(x), yi = truncAVX512(y), zi = truncAVX512(z);
     const __m512 fx = fracAVX512(x, xi), fy = fracAVX512(y, yi), fz = fracAVX512(z, zi);
-    const __m512i o =
-        _mm512_add_epi32(xi, _mm512_add_epi32(_mm512_mullo_epi32(yi, vsj), _mm512_mullo_epi32(zi, vsk)));
+    const __m512i o = _mm512_add_epi32(xi, _mm512_add_epi32(_mm512_mullo_epi32(yi, vsj), _mm512_mullo_epi32(zi, vsk)));
     {
       const __m512 tp = _mm512_set1_ps(static_cast<float>(t + kPrefetchAhead));
-      const __m512i op = _mm512_add_epi32(
-          truncAVX512(_mm512_fmadd_ps(tp, ix, bx)),
-          _mm512_add_epi32(_mm512_mullo_epi32(truncAVX512(_mm512_fmadd_ps(tp, iy, by)), vsj),
-                           _mm512_mullo_epi32(truncAVX512(_mm512_fmadd_ps(tp, iz, bz)), vsk)));
+      const __m512i op =
+          _mm512_add_epi32(truncAVX512(_mm512_fmadd_ps(tp, ix, bx)),
+                           _mm512_add_epi32(_mm512_mullo_epi32(truncAVX512(_mm512_fmadd_ps(tp, iy, by)), vsj),
+                                            _mm512_mullo_epi32(truncAVX512(_mm512_fmadd_ps(tp, iz, bz)), vsk)));
       alignas(64) int lanes[16];
       _mm512_store_si512(lanes, op);
       for (const float* r : {r00, r10, r01, r11}) {

@@ -41,7 +41,7 @@ int lanesOf(SimdKernel k) { return k == SimdKernel::AVX512 ? 16 : 8; }
 struct Setup {
   RayCastPlan plan;
   DrrRays rays;
-  Vec3 src; ///< focal spot, padded continuous index
+  Vec3 src;    ///< focal spot, padded continuous index
   Vec3 lo, hi; ///< clipping box, padded continuous index
 };
 
@@ -159,9 +159,9 @@ void castUniform(const AttenuationVolume& volume, const CArmCamera& camera, cons
         }
         g.tMax = tMax;
         switch (s.plan.kernel) {
-        case SimdKernel::AVX512: drr_detail::marchAVX512(kv, g, sums); break;
-        case SimdKernel::AVX2: drr_detail::marchAVX2(kv, g, sums); break;
-        default: drr_detail::marchScalar(kv, g, used, sums); break;
+          case SimdKernel::AVX512: drr_detail::marchAVX512(kv, g, sums); break;
+          case SimdKernel::AVX2: drr_detail::marchAVX2(kv, g, sums); break;
+          default: drr_detail::marchScalar(kv, g, used, sums); break;
         }
         const int n = std::min(used, W - u0);
         for (int l = 0; l < n; ++l) row[u0 + l] = sums[l] * stepF;
@@ -208,8 +208,10 @@ void castPlanes(const AttenuationVolume& volume, const CArmCamera& camera, const
           // Planes (integer padded coordinate along a) met between t0 and t1, in the
           // order the ray meets them.
           const double A0 = s.src[a] + t0 * d[a], A1 = s.src[a] + t1 * d[a];
-          const long long first = sgn > 0 ? static_cast<long long>(std::ceil(A0)) : static_cast<long long>(std::floor(A0));
-          const long long last = sgn > 0 ? static_cast<long long>(std::floor(A1)) : static_cast<long long>(std::ceil(A1));
+          const long long first =
+              sgn > 0 ? static_cast<long long>(std::ceil(A0)) : static_cast<long long>(std::floor(A0));
+          const long long last =
+              sgn > 0 ? static_cast<long long>(std::floor(A1)) : static_cast<long long>(std::ceil(A1));
           const long long count = sgn * (last - first) + 1;
           if (count <= 0) continue;
           jFirst[l] = first;
@@ -243,9 +245,9 @@ void castPlanes(const AttenuationVolume& volume, const CArmCamera& camera, const
         g.planeOffset0 = static_cast<std::ptrdiff_t>(j0) * stride[a];
         g.planeStep = sgn * stride[a];
         switch (s.plan.kernel) {
-        case SimdKernel::AVX512: drr_detail::marchPlanesAVX512(kv, ps, g, sums); break;
-        case SimdKernel::AVX2: drr_detail::marchPlanesAVX2(kv, ps, g, sums); break;
-        default: drr_detail::marchPlanesScalar(kv, ps, g, used, sums); break;
+          case SimdKernel::AVX512: drr_detail::marchPlanesAVX512(kv, ps, g, sums); break;
+          case SimdKernel::AVX2: drr_detail::marchPlanesAVX2(kv, ps, g, sums); break;
+          default: drr_detail::marchPlanesScalar(kv, ps, g, used, sums); break;
         }
         const int n = std::min(used, W - u0);
         for (int l = 0; l < n; ++l) row[u0 + l] = sums[l] * weight[l];
@@ -258,10 +260,10 @@ void castPlanes(const AttenuationVolume& volume, const CArmCamera& camera, const
 
 bool simdKernelSupported(SimdKernel kernel) {
   switch (kernel) {
-  case SimdKernel::Auto:
-  case SimdKernel::Scalar: return true;
-  case SimdKernel::AVX2: return drr_detail::cpuHasAVX2();
-  case SimdKernel::AVX512: return drr_detail::cpuHasAVX512();
+    case SimdKernel::Auto:
+    case SimdKernel::Scalar: return true;
+    case SimdKernel::AVX2: return drr_detail::cpuHasAVX2();
+    case SimdKernel::AVX512: return drr_detail::cpuHasAVX512();
   }
   return false;
 }
@@ -275,10 +277,10 @@ SimdKernel resolveSimdKernel(SimdKernel requested) {
 
 const char* simdKernelName(SimdKernel kernel) {
   switch (kernel) {
-  case SimdKernel::Auto: return "auto";
-  case SimdKernel::Scalar: return "scalar";
-  case SimdKernel::AVX2: return "avx2";
-  case SimdKernel::AVX512: return "avx512";
+    case SimdKernel::Auto: return "auto";
+    case SimdKernel::Scalar: return "scalar";
+    case SimdKernel::AVX2: return "avx2";
+    case SimdKernel::AVX512: return "avx512";
   }
   return "?";
 }
@@ -315,8 +317,7 @@ void castDrr(const AttenuationVolume& volume, const CArmCamera& camera, const Ma
     throw InputError(s.str());
   }
   if (!simdKernelSupported(options.kernel))
-    throw InputError(std::string("ray caster: this CPU cannot run the ") + simdKernelName(options.kernel) +
-                     " kernel");
+    throw InputError(std::string("ray caster: this CPU cannot run the ") + simdKernelName(options.kernel) + " kernel");
   if (options.kernel != SimdKernel::Auto && options.kernel != SimdKernel::Scalar && !fitsInt32Offsets(volume))
     throw InputError(std::string("ray caster: the volume is too large for the ") + simdKernelName(options.kernel) +
                      " kernel (2^31 voxels or more); use the scalar kernel");

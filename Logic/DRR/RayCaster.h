@@ -75,9 +75,9 @@ struct RayCastPlan {
   /// VoxelPlanes falls back to Uniform when some ray of the image runs too obliquely to
   /// the planes (more than about 63 degrees, in index units, from their normal).
   RaySampling sampling = RaySampling::Uniform;
-  SimdKernel kernel = SimdKernel::Scalar;      ///< the kernel that runs
-  double stepMm = 0;  ///< sample spacing along the principal ray, mm
-  int planeAxis = -1; ///< VoxelPlanes: the volume axis (0, 1, 2) whose planes are sampled
+  SimdKernel kernel = SimdKernel::Scalar; ///< the kernel that runs
+  double stepMm = 0;                      ///< sample spacing along the principal ray, mm
+  int planeAxis = -1;                     ///< VoxelPlanes: the volume axis (0, 1, 2) whose planes are sampled
 };
 RayCastPlan planRayCast(const AttenuationVolume& volume, const CArmCamera& camera, const Mat4& patientToSource,
                         const RayCastOptions& options = {});
@@ -85,7 +85,7 @@ RayCastPlan planRayCast(const AttenuationVolume& volume, const CArmCamera& camer
 /// The kernel that `requested` resolves to on this CPU (Auto -> the widest supported).
 SimdKernel resolveSimdKernel(SimdKernel requested);
 bool simdKernelSupported(SimdKernel kernel);
-const char* simdKernelName(SimdKernel kernel); ///< "auto", "scalar", "avx2", "avx512"
+const char* simdKernelName(SimdKernel kernel);     ///< "auto", "scalar", "avx2", "avx512"
 const char* raySamplingName(RaySampling sampling); ///< "uniform", "voxel-planes"
 
 } // namespace mtfn

@@ -82,22 +82,25 @@ double siddonLineIntegral(const AttenuationVolume& volume, const Vec3& p1, const
   return walk(volume, a, b - a, (p2 - p1).norm(), voxelVisits);
 }
 
-cv::Mat siddonDrr(const AttenuationVolume& volume, const CArmCamera& camera, const Mat4& patientToSource,
-                  int threads, const cv::Mat& mask) {
+cv::Mat siddonDrr(const AttenuationVolume& volume, const CArmCamera& camera, const Mat4& patientToSource, int threads,
+                  const cv::Mat& mask) {
   checkDrrInputs("Siddon tracer", volume, camera, patientToSource, mask);
   const DrrRays rays = makeDrrRays(volume, camera, patientToSource);
   cv::Mat out(camera.height(), camera.width(), CV_32F, cv::Scalar(0));
-  parallelFor(camera.height(), threads, [&](long vb, long ve) {
-    for (long v = vb; v < ve; ++v) {
-      float* row = out.ptr<float>(static_cast<int>(v));
-      const unsigned char* m = mask.empty() ? nullptr : mask.ptr<unsigned char>(static_cast<int>(v));
-      for (int u = 0; u < camera.width(); ++u) {
-        if (m && !m[u]) continue;
-        row[u] = static_cast<float>(walk(volume, rays.source, rays.direction(u, static_cast<double>(v)),
-                                         rays.segmentLength(u, static_cast<double>(v)), nullptr));
-      }
-    }
-  }, 1);
+  parallelFor(
+      camera.height(), threads,
+      [&](long vb, long ve) {
+        for (long v = vb; v < ve; ++v) {
+          float* row = out.ptr<float>(static_cast<int>(v));
+          const unsigned char* m = mask.empty() ? nullptr : mask.ptr<unsigned char>(static_cast<int>(v));
+          for (int u = 0; u < camera.width(); ++u) {
+            if (m && !m[u]) continue;
+            row[u] = static_cast<float>(walk(volume, rays.source, rays.direction(u, static_cast<double>(v)),
+                                             rays.segmentLength(u, static_cast<double>(v)), nullptr));
+          }
+        }
+      },
+      1);
   return out;
 }
 

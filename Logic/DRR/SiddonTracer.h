@@ -17,8 +17,7 @@ namespace mtfn {
 /// (including voxels touched for zero length where the ray crosses an edge or corner).
 /// 0 for a segment that misses the volume. Throws InputError for an empty volume or
 /// non-finite end points.
-double siddonLineIntegral(const AttenuationVolume& volume, const Vec3& p1, const Vec3& p2,
-                          int* voxelVisits = nullptr);
+double siddonLineIntegral(const AttenuationVolume& volume, const Vec3& p1, const Vec3& p2, int* voxelVisits = nullptr);
 
 /// Exact DRR: for every pixel of `camera` (any level), the line integral along the segment
 /// from the focal spot to the pixel centre, for the pose T_Patient^Source. CV_32F,

@@ -46,7 +46,7 @@ bool sample(const cv::Mat& L, const cv::Mat& ignore, double x, double y, float& 
 /// The band |d| <= half around a line sampled on an (s, d) grid: s in 1 px steps over the
 /// part of the line inside the image, d in `step` px. NaN where no value.
 struct Band {
-  double s0 = 0;        ///< s of row 0
+  double s0 = 0; ///< s of row 0
   int rows = 0, cols = 0;
   double half = 0, step = 0.5;
   int rowStep = 1;      ///< px of s per row
@@ -96,8 +96,8 @@ Band sampleBand(const cv::Mat& L, const cv::Mat& ignore, const Line& line, doubl
 /// Per chunk of rows: the background a + b d fitted outside the trace (|d| > w), removed,
 /// and the mean remaining profile; its noise from the background pixels' scatter.
 struct Chunk {
-  int r0 = 0, r1 = 0;        ///< rows [r0, r1)
-  std::vector<double> q;     ///< mean profile above the background (cols)
+  int r0 = 0, r1 = 0;    ///< rows [r0, r1)
+  std::vector<double> q; ///< mean profile above the background (cols)
   std::vector<int> count;
   double amplitude = 0, sigma = 1e30, offset = 0; ///< template amplitude and its sigma; centroid offset (px)
 };
@@ -175,7 +175,8 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
   const double sr = std::max(0.8, 0.5 * w / k);
   cv::GaussianBlur(Lk, g, cv::Size(0, 0), sr, sr, cv::BORDER_REPLICATE);
   cv::Mat ignoreK;
-  if (!ignore.empty()) cv::resize(ignore(cv::Rect(0, 0, Lk.cols * k, Lk.rows * k)), ignoreK, Lk.size(), 0, 0, cv::INTER_NEAREST);
+  if (!ignore.empty())
+    cv::resize(ignore(cv::Rect(0, 0, Lk.cols * k, Lk.rows * k)), ignoreK, Lk.size(), 0, 0, cv::INTER_NEAREST);
   cv::Mat strength(g.size(), CV_32F, cv::Scalar(0)), theta(g.size(), CV_32F, cv::Scalar(0));
   std::vector<float> lap;
   lap.reserve(size_t(g.total() / 4 + 1));
@@ -213,7 +214,8 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
   const int rhoBins = int(2 * diag) + 3;
   std::vector<float> acc(size_t(kThetaBins) * rhoBins, 0.0f);
   std::vector<double> cosT(kThetaBins), sinT(kThetaBins);
-  for (int i = 0; i < kThetaBins; ++i) cosT[i] = std::cos(M_PI * i / kThetaBins), sinT[i] = std::sin(M_PI * i / kThetaBins);
+  for (int i = 0; i < kThetaBins; ++i)
+    cosT[i] = std::cos(M_PI * i / kThetaBins), sinT[i] = std::sin(M_PI * i / kThetaBins);
   const int spread = 16;
   for (int y = 1; y + 1 < g.rows; ++y) {
     const float* s = strength.ptr<float>(y);
@@ -238,7 +240,10 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
   // (Noise alone collects a few units along a line: a few percent of pixels vote, into
   // a tenth of the directions.)
   const double peakMin = 0.5 * minLenK;
-  struct Peak { double value; int ti, ri; };
+  struct Peak {
+    double value;
+    int ti, ri;
+  };
   std::vector<Peak> peaks;
   for (int i = 0; i < kThetaBins; ++i)
     for (int r = 2; r + 2 < rhoBins; ++r) {
@@ -270,7 +275,8 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
       bool near = false;
       for (const Peak& q : kept) {
         int di = std::abs(p.ti - q.ti), rr = std::abs(p.ri - q.ri);
-        if (di > kThetaBins / 2) di = kThetaBins - di, rr = std::abs(p.ri - (rhoBins - 1 - q.ri)); // across theta = 0 / pi
+        if (di > kThetaBins / 2)
+          di = kThetaBins - di, rr = std::abs(p.ri - (rhoBins - 1 - q.ri)); // across theta = 0 / pi
         if (di <= dt && rr <= dr) near = true;
       }
       if (!near) kept.push_back(p);
@@ -304,7 +310,8 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
       std::vector<double> templ(band.cols);
       for (int c = 0; c < band.cols; ++c) templ[c] = std::exp(-0.5 * std::pow(band.d(c) / tplSigma, 2));
       std::vector<Chunk> chunks;
-      for (int r = 0; r + cl / 2 <= band.rows; r += cl) chunks.push_back(measureChunk(band, r, std::min(band.rows, r + cl), w, templ));
+      for (int r = 0; r + cl / 2 <= band.rows; r += cl)
+        chunks.push_back(measureChunk(band, r, std::min(band.rows, r + cl), w, templ));
       // Runs of chunks whose mean with their two neighbours stands 2.5 sigma out (behind the
       // patient one chunk of a faint trace may not), bridging one weak chunk; the chunks
       // that stand out alone (1) steer the centre line, the others (2) only extend the run.
@@ -322,7 +329,10 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
       // The longest run (others on the same line are found as their own peaks' lines).
       size_t bestA = 0, bestB = 0;
       for (size_t i = 0; i < chunks.size();) {
-        if (!on[i]) { ++i; continue; }
+        if (!on[i]) {
+          ++i;
+          continue;
+        }
         size_t j = i;
         while (j < chunks.size() && on[j]) ++j;
         if (j - i > bestB - bestA) bestA = i, bestB = j;
@@ -479,7 +489,10 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
         int levels = 0;
         double S0 = 0, S1 = 0, S2 = 0, T0 = 0, T1 = 0;
         for (int k = 0; k < 4; ++k) {
-          if (ln[k] < 10 * (last - first) / 4) { ln[k] = 0; continue; }
+          if (ln[k] < 10 * (last - first) / 4) {
+            ln[k] = 0;
+            continue;
+          }
           lv[k] /= ln[k], ld[k] /= ln[k];
           S0 += 1, S1 += ld[k], S2 += ld[k] * ld[k], T0 += lv[k], T1 += lv[k] * ld[k];
           ++levels;

@@ -32,17 +32,17 @@ struct CoilTraceOptions {
 
 /// One straight stretch of trace.
 struct CoilTrace {
-  Vec2 a{0, 0}, b{0, 0};      ///< end points on the trace's centre line (px)
+  Vec2 a{0, 0}, b{0, 0}; ///< end points on the trace's centre line (px)
   /// Cross-profile (line integral) at signed distances (-half .. half) px from the centre
   /// line, in steps of profileStepPx.
   std::vector<float> profile;
   double profileStepPx = 0.25;
-  double peak = 0;            ///< profile maximum (line integral)
-  double snr = 0;             ///< peak over the profile's noise sigma
+  double peak = 0; ///< profile maximum (line integral)
+  double snr = 0;  ///< peak over the profile's noise sigma
 };
 
 struct CoilEstimate {
-  cv::Mat image;              ///< CV_32F, the traces' line integral (0 elsewhere)
+  cv::Mat image; ///< CV_32F, the traces' line integral (0 elsewhere)
   std::vector<CoilTrace> traces;
 };
 

@@ -27,9 +27,7 @@ CaseRegistrationReport registerCaseDecomposed(const CaseImage& image, const Leve
     try {
       est = estimateCArmPose(image.fluoroLineIntegral, cam, image.frame, options.pose, cv::Mat(), control);
       FGToSource = est->FGToSource;
-    } catch (const ProcessingError& e) {
-      poseError = e.what();
-    }
+    } catch (const ProcessingError& e) { poseError = e.what(); }
   }
   const double poseSeconds = since(t0);
 
@@ -42,10 +40,10 @@ CaseRegistrationReport registerCaseDecomposed(const CaseImage& image, const Leve
     d.centrePriorPx = 0.5;
     d.radiusPrior = 0.02;
   }
-  FluoroDecomposition dec = FGToSource ? decomposeFluoro(image.fluoroLineIntegral,
-                                                         predictedFiducials(image.frame, cam, *FGToSource),
-                                                         SeedKind::Predicted, d)
-                                       : decomposeFluoro(image.fluoroLineIntegral, d);
+  FluoroDecomposition dec =
+      FGToSource ? decomposeFluoro(image.fluoroLineIntegral, predictedFiducials(image.frame, cam, *FGToSource),
+                                   SeedKind::Predicted, d)
+                 : decomposeFluoro(image.fluoroLineIntegral, d);
   const double decomposeSeconds = since(t1);
 
   // 3. The registration on the artifact-free image with that pose.

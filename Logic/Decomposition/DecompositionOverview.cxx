@@ -44,8 +44,11 @@ cv::Mat decompositionOverview(const cv::Mat& L, const FluoroDecomposition& d, do
   // Overlays on the residual panel.
   cv::Mat& mid = panels[1];
   const int shift = 4;
-  auto pt = [&](const Vec2& p) { return cv::Point(int(p.x() * scale * (1 << shift)), int(p.y() * scale * (1 << shift))); };
-  for (const CoilTrace& t : d.coilTraces) cv::line(mid, pt(t.a), pt(t.b), cv::Scalar(255, 160, 0), 1, cv::LINE_AA, shift);
+  auto pt = [&](const Vec2& p) {
+    return cv::Point(int(p.x() * scale * (1 << shift)), int(p.y() * scale * (1 << shift)));
+  };
+  for (const CoilTrace& t : d.coilTraces)
+    cv::line(mid, pt(t.a), pt(t.b), cv::Scalar(255, 160, 0), 1, cv::LINE_AA, shift);
   for (const DecomposedFiducial& f : d.fiducials)
     cv::circle(mid, pt(f.model.centre), int(f.model.radiusPx * scale * (1 << shift)),
                f.modelled ? cv::Scalar(0, 200, 0) : cv::Scalar(0, 140, 255), 1, cv::LINE_AA, shift);

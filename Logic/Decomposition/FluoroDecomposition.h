@@ -57,20 +57,20 @@ enum class SeedKind {
 };
 
 struct DecomposedFiducial {
-  SphereModel model;      ///< fitted (or the seed, when inpainted)
+  SphereModel model; ///< fitted (or the seed, when inpainted)
   SeedKind seed = SeedKind::Detected;
-  bool modelled = false;  ///< true: its model was subtracted; false: its disc was inpainted
-  double rmsInside = 0;   ///< residual RMS inside the disc after the fit (line integral)
+  bool modelled = false; ///< true: its model was subtracted; false: its disc was inpainted
+  double rmsInside = 0;  ///< residual RMS inside the disc after the fit (line integral)
 };
 
 struct FluoroDecomposition {
-  cv::Mat artifactFree;   ///< CV_32F line integral without the frame's artefacts
-  cv::Mat residual;       ///< CV_32F input - artifactFree: the fiducials and the coil traces
-  cv::Mat fiducialImage;  ///< CV_32F the subtracted sphere models
-  cv::Mat coilImage;      ///< CV_32F the subtracted traces
-  cv::Mat inpainted;      ///< CV_8U 255 where artifactFree was inpainted
+  cv::Mat artifactFree;                      ///< CV_32F line integral without the frame's artefacts
+  cv::Mat residual;                          ///< CV_32F input - artifactFree: the fiducials and the coil traces
+  cv::Mat fiducialImage;                     ///< CV_32F the subtracted sphere models
+  cv::Mat coilImage;                         ///< CV_32F the subtracted traces
+  cv::Mat inpainted;                         ///< CV_8U 255 where artifactFree was inpainted
   std::vector<DecomposedFiducial> fiducials; ///< the spheres kept (modelled or inpainted)
-  int seedsDropped = 0;   ///< detected blobs that were not fiducials
+  int seedsDropped = 0;                      ///< detected blobs that were not fiducials
   std::vector<CoilTrace> coilTraces;
   /// "fiducial_inpainted" (a sphere's model did not fit), "no_fiducials" (none found),
   /// "no_coil_traces" (coils asked for, none found).

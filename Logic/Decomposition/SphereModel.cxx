@@ -18,8 +18,10 @@ double SphereModel::at(double u, double v) const {
 
 void addSphereModel(cv::Mat& image, const SphereModel& m, double scale) {
   const double reach = m.reachPx();
-  const int x0 = std::max(0, int(std::floor(m.centre.x() - reach))), x1 = std::min(image.cols - 1, int(std::ceil(m.centre.x() + reach)));
-  const int y0 = std::max(0, int(std::floor(m.centre.y() - reach))), y1 = std::min(image.rows - 1, int(std::ceil(m.centre.y() + reach)));
+  const int x0 = std::max(0, int(std::floor(m.centre.x() - reach))),
+            x1 = std::min(image.cols - 1, int(std::ceil(m.centre.x() + reach)));
+  const int y0 = std::max(0, int(std::floor(m.centre.y() - reach))),
+            y1 = std::min(image.rows - 1, int(std::ceil(m.centre.y() + reach)));
   for (int y = y0; y <= y1; ++y) {
     float* row = image.ptr<float>(y);
     for (int x = x0; x <= x1; ++x) row[x] += float(scale * m.at(x, y));
@@ -44,8 +46,10 @@ SphereFit fitSphereModel(const cv::Mat& image, const SphereModel& start, const S
   const double R0 = start.radiusPx;
   if (!(R0 > 0) || image.type() != CV_32FC1) return fit;
   const double reach = start.reachPx() + o.marginPx;
-  const int x0 = std::max(0, int(std::floor(ref.x() - reach))), x1 = std::min(image.cols - 1, int(std::ceil(ref.x() + reach)));
-  const int y0 = std::max(0, int(std::floor(ref.y() - reach))), y1 = std::min(image.rows - 1, int(std::ceil(ref.y() + reach)));
+  const int x0 = std::max(0, int(std::floor(ref.x() - reach))),
+            x1 = std::min(image.cols - 1, int(std::ceil(ref.x() + reach)));
+  const int y0 = std::max(0, int(std::floor(ref.y() - reach))),
+            y1 = std::min(image.rows - 1, int(std::ceil(ref.y() + reach)));
   std::vector<double> pu, pv, val;
   for (int y = y0; y <= y1; ++y) {
     const float* row = image.ptr<float>(y);
@@ -107,8 +111,8 @@ SphereFit fitSphereModel(const cv::Mat& image, const SphereModel& start, const S
       double Pt = 0, Pk = 0;
       const double P = blurredSphereProfile(t, kappa, &Pt, &Pk);
       const double inv = rho > 1e-9 ? 1 / rho : 0.0;
-      J << -a * Pt * du * inv, -a * Pt * dv * inv, a * (P - t * Pt - kappa * Pk), fitSigma ? a * Pk : 0.0, R * P, 1, pu[i],
-          pv[i];
+      J << -a * Pt * du * inv, -a * Pt * dv * inv, a * (P - t * Pt - kappa * Pk), fitSigma ? a * Pk : 0.0, R * P, 1,
+          pu[i], pv[i];
       H.selfadjointView<Eigen::Lower>().rankUpdate(J, w[i]);
       g += w[i] * r[i] * J;
     }
@@ -155,7 +159,8 @@ SphereFit fitSphereModel(const cv::Mat& image, const SphereModel& start, const S
     const double du = pu[i] - q[0], dv = pv[i] - q[1];
     if (du * du + dv * dv >= q[2] * q[2]) continue;
     const double rho = std::hypot(du, dv);
-    const double e = val[i] - (q[4] * q[2] * blurredSphereProfile(rho / q[2], q[3] / q[2]) + q[5] + q[6] * pu[i] + q[7] * pv[i]);
+    const double e =
+        val[i] - (q[4] * q[2] * blurredSphereProfile(rho / q[2], q[3] / q[2]) + q[5] + q[6] * pu[i] + q[7] * pv[i]);
     s2 += e * e;
     ++ni;
   }

@@ -12,8 +12,8 @@ namespace mtfn {
 
 /// A projected sphere in image pixels (full resolution, pixel centres at integers).
 struct SphereModel {
-  Vec2 centre{0, 0};     ///< px
-  double radiusPx = 0;   ///< apparent radius
+  Vec2 centre{0, 0};   ///< px
+  double radiusPx = 0; ///< apparent radius
   /// Gaussian blur of the projection (px), the pixel's own box included (variance 1/12 px^2).
   double sigmaPx = 0.6;
   /// Line integral per pixel of chord: the peak is amplitude * 2 radiusPx (= mu D for a

@@ -9,8 +9,8 @@ namespace mtfn {
 namespace {
 
 constexpr double kMaxKappa = 0.3, kKappaStep = 0.01, kTStep = 0.0025;
-constexpr int kKappas = 31;                                        // 0 .. 0.3
-constexpr int kTs = int((1 + 6 * kMaxKappa) / kTStep) + 2;         // 0 .. 2.8 and a zero beyond
+constexpr int kKappas = 31;                                // 0 .. 0.3
+constexpr int kTs = int((1 + 6 * kMaxKappa) / kTStep) + 2; // 0 .. 2.8 and a zero beyond
 constexpr int kNodes = 24;
 
 /// Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre polynomial).
@@ -43,7 +43,8 @@ double blurredBall(double r, double kappa) {
   const double a = 0.5 * (std::erf((1 - r) / s) + std::erf((1 + r) / s));
   if (r < 1e-6) // the limit r -> 0 of the second term
     return a - std::sqrt(2 / M_PI) / kappa * std::exp(-1 / (2 * kappa * kappa));
-  const double e = std::exp(-(1 - r) * (1 - r) / (2 * kappa * kappa)) - std::exp(-(1 + r) * (1 + r) / (2 * kappa * kappa));
+  const double e =
+      std::exp(-(1 - r) * (1 - r) / (2 * kappa * kappa)) - std::exp(-(1 + r) * (1 + r) / (2 * kappa * kappa));
   return a - kappa / (r * std::sqrt(2 * M_PI)) * e;
 }
 
@@ -51,7 +52,8 @@ struct Table {
   std::vector<float> p; // [kappa][t]
   Table() : p(size_t(kKappas) * kTs) {
     for (int k = 0; k < kKappas; ++k)
-      for (int i = 0; i < kTs; ++i) p[size_t(k) * kTs + i] = float(blurredSphereProfileExact(i * kTStep, k * kKappaStep));
+      for (int i = 0; i < kTs; ++i)
+        p[size_t(k) * kTs + i] = float(blurredSphereProfileExact(i * kTStep, k * kKappaStep));
   }
 };
 

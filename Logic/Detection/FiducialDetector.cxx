@@ -273,7 +273,9 @@ void separableBackground(const cv::Mat& W, const Vec2& c, double r, const std::v
   std::vector<double> rowSum(ny, 0.0), colSum(nx, 0.0);
   std::vector<int> rowCnt(ny, 0), colCnt(nx, 0);
   // Carved runs [begin, end) of each row and of each column.
-  struct Run { int line, begin, end; };
+  struct Run {
+    int line, begin, end;
+  };
   std::vector<Run> rowRuns, colRuns;
   std::vector<int> colStart(nx, -1);
   for (int y = 0; y < ny; ++y) {
@@ -404,8 +406,8 @@ bool fitCandidate(const BlobWindow& win, const Vec2& c, double diameter, const F
 struct Candidate {
   Vec2 uv;
   double diameter, score;
-  int level;        ///< index of the scale it was found at
-  Vec2 coarse;      ///< its pixel on that scale's level
+  int level;   ///< index of the scale it was found at
+  Vec2 coarse; ///< its pixel on that scale's level
 };
 
 /// Circularity (4 pi A / P^2) of the region around coarse pixel `p` of a smoothed feature
@@ -413,7 +415,8 @@ struct Candidate {
 /// disc, an edge's or a ridge's is not.
 double halfMaxCircularity(const cv::Mat& g, cv::Point p, double diameter) {
   const int reach = int(std::ceil(diameter)) + 2;
-  const cv::Rect roi = cv::Rect(p.x - reach, p.y - reach, 2 * reach + 1, 2 * reach + 1) & cv::Rect(0, 0, g.cols, g.rows);
+  const cv::Rect roi =
+      cv::Rect(p.x - reach, p.y - reach, 2 * reach + 1, 2 * reach + 1) & cv::Rect(0, 0, g.cols, g.rows);
   const float peak = g.at<float>(p);
   if (!(peak > 0)) return 0;
   cv::Mat mask;
@@ -433,7 +436,7 @@ double halfMaxCircularity(const cv::Mat& g, cv::Point p, double diameter) {
   cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
   if (contours.empty()) return 0;
   const auto& c = *std::max_element(contours.begin(), contours.end(),
-                                     [](const auto& a, const auto& b) { return a.size() < b.size(); });
+                                    [](const auto& a, const auto& b) { return a.size() < b.size(); });
   // A few-pixel contour's polygon area misses half a pixel along the boundary.
   const double area = cv::contourArea(c) + 0.5 * cv::arcLength(c, true) / 2;
   const double perim = cv::arcLength(c, true);
@@ -469,18 +472,22 @@ cv::Mat featureImage(const cv::Mat& source, bool isResidual, const FiducialDetec
   const int rows = source.rows / k0, cols = source.cols / k0, halo = 4 + 2 * (side / 2) + 2;
   feature.create(rows, cols, CV_32F);
   const int bands = std::max(1, std::min(threads, rows / (4 * halo)));
-  parallelFor(bands, bands, [&](long b0, long b1) {
-    for (long b = b0; b < b1; ++b) {
-      const int r0 = int(rows * b / bands), r1 = int(rows * (b + 1) / bands);
-      const int h0 = std::max(0, r0 - halo), h1 = std::min(rows, r1 + halo);
-      const cv::Mat coarse = downsampleLevel(source(cv::Rect(0, h0 * k0, cols * k0, (h1 - h0) * k0)), k0);
-      cv::Mat smooth, top;
-      cv::GaussianBlur(coarse, smooth, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REPLICATE);
-      cv::morphologyEx(smooth, top, cv::MORPH_TOPHAT, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)),
-                       cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-      top.rowRange(r0 - h0, r1 - h0).copyTo(feature.rowRange(r0, r1));
-    }
-  }, 1);
+  parallelFor(
+      bands, bands,
+      [&](long b0, long b1) {
+        for (long b = b0; b < b1; ++b) {
+          const int r0 = int(rows * b / bands), r1 = int(rows * (b + 1) / bands);
+          const int h0 = std::max(0, r0 - halo), h1 = std::min(rows, r1 + halo);
+          const cv::Mat coarse = downsampleLevel(source(cv::Rect(0, h0 * k0, cols * k0, (h1 - h0) * k0)), k0);
+          cv::Mat smooth, top;
+          cv::GaussianBlur(coarse, smooth, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REPLICATE);
+          cv::morphologyEx(smooth, top, cv::MORPH_TOPHAT,
+                           cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)), cv::Point(-1, -1), 1,
+                           cv::BORDER_REPLICATE);
+          top.rowRange(r0 - h0, r1 - h0).copyTo(feature.rowRange(r0, r1));
+        }
+      },
+      1);
   return feature;
 }
 
@@ -535,7 +542,8 @@ std::vector<Scale> blobScales(const cv::Mat& feature, const FiducialDetectionOpt
                           : 1;
   std::vector<std::pair<int, cv::Mat>> levels{{k0, feature}};
   auto featureAt = [&](int k) -> const cv::Mat& {
-    while (levels.back().first < k) levels.push_back({2 * levels.back().first, downsampleLevel(levels.back().second, 2)});
+    while (levels.back().first < k)
+      levels.push_back({2 * levels.back().first, downsampleLevel(levels.back().second, 2)});
     for (const auto& l : levels)
       if (l.first == k) return l.second;
     return levels.back().second;
@@ -545,8 +553,9 @@ std::vector<Scale> blobScales(const cv::Mat& feature, const FiducialDetectionOpt
   std::vector<Scale> scales(nScales);
   std::vector<const cv::Mat*> scaleFeature(nScales);
   for (int j = 0; j < nScales; ++j) {
-    const double d = nScales == 1 ? o.minDiameterPx
-                                  : o.minDiameterPx * std::pow(o.maxDiameterPx / o.minDiameterPx, double(j) / (nScales - 1));
+    const double d = nScales == 1
+                         ? o.minDiameterPx
+                         : o.minDiameterPx * std::pow(o.maxDiameterPx / o.minDiameterPx, double(j) / (nScales - 1));
     int k = k0;
     while (2 * k <= 8 * k0 && d / (2 * k) >= 5.0 && 2 * k <= 16) k *= 2;
     featureAt(k);
@@ -554,20 +563,23 @@ std::vector<Scale> blobScales(const cv::Mat& feature, const FiducialDetectionOpt
     scales[j].d = d;
   }
   for (int j = 0; j < nScales; ++j) scaleFeature[j] = &featureAt(scales[j].k); // levels no longer grow
-  parallelFor(nScales, std::min(threads, nScales), [&](long jb, long je) {
-    for (long j = jb; j < je; ++j) {
-      const int k = scales[j].k;
-      const double d = scales[j].d;
-      const double dk = d / k, sigma = 0.3 * dk;
-      cv::Mat g, score, lap;
-      cv::GaussianBlur(*scaleFeature[j], g, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
-      blobMeasure(g, score, lap);
-      double med, sig, maxScore;
-      robustStats(lap, med, sig, g.total() > 100000 ? 4 : 2);
-      cv::minMaxLoc(score, nullptr, &maxScore);
-      scales[j] = {k, d, sigma, sig, maxScore, score, g};
-    }
-  }, 1);
+  parallelFor(
+      nScales, std::min(threads, nScales),
+      [&](long jb, long je) {
+        for (long j = jb; j < je; ++j) {
+          const int k = scales[j].k;
+          const double d = scales[j].d;
+          const double dk = d / k, sigma = 0.3 * dk;
+          cv::Mat g, score, lap;
+          cv::GaussianBlur(*scaleFeature[j], g, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+          blobMeasure(g, score, lap);
+          double med, sig, maxScore;
+          robustStats(lap, med, sig, g.total() > 100000 ? 4 : 2);
+          cv::minMaxLoc(score, nullptr, &maxScore);
+          scales[j] = {k, d, sigma, sig, maxScore, score, g};
+        }
+      },
+      1);
   return scales;
 }
 
@@ -605,7 +617,8 @@ std::vector<Candidate> blobCandidates(const std::vector<Scale>& scales, const Fi
       }
     }
   }
-  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
   std::vector<Candidate> kept;
   for (const Candidate& c : candidates) {
     bool taken = false;
@@ -634,7 +647,8 @@ std::vector<FiducialDetection> refineCandidates(const cv::Mat& source, bool isRe
   std::vector<double> circularity;
   for (const Candidate& c : kept) {
     const Scale& sc = scales[c.level];
-    const double circ = halfMaxCircularity(sc.smoothed, cv::Point(int(c.coarse.x()), int(c.coarse.y())), c.diameter / sc.k);
+    const double circ =
+        halfMaxCircularity(sc.smoothed, cv::Point(int(c.coarse.x()), int(c.coarse.y())), c.diameter / sc.k);
     if (circ < o.minCircularity) continue;
     round.push_back(&c);
     circularity.push_back(circ);

@@ -15,7 +15,7 @@
 namespace mtfn {
 
 struct FiducialDetection {
-  Vec2 uv;                ///< sub-pixel centre, full-resolution pixels
+  Vec2 uv; ///< sub-pixel centre, full-resolution pixels
   /// Apparent diameter (px): the fitted sphere's (raw image; tied to the median of the
   /// image's blobs within ~4%) or from the weighted second moment (residual image).
   double diameterPx = 0;
@@ -36,7 +36,7 @@ struct FiducialDetectionOptions {
   /// Strongest candidates refined, at most: bounds the time and what the matcher must sort
   /// out when the anatomy is busy (19 fiducials plus spurious blobs).
   int maxCandidates = 60;
-  double maxElongation = 1.3;  ///< refined-blob gate: two merged spheres are elongated
+  double maxElongation = 1.3; ///< refined-blob gate: two merged spheres are elongated
   /// Detection level: 0 = automatic (the largest k in {1, 2, 4, 8} keeping the smallest
   /// expected blob >= 5 px across), else the factor k.
   int level = 0;
@@ -47,7 +47,8 @@ struct FiducialDetectionOptions {
 /// Detect sphere blobs in a line-integral image (CV_32F). `residual`, when not empty, is
 /// the decomposition's artefact image (same size, line-integral domain) and is searched
 /// instead, without background removal. Overlapping pairs (two blobs merged: too large, not circular) are dropped.
-std::vector<FiducialDetection> detectFiducials(const cv::Mat& lineIntegral, const FiducialDetectionOptions& options = {},
+std::vector<FiducialDetection> detectFiducials(const cv::Mat& lineIntegral,
+                                               const FiducialDetectionOptions& options = {},
                                                const cv::Mat& residual = cv::Mat());
 
 } // namespace mtfn

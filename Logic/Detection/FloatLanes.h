@@ -58,8 +58,10 @@ struct F4 {
   void store(float* p) const { std::copy(x, x + 4, p); }
   double sum() const { return (double(x[0]) + x[1]) + (double(x[2]) + x[3]); }
 };
-#define MTFN_F4_OP(op)                                                                     \
-  inline F4 operator op(F4 a, F4 b) { return {{a.x[0] op b.x[0], a.x[1] op b.x[1], a.x[2] op b.x[2], a.x[3] op b.x[3]}}; }
+#define MTFN_F4_OP(op)                                                                 \
+  inline F4 operator op(F4 a, F4 b) {                                                  \
+    return {{a.x[0] op b.x[0], a.x[1] op b.x[1], a.x[2] op b.x[2], a.x[3] op b.x[3]}}; \
+  }
 MTFN_F4_OP(+)
 MTFN_F4_OP(-)
 MTFN_F4_OP(*)

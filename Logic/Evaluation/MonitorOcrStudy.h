@@ -42,7 +42,7 @@ struct MonitorOcrOutcome {
   std::vector<std::string> texts; ///< raw texts, for diagnostics
   std::vector<double> confidences, minSymbolConfidences;
   std::vector<std::string> verdicts; ///< per field: "right", "WRONG", or its flags
-  double readMs = 0;              ///< the read of all fields, first time (Tesseract ran)
+  double readMs = 0;                 ///< the read of all fields, first time (Tesseract ran)
 };
 
 /// Render and read one case with a fresh cache (reader.reset()). `layout` must have the

@@ -133,8 +133,7 @@ PoseRobustnessRow runPoseRobustnessCase(const PoseRobustnessCase& c, const Frame
     Vec3 centre = Vec3::Zero();
     for (const auto& fid : F) centre += fid.center;
     centre /= double(F.size());
-    row.translationErrorMm =
-        (transformPoint(e.FGToSource, centre) - transformPoint(poses.FGToSource, centre)).norm();
+    row.translationErrorMm = (transformPoint(e.FGToSource, centre) - transformPoint(poses.FGToSource, centre)).norm();
     row.status = e.flags.empty() ? "ok" : "flagged";
     for (const auto& n : e.notes) row.reason += (row.reason.empty() ? "" : "; ") + n;
   } catch (const ProcessingError& err) {
@@ -156,17 +155,17 @@ std::string poseRobustnessCsvLine(const PoseRobustnessRow& r) {
   static const char* families[] = {"loops", "grid", "spiral"};
   const PoseRobustnessCase& c = r.c;
   std::ostringstream s;
-  s << std::setprecision(6) << r.key << ',' << c.layout << ',' << c.view << ',' << c.primaryDeg << ','
-    << c.secondaryDeg << ',' << c.sid << ',' << c.sod << ',' << c.fgDepth << ',' << c.principalOffsetPx.x() << ','
+  s << std::setprecision(6) << r.key << ',' << c.layout << ',' << c.view << ',' << c.primaryDeg << ',' << c.secondaryDeg
+    << ',' << c.sid << ',' << c.sod << ',' << c.fgDepth << ',' << c.principalOffsetPx.x() << ','
     << c.principalOffsetPx.y() << ',' << (c.detector ? "1240x960@0.2" : "1017x1017@0.29") << ',' << c.sphereDiameter
     << ',' << sphereMaterialName(c.variations.sphereMaterial) << ','
     << (c.variations.coils ? families[int(c.variations.coils->family)] : "frame") << ','
     << (c.variations.coils ? c.variations.coils->traceWidthMm : 0) << ','
     << (c.variations.coils ? c.variations.coils->lineIntegral : 0) << ','
     << (c.variations.coils ? c.variations.coils->planeZ : 0) << ',' << c.variations.scatterFraction << ','
-    << c.variations.mtfSigmaPx << ',' << c.mirrored << ',' << c.distractorBeads << ',' << r.status << ',' << r.inView << ',' << r.detected << ','
-    << r.matched << ',' << r.correct << ',' << r.wrong << ',' << r.rotationErrorDeg << ',' << r.translationErrorMm
-    << ',' << r.seconds << ",\"";
+    << c.variations.mtfSigmaPx << ',' << c.mirrored << ',' << c.distractorBeads << ',' << r.status << ',' << r.inView
+    << ',' << r.detected << ',' << r.matched << ',' << r.correct << ',' << r.wrong << ',' << r.rotationErrorDeg << ','
+    << r.translationErrorMm << ',' << r.seconds << ",\"";
   for (char ch : r.reason) s << (ch == '"' ? '\'' : ch == '\n' ? ' ' : ch);
   s << '"';
   return s.str();

@@ -17,12 +17,12 @@
 namespace mtfn {
 
 struct PoseRobustnessOptions {
-  int layouts = 2;          ///< random valid layouts (the study: >= 50)
-  int viewsPerLayout = 5;   ///< (the study: >= 20)
+  int layouts = 2;        ///< random valid layouts (the study: >= 50)
+  int viewsPerLayout = 5; ///< (the study: >= 20)
   std::uint64_t seed = 1;
-  double photons = 2000;    ///< nominal, before the dose control
-  bool variations = true;   ///< draw coil pattern, material, scatter, MTF (else the default simulator's)
-  int mirroredEvery = 10;   ///< every n-th view is stored mirrored (0: none); it must be reported, not posed
+  double photons = 2000;      ///< nominal, before the dose control
+  bool variations = true;     ///< draw coil pattern, material, scatter, MTF (else the default simulator's)
+  int mirroredEvery = 10;     ///< every n-th view is stored mirrored (0: none); it must be reported, not posed
   int maxDistractorBeads = 4; ///< each view draws 0..this many distractor beads
   int threads = 0;
 };
@@ -32,26 +32,26 @@ struct PoseRobustnessCase {
   int layout = 0, view = 0;
   double primaryDeg = 0, secondaryDeg = 0, sid = 1000, sod = 600, fgDepth = 170;
   Vec2 principalOffsetPx{0, 0};
-  int detector = 0;         ///< 0: 1017^2 at 0.29 mm; 1: 1240 x 960 at 0.2 mm
+  int detector = 0; ///< 0: 1017^2 at 0.29 mm; 1: 1240 x 960 at 0.2 mm
   double sphereDiameter = 4;
   bool mirrored = false;
   /// Distractors: metal beads of 1-6 mm (the spheres' material) in the patient, 60-150 mm
   /// above the frame and within 60 mm of its axis, rendered but not in the frame file.
   int distractorBeads = 0;
   ImagingVariations variations;
-  std::uint64_t seed = 1;   ///< noise
-  std::string key() const;  ///< "L<layout>V<view>s<seed>": the row's identity for resuming
+  std::uint64_t seed = 1;  ///< noise
+  std::string key() const; ///< "L<layout>V<view>s<seed>": the row's identity for resuming
 };
 
 struct PoseRobustnessRow {
   std::string key;
   PoseRobustnessCase c;
-  std::string status;       ///< ok | flagged | refused | mirrored | failed
-  std::string reason;       ///< the refusal or error
-  int inView = 0;           ///< spheres whose blob is wholly inside the image and touches no other (truth)
+  std::string status; ///< ok | flagged | refused | mirrored | failed
+  std::string reason; ///< the refusal or error
+  int inView = 0;     ///< spheres whose blob is wholly inside the image and touches no other (truth)
   int detected = 0, matched = 0, correct = 0, wrong = 0;
   double rotationErrorDeg = -1, translationErrorMm = -1; ///< -1: no pose
-  double seconds = 0;       ///< detect + match + DLT + PnP
+  double seconds = 0;                                    ///< detect + match + DLT + PnP
 };
 
 /// The study's design: views drawn from the ranges (LAO/RAO and CRA/CAU +-30 deg,

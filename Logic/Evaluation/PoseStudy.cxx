@@ -30,9 +30,15 @@ PoseView simulatePoseView(double primary, double secondary, double sid, const Vo
 
 std::vector<FiducialCountGroup> fiducialCountGroups() {
   std::vector<FiducialCountGroup> groups;
-  for (auto [name, lo, hi, flat] : {std::tuple{"19-17", 17, 19, false}, {"16-14", 14, 16, false}, {"13-11", 11, 13, false},
-                                    {"10-8", 8, 10, false}, {"7-6", 6, 7, false}, {"5", 5, 5, false}, {"4", 4, 4, false},
-                                    {"5-flat", 5, 5, true}, {"4-flat", 4, 4, true}}) {
+  for (auto [name, lo, hi, flat] : {std::tuple{"19-17", 17, 19, false},
+                                    {"16-14", 14, 16, false},
+                                    {"13-11", 11, 13, false},
+                                    {"10-8", 8, 10, false},
+                                    {"7-6", 6, 7, false},
+                                    {"5", 5, 5, false},
+                                    {"4", 4, 4, false},
+                                    {"5-flat", 5, 5, true},
+                                    {"4-flat", 4, 4, true}}) {
     FiducialCountGroup g;
     g.name = name;
     g.lo = lo;
@@ -58,7 +64,8 @@ void addFiducialSubsetTrials(const std::vector<int>& ids, const std::vector<Vec2
     for (int t = 0; t < trials; ++t) {
       const int n = std::uniform_int_distribution<int>(group.lo, group.hi)(rng);
       std::vector<int> idx;
-      const Fiducial::Layer want = std::bernoulli_distribution(0.5)(rng) ? Fiducial::Layer::Top : Fiducial::Layer::Bottom;
+      const Fiducial::Layer want =
+          std::bernoulli_distribution(0.5)(rng) ? Fiducial::Layer::Top : Fiducial::Layer::Bottom;
       for (size_t k = 0; k < X.size(); ++k)
         if (!group.flat || layer[k] == want) idx.push_back(static_cast<int>(k));
       if (static_cast<int>(idx.size()) < n) continue;
@@ -79,9 +86,7 @@ void addFiducialSubsetTrials(const std::vector<int>& ids, const std::vector<Vec2
         double sq = 0; // reprojection over every matched fiducial, with the subset's pose
         for (size_t k = 0; k < X.size(); ++k) sq += (cam.project(p.XToSource, X[k]) - uvAll[k]).squaredNorm();
         group.reprojectionPx.add(std::sqrt(sq / X.size()));
-      } catch (const ProcessingError&) {
-        group.failures.add(1);
-      }
+      } catch (const ProcessingError&) { group.failures.add(1); }
     }
   }
 }
@@ -107,16 +112,18 @@ FiducialCountStudy runFiducialCountStudy(const VolumeF& ct, const FrameDefinitio
   return study;
 }
 
-std::vector<RoadmapViewStudy> runRoadmapStudy(const VolumeF& ct, const FrameDefinition& frame, const PoseStudyOptions& o,
+std::vector<RoadmapViewStudy> runRoadmapStudy(const VolumeF& ct, const FrameDefinition& frame,
+                                              const PoseStudyOptions& o,
                                               const std::function<void(const std::string&)>& log) {
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> N;
   std::uniform_real_distribution<double> U(-1, 1);
-  const Mat4 trackerToFG = makeRigid(Eigen::AngleAxisd(0.4, Vec3(0.2, 0.3, 1).normalized()).toRotationMatrix(),
-                                     Vec3(40, -25, 120));
+  const Mat4 trackerToFG =
+      makeRigid(Eigen::AngleAxisd(0.4, Vec3(0.2, 0.3, 1).normalized()).toRotationMatrix(), Vec3(40, -25, 120));
   const Mat4 fgToTracker = invertRigid(trackerToFG);
   std::vector<RoadmapViewStudy> views;
-  for (auto [name, primary, secondary] : {std::tuple{"AP", 0.0, 0.0}, {"LAO10/CRA1", 10.0, 1.0}, {"RAO10/CAU1", -10.0, -1.0}}) {
+  for (auto [name, primary, secondary] :
+       {std::tuple{"AP", 0.0, 0.0}, {"LAO10/CRA1", 10.0, 1.0}, {"RAO10/CAU1", -10.0, -1.0}}) {
     RoadmapViewStudy s;
     s.name = name;
     for (int image = 0; image < o.images; ++image) {

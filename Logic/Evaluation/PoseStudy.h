@@ -33,25 +33,27 @@ struct RunningStats {
     sq += x * x;
     ++n;
   }
-  double mean() const { return n ? sum / n : 0; }  ///< 0 for an empty series
-  double sd() const { return n > 1 ? std::sqrt(std::max(0.0, (sq - sum * sum / n) / (n - 1))) : 0; } ///< 0 below 2 values
+  double mean() const { return n ? sum / n : 0; } ///< 0 for an empty series
+  double sd() const {
+    return n > 1 ? std::sqrt(std::max(0.0, (sq - sum * sum / n) / (n - 1))) : 0;
+  } ///< 0 below 2 values
 };
 
 struct PoseStudyOptions {
-  double photons = 2000;  ///< expected counts per pixel without attenuation
+  double photons = 2000; ///< expected counts per pixel without attenuation
   /// The patient CT is in the image. False: the patient is air (muAir = 0): the image holds
   /// what the decomposition's residual would, the frame's parts with their quantum noise.
   bool anatomy = false;
   std::uint64_t seed = 1;
-  int trials = 20;        ///< fiducial subsets per group and view, or needle poses per image
-  int images = 5;         ///< roadmap: images (noise realisations) per view
+  int trials = 20; ///< fiducial subsets per group and view, or needle poses per image
+  int images = 5;  ///< roadmap: images (noise realisations) per view
 };
 
 /// One simulated view of the paper's C-arm (1017^2 px of 0.29 mm) and its true poses.
 struct PoseView {
   CArmCamera camera;
   CasePoses poses;
-  cv::Mat lineIntegral;   ///< CV_32F
+  cv::Mat lineIntegral; ///< CV_32F
 };
 
 /// Render the view at (primary, secondary) deg and SID (mm) with the noise seed `seed`.
@@ -64,10 +66,10 @@ struct FiducialCountGroup {
   std::string name;
   int lo = 0, hi = 0;
   bool flat = false;
-  RunningStats rotationDeg;      ///< rotation angle of T_est T_true^-1
-  RunningStats translationMm;    ///< displacement of the point (0, 0, 20) mm of FG
-  RunningStats reprojectionPx;   ///< RMS over every matched fiducial, with the subset's pose
-  RunningStats failures;         ///< subsets PnP refused (n counts them)
+  RunningStats rotationDeg;    ///< rotation angle of T_est T_true^-1
+  RunningStats translationMm;  ///< displacement of the point (0, 0, 20) mm of FG
+  RunningStats reprojectionPx; ///< RMS over every matched fiducial, with the subset's pose
+  RunningStats failures;       ///< subsets PnP refused (n counts them)
 };
 
 /// The paper's groups: 19-17, 16-14, 13-11, 10-8, 7-6, 5, 4, 5-flat, 4-flat.
@@ -81,7 +83,7 @@ void addFiducialSubsetTrials(const std::vector<int>& ids, const std::vector<Vec2
                              std::vector<FiducialCountGroup>& groups);
 
 struct FiducialCountStudy {
-  int views = 0;  ///< views with a pose (LAO/RAO -30..30 step 10 x CRA/CAU -10, 0, 10)
+  int views = 0; ///< views with a pose (LAO/RAO -30..30 step 10 x CRA/CAU -10, 0, 10)
   std::vector<FiducialCountGroup> groups;
 };
 
@@ -96,9 +98,9 @@ FiducialCountStudy runFiducialCountStudy(const VolumeF& patient, const FrameDefi
 /// frame within +-40 mm, a point 50 mm up its shaft.
 struct RoadmapViewStudy {
   std::string name;
-  int refused = 0;                ///< images that gave no pose
-  int noDlt = 0;                  ///< images with a pose but no DLT (PnP row only)
-  RunningStats fiducials;         ///< matched fiducials per image
+  int refused = 0;        ///< images that gave no pose
+  int noDlt = 0;          ///< images with a pose but no DLT (PnP row only)
+  RunningStats fiducials; ///< matched fiducials per image
   RunningStats tipDistanceMm[2], signedXMm[2], signedYMm[2], angleDeg[2];
 };
 

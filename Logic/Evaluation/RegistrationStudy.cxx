@@ -133,8 +133,8 @@ private:
     for (const StudyCase& c : cases) {
       if (!keys.insert(c.key()).second) throw InputError("registration study: case " + c.key() + " appears twice");
       if (c.scenario.sod >= c.sid)
-        throw InputError("registration study: SOD " + num(c.scenario.sod) + " mm must be below the SID " +
-                         num(c.sid) + " mm");
+        throw InputError("registration study: SOD " + num(c.scenario.sod) + " mm must be below the SID " + num(c.sid) +
+                         " mm");
       if (c.detector.width < 8 || c.detector.height < 8 || !(c.detector.pixelSpacing > 0))
         throw InputError("registration study: detector must be at least 8 x 8 px with a pixel spacing > 0");
       if (!(c.photons > 0)) throw InputError("registration study: photons must be > 0");
@@ -145,7 +145,9 @@ private:
     }
   }
 
-  bool wants(RegistrationMethod m) const { return std::find(o_.methods.begin(), o_.methods.end(), m) != o_.methods.end(); }
+  bool wants(RegistrationMethod m) const {
+    return std::find(o_.methods.begin(), o_.methods.end(), m) != o_.methods.end();
+  }
   bool isDone(const StudyCase& c, RegistrationMethod m) const { return cb_.done && cb_.done(c, methodName(m)); }
   void say(const std::string& m) const {
     if (cb_.log) cb_.log(m);
@@ -203,8 +205,8 @@ private:
     if (sc.targets.empty())
       sc.targets = sampleBoneTargets(ct_, cam, poses.patientToSource, o_.targetCount, o_.targetMinHU, c.scenario.seed);
     say("case " + std::to_string(index) + "/" + std::to_string(order_.size()) + " " + c.key() + ": rendered in " +
-        num(std::chrono::duration<double>(Clock::now() - tr).count(), 3) + " s, " +
-        std::to_string(sc.targets.size()) + " targets");
+        num(std::chrono::duration<double>(Clock::now() - tr).count(), 3) + " s, " + std::to_string(sc.targets.size()) +
+        " targets");
     return sc;
   }
 
@@ -300,8 +302,8 @@ private:
     } else {
       startError(row, sc.targets, cam, sc.poses.patientToSource, nominalPatientToSource(sc.image.carm, centre_));
     }
-    const RegistrationMetrics met = evaluateRegistration(sc.targets, cam, sc.poses.patientToSource,
-                                                         sc.poses.FGToSource, r.PatientToSource, r.FGToSource);
+    const RegistrationMetrics met = evaluateRegistration(sc.targets, cam, sc.poses.patientToSource, sc.poses.FGToSource,
+                                                         r.PatientToSource, r.FGToSource);
     row.mTRE = met.mTRE;
     row.mPD = met.mPD;
     row.mRPD = met.mRPD;
@@ -334,7 +336,8 @@ private:
       row.correction = correctionFromResult(r);
       outcome_.correctionPatientToFG = row.correction;
       outcome_.correctionCase = c.key();
-      if (&c != reference_) say("  the reference case gave no pose-only correction; this case's 'ours' result gives it");
+      if (&c != reference_)
+        say("  the reference case gave no pose-only correction; this case's 'ours' result gives it");
     } catch (const InputError& e) {
       correctionNote_ = std::string("'ours' of ") + c.key() + " gives none: " + e.what();
     }
@@ -352,9 +355,9 @@ std::string StudyCase::key() const {
   k << experiment << "|ct=" << ct << "|p=" << num(s.primaryDeg, 10) << "|s=" << num(s.secondaryDeg, 10)
     << "|sid=" << num(sid, 10) << "|sod=" << num(s.sod, 10) << "|iso=" << v3(s.isocentreOffset)
     << "|fg=" << num(s.fgDepth, 10) << "|move=" << v3(s.patientShift) << "|rot=" << v3(s.patientRotationDeg)
-    << "|init=" << (initBeforeMovement ? "unmoved" : "moved") << "|err=" << num(s.initErrorMm, 10) << ";" << num(s.initErrorDeg, 10) << "|seed=" << s.seed
-    << "|photons=" << num(photons, 10) << "|det=" << detector.width << "x" << detector.height << "@"
-    << num(detector.pixelSpacing, 10);
+    << "|init=" << (initBeforeMovement ? "unmoved" : "moved") << "|err=" << num(s.initErrorMm, 10) << ";"
+    << num(s.initErrorDeg, 10) << "|seed=" << s.seed << "|photons=" << num(photons, 10) << "|det=" << detector.width
+    << "x" << detector.height << "@" << num(detector.pixelSpacing, 10);
   if (!frame) k << "|frame=none";
   if (!variant.empty()) k << "|reg=" << variant; // last: parseStudyCsvLine takes the rest of the key
   return k.str();
@@ -369,13 +372,49 @@ StudyOutcome runRegistrationStudy(const VolumeF& ct, const FrameDefinition& fram
 
 namespace {
 const std::vector<std::string>& columns() {
-  static const std::vector<std::string> c = {
-      "experiment", "ct", "key", "method", "reference", "primary_deg", "secondary_deg", "sid_mm", "sod_mm",
-      "fg_depth_mm", "iso_offset_x_mm", "iso_offset_y_mm", "iso_offset_z_mm", "shift_x_mm", "shift_y_mm",
-      "shift_z_mm", "rot_x_deg", "rot_y_deg", "rot_z_deg", "init_before_movement", "init_error_mm", "init_error_deg", "seed", "photons",
-      "width_px", "height_px", "pixel_spacing_mm", "status", "flags", "n_targets", "fiducials_used",
-      "start_mTRE_mm", "start_mPD_mm", "mTRE_mm", "mPD_mm", "mRPD_mm", "success", "carm_rotation_error_deg",
-      "carm_translation_error_mm", "similarity_cost", "evaluations", "seconds", "correction_PatientToFG"};
+  static const std::vector<std::string> c = {"experiment",
+                                             "ct",
+                                             "key",
+                                             "method",
+                                             "reference",
+                                             "primary_deg",
+                                             "secondary_deg",
+                                             "sid_mm",
+                                             "sod_mm",
+                                             "fg_depth_mm",
+                                             "iso_offset_x_mm",
+                                             "iso_offset_y_mm",
+                                             "iso_offset_z_mm",
+                                             "shift_x_mm",
+                                             "shift_y_mm",
+                                             "shift_z_mm",
+                                             "rot_x_deg",
+                                             "rot_y_deg",
+                                             "rot_z_deg",
+                                             "init_before_movement",
+                                             "init_error_mm",
+                                             "init_error_deg",
+                                             "seed",
+                                             "photons",
+                                             "width_px",
+                                             "height_px",
+                                             "pixel_spacing_mm",
+                                             "status",
+                                             "flags",
+                                             "n_targets",
+                                             "fiducials_used",
+                                             "start_mTRE_mm",
+                                             "start_mPD_mm",
+                                             "mTRE_mm",
+                                             "mPD_mm",
+                                             "mRPD_mm",
+                                             "success",
+                                             "carm_rotation_error_deg",
+                                             "carm_translation_error_mm",
+                                             "similarity_cost",
+                                             "evaluations",
+                                             "seconds",
+                                             "correction_PatientToFG"};
   return c;
 }
 
@@ -422,18 +461,49 @@ std::string studyCsvLine(const StudyRow& r) {
   if (r.correction)
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 4; ++j) corr += (corr.empty() ? "" : " ") + num((*r.correction)(i, j), 17);
-  const std::vector<std::string> f = {
-      clean(r.c.experiment), clean(r.c.ct), clean(r.c.key()), r.method, r.c.reference ? "1" : "0",
-      num(s.primaryDeg), num(s.secondaryDeg), num(r.c.sid), num(s.sod), num(s.fgDepth),
-      num(s.isocentreOffset.x()), num(s.isocentreOffset.y()), num(s.isocentreOffset.z()), num(s.patientShift.x()),
-      num(s.patientShift.y()), num(s.patientShift.z()), num(s.patientRotationDeg.x()),
-      num(s.patientRotationDeg.y()), num(s.patientRotationDeg.z()), r.c.initBeforeMovement ? "1" : "0", num(s.initErrorMm), num(s.initErrorDeg),
-      std::to_string(s.seed), num(r.c.photons), std::to_string(r.c.detector.width),
-      std::to_string(r.c.detector.height), num(r.c.detector.pixelSpacing), clean(r.status), flags,
-      std::to_string(r.nTargets), std::to_string(r.fiducialsUsed), opt(r.startMtre), opt(r.startMpd), opt(r.mTRE),
-      opt(r.mPD), opt(r.mRPD), r.success ? (*r.success ? "1" : "0") : "", opt(r.carmRotationErrorDeg),
-      opt(r.carmTranslationErrorMm), opt(r.similarityCost), r.evaluations ? std::to_string(*r.evaluations) : "",
-      num(r.seconds), corr};
+  const std::vector<std::string> f = {clean(r.c.experiment),
+                                      clean(r.c.ct),
+                                      clean(r.c.key()),
+                                      r.method,
+                                      r.c.reference ? "1" : "0",
+                                      num(s.primaryDeg),
+                                      num(s.secondaryDeg),
+                                      num(r.c.sid),
+                                      num(s.sod),
+                                      num(s.fgDepth),
+                                      num(s.isocentreOffset.x()),
+                                      num(s.isocentreOffset.y()),
+                                      num(s.isocentreOffset.z()),
+                                      num(s.patientShift.x()),
+                                      num(s.patientShift.y()),
+                                      num(s.patientShift.z()),
+                                      num(s.patientRotationDeg.x()),
+                                      num(s.patientRotationDeg.y()),
+                                      num(s.patientRotationDeg.z()),
+                                      r.c.initBeforeMovement ? "1" : "0",
+                                      num(s.initErrorMm),
+                                      num(s.initErrorDeg),
+                                      std::to_string(s.seed),
+                                      num(r.c.photons),
+                                      std::to_string(r.c.detector.width),
+                                      std::to_string(r.c.detector.height),
+                                      num(r.c.detector.pixelSpacing),
+                                      clean(r.status),
+                                      flags,
+                                      std::to_string(r.nTargets),
+                                      std::to_string(r.fiducialsUsed),
+                                      opt(r.startMtre),
+                                      opt(r.startMpd),
+                                      opt(r.mTRE),
+                                      opt(r.mPD),
+                                      opt(r.mRPD),
+                                      r.success ? (*r.success ? "1" : "0") : "",
+                                      opt(r.carmRotationErrorDeg),
+                                      opt(r.carmTranslationErrorMm),
+                                      opt(r.similarityCost),
+                                      r.evaluations ? std::to_string(*r.evaluations) : "",
+                                      num(r.seconds),
+                                      corr};
   std::string line;
   for (size_t i = 0; i < f.size(); ++i) line += (i ? "," : "") + f[i];
   return line;

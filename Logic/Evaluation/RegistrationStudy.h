@@ -36,18 +36,18 @@ struct StudyDetector {
 
 /// One simulated image of a study.
 struct StudyCase {
-  std::string experiment;   ///< "angles" | "sid" | "movement" | "capture-range" | "deepfluoro"
-  std::string ct;           ///< label of the CT it was simulated from (for the table and CSV)
-  CaseScenario scenario;    ///< angles, SOD, patient movement, init error and its seed
-  double sid = 1000;        ///< mm
-  double photons = 2000;    ///< expected counts per pixel without attenuation (Poisson noise)
+  std::string experiment; ///< "angles" | "sid" | "movement" | "capture-range" | "deepfluoro"
+  std::string ct;         ///< label of the CT it was simulated from (for the table and CSV)
+  CaseScenario scenario;  ///< angles, SOD, patient movement, init error and its seed
+  double sid = 1000;      ///< mm
+  double photons = 2000;  ///< expected counts per pixel without attenuation (Poisson noise)
   StudyDetector detector;
   /// The start (init.json) is the truth BEFORE the patient movement, perturbed by the
   /// init error: the registration must recover the movement too (the paper's movement
   /// experiment, where the previous alignment is the start). False: the moved truth,
   /// perturbed (CaseScenario's init).
   bool initBeforeMovement = false;
-  bool reference = false;   ///< pose-only's correction comes from this case's 'ours' result
+  bool reference = false; ///< pose-only's correction comes from this case's 'ours' result
   /// The mounting frame is in the image and 'ours' takes the C-arm pose from it (PnP).
   /// False: a DeepFluoro-style image without a frame (cadaver CTs, no fiducials); the C-arm
   /// pose T_FG^Source is given, as that dataset gives its projection matrices, and the
@@ -68,11 +68,11 @@ struct StudyOptions {
   SimulationOptions simulation;
   std::vector<RegistrationMethod> methods{RegistrationMethod::Ours, RegistrationMethod::Naive,
                                           RegistrationMethod::PoseOnly};
-  CaseRegistrationOptions registration;  ///< per-method settings; `method` is set per row
+  CaseRegistrationOptions registration; ///< per-method settings; `method` is set per row
   /// Fixed targets (Patient mm), e.g. the phantom's stent crossings; only those that project
   /// into the image are used. Empty: bone targets sampled per case (sampleBoneTargets).
   std::vector<Vec3> targets;
-  int targetCount = 20;                  ///< sampled targets per case
+  int targetCount = 20; ///< sampled targets per case
   double targetMinHU = 300;
   /// A known pose-only correction (e.g. read back on resume); otherwise it is estimated
   /// from the reference case (see runRegistrationStudy).
@@ -82,8 +82,8 @@ struct StudyOptions {
 /// One row: a case registered by one method and evaluated against its truth.
 struct StudyRow {
   StudyCase c;
-  std::string method;               ///< "ours" | "naive" | "pose-only"
-  std::string status;               ///< result status, or "failed" when the method could not run
+  std::string method; ///< "ours" | "naive" | "pose-only"
+  std::string status; ///< result status, or "failed" when the method could not run
   std::vector<std::string> flags;
   int nTargets = 0, fiducialsUsed = 0;
   /// Error of the pose the method started from (ours: PnP x init.json, naive: the nominal
@@ -93,15 +93,15 @@ struct StudyRow {
   std::optional<bool> success;
   std::optional<double> similarityCost;
   std::optional<int> evaluations;
-  double seconds = 0;               ///< registration time (excludes rendering)
-  std::optional<Mat4> correction;   ///< on the reference case's 'ours' row: pose-only's correction
+  double seconds = 0;             ///< registration time (excludes rendering)
+  std::optional<Mat4> correction; ///< on the reference case's 'ours' row: pose-only's correction
 };
 
 /// What a simulated case holds, for callers that keep it (e.g. --keep-cases).
 struct SimulatedCase {
   const StudyCase* c = nullptr;
-  CaseImage image;        ///< fluoro (line integral), carm, frame, init
-  CasePoses poses;        ///< truth
+  CaseImage image; ///< fluoro (line integral), carm, frame, init
+  CasePoses poses; ///< truth
   std::vector<Vec3> targets;
   std::map<std::string, RegistrationResult> results; ///< by method name, those run now
 };
@@ -162,7 +162,7 @@ struct StudySummary {
   /// Mean +- sd over the successful rows (as the paper's tables: a failure's mPD would
   /// swamp the mean; the success rate reports failures), mm.
   double mpdMean = 0, mpdSd = 0, mrpdMean = 0, mrpdSd = 0, mtreMean = 0, mtreSd = 0;
-  double mpdMedianAll = 0; ///< median over every row with an mPD (failures included), mm
+  double mpdMedianAll = 0;                     ///< median over every row with an mPD (failures included), mm
   double secondsMean = 0, evaluationsMean = 0; ///< over every row (evaluations: rows that have them)
   double successRate() const { return n ? double(successes) / n : 0; }
 };

@@ -82,8 +82,7 @@ std::vector<StudyCase> sidCases(const StudyDesign& o) {
   const std::vector<double> sids =
       designGrid(o.range.empty() ? std::vector<double>{900, 1250, o.full ? 50.0 : 150.0} : o.range, "--range");
   for (double s : sids)
-    if (s <= o.sod())
-      throw InputError("--range: SID " + fmt(s) + " mm must be above the SOD " + fmt(o.sod()) + " mm");
+    if (s <= o.sod()) throw InputError("--range: SID " + fmt(s) + " mm must be above the SOD " + fmt(o.sod()) + " mm");
   const int seeds = seedsOr(o, 5);
   std::vector<StudyCase> cases;
   const double middle = 0.5 * (sids.front() + sids.back());

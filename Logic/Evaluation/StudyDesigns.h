@@ -20,18 +20,18 @@ struct StudyDesign {
   /// and in `scenario` the SOD, FG depth, init error and the first seed.
   StudyCase base;
   bool full = false;
-  std::vector<double> range;           ///< angles: LO HI STEP (deg); sid: LO HI STEP (mm); empty: the default
-  int seeds = 0;                       ///< cases per grid point (angles, sid, capture range); 0: default
-  int count = 0;                       ///< movement / deepfluoro cases; 0: default
-  std::string axis = "both";           ///< angles: lao-rao | cra-cau | both
-  std::vector<double> extent{30, 50};  ///< movement: X (left-right) and Z (head-feet) extent, mm
-  double maxRotationDeg = 5;           ///< movement: largest rotation
-  std::string initFrom = "unmoved";    ///< movement: the start before (unmoved) or after (moved) the movement
-  std::vector<double> maxError{20, 10}; ///< capture range: largest init error, mm and deg
-  int levels = 0;                      ///< capture range: error levels from 0 to maxError; 0: default
-  double angleRange = 25;              ///< deepfluoro: +- deg on both axes
+  std::vector<double> range;               ///< angles: LO HI STEP (deg); sid: LO HI STEP (mm); empty: the default
+  int seeds = 0;                           ///< cases per grid point (angles, sid, capture range); 0: default
+  int count = 0;                           ///< movement / deepfluoro cases; 0: default
+  std::string axis = "both";               ///< angles: lao-rao | cra-cau | both
+  std::vector<double> extent{30, 50};      ///< movement: X (left-right) and Z (head-feet) extent, mm
+  double maxRotationDeg = 5;               ///< movement: largest rotation
+  std::string initFrom = "unmoved";        ///< movement: the start before (unmoved) or after (moved) the movement
+  std::vector<double> maxError{20, 10};    ///< capture range: largest init error, mm and deg
+  int levels = 0;                          ///< capture range: error levels from 0 to maxError; 0: default
+  double angleRange = 25;                  ///< deepfluoro: +- deg on both axes
   std::vector<double> sidRange{900, 1250}; ///< deepfluoro: mm
-  bool withFrame = false;              ///< deepfluoro: render the frame and take the C-arm pose by PnP
+  bool withFrame = false;                  ///< deepfluoro: render the frame and take the C-arm pose by PnP
 
   std::uint64_t firstSeed() const { return base.scenario.seed; }
   double sod() const { return base.scenario.sod; } ///< mm

@@ -30,9 +30,7 @@ Mat3 CArmCamera::K() const {
   return K;
 }
 
-Mat34 CArmCamera::projectionMatrix(const Mat4& XToSource) const {
-  return K() * XToSource.topRows<3>();
-}
+Mat34 CArmCamera::projectionMatrix(const Mat4& XToSource) const { return K() * XToSource.topRows<3>(); }
 
 Vec2 CArmCamera::project(const Vec3& p) const {
   return {sid_ / spacing_.x() * p.x() / p.z() + pp_.x(), sid_ / spacing_.y() * p.y() / p.z() + pp_.y()};
@@ -42,15 +40,13 @@ Vec3 CArmCamera::detectorPoint(double u, double v) const {
   return {(u - pp_.x()) * spacing_.x(), (v - pp_.y()) * spacing_.y(), sid_};
 }
 
-Ray CArmCamera::rayThroughPixel(double u, double v) const {
-  return {Vec3::Zero(), detectorPoint(u, v).normalized()};
-}
+Ray CArmCamera::rayThroughPixel(double u, double v) const { return {Vec3::Zero(), detectorPoint(u, v).normalized()}; }
 
 CArmCamera CArmCamera::atLevel(int k) const {
   if (k < 1) throw InputError("C-arm camera: level " + std::to_string(k) + " is not >= 1");
   if (width_ / k < 1 || height_ / k < 1)
-    throw InputError("C-arm camera: level " + std::to_string(k) + " leaves no pixel of a " +
-                     std::to_string(width_) + "x" + std::to_string(height_) + " image");
+    throw InputError("C-arm camera: level " + std::to_string(k) + " leaves no pixel of a " + std::to_string(width_) +
+                     "x" + std::to_string(height_) + " image");
   const Vec2 c = (pp_.array() + 0.5) / k - 0.5;
   return CArmCamera(width_ / k, height_ / k, sid_, spacing_ * k, c);
 }

@@ -23,9 +23,9 @@ public:
 
   int width() const { return width_; }
   int height() const { return height_; }
-  double sid() const { return sid_; }                    ///< mm
-  const Vec2& pixelSpacing() const { return spacing_; }  ///< mm per px at the detector
-  const Vec2& principalPoint() const { return pp_; }     ///< px
+  double sid() const { return sid_; }                   ///< mm
+  const Vec2& pixelSpacing() const { return spacing_; } ///< mm per px at the detector
+  const Vec2& principalPoint() const { return pp_; }    ///< px
   Vec2 focalLengthPx() const { return {sid_ / spacing_.x(), sid_ / spacing_.y()}; }
 
   /// K = [[SID/s_u, 0, c_u], [0, SID/s_v, c_v], [0, 0, 1]] (px).

@@ -12,9 +12,9 @@ Mat4 sourceToLPSFromAngles(double primary, double secondary, double sod, const V
   // toward +x (left). CRA: rotation about the rotated left-right axis taking the detector
   // toward +z (head); with the rotated x axis a, that is a rotation by -secondary about a,
   // equal to Rz(primary) Rx(-secondary) (conjugation).
-  const Mat3 R = (Eigen::AngleAxisd(primary, Vec3::UnitZ()) * Eigen::AngleAxisd(-secondary, Vec3::UnitX()))
-                     .toRotationMatrix() *
-                 ap;
+  const Mat3 R =
+      (Eigen::AngleAxisd(primary, Vec3::UnitZ()) * Eigen::AngleAxisd(-secondary, Vec3::UnitX())).toRotationMatrix() *
+      ap;
   const Vec3 source = isocentre - sod * R.col(2);
   return makeRigid(R, source);
 }

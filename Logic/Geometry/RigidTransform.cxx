@@ -31,8 +31,7 @@ Mat4 invertRigid(const Mat4& T) {
 
 std::string rigidTransformProblem(const Mat4& T, double tol) {
   if (!T.allFinite()) return "contains a non-finite value";
-  if (std::abs(T(3, 0)) > tol || std::abs(T(3, 1)) > tol || std::abs(T(3, 2)) > tol ||
-      std::abs(T(3, 3) - 1.0) > tol)
+  if (std::abs(T(3, 0)) > tol || std::abs(T(3, 1)) > tol || std::abs(T(3, 2)) > tol || std::abs(T(3, 3) - 1.0) > tol)
     return "last row is not (0 0 0 1)";
   const Mat3 R = T.topLeftCorner<3, 3>();
   const double orth = (R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff();
@@ -95,8 +94,7 @@ Mat3 leftJacobian(const Vec3& w) {
   const double th = w.norm();
   const Mat3 W = skew(w);
   if (th < 1e-8) return Mat3::Identity() + 0.5 * W + W * W / 6.0;
-  return Mat3::Identity() + (1 - std::cos(th)) / (th * th) * W +
-         (th - std::sin(th)) / (th * th * th) * W * W;
+  return Mat3::Identity() + (1 - std::cos(th)) / (th * th) * W + (th - std::sin(th)) / (th * th * th) * W * W;
 }
 } // namespace
 

@@ -2,10 +2,10 @@
 
 #include "Core/Error.h"
 
+#include <unistd.h>
 #include <atomic>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 namespace mtfn {
 

@@ -70,8 +70,11 @@ void writeTrackerCalibration(const TrackerCalibrationRecord& r, const std::strin
   j["flags"] = r.flags;
   json pts = json::array();
   for (const auto& p : r.points)
-    pts.push_back({{"id", p.id}, {"tracker_mm", toJson(p.trackerMm)}, {"fg_mm", toJson(p.fgMm)},
-                   {"residual_mm", numberOrNull(p.residualMm)}, {"tre_loo_mm", numberOrNull(p.treLooMm)}});
+    pts.push_back({{"id", p.id},
+                   {"tracker_mm", toJson(p.trackerMm)},
+                   {"fg_mm", toJson(p.fgMm)},
+                   {"residual_mm", numberOrNull(p.residualMm)},
+                   {"tre_loo_mm", numberOrNull(p.treLooMm)}});
   j["points"] = pts;
   writeTextAtomically(path, j.dump(2) + "\n");
 }
@@ -94,7 +97,8 @@ TrackerCalibrationRecord readTrackerCalibration(const std::string& path) {
   const json& pts = field(j, "points", path);
   if (!pts.is_array()) fail(path, "field 'points' must be an array");
   if (static_cast<int>(pts.size()) != n)
-    fail(path, "field 'n_points' is " + std::to_string(n) + " but 'points' has " + std::to_string(pts.size()) + " entries");
+    fail(path,
+         "field 'n_points' is " + std::to_string(n) + " but 'points' has " + std::to_string(pts.size()) + " entries");
   for (size_t k = 0; k < pts.size(); ++k) {
     const std::string at = "points[" + std::to_string(k) + "].";
     const json& p = pts[k];
@@ -145,14 +149,16 @@ ToolCalibrationRecord readToolCalibration(const std::string& path) {
   r.name = text(field(j, "name", path), "name", path);
   r.tipToTool = rigid(field(j, r.name, path), r.name, path);
   if (j.contains("tool")) r.tool = text(j["tool"], "tool", path);
-  if (j.contains("pivot_point_tracker_mm")) r.pivotInTrackerMm = vec<3>(j["pivot_point_tracker_mm"], "pivot_point_tracker_mm", path);
+  if (j.contains("pivot_point_tracker_mm"))
+    r.pivotInTrackerMm = vec<3>(j["pivot_point_tracker_mm"], "pivot_point_tracker_mm", path);
   if (j.contains("rms_error_mm")) r.rmsErrorMm = numberOrNaN(j["rms_error_mm"], "rms_error_mm", path);
   if (j.contains("mean_error_mm")) r.meanErrorMm = numberOrNaN(j["mean_error_mm"], "mean_error_mm", path);
   if (j.contains("max_error_mm")) r.maxErrorMm = numberOrNaN(j["max_error_mm"], "max_error_mm", path);
   if (j.contains("n_poses")) r.posesUsed = integer(j["n_poses"], "n_poses", path);
   if (j.contains("n_outliers")) r.outliers = integer(j["n_outliers"], "n_outliers", path);
   if (j.contains("n_skipped_invalid")) r.skippedInvalid = integer(j["n_skipped_invalid"], "n_skipped_invalid", path);
-  if (j.contains("rotation_spread_deg")) r.rotationSpreadDeg = numberOrNaN(j["rotation_spread_deg"], "rotation_spread_deg", path);
+  if (j.contains("rotation_spread_deg"))
+    r.rotationSpreadDeg = numberOrNaN(j["rotation_spread_deg"], "rotation_spread_deg", path);
   if (j.contains("weakest_axis_spread_deg"))
     r.weakestAxisSpreadDeg = numberOrNaN(j["weakest_axis_spread_deg"], "weakest_axis_spread_deg", path);
   if (j.contains("flags")) {

@@ -16,12 +16,12 @@ namespace mtfn {
 std::string utcNowIso8601();
 
 struct TrackerCalibrationRecord {
-  Mat4 trackerToFG = Mat4::Identity(); ///< T_MT^FG, mm
-  std::string date;                    ///< ISO 8601 UTC
+  Mat4 trackerToFG = Mat4::Identity();       ///< T_MT^FG, mm
+  std::string date;                          ///< ISO 8601 UTC
   std::map<std::string, std::string> inputs; ///< role ("ct", "frame", "pyramid", "points", ...) -> path
   double freMm = 0;
-  double treLooMm = 0;                 ///< RMS leave-one-out TRE (NaN written as null)
-  double scale = 1;                    ///< Umeyama scale (units check)
+  double treLooMm = 0; ///< RMS leave-one-out TRE (NaN written as null)
+  double scale = 1;    ///< Umeyama scale (units check)
   std::vector<std::string> flags;
   struct Point {
     int id = 0;

@@ -27,8 +27,9 @@ EvaluationCase readCase(const std::string& folder) {
   const fs::path dir(folder);
   c.ctPath = findCaseCT(folder);
   if (c.ctPath.empty())
-    throw InputError(folder + ": no CT (expected ct.nrrd, ct.mha, ct.nii.gz or a ct/ DICOM folder; a broken "
-                              "symbolic link counts as missing)");
+    throw InputError(folder +
+                     ": no CT (expected ct.nrrd, ct.mha, ct.nii.gz or a ct/ DICOM folder; a broken "
+                     "symbolic link counts as missing)");
   c.carm = readCArm((dir / "carm.json").string());
   c.frame = readFrame((dir / "frame.json").string());
   c.initPatientToFG = readInitPose((dir / "init.json").string());

@@ -15,13 +15,13 @@ namespace mtfn {
 
 struct EvaluationCase {
   std::string folder;
-  std::string ctPath;          ///< ct.{nrrd,mha,nii.gz} or ct/ (possibly a symbolic link)
+  std::string ctPath; ///< ct.{nrrd,mha,nii.gz} or ct/ (possibly a symbolic link)
   CArmSpec carm;
   FrameDefinition frame;
   Mat4 initPatientToFG = Mat4::Identity();
   std::optional<CaseTruth> truth;
-  std::vector<Vec3> targets;   ///< empty when targets.csv is absent
-  cv::Mat fluoroLineIntegral;  ///< CV_32F, flipped and converted once, at input
+  std::vector<Vec3> targets;  ///< empty when targets.csv is absent
+  cv::Mat fluoroLineIntegral; ///< CV_32F, flipped and converted once, at input
 };
 
 /// Read a case folder. The CT itself is not loaded (it can be large and shared): read it
@@ -33,8 +33,8 @@ std::string findCaseCT(const std::string& folder);
 
 /// What writeCase puts in a case folder: readCase's values, the fluoro image as stored.
 struct CaseFolderContent {
-  std::string ctPath;          ///< the CT file or DICOM folder: linked (linkCaseCT), never copied
-  CArmSpec carm;               ///< its intensity picks the fluoro file
+  std::string ctPath; ///< the CT file or DICOM folder: linked (linkCaseCT), never copied
+  CArmSpec carm;      ///< its intensity picks the fluoro file
   /// As stored: Display, the detector's counts (fluoro.png, 16 bits); LineIntegral, CV_32F
   /// line integrals (fluoro.mha, float).
   cv::Mat fluoro;
@@ -43,7 +43,7 @@ struct CaseFolderContent {
   FrameDefinition frame;
   Mat4 initPatientToFG = Mat4::Identity();
   std::optional<CaseTruth> truth;
-  std::vector<Vec3> targets;   ///< targets.csv (written even when empty: the header only)
+  std::vector<Vec3> targets; ///< targets.csv (written even when empty: the header only)
   /// result_<name>.json each, e.g. one per registration method.
   std::vector<std::pair<std::string, RegistrationResult>> results;
 };

@@ -90,8 +90,8 @@ void writeCArm(const CArmSpec& c, const std::string& path) {
     j["intensity"] = "line_integral";
   } else {
     j["intensity"] = "display";
-    j["display"] = {{"polarity", c.polarity == CArmSpec::Polarity::AttenuatingDark ? "attenuating_dark"
-                                                                                 : "attenuating_bright"}};
+    j["display"] = {
+        {"polarity", c.polarity == CArmSpec::Polarity::AttenuatingDark ? "attenuating_dark" : "attenuating_bright"}};
     if (c.i0) j["display"]["i0"] = *c.i0;
     else j["display"]["i0"] = "max";
   }
@@ -152,7 +152,8 @@ void writeFrame(const FrameDefinition& f, const std::string& path) {
   j["fiducial_hu"] = f.fiducialHU;
   json fids = json::array();
   for (const Fiducial& d : f.fiducials)
-    fids.push_back({{"id", d.id}, {"layer", layerName(d.layer)}, {"center", toJson(d.center)}, {"diameter", d.diameter}});
+    fids.push_back(
+        {{"id", d.id}, {"layer", layerName(d.layer)}, {"center", toJson(d.center)}, {"diameter", d.diameter}});
   j["fiducials"] = fids;
   if (!f.plates.empty()) {
     json ps = json::array();
@@ -270,7 +271,8 @@ RegistrationResult readResult(const std::string& path) {
       r.fiducialsUsed.push_back(v.get<int>());
     }
   }
-  if (j.contains("reprojection_rms_px")) r.reprojectionRmsPx = number(j["reprojection_rms_px"], "reprojection_rms_px", path);
+  if (j.contains("reprojection_rms_px"))
+    r.reprojectionRmsPx = number(j["reprojection_rms_px"], "reprojection_rms_px", path);
   if (j.contains("similarity_cost")) r.similarityCost = number(j["similarity_cost"], "similarity_cost", path);
   if (j.contains("evaluations")) {
     if (!j["evaluations"].is_number_integer()) fail(path, "field 'evaluations' must be an integer");

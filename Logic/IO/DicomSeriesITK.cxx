@@ -49,8 +49,7 @@ void checkSlicePositions(const SeriesImage& image, const std::vector<std::string
     along += d * dir[r][2];
   }
   length = std::sqrt(length);
-  if (length < 1e-6)
-    throw InputError("its " + std::to_string(files.size()) + " slices all lie at one position");
+  if (length < 1e-6) throw InputError("its " + std::to_string(files.size()) + " slices all lie at one position");
   // Positions off the slice normal mean a tilted gantry (a sheared grid), which a
   // direction matrix and a spacing cannot describe.
   if (std::abs(along) / length < 1.0 - 1e-6)
@@ -61,8 +60,8 @@ void checkSlicePositions(const SeriesImage& image, const std::vector<std::string
   const double spacing = image.GetSpacing()[2];
   if (deviation > 1e-3 * spacing) {
     std::ostringstream s;
-    s << "its slices are not evenly spaced (a gap differs by " << deviation << " mm from the mean spacing "
-      << spacing << " mm): missing or duplicated slices";
+    s << "its slices are not evenly spaced (a gap differs by " << deviation << " mm from the mean spacing " << spacing
+      << " mm): missing or duplicated slices";
     throw InputError(s.str());
   }
 }
@@ -116,9 +115,7 @@ RawImage readDicomSeries(const std::string& folder) {
     const float* values = image->GetBufferPointer();
     raw.values.assign(values, values + image->GetLargestPossibleRegion().GetNumberOfPixels());
     return raw;
-  } catch (const itk::ExceptionObject& e) {
-    throw InputError(describe(e));
-  } catch (const std::bad_alloc&) {
+  } catch (const itk::ExceptionObject& e) { throw InputError(describe(e)); } catch (const std::bad_alloc&) {
     throw InputError("not enough memory for the voxels of the series");
   }
 }
@@ -139,7 +136,7 @@ std::string decimalString(double v) {
 /// (DICOM PS3.5 B.2), so written series never collide without a registered root.
 std::string newUid() {
   std::random_device rd;
-  std::uint32_t limbs[4];  // most significant first
+  std::uint32_t limbs[4]; // most significant first
   for (auto& l : limbs) l = rd();
   std::string digits;
   bool nonZero = true;
@@ -161,8 +158,8 @@ std::string newUid() {
 
 void writeDicomSeries(const RawImage& volume, const std::string& folder) {
   const auto& D = volume.direction;
-  const double det = D[0] * (D[4] * D[8] - D[5] * D[7]) - D[1] * (D[3] * D[8] - D[5] * D[6]) +
-                     D[2] * (D[3] * D[7] - D[4] * D[6]);
+  const double det =
+      D[0] * (D[4] * D[8] - D[5] * D[7]) - D[1] * (D[3] * D[8] - D[5] * D[6]) + D[2] * (D[3] * D[7] - D[4] * D[6]);
   if (volume.dimensions != 3 || !(det > 0))
     throw InputError("a DICOM series needs a 3D volume with a right-handed direction matrix");
   const size_t sliceCount = static_cast<size_t>(volume.size[0]) * volume.size[1];
@@ -228,9 +225,7 @@ void writeDicomSeries(const RawImage& volume, const std::string& folder) {
       writer->SetInput(slice);
       writer->Update();
     }
-  } catch (const itk::ExceptionObject& e) {
-    throw InputError(describe(e));
-  } catch (const std::bad_alloc&) {
+  } catch (const itk::ExceptionObject& e) { throw InputError(describe(e)); } catch (const std::bad_alloc&) {
     throw InputError("not enough memory to write the series");
   }
 }

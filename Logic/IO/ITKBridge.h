@@ -14,12 +14,12 @@ namespace mtfn::itkbridge {
 /// A 2D or 3D scalar image exactly as ITK reports it: LPS physical space (mm), value
 /// of index (i, j, k) at origin + direction * diag(spacing) * (i, j, k).
 struct RawImage {
-  int dimensions = 3;                 ///< as stored in the file: 2 or 3
-  std::array<int, 3> size{0, 0, 0};   ///< samples along i, j, k (k = 1 when 2D)
-  std::array<double, 3> spacing{1, 1, 1};              ///< mm
-  std::array<double, 3> origin{0, 0, 0};               ///< mm, LPS
+  int dimensions = 3;                                         ///< as stored in the file: 2 or 3
+  std::array<int, 3> size{0, 0, 0};                           ///< samples along i, j, k (k = 1 when 2D)
+  std::array<double, 3> spacing{1, 1, 1};                     ///< mm
+  std::array<double, 3> origin{0, 0, 0};                      ///< mm, LPS
   std::array<double, 9> direction{1, 0, 0, 0, 1, 0, 0, 0, 1}; ///< row-major 3x3; column c = axis c
-  std::vector<float> values;          ///< i fastest, then j, then k
+  std::vector<float> values;                                  ///< i fastest, then j, then k
 };
 
 enum class FileFormat { Nrrd, MetaImage, Nifti };

@@ -27,21 +27,21 @@ FloatSamples readAs(itk::ImageIOBase& io, size_t count, unsigned char fill) {
 FloatSamples readScalarsAsFloat(itk::ImageIOBase& io, size_t count, unsigned char fill) {
   using C = itk::IOComponentEnum;
   switch (io.GetComponentType()) {
-  case C::UCHAR: return readAs<std::uint8_t>(io, count, fill);
-  case C::CHAR: return readAs<std::int8_t>(io, count, fill);
-  case C::USHORT: return readAs<std::uint16_t>(io, count, fill);
-  case C::SHORT: return readAs<std::int16_t>(io, count, fill);
-  case C::UINT: return readAs<std::uint32_t>(io, count, fill);
-  case C::INT: return readAs<std::int32_t>(io, count, fill);
-  case C::ULONG: return readAs<unsigned long>(io, count, fill);
-  case C::LONG: return readAs<long>(io, count, fill);
-  case C::ULONGLONG: return readAs<unsigned long long>(io, count, fill);
-  case C::LONGLONG: return readAs<long long>(io, count, fill);
-  case C::FLOAT: return readAs<float>(io, count, fill);
-  case C::DOUBLE: return readAs<double>(io, count, fill);
-  default:
-    throw InputError("its voxel type " + itk::ImageIOBase::GetComponentTypeAsString(io.GetComponentType()) +
-                     " is not supported");
+    case C::UCHAR: return readAs<std::uint8_t>(io, count, fill);
+    case C::CHAR: return readAs<std::int8_t>(io, count, fill);
+    case C::USHORT: return readAs<std::uint16_t>(io, count, fill);
+    case C::SHORT: return readAs<std::int16_t>(io, count, fill);
+    case C::UINT: return readAs<std::uint32_t>(io, count, fill);
+    case C::INT: return readAs<std::int32_t>(io, count, fill);
+    case C::ULONG: return readAs<unsigned long>(io, count, fill);
+    case C::LONG: return readAs<long>(io, count, fill);
+    case C::ULONGLONG: return readAs<unsigned long long>(io, count, fill);
+    case C::LONGLONG: return readAs<long long>(io, count, fill);
+    case C::FLOAT: return readAs<float>(io, count, fill);
+    case C::DOUBLE: return readAs<double>(io, count, fill);
+    default:
+      throw InputError("its voxel type " + itk::ImageIOBase::GetComponentTypeAsString(io.GetComponentType()) +
+                       " is not supported");
   }
 }
 

@@ -25,18 +25,18 @@ namespace {
 
 itk::ImageIOBase::Pointer makeImageIO(FileFormat format) {
   switch (format) {
-  case FileFormat::Nrrd: return itk::NrrdImageIO::New().GetPointer();
-  case FileFormat::MetaImage: return itk::MetaImageIO::New().GetPointer();
-  case FileFormat::Nifti: return itk::NiftiImageIO::New().GetPointer();
+    case FileFormat::Nrrd: return itk::NrrdImageIO::New().GetPointer();
+    case FileFormat::MetaImage: return itk::MetaImageIO::New().GetPointer();
+    case FileFormat::Nifti: return itk::NiftiImageIO::New().GetPointer();
   }
   throw InputError("unsupported file format");
 }
 
 const char* formatName(FileFormat format) {
   switch (format) {
-  case FileFormat::Nrrd: return "NRRD";
-  case FileFormat::MetaImage: return "MetaImage";
-  case FileFormat::Nifti: return "NIfTI";
+    case FileFormat::Nrrd: return "NRRD";
+    case FileFormat::MetaImage: return "MetaImage";
+    case FileFormat::Nifti: return "NIfTI";
   }
   return "image";
 }
@@ -77,7 +77,8 @@ RawImage readImageFile(const std::string& path, FileFormat format) {
   try {
     itk::ImageIOBase::Pointer io = makeImageIO(format);
     if (!io->CanReadFile(path.c_str()))
-      throw InputError(std::string("it is not a readable ") + formatName(format) + " file (corrupt header or wrong format)");
+      throw InputError(std::string("it is not a readable ") + formatName(format) +
+                       " file (corrupt header or wrong format)");
     io->SetFileName(path);
     try {
       io->ReadImageInformation();
@@ -121,9 +122,7 @@ RawImage readImageFile(const std::string& path, FileFormat format) {
     }
     raw.values = std::move(samples.values);
     return raw;
-  } catch (const itk::ExceptionObject& e) {
-    throw InputError(describe(e));
-  } catch (const std::bad_alloc&) {
+  } catch (const itk::ExceptionObject& e) { throw InputError(describe(e)); } catch (const std::bad_alloc&) {
     throw InputError("not enough memory for the voxels its header declares");
   }
 }
@@ -162,20 +161,18 @@ void writeTyped(const RawImage& raw, const std::string& path, itk::ImageIOBase* 
 }
 
 template <unsigned D>
-void writeDim(const RawImage& raw, const std::string& path, itk::ImageIOBase* io, DiskScalar onDisk,
-              bool compress) {
+void writeDim(const RawImage& raw, const std::string& path, itk::ImageIOBase* io, DiskScalar onDisk, bool compress) {
   switch (onDisk) {
-  case DiskScalar::UInt8: writeTyped<unsigned char, D>(raw, path, io, compress); return;
-  case DiskScalar::UInt16: writeTyped<unsigned short, D>(raw, path, io, compress); return;
-  case DiskScalar::Int16: writeTyped<short, D>(raw, path, io, compress); return;
-  case DiskScalar::Float32: writeTyped<float, D>(raw, path, io, compress); return;
+    case DiskScalar::UInt8: writeTyped<unsigned char, D>(raw, path, io, compress); return;
+    case DiskScalar::UInt16: writeTyped<unsigned short, D>(raw, path, io, compress); return;
+    case DiskScalar::Int16: writeTyped<short, D>(raw, path, io, compress); return;
+    case DiskScalar::Float32: writeTyped<float, D>(raw, path, io, compress); return;
   }
 }
 
 } // namespace
 
-void writeImageFile(const RawImage& raw, const std::string& path, FileFormat format, DiskScalar onDisk,
-                    bool compress) {
+void writeImageFile(const RawImage& raw, const std::string& path, FileFormat format, DiskScalar onDisk, bool compress) {
   const size_t count = static_cast<size_t>(raw.size[0]) * raw.size[1] * raw.size[2];
   if (raw.values.size() != count || count == 0) throw InputError("the image holds no or mismatched values");
   try {
@@ -185,9 +182,7 @@ void writeImageFile(const RawImage& raw, const std::string& path, FileFormat for
     } else {
       writeDim<3>(raw, path, io.GetPointer(), onDisk, compress);
     }
-  } catch (const itk::ExceptionObject& e) {
-    throw InputError(describe(e));
-  } catch (const std::bad_alloc&) {
+  } catch (const itk::ExceptionObject& e) { throw InputError(describe(e)); } catch (const std::bad_alloc&) {
     throw InputError("not enough memory to write the image");
   }
 }

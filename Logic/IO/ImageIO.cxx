@@ -55,8 +55,7 @@ cv::Mat greyChannel(const cv::Mat& m) {
     const double opaque = m.depth() == CV_8U ? 255.0 : m.depth() == CV_16U ? 65535.0 : 1.0;
     double lo = 0, hi = 0;
     cv::minMaxLoc(ch[n - 1], &lo, &hi);
-    if (lo != opaque)
-      throw InputError("it has a transparency channel that is not fully opaque");
+    if (lo != opaque) throw InputError("it has a transparency channel that is not fully opaque");
   }
   return ch[0];
 }
@@ -74,17 +73,14 @@ cv::Mat readWithOpenCV(const std::string& path, ImageFormat format) {
     cv::Mat grey = greyChannel(m), out;
     grey.convertTo(out, CV_32F);
     return out;
-  } catch (const cv::Exception& e) {
-    throw InputError(std::string("it cannot be decoded (") + e.what() + ")");
-  }
+  } catch (const cv::Exception& e) { throw InputError(std::string("it cannot be decoded (") + e.what() + ")"); }
 }
 
 cv::Mat readWithITK(const std::string& path) {
   itkbridge::RawImage raw = itkbridge::readImageFile(path, itkbridge::FileFormat::MetaImage);
   if (raw.size[2] != 1) {
     std::ostringstream s;
-    s << "it is a 3D image (" << raw.size[0] << "x" << raw.size[1] << "x" << raw.size[2]
-      << "); a 2D image is needed";
+    s << "it is a 3D image (" << raw.size[0] << "x" << raw.size[1] << "x" << raw.size[2] << "); a 2D image is needed";
     throw InputError(s.str());
   }
   cv::Mat out(raw.size[1], raw.size[0], CV_32F);
@@ -116,9 +112,9 @@ cv::Mat toInteger(const cv::Mat& image, ImageDepth depth) {
 
 itkbridge::DiskScalar diskScalar(ImageDepth depth) {
   switch (depth) {
-  case ImageDepth::UInt8: return itkbridge::DiskScalar::UInt8;
-  case ImageDepth::UInt16: return itkbridge::DiskScalar::UInt16;
-  case ImageDepth::Float32: break;
+    case ImageDepth::UInt8: return itkbridge::DiskScalar::UInt8;
+    case ImageDepth::UInt16: return itkbridge::DiskScalar::UInt16;
+    case ImageDepth::Float32: break;
   }
   return itkbridge::DiskScalar::Float32;
 }
@@ -134,9 +130,7 @@ void writeWithOpenCV(const cv::Mat& values, const std::string& file, ImageFormat
   if (format == ImageFormat::Tiff) params = {cv::IMWRITE_TIFF_COMPRESSION, 1}; // none: any reader copes
   try {
     if (!cv::imwrite(file, stored, params)) throw InputError("the encoder failed (is the folder writable?)");
-  } catch (const cv::Exception& e) {
-    throw InputError(std::string("the encoder failed (") + e.what() + ")");
-  }
+  } catch (const cv::Exception& e) { throw InputError(std::string("the encoder failed (") + e.what() + ")"); }
 }
 
 void writeWithITK(const cv::Mat& values, const std::string& file, ImageDepth depth) {
@@ -165,9 +159,7 @@ cv::Mat readImage(const std::string& path) {
       throw InputError(std::string("it cannot be opened (") + std::strerror(errno) + ")");
     if (format == ImageFormat::Png || format == ImageFormat::Tiff) return readWithOpenCV(path, format);
     return readWithITK(path);
-  } catch (const InputError& e) {
-    throw InputError(what + e.what());
-  }
+  } catch (const InputError& e) { throw InputError(what + e.what()); }
 }
 
 void writeImage(const cv::Mat& image, const std::string& path, ImageDepth depth) {
@@ -185,9 +177,7 @@ void writeImage(const cv::Mat& image, const std::string& path, ImageDepth depth)
   cv::Mat values;
   try {
     values = depth == ImageDepth::Float32 ? image : toInteger(image, depth);
-  } catch (const InputError& e) {
-    throw InputError(what + e.what());
-  }
+  } catch (const InputError& e) { throw InputError(what + e.what()); }
   const auto write = [&](const std::string& file) {
     try {
       if (format == ImageFormat::Png || format == ImageFormat::Tiff) {
@@ -195,9 +185,7 @@ void writeImage(const cv::Mat& image, const std::string& path, ImageDepth depth)
       } else {
         writeWithITK(values, file, depth);
       }
-    } catch (const InputError& e) {
-      throw InputError(what + e.what());
-    }
+    } catch (const InputError& e) { throw InputError(what + e.what()); }
   };
   if (format == ImageFormat::MetaImageDetached) {
     writeDetachedAtomically(path, write);
@@ -213,7 +201,8 @@ namespace mtfn {
 void writeColorImage(const cv::Mat& bgr, const std::string& path) {
   const std::string what = "cannot write image " + path + ": ";
   ImageFormat format;
-  if (!imageFormat(path, format) || format != ImageFormat::Png) throw InputError(what + "colour overlays are written as .png");
+  if (!imageFormat(path, format) || format != ImageFormat::Png)
+    throw InputError(what + "colour overlays are written as .png");
   if (bgr.empty() || bgr.type() != CV_8UC3) throw InputError(what + "expected an 8-bit BGR image");
   const fs::path parent = fs::path(path).parent_path();
   std::error_code ec;
@@ -221,9 +210,7 @@ void writeColorImage(const cv::Mat& bgr, const std::string& path) {
   writeAtomically(path, [&](const std::string& file) {
     try {
       if (!cv::imwrite(file, bgr)) throw InputError(what + "the encoder failed (is the folder writable?)");
-    } catch (const cv::Exception& e) {
-      throw InputError(what + "the encoder failed (" + e.what() + ")");
-    }
+    } catch (const cv::Exception& e) { throw InputError(what + "the encoder failed (" + e.what() + ")"); }
   });
 }
 

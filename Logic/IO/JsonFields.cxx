@@ -14,9 +14,7 @@ json readJsonFile(const std::string& path) {
   if (!in) fail(path, "cannot open the file (missing or unreadable)");
   try {
     return json::parse(in);
-  } catch (const json::parse_error& e) {
-    fail(path, std::string("not valid JSON (") + e.what() + ")");
-  }
+  } catch (const json::parse_error& e) { fail(path, std::string("not valid JSON (") + e.what() + ")"); }
 }
 
 void writeJsonFile(const json& j, const std::string& path) { writeTextAtomically(path, j.dump(2) + "\n"); }

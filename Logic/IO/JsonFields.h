@@ -45,7 +45,8 @@ Eigen::Matrix<double, R, C> matrix(const json& v, const std::string& name, const
       if (!v[r][c].is_number()) fail(file, "field '" + name + "' must be " + shape);
       M(r, c) = v[r][c].get<double>();
       if (!std::isfinite(M(r, c)))
-        fail(file, "field '" + name + "' has a non-finite entry at [" + std::to_string(r) + "][" + std::to_string(c) + "]");
+        fail(file,
+             "field '" + name + "' has a non-finite entry at [" + std::to_string(r) + "][" + std::to_string(c) + "]");
     }
   }
   return M;

@@ -20,8 +20,8 @@ const char* const kFormat = "mtfn-monitor-layout/1";
 NormalizedRect readRect(const json& v, const std::string& name, const std::string& path) {
   if (!v.is_array() || v.size() != 4)
     fail(path, "field '" + name + "' must be [x, y, width, height] as fractions of the frame's width and height");
-  NormalizedRect r{number(v[0], name + "[0]", path), number(v[1], name + "[1]", path),
-                   number(v[2], name + "[2]", path), number(v[3], name + "[3]", path)};
+  NormalizedRect r{number(v[0], name + "[0]", path), number(v[1], name + "[1]", path), number(v[2], name + "[2]", path),
+                   number(v[3], name + "[3]", path)};
   return r;
 }
 
@@ -50,7 +50,8 @@ MonitorLayout readMonitorLayout(const std::string& path) {
     if (fj.contains("kind")) {
       const std::string k = text(fj["kind"], at + ".kind", path);
       const auto kind = monitorFieldKindFromName(k);
-      if (!kind) fail(path, "field '" + at + ".kind' must be sid, primary, secondary, zoom or extra (got \"" + k + "\")");
+      if (!kind)
+        fail(path, "field '" + at + ".kind' must be sid, primary, secondary, zoom or extra (got \"" + k + "\")");
       f.kind = *kind;
     } else {
       f.kind = monitorFieldKindFromName(f.name).value_or(MonitorFieldKind::Extra);
@@ -93,7 +94,8 @@ void writeMonitorLayout(const MonitorLayout& l, const std::string& path) {
 
 cv::Mat readMonitorFrame(const std::string& path) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path + ": cannot open the file (missing or unreadable)");
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw InputError(path + ": cannot open the file (missing or unreadable)");
   cv::Mat m = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (m.empty()) throw InputError(path + ": not an image OpenCV can read (PNG, JPEG, TIFF, BMP)");
   if (m.dims != 2) throw InputError(path + ": not a 2D image");

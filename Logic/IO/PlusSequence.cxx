@@ -40,8 +40,15 @@ std::optional<double> toNumber(const std::string& token) {
   return x;
 }
 
-struct MatrixField { Mat4 m; int line; std::string key; };
-struct StatusField { std::string value; int line; };
+struct MatrixField {
+  Mat4 m;
+  int line;
+  std::string key;
+};
+struct StatusField {
+  std::string value;
+  int line;
+};
 struct FrameFields {
   std::optional<double> timestamp;
   int timestampLine = 0;
@@ -63,8 +70,8 @@ std::vector<Mat4> PlusSequence::validPoses(const std::string& name, std::vector<
   if (it == transforms.end()) {
     std::string present;
     for (const auto& [n, track] : transforms) present += (present.empty() ? "" : ", ") + n;
-    throw InputError(path + ": no transform '" + name + "' in the sequence (present: " +
-                     (present.empty() ? "none" : present) + ")");
+    throw InputError(path + ": no transform '" + name +
+                     "' in the sequence (present: " + (present.empty() ? "none" : present) + ")");
   }
   std::vector<Mat4> poses;
   if (times) times->clear();
@@ -97,7 +104,8 @@ PlusSequence readPlusSequence(const std::string& path) {
     const std::string line = trim(raw);
     if (line.empty()) continue;
     const auto eq = line.find('=');
-    if (eq == std::string::npos) fail(path, lineNo, "expected 'Key = Value' in the header, got \"" + line.substr(0, 80) + "\"");
+    if (eq == std::string::npos)
+      fail(path, lineNo, "expected 'Key = Value' in the header, got \"" + line.substr(0, 80) + "\"");
     const std::string key = trim(line.substr(0, eq)), value = trim(line.substr(eq + 1));
     if (key == "ElementDataFile") {
       sawDataFile = true;
@@ -108,7 +116,8 @@ PlusSequence readPlusSequence(const std::string& path) {
       std::vector<long> dims;
       for (std::string tok; s >> tok;) {
         const auto x = toNumber(tok);
-        if (!x || *x < 0 || *x != std::floor(*x)) fail(path, lineNo, "field 'DimSize': \"" + tok + "\" is not a non-negative integer");
+        if (!x || *x < 0 || *x != std::floor(*x))
+          fail(path, lineNo, "field 'DimSize': \"" + tok + "\" is not a non-negative integer");
         dims.push_back(static_cast<long>(*x));
       }
       if (dims.empty()) fail(path, lineNo, "field 'DimSize' is empty");
@@ -142,7 +151,9 @@ PlusSequence readPlusSequence(const std::string& path) {
       std::vector<double> v;
       for (std::string tok; s >> tok;) {
         const auto x = toNumber(tok);
-        if (!x) fail(path, lineNo, "field '" + key + "': entry " + std::to_string(v.size() + 1) + " \"" + tok + "\" is not a number");
+        if (!x)
+          fail(path, lineNo,
+               "field '" + key + "': entry " + std::to_string(v.size() + 1) + " \"" + tok + "\" is not a number");
         v.push_back(*x);
       }
       if (v.size() != 16)
@@ -153,7 +164,8 @@ PlusSequence readPlusSequence(const std::string& path) {
       ff.matrices[name] = {M, lineNo, key};
     }
   }
-  if (!sawDataFile) throw InputError(path + ": no 'ElementDataFile' line: not a (complete) MetaImage/Plus sequence header");
+  if (!sawDataFile)
+    throw InputError(path + ": no 'ElementDataFile' line: not a (complete) MetaImage/Plus sequence header");
   if (!frameCount) throw InputError(path + ": missing field 'DimSize' (its last entry is the number of frames)");
   seq.frameCount = *frameCount;
   for (const auto& [f, ff] : frames)
@@ -178,8 +190,8 @@ PlusSequence readPlusSequence(const std::string& path) {
     char label[32];
     std::snprintf(label, sizeof label, "Seq_Frame%04d", f);
     if (it == frames.end())
-      throw InputError(path + ": frame " + std::to_string(f) + " is missing (no " + label + "_ fields) although DimSize says " +
-                       std::to_string(seq.frameCount) + " frames");
+      throw InputError(path + ": frame " + std::to_string(f) + " is missing (no " + label +
+                       "_ fields) although DimSize says " + std::to_string(seq.frameCount) + " frames");
     const FrameFields& ff = it->second;
     if (!ff.timestamp) throw InputError(path + ": missing field '" + label + "_Timestamp'");
     seq.timestamps[f] = *ff.timestamp;
@@ -190,7 +202,8 @@ PlusSequence readPlusSequence(const std::string& path) {
       t.status[f] = st == ff.status.end() ? "OK" : st->second.value;
       if (t.status[f] == "OK") {
         const std::string problem = rigidTransformProblem(m.m, 1e-3);
-        if (!problem.empty()) fail(path, m.line, "field '" + m.key + "' (status OK) is not a rigid transform: " + problem);
+        if (!problem.empty())
+          fail(path, m.line, "field '" + m.key + "' (status OK) is not a rigid transform: " + problem);
       }
     }
   }
@@ -203,7 +216,8 @@ void writePlusSequence(const PlusSequence& seq, const std::string& path) {
                      std::to_string(seq.frameCount) + " frames");
   for (const auto& [name, t] : seq.transforms)
     if (t.matrices.size() != static_cast<size_t>(seq.frameCount) || t.status.size() != t.matrices.size())
-      throw InputError("cannot write " + path + ": transform '" + name + "' does not have one matrix and status per frame");
+      throw InputError("cannot write " + path + ": transform '" + name +
+                       "' does not have one matrix and status per frame");
   std::ostringstream s;
   s.precision(17);
   s << "ObjectType = Image\nNDims = 3\nAnatomicalOrientation = RAI\nBinaryData = True\n"

@@ -16,10 +16,10 @@ namespace mtfn {
 
 /// One transform (for example "StylusToTracker" = T_Stylus^Tracker) over all frames.
 struct PlusTransformTrack {
-  std::vector<Mat4> matrices;       ///< per frame; identity where the frame lacks the field
-  std::vector<std::string> status;  ///< per frame: the status text, "OK" when the file has no
-                                    ///< status field for a present matrix (Plus's convention),
-                                    ///< "ABSENT" where the frame lacks the matrix
+  std::vector<Mat4> matrices;      ///< per frame; identity where the frame lacks the field
+  std::vector<std::string> status; ///< per frame: the status text, "OK" when the file has no
+                                   ///< status field for a present matrix (Plus's convention),
+                                   ///< "ABSENT" where the frame lacks the matrix
   bool valid(size_t frame) const { return status[frame] == "OK"; }
   size_t validCount() const;
 };
@@ -27,7 +27,7 @@ struct PlusTransformTrack {
 struct PlusSequence {
   std::string path;
   int frameCount = 0;
-  std::vector<double> timestamps;   ///< s, per frame
+  std::vector<double> timestamps; ///< s, per frame
   /// Transforms by name without the "Transform" suffix: "StylusToTracker", ...
   std::map<std::string, PlusTransformTrack> transforms;
   /// The valid (status OK) matrices of one transform with their timestamps; `skipped`

@@ -63,7 +63,8 @@ PlusImageLayout readPlusImageLayout(const std::string& path) {
     if (eq == std::string::npos) fail(lineNo, "expected 'Key = Value' in the header");
     const std::string key = trim(line.substr(0, eq)), value = trim(line.substr(eq + 1));
     if (key == "ElementDataFile") {
-      if (value != "LOCAL") fail(lineNo, "field 'ElementDataFile' is '" + value + "': only LOCAL (data in the same file) is read");
+      if (value != "LOCAL")
+        fail(lineNo, "field 'ElementDataFile' is '" + value + "': only LOCAL (data in the same file) is read");
       sawData = true;
       L.dataOffset = static_cast<uint64_t>(in.tellg());
       break;
@@ -96,7 +97,8 @@ PlusImageLayout readPlusImageLayout(const std::string& path) {
       std::istringstream s(value);
       double a = 1, b = 1;
       s >> a >> b;
-      if (!(a > 0) || !(b > 0) || !std::isfinite(a) || !std::isfinite(b)) fail(lineNo, "field 'ElementSpacing' is not positive");
+      if (!(a > 0) || !(b > 0) || !std::isfinite(a) || !std::isfinite(b))
+        fail(lineNo, "field 'ElementSpacing' is not positive");
       L.spacing = Vec3(a, b, 1);
     } else if (key == "UltrasoundImageOrientation") {
       L.orientation = value;
@@ -112,14 +114,15 @@ PlusImageLayout readPlusImageLayout(const std::string& path) {
   if (!L.hasImages()) return L;
   L.depth = depthOf(elementType);
   if (L.depth < 0)
-    throw InputError(path + ": field 'ElementType' is '" + elementType + "', not a pixel type (MET_UCHAR, MET_USHORT, ...)");
+    throw InputError(path + ": field 'ElementType' is '" + elementType +
+                     "', not a pixel type (MET_UCHAR, MET_USHORT, ...)");
   if (!L.compressed) {
     const uint64_t need = L.dataOffset + uint64_t(L.frames) * L.frameBytes();
     const uint64_t have = std::filesystem::file_size(path);
     if (have < need)
       throw InputError(path + ": the pixel data holds " + std::to_string(have - L.dataOffset) + " bytes, " +
-                       std::to_string(L.frames) + " frames of " + std::to_string(L.width) + "x" + std::to_string(L.height) +
-                       " need " + std::to_string(need - L.dataOffset));
+                       std::to_string(L.frames) + " frames of " + std::to_string(L.width) + "x" +
+                       std::to_string(L.height) + " need " + std::to_string(need - L.dataOffset));
   }
   return L;
 }
@@ -169,7 +172,8 @@ bool PlusImageReader::next(cv::Mat& frame) {
       const int rc = inflate(&z, Z_NO_FLUSH);
       if (rc == Z_STREAM_END && z.avail_out > 0) throw InputError(where + "the compressed pixel data ends early");
       if (rc != Z_OK && rc != Z_STREAM_END && rc != Z_BUF_ERROR)
-        throw InputError(where + "the compressed pixel data does not inflate (zlib: " + (z.msg ? z.msg : "error") + ")");
+        throw InputError(where + "the compressed pixel data does not inflate (zlib: " + (z.msg ? z.msg : "error") +
+                         ")");
     }
   }
   const size_t s1 = CV_ELEM_SIZE1(layout_.depth);
@@ -183,14 +187,14 @@ namespace {
 
 const char* metType(int depth) {
   switch (depth) {
-  case CV_8U: return "MET_UCHAR";
-  case CV_8S: return "MET_CHAR";
-  case CV_16U: return "MET_USHORT";
-  case CV_16S: return "MET_SHORT";
-  case CV_32S: return "MET_INT";
-  case CV_32F: return "MET_FLOAT";
-  case CV_64F: return "MET_DOUBLE";
-  default: return nullptr;
+    case CV_8U: return "MET_UCHAR";
+    case CV_8S: return "MET_CHAR";
+    case CV_16U: return "MET_USHORT";
+    case CV_16S: return "MET_SHORT";
+    case CV_32S: return "MET_INT";
+    case CV_32F: return "MET_FLOAT";
+    case CV_64F: return "MET_DOUBLE";
+    default: return nullptr;
   }
 }
 
@@ -218,9 +222,9 @@ void writePlusSequenceWithImages(const PlusSequence& seq, int width, int height,
     if (!m.empty()) {
       if (m.cols != width || m.rows != height || m.type() != type) {
         if (compress) deflateEnd(&z);
-        throw InputError("cannot write " + path + ": frame " + std::to_string(f) + " is " + std::to_string(m.cols) + "x" +
-                         std::to_string(m.rows) + " of another size or type than the sequence's " + std::to_string(width) + "x" +
-                         std::to_string(height));
+        throw InputError("cannot write " + path + ": frame " + std::to_string(f) + " is " + std::to_string(m.cols) +
+                         "x" + std::to_string(m.rows) + " of another size or type than the sequence's " +
+                         std::to_string(width) + "x" + std::to_string(height));
       }
       cont = m.isContinuous() ? m : m.clone();
       p = cont.data;
@@ -265,7 +269,8 @@ void writePlusSequenceWithImages(const PlusSequence& seq, int width, int height,
     std::snprintf(label, sizeof label, "Seq_Frame%04d_", f);
     for (const auto& [name, t] : seq.transforms) {
       if (t.matrices.size() != size_t(seq.frameCount) || t.status.size() != t.matrices.size())
-        throw InputError("cannot write " + path + ": transform '" + name + "' does not have one matrix and status per frame");
+        throw InputError("cannot write " + path + ": transform '" + name +
+                         "' does not have one matrix and status per frame");
       if (t.status[size_t(f)] == "ABSENT") continue;
       s << label << name << "Transform =";
       for (int r = 0; r < 4; ++r)

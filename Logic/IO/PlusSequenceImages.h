@@ -20,15 +20,15 @@ namespace mtfn {
 
 struct PlusImageLayout {
   std::string path;
-  int width = 0, height = 0, frames = 0;  ///< DimSize = W H N (W = H = 0: tracker-only)
-  int channels = 1;                       ///< ElementNumberOfChannels (3: RGB)
-  int depth = CV_8U;                      ///< OpenCV depth of ElementType
-  bool compressed = false;                ///< CompressedData
-  bool bigEndian = false;                 ///< BinaryDataByteOrderMSB
-  uint64_t dataOffset = 0;                ///< byte offset of the pixel data in the file
-  Vec3 spacing{1, 1, 1};                  ///< ElementSpacing, mm
-  std::string orientation;                ///< UltrasoundImageOrientation ("MF", ...), "" if absent
-  std::vector<bool> frameValid;           ///< per frame: Seq_FrameNNNN_ImageStatus is not INVALID
+  int width = 0, height = 0, frames = 0; ///< DimSize = W H N (W = H = 0: tracker-only)
+  int channels = 1;                      ///< ElementNumberOfChannels (3: RGB)
+  int depth = CV_8U;                     ///< OpenCV depth of ElementType
+  bool compressed = false;               ///< CompressedData
+  bool bigEndian = false;                ///< BinaryDataByteOrderMSB
+  uint64_t dataOffset = 0;               ///< byte offset of the pixel data in the file
+  Vec3 spacing{1, 1, 1};                 ///< ElementSpacing, mm
+  std::string orientation;               ///< UltrasoundImageOrientation ("MF", ...), "" if absent
+  std::vector<bool> frameValid;          ///< per frame: Seq_FrameNNNN_ImageStatus is not INVALID
   bool hasImages() const { return width > 0 && height > 0 && frames > 0; }
   size_t frameBytes() const;
 };

@@ -42,8 +42,8 @@ PoseTable readPoseCsv(const std::string& path) {
   if (compact == plain) hasTime = false;
   else if (compact == timed) hasTime = true;
   else
-    throw InputError(path + ": line 1: expected the header \"" + plain + "\" (optionally preceded by \"timestamp,\"), got \"" +
-                     line.substr(0, 120) + "\"");
+    throw InputError(path + ": line 1: expected the header \"" + plain +
+                     "\" (optionally preceded by \"timestamp,\"), got \"" + line.substr(0, 120) + "\"");
   const size_t columns = hasTime ? 17 : 16;
   PoseTable t;
   for (int n = 2; std::getline(in, line); ++n) {
@@ -54,18 +54,20 @@ PoseTable readPoseCsv(const std::string& path) {
     for (std::string cell; std::getline(s, cell, ',');) cells.push_back(trim(cell));
     if (line.back() == ',') cells.push_back("");
     if (cells.size() != columns)
-      throw InputError(path + ": line " + std::to_string(n) + ": expected " + std::to_string(columns) + " numbers, got " +
-                       std::to_string(cells.size()));
+      throw InputError(path + ": line " + std::to_string(n) + ": expected " + std::to_string(columns) +
+                       " numbers, got " + std::to_string(cells.size()));
     std::vector<double> v(columns);
     for (size_t k = 0; k < columns; ++k) {
-      const std::string name = hasTime ? (k == 0 ? "timestamp" : "m" + std::to_string((k - 1) / 4) + std::to_string((k - 1) % 4))
-                                       : "m" + std::to_string(k / 4) + std::to_string(k % 4);
+      const std::string name =
+          hasTime ? (k == 0 ? "timestamp" : "m" + std::to_string((k - 1) / 4) + std::to_string((k - 1) % 4))
+                  : "m" + std::to_string(k / 4) + std::to_string(k % 4);
       try {
         size_t used = 0;
         v[k] = std::stod(cells[k], &used);
         if (used != cells[k].size()) throw std::invalid_argument(cells[k]);
       } catch (const std::exception&) {
-        throw InputError(path + ": line " + std::to_string(n) + ": column " + name + ": \"" + cells[k] + "\" is not a number");
+        throw InputError(path + ": line " + std::to_string(n) + ": column " + name + ": \"" + cells[k] +
+                         "\" is not a number");
       }
       if (!std::isfinite(v[k]))
         throw InputError(path + ": line " + std::to_string(n) + ": column " + name + " is not finite");
@@ -102,7 +104,9 @@ void writePoseCsv(const PoseTable& t, const std::string& path) {
 TrackedPoses readTrackedPoses(const std::string& path, const std::string& tool) {
   std::string lower;
   for (char ch : path) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  auto endsWith = [&](const std::string& e) { return lower.size() >= e.size() && lower.compare(lower.size() - e.size(), e.size(), e) == 0; };
+  auto endsWith = [&](const std::string& e) {
+    return lower.size() >= e.size() && lower.compare(lower.size() - e.size(), e.size(), e) == 0;
+  };
   TrackedPoses t;
   if (endsWith(".mha")) {
     const PlusSequence seq = readPlusSequence(path);

@@ -46,8 +46,9 @@ StudyCsv::StudyCsv(std::string path, std::string label, Log log)
     ++lineNo;
     if (lineNo == 1) {
       if (line != studyCsvHeader())
-        throw InputError(label_ + ": its header is not this version's registration-experiment header; "
-                                  "use another file");
+        throw InputError(label_ +
+                         ": its header is not this version's registration-experiment header; "
+                         "use another file");
       kept += line + "\n";
       continue;
     }

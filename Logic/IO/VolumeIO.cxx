@@ -129,9 +129,7 @@ VolumeF readVolume(const std::string& path) {
       raw = itkbridge::readImageFile(path, kind->format);
       if (raw.dimensions != 3) throw InputError("it is a 2D image; a volume needs 3 dimensions");
     }
-  } catch (const InputError& e) {
-    throw InputError(what + e.what());
-  }
+  } catch (const InputError& e) { throw InputError(what + e.what()); }
   VolumeF volume = fromRaw(std::move(raw));
   const std::string problem = volumeProblem(volume);
   if (!problem.empty()) throw InputError(what + problem);
@@ -141,7 +139,8 @@ VolumeF readVolume(const std::string& path) {
 void writeVolume(const VolumeF& volume, const std::string& path, VoxelType onDisk, bool compress) {
   const std::string what = "cannot write volume " + path + ": ";
   const auto kind = fileKind(path);
-  if (!kind) throw InputError(what + "unknown file extension (" + kSupported + "; a DICOM series needs writeDicomSeries)");
+  if (!kind)
+    throw InputError(what + "unknown file extension (" + kSupported + "; a DICOM series needs writeDicomSeries)");
   std::string problem = volumeProblem(volume);
   if (problem.empty() && onDisk == VoxelType::Int16) problem = int16Problem(volume);
   if (!problem.empty()) throw InputError(what + problem);
@@ -154,9 +153,7 @@ void writeVolume(const VolumeF& volume, const std::string& path, VoxelType onDis
   const auto write = [&](const std::string& file) {
     try {
       itkbridge::writeImageFile(raw, file, kind->format, disk, compress);
-    } catch (const InputError& e) {
-      throw InputError(what + e.what());
-    }
+    } catch (const InputError& e) { throw InputError(what + e.what()); }
   };
   if (kind->detached) {
     writeDetachedAtomically(path, write);
@@ -175,8 +172,7 @@ void writeDicomSeries(const VolumeF& volume, const std::string& folderPath) {
   if (fs::exists(folder, ec) && !(fs::is_directory(folder, ec) && fs::is_empty(folder, ec)))
     throw InputError(what + "it exists and is not an empty folder");
 
-  const itkbridge::RawImage raw =
-      toRaw(volume.direction.determinant() < 0 ? reverseSlices(volume) : volume);
+  const itkbridge::RawImage raw = toRaw(volume.direction.determinant() < 0 ? reverseSlices(volume) : volume);
   const std::string scratch = temporarySibling(folder);
   try {
     fs::create_directory(scratch);

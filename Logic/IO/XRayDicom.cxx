@@ -34,7 +34,8 @@ std::vector<double> numbers(const std::string& value, const std::string& tagName
     try {
       size_t used = 0;
       const double v = std::stod(part.substr(b), &used);
-      if (part.find_first_not_of(' ', b + used) != std::string::npos || !std::isfinite(v)) throw std::invalid_argument(part);
+      if (part.find_first_not_of(' ', b + used) != std::string::npos || !std::isfinite(v))
+        throw std::invalid_argument(part);
       out.push_back(v);
     } catch (const std::exception&) {
       throw InputError(path + ": " + tagName + " holds \"" + value + "\", not a number");
@@ -73,13 +74,11 @@ std::string textTag(const itkbridge::XRayDicomRaw& raw, const char* key) {
 XRayDicomFrame readXRayDicom(const std::string& path, int frame) {
   itkbridge::XRayDicomRaw raw;
   try {
-    raw = itkbridge::readXRayDicomFile(path, frame,
-                                       {kSid, kSod, kImagerSpacing, kPixelSpacing, kPrimary, kSecondary, kIntensifier,
-                                        kMagnification, kPrimaryIncrement, kSecondaryIncrement, kModality, kPhotometric,
-                                        kTransferSyntax});
-  } catch (const InputError& e) {
-    throw InputError(path + ": " + e.what());
-  }
+    raw = itkbridge::readXRayDicomFile(
+        path, frame,
+        {kSid, kSod, kImagerSpacing, kPixelSpacing, kPrimary, kSecondary, kIntensifier, kMagnification,
+         kPrimaryIncrement, kSecondaryIncrement, kModality, kPhotometric, kTransferSyntax});
+  } catch (const InputError& e) { throw InputError(path + ": " + e.what()); }
   XRayDicomFrame f;
   XRayDicomGeometry& g = f.geometry;
   g.width = raw.columns;
@@ -111,7 +110,8 @@ CArmSpec carmFromDicom(const XRayDicomGeometry& g, const CArmFromDicomOptions& o
   if (!g.sid && !o.sid) missing.push_back("DistanceSourceToDetector (0018,1110) (or give --sid)");
   if (!g.imagerPixelSpacing && !o.pixelSpacing) {
     std::string m = "ImagerPixelSpacing (0018,1164) (or give --pixel-spacing";
-    if (g.pixelSpacing) m += "; PixelSpacing (0028,0030) is present but is not substituted: it may be calibrated at the patient";
+    if (g.pixelSpacing)
+      m += "; PixelSpacing (0028,0030) is present but is not substituted: it may be calibrated at the patient";
     if (g.intensifierSize) m += "; IntensifierSize (0018,1162) is the field diameter, not a pixel spacing";
     missing.push_back(m + ")");
   }
@@ -141,14 +141,15 @@ CArmSpec carmFromDicom(const XRayDicomGeometry& g, const CArmFromDicomOptions& o
     else note("DistanceSourceToPatient (0018,1111) is not between 0 and the SID: left out");
   }
   if (g.primaryDeg && g.secondaryDeg) c.angles = CArmSpec::Angles{*g.primaryDeg, *g.secondaryDeg};
-  else if (g.primaryDeg || g.secondaryDeg) note("only one positioner angle (0018,1510/1511) is present: angles left out");
+  else if (g.primaryDeg || g.secondaryDeg)
+    note("only one positioner angle (0018,1510/1511) is present: angles left out");
   if (g.perFrameAngles && c.angles)
     note("the file has per-frame angle increments (0018,1520/1521); carm.json carries the base angles");
   c.intensity = CArmSpec::Intensity::Display;
   // X-ray viewers show attenuation dark; MONOCHROME1 is displayed inverted (its lowest value
   // white), so there attenuation is stored as high values.
-  c.polarity = g.photometric == "MONOCHROME1" ? CArmSpec::Polarity::AttenuatingBright
-                                              : CArmSpec::Polarity::AttenuatingDark;
+  c.polarity =
+      g.photometric == "MONOCHROME1" ? CArmSpec::Polarity::AttenuatingBright : CArmSpec::Polarity::AttenuatingDark;
   return c;
 }
 

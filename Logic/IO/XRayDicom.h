@@ -13,19 +13,19 @@ namespace mtfn {
 
 /// The geometry tags of an X-ray DICOM file, as stored (absent when the file lacks them).
 struct XRayDicomGeometry {
-  int width = 0, height = 0, frames = 0;  ///< Columns, Rows, Number of Frames
+  int width = 0, height = 0, frames = 0; ///< Columns, Rows, Number of Frames
   std::string modality, photometric, transferSyntax;
-  std::optional<double> sid;              ///< DistanceSourceToDetector (0018,1110), mm
-  std::optional<double> sod;              ///< DistanceSourceToPatient (0018,1111), mm
+  std::optional<double> sid; ///< DistanceSourceToDetector (0018,1110), mm
+  std::optional<double> sod; ///< DistanceSourceToPatient (0018,1111), mm
   /// ImagerPixelSpacing (0018,1164) as [s_u, s_v] mm (the file stores row spacing first,
   /// i.e. s_v \ s_u): at the detector's front plane, what carm.json needs.
   std::optional<Vec2> imagerPixelSpacing;
-  std::optional<Vec2> pixelSpacing;       ///< PixelSpacing (0028,0030) as [s_u, s_v]; reported, never used for carm.json
-  std::optional<double> primaryDeg;       ///< PositionerPrimaryAngle (0018,1510), LAO > 0
-  std::optional<double> secondaryDeg;     ///< PositionerSecondaryAngle (0018,1511), CRA > 0
-  std::optional<double> intensifierSize;  ///< IntensifierSize (0018,1162), mm
-  std::optional<double> magnification;    ///< EstimatedRadiographicMagnificationFactor (0018,1114)
-  bool perFrameAngles = false;            ///< PositionerPrimary/SecondaryAngleIncrement (0018,1520/1521) present
+  std::optional<Vec2> pixelSpacing;      ///< PixelSpacing (0028,0030) as [s_u, s_v]; reported, never used for carm.json
+  std::optional<double> primaryDeg;      ///< PositionerPrimaryAngle (0018,1510), LAO > 0
+  std::optional<double> secondaryDeg;    ///< PositionerSecondaryAngle (0018,1511), CRA > 0
+  std::optional<double> intensifierSize; ///< IntensifierSize (0018,1162), mm
+  std::optional<double> magnification;   ///< EstimatedRadiographicMagnificationFactor (0018,1114)
+  bool perFrameAngles = false;           ///< PositionerPrimary/SecondaryAngleIncrement (0018,1520/1521) present
 };
 
 struct XRayDicomFrame {
@@ -38,8 +38,9 @@ struct XRayDicomFrame {
 XRayDicomFrame readXRayDicom(const std::string& path, int frame = 0);
 
 struct CArmFromDicomOptions {
-  std::optional<double> pixelSpacing; ///< mm per pixel (isotropic), used when ImagerPixelSpacing is absent or to override it
-  std::optional<double> sid;          ///< mm, used when DistanceSourceToDetector is absent or to override it
+  std::optional<double>
+      pixelSpacing;          ///< mm per pixel (isotropic), used when ImagerPixelSpacing is absent or to override it
+  std::optional<double> sid; ///< mm, used when DistanceSourceToDetector is absent or to override it
 };
 
 /// carm.json from the geometry: image_size, pixel_spacing = ImagerPixelSpacing (or the

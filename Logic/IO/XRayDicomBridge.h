@@ -10,7 +10,7 @@ namespace mtfn::itkbridge {
 /// One frame of a DICOM X-ray image file and the header tags asked for.
 struct XRayDicomRaw {
   int columns = 0, rows = 0, frames = 0;
-  std::vector<float> pixels;               ///< the requested frame, row 0 first, rescale applied
+  std::vector<float> pixels; ///< the requested frame, row 0 first, rescale applied
   /// "gggg|eeee" (lower-case hex, as GDCM names them) -> the value as stored, trimmed;
   /// only the tags present in the file.
   std::map<std::string, std::string> tags;

@@ -35,7 +35,8 @@ XRayDicomRaw readXRayDicomFile(const std::string& path, int frame, const std::ve
     raw.rows = static_cast<int>(io->GetDimensions(1));
     raw.frames = io->GetNumberOfDimensions() > 2 ? static_cast<int>(io->GetDimensions(2)) : 1;
     if (frame < 0 || frame >= raw.frames)
-      throw InputError("frame " + std::to_string(frame) + " does not exist (the file has " + std::to_string(raw.frames) +
+      throw InputError("frame " + std::to_string(frame) + " does not exist (the file has " +
+                       std::to_string(raw.frames) +
                        (raw.frames == 1 ? " frame)" : " frames, 0 to " + std::to_string(raw.frames - 1) + ")"));
     const itk::MetaDataDictionary& dict = io->GetMetaDataDictionary();
     for (const std::string& key : tagKeys) {
@@ -72,9 +73,7 @@ XRayDicomRaw readXRayDicomFile(const std::string& path, int frame, const std::ve
     const float* p = img->GetBufferPointer() + plane * static_cast<size_t>(frame);
     raw.pixels.assign(p, p + plane);
     return raw;
-  } catch (const itk::ExceptionObject& e) {
-    throw InputError(describe(e));
-  } catch (const std::bad_alloc&) {
+  } catch (const itk::ExceptionObject& e) { throw InputError(describe(e)); } catch (const std::bad_alloc&) {
     throw InputError("not enough memory for its pixel data");
   }
 }

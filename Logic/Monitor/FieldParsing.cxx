@@ -64,21 +64,21 @@ std::string normalizeOverlayText(const std::string& text) {
 std::string defaultFieldPattern(MonitorFieldKind kind) {
   const std::string n = kNumber, s = kSigned;
   switch (kind) {
-  case MonitorFieldKind::Sid:
-    // The label's letters are not needed for the value: I/1 and D/0 confusions in it are
-    // taken ("S1D", "S10"), and a unit cut to its first letter ("C", "M") still tells cm from mm
-    // (and a wrong unit gives a value out of the SID's range).
-    // Any other short label ("SD", "SS" for a misread "SID") only before a space or colon:
-    // the field's region says what it shows, and glued to the digits it could swallow one.
-    return "(?:(?:SID|S1D|SI0|S10|5ID|FDA|FFA)(?: ?[:=])? ?|[A-Z5][A-Z0-9]{0,3}(?: ?[:=] ?| ))" + n + " ?(CM|MM|C|M)?";
-  case MonitorFieldKind::Primary:
-    return "(LAO|RAO)(?: ?:)? ?" + n + "|" + n + " ?(LAO|RAO)|(?:PRIM(?:ARY|AER)?|ROT|P)?(?: ?:)? ?" + s;
-  case MonitorFieldKind::Secondary:
-    return "(CRAN|CRA|CAUD|CAU|KRAN|KRA|KAUD|KAU)(?: ?:)? ?" + n + "|" + n +
-           " ?(CRAN|CRA|CAUD|CAU|KRAN|KRA|KAUD|KAU)|(?:SEC(?:ONDARY)?|SEK(?:UNDAER)?|ANG|S)?(?: ?:)? ?" + s;
-  case MonitorFieldKind::Zoom:
-    return "(?:ZOOM|FD|FOV|FIELD|FELD|FORMAT)(?: ?:)? ?" + n + " ?(CM|MM|IN|C|M)?";
-  case MonitorFieldKind::Extra: return "";
+    case MonitorFieldKind::Sid:
+      // The label's letters are not needed for the value: I/1 and D/0 confusions in it are
+      // taken ("S1D", "S10"), and a unit cut to its first letter ("C", "M") still tells cm from mm
+      // (and a wrong unit gives a value out of the SID's range).
+      // Any other short label ("SD", "SS" for a misread "SID") only before a space or colon:
+      // the field's region says what it shows, and glued to the digits it could swallow one.
+      return "(?:(?:SID|S1D|SI0|S10|5ID|FDA|FFA)(?: ?[:=])? ?|[A-Z5][A-Z0-9]{0,3}(?: ?[:=] ?| ))" + n +
+             " ?(CM|MM|C|M)?";
+    case MonitorFieldKind::Primary:
+      return "(LAO|RAO)(?: ?:)? ?" + n + "|" + n + " ?(LAO|RAO)|(?:PRIM(?:ARY|AER)?|ROT|P)?(?: ?:)? ?" + s;
+    case MonitorFieldKind::Secondary:
+      return "(CRAN|CRA|CAUD|CAU|KRAN|KRA|KAUD|KAU)(?: ?:)? ?" + n + "|" + n +
+             " ?(CRAN|CRA|CAUD|CAU|KRAN|KRA|KAUD|KAU)|(?:SEC(?:ONDARY)?|SEK(?:UNDAER)?|ANG|S)?(?: ?:)? ?" + s;
+    case MonitorFieldKind::Zoom: return "(?:ZOOM|FD|FOV|FIELD|FELD|FORMAT)(?: ?:)? ?" + n + " ?(CM|MM|IN|C|M)?";
+    case MonitorFieldKind::Extra: return "";
   }
   return "";
 }
@@ -86,25 +86,25 @@ std::string defaultFieldPattern(MonitorFieldKind kind) {
 std::string defaultFieldWhitelist(MonitorFieldKind kind) {
   const std::string digits = "0123456789.,:+- ";
   switch (kind) {
-  case MonitorFieldKind::Sid: return digits + "SIDFAcmCM";
-  // Upper case only but for "cm": lower-case letters are where Tesseract puts misreadings
-  // ("crr" for "cm" when 'r' is allowed).
-  case MonitorFieldKind::Primary: return digits + "LAORPIMY\xC2\xB0";
-  // No S: it reads "CRA 5" as "CRAS". Layouts with SEC/SEK labels give their own whitelist.
-  case MonitorFieldKind::Secondary: return digits + "CRAUDNK\xC2\xB0";
-  case MonitorFieldKind::Zoom: return digits + "ZOMFDVIELRATcmCMN\"";
-  case MonitorFieldKind::Extra: return "";
+    case MonitorFieldKind::Sid: return digits + "SIDFAcmCM";
+    // Upper case only but for "cm": lower-case letters are where Tesseract puts misreadings
+    // ("crr" for "cm" when 'r' is allowed).
+    case MonitorFieldKind::Primary: return digits + "LAORPIMY\xC2\xB0";
+    // No S: it reads "CRA 5" as "CRAS". Layouts with SEC/SEK labels give their own whitelist.
+    case MonitorFieldKind::Secondary: return digits + "CRAUDNK\xC2\xB0";
+    case MonitorFieldKind::Zoom: return digits + "ZOMFDVIELRATcmCMN\"";
+    case MonitorFieldKind::Extra: return "";
   }
   return "";
 }
 
 std::pair<double, double> defaultFieldRange(MonitorFieldKind kind) {
   switch (kind) {
-  case MonitorFieldKind::Sid: return {500, 1600};
-  case MonitorFieldKind::Primary: return {-185, 185};
-  case MonitorFieldKind::Secondary: return {-95, 95};
-  case MonitorFieldKind::Zoom: return {40, 600};
-  case MonitorFieldKind::Extra: return {-1e300, 1e300};
+    case MonitorFieldKind::Sid: return {500, 1600};
+    case MonitorFieldKind::Primary: return {-185, 185};
+    case MonitorFieldKind::Secondary: return {-95, 95};
+    case MonitorFieldKind::Zoom: return {40, 600};
+    case MonitorFieldKind::Extra: return {-1e300, 1e300};
   }
   return {-1e300, 1e300};
 }

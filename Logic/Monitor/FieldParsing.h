@@ -28,7 +28,7 @@ struct ParsedField {
   /// "" when parsed and plausible; otherwise "unparsed" (the text does not match the pattern),
   /// "no_unit" (no unit in the text nor in the layout) or "out_of_range".
   std::string flag;
-  std::string problem;         ///< a sentence for people, "" when parsed
+  std::string problem; ///< a sentence for people, "" when parsed
   /// The captured number, direction label and unit as read ("" when none), normalised.
   std::string numberText, labelText, unitText;
 };

@@ -72,7 +72,8 @@ cv::Rect fieldRegion(const cv::Rect& line, const std::vector<cv::Rect>& all, con
   int up = line.height * 3 / 5, down = line.height * 3 / 5;
   for (const cv::Rect& o : all) {
     if (o == line) continue;
-    const bool columns = std::min(o.x + o.width, line.x + line.width + line.width / 2) > std::max(o.x, line.x - line.height);
+    const bool columns =
+        std::min(o.x + o.width, line.x + line.width + line.width / 2) > std::max(o.x, line.x - line.height);
     if (!columns) continue;
     if (o.y + o.height <= line.y) up = std::min(up, (line.y - (o.y + o.height)) / 2);
     if (o.y >= line.y + line.height) down = std::min(down, (o.y - (line.y + line.height)) / 2);
@@ -99,7 +100,10 @@ LayoutSearchResult discoverMonitorLayout(OverlayReader& reader, const cv::Mat& f
     if (!crop.hasFlag("no_monitor_border")) out.layout.fluoroRegion = normalizedRegion(crop.rect, g.size());
   }
   const std::vector<cv::Rect> lines = textLines(g, search);
-  struct Claim { MonitorField field; double confidence = -1; };
+  struct Claim {
+    MonitorField field;
+    double confidence = -1;
+  };
   std::map<MonitorFieldKind, Claim> claims;
   const MonitorFieldKind kinds[] = {MonitorFieldKind::Sid, MonitorFieldKind::Primary, MonitorFieldKind::Secondary,
                                     MonitorFieldKind::Zoom};

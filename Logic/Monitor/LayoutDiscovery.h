@@ -15,14 +15,14 @@
 namespace mtfn {
 
 struct LayoutSearchLine {
-  cv::Rect box;        ///< the text line found, px of the frame
-  std::string text;    ///< what was read
-  std::string kind;    ///< the field kind it parsed as, "" when none
+  cv::Rect box;     ///< the text line found, px of the frame
+  std::string text; ///< what was read
+  std::string kind; ///< the field kind it parsed as, "" when none
 };
 
 struct LayoutSearchResult {
-  MonitorLayout layout;                 ///< fields found (possibly none); fluoro_region from the crop
-  std::vector<LayoutSearchLine> lines;  ///< every text line looked at, for diagnostics
+  MonitorLayout layout;                ///< fields found (possibly none); fluoro_region from the crop
+  std::vector<LayoutSearchLine> lines; ///< every text line looked at, for diagnostics
 };
 
 /// Search `frame` outside `crop` (the whole frame when crop.found is false) for the known

@@ -24,10 +24,11 @@ cv::Mat monitorGrey(const cv::Mat& frame) {
     throw InputError("the monitor frame must be 8- or 16-bit (got OpenCV depth " + std::to_string(frame.depth()) + ")");
   cv::Mat g;
   switch (frame.channels()) {
-  case 1: g = frame; break;
-  case 3: cv::cvtColor(frame, g, cv::COLOR_BGR2GRAY); break;
-  case 4: cv::cvtColor(frame, g, cv::COLOR_BGRA2GRAY); break;
-  default: throw InputError("the monitor frame has " + std::to_string(frame.channels()) + " channels (1, 3 or 4 expected)");
+    case 1: g = frame; break;
+    case 3: cv::cvtColor(frame, g, cv::COLOR_BGR2GRAY); break;
+    case 4: cv::cvtColor(frame, g, cv::COLOR_BGRA2GRAY); break;
+    default:
+      throw InputError("the monitor frame has " + std::to_string(frame.channels()) + " channels (1, 3 or 4 expected)");
   }
   if (g.depth() == CV_16U) g.convertTo(g, CV_8U, 1.0 / 257.0);
   return g;
@@ -141,9 +142,8 @@ MonitorCrop cropFromRectangle(cv::Size frameSize, const cv::Rect& rect) {
   if (rect.width <= 0 || rect.height <= 0 || rect.x < 0 || rect.y < 0 || rect.x + rect.width > frameSize.width ||
       rect.y + rect.height > frameSize.height)
     throw InputError("the fluoro rectangle [" + std::to_string(rect.x) + ", " + std::to_string(rect.y) + ", " +
-                     std::to_string(rect.width) + ", " + std::to_string(rect.height) +
-                     "] is not inside the frame of " + std::to_string(frameSize.width) + " x " +
-                     std::to_string(frameSize.height) + " px");
+                     std::to_string(rect.width) + ", " + std::to_string(rect.height) + "] is not inside the frame of " +
+                     std::to_string(frameSize.width) + " x " + std::to_string(frameSize.height) + " px");
   MonitorCrop crop;
   crop.found = true;
   crop.rect = rect;

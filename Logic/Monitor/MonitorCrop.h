@@ -13,9 +13,9 @@
 namespace mtfn {
 
 struct MonitorCrop {
-  bool found = false;       ///< false: no fluoroscopic region (see flags); rect and mask are empty
+  bool found = false; ///< false: no fluoroscopic region (see flags); rect and mask are empty
   enum class Shape { Rectangle, Circle, Irregular } shape = Shape::Rectangle;
-  cv::Rect rect;            ///< the crop, px of the frame (column, row of its top-left corner)
+  cv::Rect rect; ///< the crop, px of the frame (column, row of its top-left corner)
   /// CV_8U, rect.size(): 255 inside the field of view (the circle of an image intensifier,
   /// the whole rectangle of a flat detector), 0 outside.
   cv::Mat mask;

@@ -10,11 +10,11 @@ namespace mtfn {
 
 const char* monitorFieldKindName(MonitorFieldKind kind) {
   switch (kind) {
-  case MonitorFieldKind::Sid: return "sid";
-  case MonitorFieldKind::Primary: return "primary";
-  case MonitorFieldKind::Secondary: return "secondary";
-  case MonitorFieldKind::Zoom: return "zoom";
-  case MonitorFieldKind::Extra: return "extra";
+    case MonitorFieldKind::Sid: return "sid";
+    case MonitorFieldKind::Primary: return "primary";
+    case MonitorFieldKind::Secondary: return "secondary";
+    case MonitorFieldKind::Zoom: return "zoom";
+    case MonitorFieldKind::Extra: return "extra";
   }
   return "extra";
 }
@@ -69,16 +69,16 @@ std::string monitorLayoutProblem(const MonitorLayout& layout) {
       }
     }
     switch (f.kind) {
-    case MonitorFieldKind::Sid:
-    case MonitorFieldKind::Zoom:
-      if (!f.unit.empty() && f.unit != "cm" && f.unit != "mm" && f.unit != "in")
-        return at + ".unit must be \"cm\", \"mm\" or \"in\"";
-      break;
-    case MonitorFieldKind::Primary:
-    case MonitorFieldKind::Secondary:
-      if (!f.unit.empty() && f.unit != "deg") return at + ".unit must be \"deg\"";
-      break;
-    case MonitorFieldKind::Extra: break;
+      case MonitorFieldKind::Sid:
+      case MonitorFieldKind::Zoom:
+        if (!f.unit.empty() && f.unit != "cm" && f.unit != "mm" && f.unit != "in")
+          return at + ".unit must be \"cm\", \"mm\" or \"in\"";
+        break;
+      case MonitorFieldKind::Primary:
+      case MonitorFieldKind::Secondary:
+        if (!f.unit.empty() && f.unit != "deg") return at + ".unit must be \"deg\"";
+        break;
+      case MonitorFieldKind::Extra: break;
     }
     if (f.min && !std::isfinite(*f.min)) return at + ".min is not finite";
     if (f.max && !std::isfinite(*f.max)) return at + ".max is not finite";

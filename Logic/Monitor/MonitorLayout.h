@@ -26,13 +26,13 @@ enum class MonitorFieldKind {
   Extra      ///< any other text (kV, mA, dose, clock): the raw text only, unless a pattern yields a number
 };
 
-const char* monitorFieldKindName(MonitorFieldKind kind);            ///< "sid", "primary", ...
+const char* monitorFieldKindName(MonitorFieldKind kind); ///< "sid", "primary", ...
 std::optional<MonitorFieldKind> monitorFieldKindFromName(const std::string& name);
 
 struct MonitorField {
-  std::string name;            ///< unique in the layout; "sid", "primary", "secondary", "zoom", or free
+  std::string name; ///< unique in the layout; "sid", "primary", "secondary", "zoom", or free
   MonitorFieldKind kind = MonitorFieldKind::Extra;
-  NormalizedRect region;       ///< where the whole line (label and value) is shown
+  NormalizedRect region; ///< where the whole line (label and value) is shown
   /// ECMAScript regular expression the whole read line must match (upper case, runs of
   /// spaces as one); empty: the kind's default (Monitor/FieldParsing.h). Its first capture
   /// group that holds a number is the value; a group holding a direction label (LAO, RAO,

@@ -10,7 +10,8 @@ namespace mtfn {
 MonitorSpacingCalibration calibrateMonitorPixelSpacing(const cv::Mat& lineIntegral, double sidMm,
                                                        const FrameDefinition& frame,
                                                        const MonitorSpacingOptions& options) {
-  if (!(sidMm > 0) || !std::isfinite(sidMm)) throw InputError("monitor spacing calibration: the SID must be a positive number of mm");
+  if (!(sidMm > 0) || !std::isfinite(sidMm))
+    throw InputError("monitor spacing calibration: the SID must be a positive number of mm");
   if (lineIntegral.empty() || lineIntegral.type() != CV_32F)
     throw InputError("monitor spacing calibration: the picture must be a non-empty CV_32F line-integral image");
   if (options.iterations < 1) throw InputError("monitor spacing calibration: iterations must be >= 1");

@@ -19,18 +19,18 @@ struct MonitorSpacingOptions {
   /// First guess, mm per monitor px (it sets the expected fiducial sizes of the first
   /// detection); 0: a 300 mm field across the picture's larger side.
   double initialSpacingMm = 0;
-  int iterations = 3;            ///< detection + DLT rounds, each with the spacing of the one before
+  int iterations = 3; ///< detection + DLT rounds, each with the spacing of the one before
   CArmPoseOptions pose;
 };
 
 struct MonitorSpacingCalibration {
-  Vec2 pixelSpacing{0, 0};       ///< mm per monitor px at the detector plane (u, v)
+  Vec2 pixelSpacing{0, 0}; ///< mm per monitor px at the detector plane (u, v)
   /// The DLT-implied SID's jackknife standard deviation over the SID (the spacing's relative
   /// uncertainty); infinity when unknown (fewer than 7 fiducials).
   double relativeSd = 0;
-  int fiducials = 0;             ///< matched fiducials of the last round
-  double dltRmsPx = 0;           ///< the DLT's reprojection RMS, monitor px
-  Vec2 principalPoint{0, 0};     ///< the DLT's, monitor px of the picture (reported; one view fixes it poorly)
+  int fiducials = 0;              ///< matched fiducials of the last round
+  double dltRmsPx = 0;            ///< the DLT's reprojection RMS, monitor px
+  Vec2 principalPoint{0, 0};      ///< the DLT's, monitor px of the picture (reported; one view fixes it poorly)
   std::vector<std::string> notes; ///< the pose estimator's notes and flags of the last round
 };
 

@@ -137,8 +137,8 @@ Prepared prepareLine(const cv::Mat& grey) {
   p.inkBox = box;
   p.inkHeight = box.height;
   const int margin = std::max(2, box.height / 4);
-  const cv::Rect padded = (box + cv::Size(2 * margin, 2 * margin) - cv::Point(margin, margin)) &
-                          cv::Rect(0, 0, grey.cols, grey.rows);
+  const cv::Rect padded =
+      (box + cv::Size(2 * margin, 2 * margin) - cv::Point(margin, margin)) & cv::Rect(0, 0, grey.cols, grey.rows);
   cv::Mat g;
   grey(padded).convertTo(g, CV_32F);
   // Ink mean -> 0, background mean -> 255, either polarity.
@@ -230,8 +230,8 @@ OverlayReader::OverlayReader(const OverlayReaderOptions& options) : impl_(std::m
   limitOpenMPToOneThread();
   // No dictionaries: overlay text is labels and numbers, and a word list only pulls digits
   // towards words. They must be off at Init (they are loaded then).
-  const std::vector<std::string> names{"load_system_dawg", "load_freq_dawg", "load_punc_dawg", "load_number_dawg",
-                                       "load_unambig_dawg", "load_bigram_dawg"};
+  const std::vector<std::string> names{"load_system_dawg", "load_freq_dawg",    "load_punc_dawg",
+                                       "load_number_dawg", "load_unambig_dawg", "load_bigram_dawg"};
   const std::vector<std::string> values(names.size(), "F");
   if (impl_->api.Init(dir.c_str(), langs.c_str(), tesseract::OEM_LSTM_ONLY, nullptr, 0, &names, &values, false) != 0)
     throw InputError("tessdata: Tesseract could not start with language '" + langs + "' from " + dir);
@@ -282,10 +282,10 @@ LineText OverlayReader::Impl::recognise(const cv::Mat& line) {
             continue;
           }
           const unsigned char a = alt && alt[0] ? static_cast<unsigned char>(alt[0]) : 0;
-          if ((std::isdigit(a) || a == '.' || a == ',') && a != ch) r.digitAmbiguity = std::max(r.digitAmbiguity, ac / best);
+          if ((std::isdigit(a) || a == '.' || a == ',') && a != ch)
+            r.digitAmbiguity = std::max(r.digitAmbiguity, ac / best);
         } while (choice.Next());
-      }
-      else if (std::isalpha(ch)) r.minLetterConfidence = std::min(r.minLetterConfidence, c);
+      } else if (std::isalpha(ch)) r.minLetterConfidence = std::min(r.minLetterConfidence, c);
     } while (it->Next(tesseract::RIL_SYMBOL));
   }
   api.Clear();
@@ -355,11 +355,11 @@ MonitorReading OverlayReader::read(const cv::Mat& frame, const MonitorLayout& la
     for (const std::string& flag : fr.flags) out.flags.push_back(f.name + ":" + flag);
     if (fr.value) {
       switch (f.kind) {
-      case MonitorFieldKind::Sid: out.sidMm = fr.value; break;
-      case MonitorFieldKind::Primary: out.primaryDeg = fr.value; break;
-      case MonitorFieldKind::Secondary: out.secondaryDeg = fr.value; break;
-      case MonitorFieldKind::Zoom: out.zoomMm = fr.value; break;
-      case MonitorFieldKind::Extra: break;
+        case MonitorFieldKind::Sid: out.sidMm = fr.value; break;
+        case MonitorFieldKind::Primary: out.primaryDeg = fr.value; break;
+        case MonitorFieldKind::Secondary: out.secondaryDeg = fr.value; break;
+        case MonitorFieldKind::Zoom: out.zoomMm = fr.value; break;
+        case MonitorFieldKind::Extra: break;
       }
     }
     out.fields.push_back(std::move(fr));
@@ -374,7 +374,8 @@ Decision OverlayReader::Impl::decide(const MonitorField& f, const cv::Mat& g) {
     d.flag = "absent";
     return d;
   }
-  api.SetVariable("tessedit_char_whitelist", (f.whitelist.empty() ? defaultFieldWhitelist(f.kind) : f.whitelist).c_str());
+  api.SetVariable("tessedit_char_whitelist",
+                  (f.whitelist.empty() ? defaultFieldWhitelist(f.kind) : f.whitelist).c_str());
   const bool geometry = f.kind != MonitorFieldKind::Extra;
   const bool angle = f.kind == MonitorFieldKind::Primary || f.kind == MonitorFieldKind::Secondary;
   const auto confident = [&](const LineText& t) {
@@ -488,7 +489,8 @@ Decision OverlayReader::Impl::decide(const MonitorField& f, const cv::Mat& g) {
     return d;
   }
   if (conflict) d.flag = "disagreement";
-  else if (candidates.size() == 1) d.flag = candidates[0].votes + candidates[0].lowConfidence >= need ? "low_confidence" : "disagreement";
+  else if (candidates.size() == 1)
+    d.flag = candidates[0].votes + candidates[0].lowConfidence >= need ? "low_confidence" : "disagreement";
   else d.flag = firstParse.flag.empty() ? "unparsed" : firstParse.flag;
   return d;
 }

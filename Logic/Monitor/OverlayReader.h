@@ -19,16 +19,16 @@ namespace mtfn {
 struct FieldReading {
   std::string name;
   MonitorFieldKind kind = MonitorFieldKind::Extra;
-  cv::Rect region;         ///< px of the frame
-  std::string rawText;     ///< what Tesseract returned, trimmed ("" when nothing)
+  cv::Rect region;     ///< px of the frame
+  std::string rawText; ///< what Tesseract returned, trimmed ("" when nothing)
   /// mm (SID, zoom) or degrees (LAO > 0, CRA > 0). Present when valid, or when held (the
   /// last good value, this read having failed).
   std::optional<double> value;
-  bool valid = false;      ///< the value was read from this frame's text and is plausible
-  bool held = false;       ///< the value is the last good one; this frame's read failed
-  bool reread = true;      ///< false: the region's pixels were unchanged, the earlier reading is returned
-  int renderingsRead = 0;  ///< renderings of the line Tesseract read for this frame (0 when unchanged)
-  double confidence = 0;   ///< Tesseract's mean word confidence, 0..100 (the least of the agreeing renderings)
+  bool valid = false;             ///< the value was read from this frame's text and is plausible
+  bool held = false;              ///< the value is the last good one; this frame's read failed
+  bool reread = true;             ///< false: the region's pixels were unchanged, the earlier reading is returned
+  int renderingsRead = 0;         ///< renderings of the line Tesseract read for this frame (0 when unchanged)
+  double confidence = 0;          ///< Tesseract's mean word confidence, 0..100 (the least of the agreeing renderings)
   double minSymbolConfidence = 0; ///< the least confident character, 0..100 (of the agreeing renderings)
   /// Why the value is not valid: "absent" (no text in the region), "unparsed", "no_unit",
   /// "out_of_range", "disagreement" (no two renderings agree, or two differ), "low_confidence"; and
@@ -48,9 +48,10 @@ struct MonitorReading {
 };
 
 struct OverlayReaderOptions {
-  std::string tessdataDir;        ///< empty: defaultTessdataDir()
-  std::string language = "eng";   ///< Tesseract language(s), e.g. "eng" or "eng+deu"
-  double minConfidence = 0;       ///< mean word confidence below this: "low_confidence" (Tesseract's word mean is erratic; the agreement of renderings decides)
+  std::string tessdataDir;      ///< empty: defaultTessdataDir()
+  std::string language = "eng"; ///< Tesseract language(s), e.g. "eng" or "eng+deu"
+  double minConfidence =
+      0; ///< mean word confidence below this: "low_confidence" (Tesseract's word mean is erratic; the agreement of renderings decides)
   /// A rendering with a digit (SID, zoom; digits and the direction label for angles) below
   /// this does not count as agreeing. Units and the SID label do not count: a misread unit
   /// gives a value out of range, and the label carries no value.
@@ -66,8 +67,8 @@ std::string defaultTessdataDir();
 
 /// What Tesseract returned for one rendering of a line.
 struct LineText {
-  std::string text;              ///< trimmed
-  double confidence = 0;         ///< mean word confidence, 0..100
+  std::string text;               ///< trimmed
+  double confidence = 0;          ///< mean word confidence, 0..100
   double minSymbolConfidence = 0; ///< the least confident character, 0..100
   double minDigitConfidence = 0;  ///< the least confident of the digits, '.', '+', '-' (100 when none)
   double minLetterConfidence = 0; ///< the least confident of the letters (100 when none)
@@ -79,11 +80,11 @@ struct LineText {
 /// One line of text read from a grey region: the building block of read() and of the
 /// layout search (Monitor/LayoutDiscovery.h).
 struct LineRead {
-  bool absent = false;           ///< no text-like contrast in the region
-  std::string text;              ///< the first rendering's text, trimmed
+  bool absent = false;                            ///< no text-like contrast in the region
+  std::string text;                               ///< the first rendering's text, trimmed
   double confidence = 0, minSymbolConfidence = 0; ///< the first rendering's
-  std::vector<LineText> readings; ///< every rendering read, in order (the first included)
-  cv::Rect inkBox;               ///< the text's bounding box inside the region, px
+  std::vector<LineText> readings;                 ///< every rendering read, in order (the first included)
+  cv::Rect inkBox;                                ///< the text's bounding box inside the region, px
 };
 class OverlayReader {
 public:

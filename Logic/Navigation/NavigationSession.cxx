@@ -27,7 +27,8 @@ double median(std::vector<double> v) {
 /// Rotation (deg) and translation (mm) between two rigid transforms.
 std::pair<double, double> rigidDifference(const Mat4& a, const Mat4& b) {
   const Mat4 d = invertRigid(a) * b;
-  return {rotationAngle(d.topLeftCorner<3, 3>()) * 180 / M_PI, (a.topRightCorner<3, 1>() - b.topRightCorner<3, 1>()).norm()};
+  return {rotationAngle(d.topLeftCorner<3, 3>()) * 180 / M_PI,
+          (a.topRightCorner<3, 1>() - b.topRightCorner<3, 1>()).norm()};
 }
 
 cv::Mat grey(const cv::Mat& image) {
@@ -43,9 +44,11 @@ void addFlag(std::vector<std::string>& flags, const std::string& f) {
 
 } // namespace
 
-bool registrationCostSuspect(double cost, const std::vector<double>& good, const NavigationConfig& c, std::string* why) {
+bool registrationCostSuspect(double cost, const std::vector<double>& good, const NavigationConfig& c,
+                             std::string* why) {
   if (!(cost <= c.suspectAbsoluteCost)) {
-    if (why) *why = "cost " + std::to_string(cost) + " above the absolute threshold " + std::to_string(c.suspectAbsoluteCost);
+    if (why)
+      *why = "cost " + std::to_string(cost) + " above the absolute threshold " + std::to_string(c.suspectAbsoluteCost);
     return true;
   }
   if (good.size() < 2) return false;
@@ -55,12 +58,14 @@ bool registrationCostSuspect(double cost, const std::vector<double>& good, const
   const double margin = std::max(c.suspectMinMargin, c.suspectMads * median(dev));
   if (cost <= m + margin) return false;
   if (why)
-    *why = "cost " + std::to_string(cost) + " above this patient's good registrations (median " + std::to_string(m) + " + " +
-           std::to_string(margin) + ")";
+    *why = "cost " + std::to_string(cost) + " above this patient's good registrations (median " + std::to_string(m) +
+           " + " + std::to_string(margin) + ")";
   return true;
 }
 
-bool NavigationState::hasFlag(const std::string& f) const { return std::find(flags.begin(), flags.end(), f) != flags.end(); }
+bool NavigationState::hasFlag(const std::string& f) const {
+  return std::find(flags.begin(), flags.end(), f) != flags.end();
+}
 
 /// The geometry in use: the last shot's P and C-arm pose, the patient pose (registered, or
 /// the last good one carried over), and the flags that shot left.
@@ -90,11 +95,14 @@ NavigationSession::NavigationSession(NavigationConfig config, std::shared_ptr<co
     : config_(std::move(config)), ct_(std::move(ct)), prepared_(std::make_unique<Prepared>()) {
   if (config_.carm.width <= 0 || config_.carm.height <= 0 || !(config_.carm.sid > 0))
     throw InputError("navigation: the C-arm's image size and SID must be positive");
-  if (config_.frame.fiducials.size() < 4) throw InputError("navigation: the frame definition has fewer than 4 fiducials");
+  if (config_.frame.fiducials.size() < 4)
+    throw InputError("navigation: the frame definition has fewer than 4 fiducials");
   if (const std::string why = rigidTransformProblem(config_.trackerToFG, 1e-4); !why.empty())
     throw InputError("navigation: TrackerToFG is not rigid: " + why);
-  if (!(config_.monitorI0 > 0) || !(config_.monitorGamma > 0)) throw InputError("navigation: monitor i0 and gamma must be positive");
-  if ((config_.tipInTool - config_.shaftInTool).norm() < 1e-9) throw InputError("navigation: tool tip and shaft point coincide");
+  if (!(config_.monitorI0 > 0) || !(config_.monitorGamma > 0))
+    throw InputError("navigation: monitor i0 and gamma must be positive");
+  if ((config_.tipInTool - config_.shaftInTool).norm() < 1e-9)
+    throw InputError("navigation: tool tip and shaft point coincide");
   config_.registration.threads = 1;
   worker_ = std::thread([this] { work(); });
 }
@@ -113,12 +121,13 @@ cv::Mat NavigationSession::conditionFrame(const cv::Mat& image) const {
   cv::Mat g = grey(image);
   if (config_.layout) {
     const MonitorCrop crop = cropForLayout(g, *config_.layout);
-    if (!crop.found) throw ProcessingError("no fluoroscopic region in the monitor frame (layout " + config_.layout->name + ")");
+    if (!crop.found)
+      throw ProcessingError("no fluoroscopic region in the monitor frame (layout " + config_.layout->name + ")");
     g = croppedFluoro(g, crop);
   }
   cv::Mat v, L;
   g.convertTo(v, CV_32F, 1.0 / config_.monitorI0);
-  cv::max(v, 1e-3, v);  // keep the logarithm finite on black pixels
+  cv::max(v, 1e-3, v); // keep the logarithm finite on black pixels
   cv::min(v, 1.0, v);
   cv::log(v, L);
   L *= -1.0 / config_.monitorGamma;
@@ -146,7 +155,7 @@ bool NavigationSession::onFrame(const MonitorFrame& frame) {
                      std::abs(best->senderTime + config_.trackerTimeOffset - frame.senderTime))
       best = &r;
   if (best) job->reference = best->toolToTracker;
-  if (runningCancel_) runningCancel_->cancel();  // a newer shot makes the running one moot
+  if (runningCancel_) runningCancel_->cancel(); // a newer shot makes the running one moot
   pending_ = std::move(job);
   cv_.notify_all();
   return true;
@@ -155,10 +164,12 @@ bool NavigationSession::onFrame(const MonitorFrame& frame) {
 void NavigationSession::onReferenceSample(const TrackerSample& sample) {
   std::lock_guard<std::mutex> lock(mutex_);
   referenceHistory_.push_back(sample);
-  if (referenceHistory_.size() > 256) referenceHistory_.erase(referenceHistory_.begin(), referenceHistory_.begin() + 128);
+  if (referenceHistory_.size() > 256)
+    referenceHistory_.erase(referenceHistory_.begin(), referenceHistory_.begin() + 128);
 }
 
-NavigationState NavigationSession::compute(const TrackerSample& s, const std::shared_ptr<const Calibration>& cal) const {
+NavigationState NavigationSession::compute(const TrackerSample& s,
+                                           const std::shared_ptr<const Calibration>& cal) const {
   NavigationState st;
   st.haveTool = true;
   st.toolSenderTime = s.senderTime;
@@ -184,7 +195,7 @@ NavigationState NavigationSession::onToolSample(const TrackerSample& sample) {
     std::lock_guard<std::mutex> lock(mutex_);
     cal = calibration_;
   }
-  NavigationState st = compute(sample, cal);  // outside the lock: the worker never waits on it
+  NavigationState st = compute(sample, cal); // outside the lock: the worker never waits on it
   std::sort(st.flags.begin(), st.flags.end());
   std::lock_guard<std::mutex> lock(mutex_);
   lastTool_ = sample;
@@ -195,7 +206,8 @@ NavigationState NavigationSession::onToolSample(const TrackerSample& sample) {
 NavigationState NavigationSession::state(NavClock::time_point now) const {
   std::lock_guard<std::mutex> lock(mutex_);
   NavigationState st = last_;
-  if (lastTool_ && calibration_ && (!last_.haveCalibration || last_.shot != calibration_->shot)) st = compute(*lastTool_, calibration_);
+  if (lastTool_ && calibration_ && (!last_.haveCalibration || last_.shot != calibration_->shot))
+    st = compute(*lastTool_, calibration_);
   if (!lastTool_) addFlag(st.flags, "no_tool");
   else if (seconds(now - lastTool_->received) > config_.staleSeconds) addFlag(st.flags, "stale_tool");
   if (!calibration_) addFlag(st.flags, "no_shot");
@@ -266,7 +278,7 @@ void NavigationSession::processShot(Job& job) {
   if (config_.layout) {
     if (!prepared_->ocr) prepared_->ocr = std::make_unique<OverlayReader>();
     const MonitorReading reading = prepared_->ocr->read(grey(job.frame.image), *config_.layout);
-    bool valid = false;  // read from this frame, not held from an earlier one
+    bool valid = false; // read from this frame, not held from an earlier one
     for (const auto& f : reading.fields)
       if (f.kind == MonitorFieldKind::Sid && f.valid) valid = true;
     if (reading.sidMm && valid) {
@@ -278,8 +290,8 @@ void NavigationSession::processShot(Job& job) {
   }
   const cv::Mat L = conditionFrame(job.frame.image);
   if (L.cols != carm.width || L.rows != carm.height)
-    throw InputError("the fluoro image is " + std::to_string(L.cols) + "x" + std::to_string(L.rows) + " px, the C-arm says " +
-                     std::to_string(carm.width) + "x" + std::to_string(carm.height));
+    throw InputError("the fluoro image is " + std::to_string(L.cols) + "x" + std::to_string(L.rows) +
+                     " px, the C-arm says " + std::to_string(carm.width) + "x" + std::to_string(carm.height));
   const CArmCamera camera = carm.camera();
 
   std::shared_ptr<const Calibration> previous;
@@ -312,7 +324,8 @@ void NavigationSession::processShot(Job& job) {
     const auto [deg, mm] = rigidDifference(*lastReference, *job.reference);
     if (deg > config_.referenceMovedDeg || mm > config_.referenceMovedMm) {
       addFlag(rep.flags, "frame_or_patient_moved");
-      rep.notes.push_back("ReferenceToTracker moved " + std::to_string(mm) + " mm, " + std::to_string(deg) + " deg since the last shot");
+      rep.notes.push_back("ReferenceToTracker moved " + std::to_string(mm) + " mm, " + std::to_string(deg) +
+                          " deg since the last shot");
     }
   }
 
@@ -325,9 +338,9 @@ void NavigationSession::processShot(Job& job) {
   for (int attempt = 0; attempt < 2 && !pose; ++attempt) {
     try {
       pose = estimateCArmPose(L, camera, config_.frame, po, cv::Mat(), control);
-    } catch (const std::exception& e) {  // ProcessingError: too few fiducials; InputError: a mirrored image
+    } catch (const std::exception& e) { // ProcessingError: too few fiducials; InputError: a mirrored image
       if (!po.priorFGToSource) rep.notes.push_back(std::string("pose: ") + e.what());
-      po.priorFGToSource.reset();  // a C-arm move beyond the prior's reach: once more without it
+      po.priorFGToSource.reset(); // a C-arm move beyond the prior's reach: once more without it
       if (attempt == 0 && previous) continue;
       break;
     }
@@ -362,7 +375,7 @@ void NavigationSession::processShot(Job& job) {
   cal->P = rep.P;
   cal->FGToSource = rep.FGToSource;
   const Mat4 carried = lastGood.value_or(config_.initialPatientToFG);
-  cal->patientToSource = cal->FGToSource * carried;  // the patient still: valid until the registration says otherwise
+  cal->patientToSource = cal->FGToSource * carried; // the patient still: valid until the registration says otherwise
   cal->flags = rep.flags;
   if (ct_) addFlag(cal->flags, "registration_pending");
   publish(cal);
@@ -412,14 +425,15 @@ void NavigationSession::processShot(Job& job) {
     next->flags = rep.flags;
     if (suspect) {
       addFlag(rep.flags, "registration_suspect");
-      next->flags = rep.flags;  // the carried patient pose stays in use
+      next->flags = rep.flags; // the carried patient pose stays in use
     } else {
       const Mat4 patientToFG = invertRigid(cal->FGToSource) * r.patientToSource;
       if (lastGood) {
         const auto [deg, mm] = rigidDifference(*lastGood, patientToFG);
         if (deg > config_.patientMovedDeg || mm > config_.patientMovedMm) {
           addFlag(rep.flags, "frame_or_patient_moved");
-          rep.notes.push_back("the patient moved " + std::to_string(mm) + " mm, " + std::to_string(deg) + " deg against the frame");
+          rep.notes.push_back("the patient moved " + std::to_string(mm) + " mm, " + std::to_string(deg) +
+                              " deg against the frame");
         }
       }
       next->patientToSource = r.patientToSource;

@@ -51,21 +51,21 @@ struct TrackerSample {
 };
 
 struct NavigationConfig {
-  CArmSpec carm;            ///< the fluoro image's geometry (after the layout's crop); SID re-read when a layout is given
+  CArmSpec carm; ///< the fluoro image's geometry (after the layout's crop); SID re-read when a layout is given
   FrameDefinition frame;
-  Mat4 trackerToFG = Mat4::Identity();   ///< T_MT^FG, the tracker calibration
-  Mat4 initialPatientToFG = Mat4::Identity(); ///< the registration's first start (init.json)
+  Mat4 trackerToFG = Mat4::Identity();            ///< T_MT^FG, the tracker calibration
+  Mat4 initialPatientToFG = Mat4::Identity();     ///< the registration's first start (init.json)
   Vec3 tipInTool{0, 0, 0}, shaftInTool{0, 0, 50}; ///< tool frame, mm (NeedleTipToNeedle)
-  std::optional<Vec3> target;            ///< planned target, Patient mm
+  std::optional<Vec3> target;                     ///< planned target, Patient mm
   /// Monitor grey v -> line integral: L = -ln(v / i0) / gamma (gamma 1: a linear display).
   double monitorI0 = 255, monitorGamma = 1;
-  std::optional<MonitorLayout> layout;   ///< crop the fluoro region and read the SID by OCR
+  std::optional<MonitorLayout> layout; ///< crop the fluoro region and read the SID by OCR
   /// A frame is a new shot when more than newShotFraction of its 64 x 64 thumbnail's pixels
   /// differ from the last shot's by more than newShotGreyLevels (a grabber's noise stays below;
   /// a new exposure, even of a thin object, moves edges).
   double newShotGreyLevels = 3, newShotFraction = 0.005;
-  double staleSeconds = 0.5;             ///< no tool sample for longer: "stale_tool"
-  double trackerTimeOffset = 0;          ///< s added to tracker timestamps to compare them with the image's
+  double staleSeconds = 0.5;    ///< no tool sample for longer: "stale_tool"
+  double trackerTimeOffset = 0; ///< s added to tracker timestamps to compare them with the image's
   /// ReferenceToTracker moving between shots by more than this: "frame_or_patient_moved".
   double referenceMovedMm = 2, referenceMovedDeg = 1;
   /// The patient pose in FG (T_Patient^FG) of a new registration differing from the last good
@@ -91,7 +91,7 @@ bool registrationCostSuspect(double cost, const std::vector<double>& goodCosts, 
 struct ShotReport {
   int index = 0;
   double senderTime = 0;
-  std::optional<double> sidReadMm;      ///< OCR, when a layout is given and the read is valid
+  std::optional<double> sidReadMm; ///< OCR, when a layout is given and the read is valid
   int fiducials = 0;
   double pnpRmsPx = 0;
   bool poseOk = false;
@@ -101,20 +101,20 @@ struct ShotReport {
   Mat4 patientToSource = Mat4::Identity(); ///< the registration's, or FGToSource x last good PatientToFG
   double cost = 0, seconds = 0, poseSeconds = 0;
   long evaluations = 0;
-  double shotToReadySeconds = 0;           ///< shot frame received -> calibration in use
-  std::optional<Mat4> referenceToTracker;  ///< matched by timestamp
+  double shotToReadySeconds = 0;          ///< shot frame received -> calibration in use
+  std::optional<Mat4> referenceToTracker; ///< matched by timestamp
   std::vector<std::string> flags, notes;
 };
 
 /// The navigation's answer for the latest tool sample.
 struct NavigationState {
   bool haveCalibration = false, haveTool = false;
-  int shot = -1;                        ///< the shot whose calibration is in use
+  int shot = -1; ///< the shot whose calibration is in use
   double toolSenderTime = 0, frameSenderTime = 0;
-  ProjectedTool eq1;                    ///< 2D roadmap, px of the fluoro image
-  ToolInPatient eq2;                    ///< tip in the CT (Patient mm), direction, target distance
+  ProjectedTool eq1; ///< 2D roadmap, px of the fluoro image
+  ToolInPatient eq2; ///< tip in the CT (Patient mm), direction, target distance
   std::array<ReslicePlane, 4> planes;
-  std::vector<std::string> flags;       ///< sorted, unique
+  std::vector<std::string> flags; ///< sorted, unique
   bool hasFlag(const std::string& f) const;
 };
 
@@ -153,7 +153,7 @@ private:
   NavigationConfig config_;
   std::shared_ptr<const VolumeF> ct_;
   struct Prepared;
-  std::unique_ptr<Prepared> prepared_;  // level volumes, built on the worker at the first shot
+  std::unique_ptr<Prepared> prepared_; // level volumes, built on the worker at the first shot
 
   mutable std::mutex mutex_;
   mutable std::condition_variable cv_;

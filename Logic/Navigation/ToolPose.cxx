@@ -4,13 +4,15 @@
 
 namespace mtfn {
 
-Mat4 toolToPatient(const Mat4& patientToSource, const Mat4& fgToSource, const Mat4& trackerToFG, const Mat4& toolToTracker) {
+Mat4 toolToPatient(const Mat4& patientToSource, const Mat4& fgToSource, const Mat4& trackerToFG,
+                   const Mat4& toolToTracker) {
   return invertRigid(patientToSource) * fgToSource * trackerToFG * toolToTracker;
 }
 
 ToolInPatient toolInPatient(const Mat4& toolToPatientT, const Vec3& tipInTool, const Vec3& shaftInTool,
                             const std::optional<Vec3>& target) {
-  if ((tipInTool - shaftInTool).norm() < 1e-9) throw InputError("tool tip and shaft point coincide: the needle has no direction");
+  if ((tipInTool - shaftInTool).norm() < 1e-9)
+    throw InputError("tool tip and shaft point coincide: the needle has no direction");
   ToolInPatient r;
   r.toolToPatient = toolToPatientT;
   r.tip = transformPoint(toolToPatientT, tipInTool);

@@ -12,16 +12,17 @@ namespace mtfn {
 /// Eq. 2: ToolToPatient from PatientToSource (the fluoro-CT registration), FGToSource (the
 /// C-arm pose), TrackerToFG (the tracker calibration) and ToolToTracker (the tracker's
 /// sample). All rigid, mm.
-Mat4 toolToPatient(const Mat4& patientToSource, const Mat4& fgToSource, const Mat4& trackerToFG, const Mat4& toolToTracker);
+Mat4 toolToPatient(const Mat4& patientToSource, const Mat4& fgToSource, const Mat4& trackerToFG,
+                   const Mat4& toolToTracker);
 
 /// The tool in the CT: its tip (Patient mm, LPS), the unit direction the needle points to
 /// (from its shaft point toward the tip) and the tip's distance to a planned target.
 struct ToolInPatient {
   Mat4 toolToPatient = Mat4::Identity();
-  Vec3 tip{0, 0, 0};        ///< Patient mm
-  Vec3 direction{0, 0, 1};  ///< unit, shaft -> tip, Patient frame
+  Vec3 tip{0, 0, 0};                      ///< Patient mm
+  Vec3 direction{0, 0, 1};                ///< unit, shaft -> tip, Patient frame
   std::optional<double> targetDistanceMm; ///< |tip - target|, when a target is given
-  std::optional<Vec3> tipToTarget;         ///< target - tip (Patient mm)
+  std::optional<Vec3> tipToTarget;        ///< target - tip (Patient mm)
 };
 
 /// tipInTool / shaftInTool: the tip (pivot calibration) and a point up the shaft in the tool

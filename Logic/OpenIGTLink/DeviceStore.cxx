@@ -33,7 +33,8 @@ void DeviceStore::countBadCrc(const std::string& device, const std::string& type
   e.counters.lastHeaderVersion = version;
 }
 
-void DeviceStore::countMalformed(const std::string& device, const std::string& type, uint16_t version, const std::string& why) {
+void DeviceStore::countMalformed(const std::string& device, const std::string& type, uint16_t version,
+                                 const std::string& why) {
   std::lock_guard<std::mutex> lock(mutex_);
   Entry& e = entry(device, type);
   e.counters.malformed += 1;
@@ -61,7 +62,8 @@ std::optional<DeviceSample> DeviceStore::latest(const std::string& device, const
   return *best;
 }
 
-std::optional<DeviceSample> DeviceStore::latestIfNewer(const std::string& device, const std::string& type, uint64_t& seen) const {
+std::optional<DeviceSample> DeviceStore::latestIfNewer(const std::string& device, const std::string& type,
+                                                       uint64_t& seen) const {
   std::shared_ptr<const DeviceSample> s;
   {
     std::lock_guard<std::mutex> lock(mutex_);

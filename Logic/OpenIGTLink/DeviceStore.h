@@ -23,34 +23,34 @@ using SteadyClock = std::chrono::steady_clock;
 
 /// One received message, decoded. Exactly one of the value fields is set, by `type`.
 struct DeviceSample {
-  std::string deviceName, type;      ///< "NeedleToTracker", "TRANSFORM"
+  std::string deviceName, type; ///< "NeedleToTracker", "TRANSFORM"
   uint16_t headerVersion = 1;
-  double senderTime = 0;             ///< s, the sender's timestamp (Plus: its UTC clock); 0 = unused
-  SteadyClock::time_point received;  ///< local monotonic clock, when the message's last byte was read
-  SteadyClock::time_point stored;    ///< local monotonic clock, when it entered the store
-  uint64_t sequence = 0;             ///< 1 for the device's first message, then +1
-  Metadata metadata;                 ///< version-2 metadata as sent
+  double senderTime = 0;            ///< s, the sender's timestamp (Plus: its UTC clock); 0 = unused
+  SteadyClock::time_point received; ///< local monotonic clock, when the message's last byte was read
+  SteadyClock::time_point stored;   ///< local monotonic clock, when it entered the store
+  uint64_t sequence = 0;            ///< 1 for the device's first message, then +1
+  Metadata metadata;                ///< version-2 metadata as sent
   /// TRANSFORM and POSITION: T_Device^Frame of "<Device>To<Frame>", mm.
   std::optional<Mat4> transform;
   /// Plus's tool status: the version-2 metadata "TransformStatus" ("OK", "MISSING", ...),
   /// "" when the sender does not say (version 1: Plus then sends valid transforms only).
   std::string toolStatus;
-  std::shared_ptr<const ImageContent> image;   ///< IMAGE
-  std::vector<TrackingElement> trackingData;   ///< TDATA
-  std::optional<StatusContent> status;         ///< STATUS
-  std::optional<StringContent> text;           ///< STRING
+  std::shared_ptr<const ImageContent> image; ///< IMAGE
+  std::vector<TrackingElement> trackingData; ///< TDATA
+  std::optional<StatusContent> status;       ///< STATUS
+  std::optional<StringContent> text;         ///< STRING
 };
 
 /// What arrived for one device (name and type) and what went wrong with it.
 struct DeviceCounters {
-  uint64_t messages = 0;        ///< decoded and stored
-  uint64_t badCrc = 0;          ///< dropped: the body's CRC-64 did not match
-  uint64_t malformed = 0;       ///< dropped: CRC fine, content did not decode
-  uint64_t skippedUnknown = 0;  ///< type not handled (or header version > 2), skipped by body size
-  uint64_t bytes = 0;           ///< header + body of the stored messages
+  uint64_t messages = 0;       ///< decoded and stored
+  uint64_t badCrc = 0;         ///< dropped: the body's CRC-64 did not match
+  uint64_t malformed = 0;      ///< dropped: CRC fine, content did not decode
+  uint64_t skippedUnknown = 0; ///< type not handled (or header version > 2), skipped by body size
+  uint64_t bytes = 0;          ///< header + body of the stored messages
   uint16_t lastHeaderVersion = 0;
-  std::string lastError;        ///< the latest malformed content's reason
-  double ratePerSecond = 0;     ///< over the last (up to) 64 stored messages
+  std::string lastError;    ///< the latest malformed content's reason
+  double ratePerSecond = 0; ///< over the last (up to) 64 stored messages
 };
 
 struct DeviceReport {

@@ -13,7 +13,7 @@ namespace mtfn::igtlink {
 namespace {
 /// Bodies of types we skip are read through this much memory at a time.
 constexpr size_t kSkipChunk = 64 * 1024;
-}
+} // namespace
 
 IgtlClient::IgtlClient(ClientOptions options, std::shared_ptr<DeviceStore> store)
     : options_(std::move(options)), store_(store ? std::move(store) : std::make_shared<DeviceStore>()) {}
@@ -36,7 +36,8 @@ ClientStats IgtlClient::stats() const {
   return stats_;
 }
 
-template <class F> void IgtlClient::update(F f) {
+template <class F>
+void IgtlClient::update(F f) {
   std::lock_guard<std::mutex> lock(statsMutex_);
   f(stats_);
 }
@@ -72,7 +73,8 @@ void IgtlClient::run() {
       });
     }
     // Back-off, in slices so that stop() stays prompt.
-    for (int waited = 0; waited < backoff && !stop_; waited += 10) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    for (int waited = 0; waited < backoff && !stop_; waited += 10)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     backoff = std::min(backoff * 2, options_.maxBackoffMs);
   }
 }
@@ -88,12 +90,13 @@ void IgtlClient::session(TcpSocket& socket) {
     if (socket.writeAll(bytes.data(), bytes.size(), 1000) != IoResult::Ok) return;
   }
   uint8_t headerBytes[kHeaderSize];
-  std::vector<uint8_t> body;  // reused: grows to the largest body seen (<= maxBodyBytes)
+  std::vector<uint8_t> body; // reused: grows to the largest body seen (<= maxBodyBytes)
   auto lost = [&](IoResult r, size_t got, const char* where) {
     if (r == IoResult::Stopped) return;
     update([&](ClientStats& s) {
       if (got > 0 || std::string(where) == "body") s.truncated += 1;
-      s.lastError = std::string("connection ") + (r == IoResult::Closed ? "closed" : "failed") + " while reading a " + where;
+      s.lastError =
+          std::string("connection ") + (r == IoResult::Closed ? "closed" : "failed") + " while reading a " + where;
     });
   };
   while (!stop_) {
@@ -102,7 +105,9 @@ void IgtlClient::session(TcpSocket& socket) {
     if (r != IoResult::Ok) {
       if (got > 0) lost(r, got, "header");
       else if (r != IoResult::Stopped)
-        update([&](ClientStats& s) { s.lastError = r == IoResult::Closed ? "server closed the connection" : "read failed"; });
+        update([&](ClientStats& s) {
+          s.lastError = r == IoResult::Closed ? "server closed the connection" : "read failed";
+        });
       return;
     }
     if (const std::string problem = headerProblem(headerBytes); !problem.empty()) {
@@ -119,7 +124,8 @@ void IgtlClient::session(TcpSocket& socket) {
         s.lastError = "body size " + std::to_string(h.bodySize) + " of " + h.type + " '" + h.deviceName +
                       "' exceeds the limit of " + std::to_string(options_.maxBodyBytes) + " bytes: reconnecting";
       });
-      store_->countMalformed(h.deviceName, h.type, h.version, "body size " + std::to_string(h.bodySize) + " above the limit");
+      store_->countMalformed(h.deviceName, h.type, h.version,
+                             "body size " + std::to_string(h.bodySize) + " above the limit");
       return;
     }
     const size_t size = static_cast<size_t>(h.bodySize);

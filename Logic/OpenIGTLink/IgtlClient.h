@@ -23,8 +23,8 @@ struct ClientOptions {
   std::string host = "127.0.0.1";
   int port = 18944;
   int connectTimeoutMs = 1000;
-  int initialBackoffMs = 50;   ///< first wait after a failed connect or a drop; doubles
-  int maxBackoffMs = 1000;     ///< ... up to this
+  int initialBackoffMs = 50; ///< first wait after a failed connect or a drop; doubles
+  int maxBackoffMs = 1000;   ///< ... up to this
   /// Largest body accepted (bytes); a 4K RGB frame is 25 MB. Bigger claims are taken for
   /// corruption: the connection is dropped rather than gigabytes read or skipped.
   uint64_t maxBodyBytes = 256ull << 20;
@@ -40,19 +40,19 @@ struct ClientOptions {
 struct ClientStats {
   bool connected = false;
   uint64_t connects = 0, connectFailures = 0, disconnects = 0;
-  uint64_t messages = 0;        ///< decoded and stored
+  uint64_t messages = 0; ///< decoded and stored
   uint64_t badCrc = 0, malformed = 0, skippedUnknown = 0;
-  uint64_t outOfSync = 0;       ///< headers that could not start a message (connection dropped)
-  uint64_t oversized = 0;       ///< bodies above maxBodyBytes (connection dropped)
-  uint64_t truncated = 0;       ///< connections cut inside a message
-  double lastReconnectSeconds = -1;  ///< from the last drop to the next connection (-1: none yet)
+  uint64_t outOfSync = 0;           ///< headers that could not start a message (connection dropped)
+  uint64_t oversized = 0;           ///< bodies above maxBodyBytes (connection dropped)
+  uint64_t truncated = 0;           ///< connections cut inside a message
+  double lastReconnectSeconds = -1; ///< from the last drop to the next connection (-1: none yet)
   std::string lastError;
 };
 
 class IgtlClient {
 public:
   IgtlClient(ClientOptions options, std::shared_ptr<DeviceStore> store);
-  ~IgtlClient();  ///< stops the thread
+  ~IgtlClient(); ///< stops the thread
   IgtlClient(const IgtlClient&) = delete;
   IgtlClient& operator=(const IgtlClient&) = delete;
 
@@ -63,12 +63,15 @@ public:
   const std::shared_ptr<DeviceStore>& store() const { return store_; }
   /// Called on the receiving thread after each stored message (e.g. for recording);
   /// must be quick. Set before start().
-  void setObserver(std::function<void(const std::shared_ptr<const DeviceSample>&)> observer) { observer_ = std::move(observer); }
+  void setObserver(std::function<void(const std::shared_ptr<const DeviceSample>&)> observer) {
+    observer_ = std::move(observer);
+  }
 
 private:
   void run();
   void session(class TcpSocket& socket);
-  template <class F> void update(F f);
+  template <class F>
+  void update(F f);
 
   ClientOptions options_;
   std::shared_ptr<DeviceStore> store_;

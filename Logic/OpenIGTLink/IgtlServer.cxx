@@ -25,7 +25,7 @@ struct IgtlServer::Impl {
     TcpSocket socket;
     ServerClientStats stats;
     std::deque<Bytes> queue;
-    size_t frontOffset = 0;  // bytes of queue.front() already written
+    size_t frontOffset = 0; // bytes of queue.front() already written
     uint8_t header[kHeaderSize];
     size_t headerGot = 0;
     MessageHeader h;
@@ -77,7 +77,8 @@ struct IgtlServer::Impl {
 
   void handleMessage(Client& c) {
     c.stats.received += 1;
-    if (c.h.version > c.stats.headerVersion) c.stats.headerVersion = std::min<uint16_t>(c.h.version, options.maxHeaderVersion);
+    if (c.h.version > c.stats.headerVersion)
+      c.stats.headerVersion = std::min<uint16_t>(c.h.version, options.maxHeaderVersion);
     if (crc64(c.body.data(), c.body.size()) != c.h.crc) {
       c.stats.badCrc += 1;
       return;
@@ -111,7 +112,7 @@ struct IgtlServer::Impl {
         if (size_t(n) < want) return true;
       }
       if (!c.inBody) {
-        if (!headerProblem(c.header).empty()) return false;  // out of sync: drop it
+        if (!headerProblem(c.header).empty()) return false; // out of sync: drop it
         c.h = decodeHeader(c.header);
         if (c.h.bodySize > options.maxClientBodyBytes) return false;
         c.body.assign(static_cast<size_t>(c.h.bodySize), 0);
@@ -258,7 +259,7 @@ void IgtlServer::broadcast(const OutgoingMessage& message, Audience audience) {
       if (!wanted(c.stats)) continue;
       const bool two = c.stats.headerVersion >= 2;
       Bytes& b = two ? v2 : v1;
-      if (!b) b = std::make_shared<const std::vector<uint8_t>>(encodeMessage(message, two ? 2 : 1));  // joined meanwhile
+      if (!b) b = std::make_shared<const std::vector<uint8_t>>(encodeMessage(message, two ? 2 : 1)); // joined meanwhile
       impl_->enqueue(c, b);
     }
   }

@@ -20,20 +20,20 @@
 namespace mtfn::igtlink {
 
 struct ServerOptions {
-  std::string address = "127.0.0.1";  ///< loopback unless asked otherwise
-  int port = 18944;                    ///< 0: an ephemeral port (see IgtlServer::port())
+  std::string address = "127.0.0.1"; ///< loopback unless asked otherwise
+  int port = 18944;                  ///< 0: an ephemeral port (see IgtlServer::port())
   size_t maxQueuedBytesPerClient = 32u << 20;
   int maxClients = 32;
   uint16_t maxHeaderVersion = 2;
-  size_t maxClientBodyBytes = 1u << 20;  ///< clients only send small requests
+  size_t maxClientBodyBytes = 1u << 20; ///< clients only send small requests
 };
 
 /// Who receives a broadcast message.
 enum class Audience {
   All,
-  Version2Only,            ///< e.g. a transform whose status is not OK (v1 cannot say so)
+  Version2Only, ///< e.g. a transform whose status is not OK (v1 cannot say so)
   Version1Only,
-  TrackingDataSubscribers  ///< clients that sent STT_TDATA
+  TrackingDataSubscribers ///< clients that sent STT_TDATA
 };
 
 struct ServerClientStats {

@@ -46,27 +46,27 @@ uint16_t be16(const uint8_t* p) { return static_cast<uint16_t>((p[0] << 8) | p[1
 
 int cvDepth(int scalarType) {
   switch (scalarType) {
-  case IGTL_IMAGE_STYPE_TYPE_INT8: return CV_8S;
-  case IGTL_IMAGE_STYPE_TYPE_UINT8: return CV_8U;
-  case IGTL_IMAGE_STYPE_TYPE_INT16: return CV_16S;
-  case IGTL_IMAGE_STYPE_TYPE_UINT16: return CV_16U;
-  case IGTL_IMAGE_STYPE_TYPE_INT32: return CV_32S;
-  case IGTL_IMAGE_STYPE_TYPE_FLOAT32: return CV_32F;
-  case IGTL_IMAGE_STYPE_TYPE_FLOAT64: return CV_64F;
-  default: return -1;
+    case IGTL_IMAGE_STYPE_TYPE_INT8: return CV_8S;
+    case IGTL_IMAGE_STYPE_TYPE_UINT8: return CV_8U;
+    case IGTL_IMAGE_STYPE_TYPE_INT16: return CV_16S;
+    case IGTL_IMAGE_STYPE_TYPE_UINT16: return CV_16U;
+    case IGTL_IMAGE_STYPE_TYPE_INT32: return CV_32S;
+    case IGTL_IMAGE_STYPE_TYPE_FLOAT32: return CV_32F;
+    case IGTL_IMAGE_STYPE_TYPE_FLOAT64: return CV_64F;
+    default: return -1;
   }
 }
 
 int scalarTypeOf(int depth) {
   switch (depth) {
-  case CV_8S: return IGTL_IMAGE_STYPE_TYPE_INT8;
-  case CV_8U: return IGTL_IMAGE_STYPE_TYPE_UINT8;
-  case CV_16S: return IGTL_IMAGE_STYPE_TYPE_INT16;
-  case CV_16U: return IGTL_IMAGE_STYPE_TYPE_UINT16;
-  case CV_32S: return IGTL_IMAGE_STYPE_TYPE_INT32;
-  case CV_32F: return IGTL_IMAGE_STYPE_TYPE_FLOAT32;
-  case CV_64F: return IGTL_IMAGE_STYPE_TYPE_FLOAT64;
-  default: return -1;
+    case CV_8S: return IGTL_IMAGE_STYPE_TYPE_INT8;
+    case CV_8U: return IGTL_IMAGE_STYPE_TYPE_UINT8;
+    case CV_16S: return IGTL_IMAGE_STYPE_TYPE_INT16;
+    case CV_16U: return IGTL_IMAGE_STYPE_TYPE_UINT16;
+    case CV_32S: return IGTL_IMAGE_STYPE_TYPE_INT32;
+    case CV_32F: return IGTL_IMAGE_STYPE_TYPE_FLOAT32;
+    case CV_64F: return IGTL_IMAGE_STYPE_TYPE_FLOAT64;
+    default: return -1;
   }
 }
 
@@ -197,10 +197,26 @@ std::vector<uint8_t> encodeStatus(const StatusContent& s) {
 }
 
 std::string statusCodeName(uint16_t code) {
-  static const char* names[] = {"INVALID", "OK", "UNKNOWN_ERROR", "PANICK_MODE", "NOT_FOUND", "ACCESS_DENIED", "BUSY",
-                                "TIME_OUT", "OVERFLOW", "CHECKSUM_ERROR", "CONFIG_ERROR", "RESOURCE_ERROR",
-                                "ILLEGAL_INSTRUCTION", "NOT_READY", "MANUAL_MODE", "DISABLED", "NOT_PRESENT",
-                                "UNKNOWN_VERSION", "HARDWARE_FAILURE", "SHUTTING_DOWN"};
+  static const char* names[] = {"INVALID",
+                                "OK",
+                                "UNKNOWN_ERROR",
+                                "PANICK_MODE",
+                                "NOT_FOUND",
+                                "ACCESS_DENIED",
+                                "BUSY",
+                                "TIME_OUT",
+                                "OVERFLOW",
+                                "CHECKSUM_ERROR",
+                                "CONFIG_ERROR",
+                                "RESOURCE_ERROR",
+                                "ILLEGAL_INSTRUCTION",
+                                "NOT_READY",
+                                "MANUAL_MODE",
+                                "DISABLED",
+                                "NOT_PRESENT",
+                                "UNKNOWN_VERSION",
+                                "HARDWARE_FAILURE",
+                                "SHUTTING_DOWN"};
   if (code < sizeof names / sizeof names[0]) return names[code];
   return "CODE_" + std::to_string(code);
 }
@@ -232,7 +248,8 @@ std::vector<uint8_t> encodeStartTrackingData(int32_t resolutionMs, const std::st
   igtl_stt_tdata s;
   std::memset(&s, 0, sizeof s);
   s.resolution = resolutionMs;
-  std::memcpy(s.coord_name, coordinateName.data(), std::min<size_t>(coordinateName.size(), IGTL_STT_TDATA_LEN_COORDNAME));
+  std::memcpy(s.coord_name, coordinateName.data(),
+              std::min<size_t>(coordinateName.size(), IGTL_STT_TDATA_LEN_COORDNAME));
   igtl_stt_tdata_convert_byte_order(&s);
   std::vector<uint8_t> out(IGTL_STT_TDATA_SIZE);
   std::memcpy(out.data(), &s, out.size());
@@ -265,14 +282,14 @@ ImageContent decodeImage(const uint8_t* content, size_t size) {
     if (im.subvolumeSize[i] == 0) throw InputError("IMAGE sub-volume size " + std::to_string(i) + " is 0");
     if (im.subvolumeOffset[i] + im.subvolumeSize[i] > im.size[i])
       throw InputError("IMAGE sub-volume (offset " + std::to_string(im.subvolumeOffset[i]) + ", size " +
-                       std::to_string(im.subvolumeSize[i]) + ") leaves the image of size " + std::to_string(im.size[i]) +
-                       " along axis " + std::to_string(i));
+                       std::to_string(im.subvolumeSize[i]) + ") leaves the image of size " +
+                       std::to_string(im.size[i]) + " along axis " + std::to_string(i));
   }
   const size_t elem = CV_ELEM_SIZE1(depth) * size_t(im.components);
   const size_t expected = size_t(im.subvolumeSize[0]) * im.subvolumeSize[1] * im.subvolumeSize[2] * elem;
   if (size - IGTL_IMAGE_HEADER_SIZE != expected)
-    throw InputError("IMAGE carries " + std::to_string(size - IGTL_IMAGE_HEADER_SIZE) + " voxel bytes, its sub-volume needs " +
-                     std::to_string(expected));
+    throw InputError("IMAGE carries " + std::to_string(size - IGTL_IMAGE_HEADER_SIZE) +
+                     " voxel bytes, its sub-volume needs " + std::to_string(expected));
   float spacing[3], origin[3], ni[3], nj[3], nk[3];
   igtl_image_get_matrix(spacing, origin, ni, nj, nk, &h);
   im.matrix = Mat4::Identity();

@@ -27,7 +27,7 @@ std::vector<uint8_t> encodePosition(const Mat4& matrix);
 // TDATA: a list of 70-byte elements (name char[20], type u8, reserved u8, TRANSFORM).
 struct TrackingElement {
   std::string name;
-  uint8_t type = 2;  ///< 1 tracker, 2 6D, 3 3D, 4 5D
+  uint8_t type = 2; ///< 1 tracker, 2 6D, 3 3D, 4 5D
   Mat4 matrix = Mat4::Identity();
 };
 std::vector<TrackingElement> decodeTrackingData(const uint8_t* content, size_t size);
@@ -35,7 +35,7 @@ std::vector<uint8_t> encodeTrackingData(const std::vector<TrackingElement>& elem
 
 // STATUS: code u16, subcode i64, error name char[20], message (zero-terminated).
 struct StatusContent {
-  uint16_t code = 1;      ///< 1 = OK (OpenIGTLink status codes)
+  uint16_t code = 1; ///< 1 = OK (OpenIGTLink status codes)
   int64_t subcode = 0;
   std::string errorName, message;
 };
@@ -58,13 +58,13 @@ std::vector<uint8_t> encodeStartTrackingData(int32_t resolutionMs, const std::st
 // IMAGE: a 72-byte header (version, components, scalar type, endian, RAS/LPS, size[3],
 // 12 floats of geometry, sub-volume offset[3] and size[3]) and the sub-volume's voxels.
 struct ImageContent {
-  int size[3] = {0, 0, 0};           ///< whole image, voxels (i, j, k)
+  int size[3] = {0, 0, 0}; ///< whole image, voxels (i, j, k)
   int subvolumeOffset[3] = {0, 0, 0};
-  int subvolumeSize[3] = {0, 0, 0};  ///< what `pixels` holds
-  int scalarType = 3;                ///< OpenIGTLink scalar type: 2 int8, 3 uint8, 4 int16, 5 uint16, 6 int32, 10 float32, 11 float64
-  int components = 1;                ///< 1 grey, 3 RGB (interleaved)
-  int coordinate = 2;                ///< 1 RAS, 2 LPS
-  Vec3 spacing{1, 1, 1};             ///< mm per voxel along i, j, k
+  int subvolumeSize[3] = {0, 0, 0}; ///< what `pixels` holds
+  int scalarType = 3; ///< OpenIGTLink scalar type: 2 int8, 3 uint8, 4 int16, 5 uint16, 6 int32, 10 float32, 11 float64
+  int components = 1; ///< 1 grey, 3 RGB (interleaved)
+  int coordinate = 2; ///< 1 RAS, 2 LPS
+  Vec3 spacing{1, 1, 1}; ///< mm per voxel along i, j, k
   /// Direction of i, j, k (unit columns) and the image centre (mm), as OpenIGTLink sends
   /// them: x = R diag(spacing) (ijk - (size - 1) / 2) + centre.
   Mat4 matrix = Mat4::Identity();

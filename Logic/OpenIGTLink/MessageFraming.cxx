@@ -31,16 +31,19 @@ BodyView splitBody(uint16_t version, const uint8_t* body, size_t size) {
   }
   if (version != 2) throw InputError("header version " + std::to_string(version) + " is not supported (1 and 2 are)");
   if (size < kExtendedHeaderSize)
-    throw InputError("version-2 body of " + std::to_string(size) + " bytes is shorter than the 12-byte extended header");
+    throw InputError("version-2 body of " + std::to_string(size) +
+                     " bytes is shorter than the 12-byte extended header");
   const size_t extSize = be16(body);
   const size_t metaHeaderSize = be16(body + 2);
   const size_t metaSize = be32(body + 4);
   v.messageId = be32(body + 8);
   if (extSize < kExtendedHeaderSize || extSize > size)
-    throw InputError("EXT_HEADER_SIZE " + std::to_string(extSize) + " is below 12 or beyond the body (" + std::to_string(size) + " bytes)");
+    throw InputError("EXT_HEADER_SIZE " + std::to_string(extSize) + " is below 12 or beyond the body (" +
+                     std::to_string(size) + " bytes)");
   if (extSize + metaHeaderSize + metaSize > size)
-    throw InputError("extended header (" + std::to_string(extSize) + ") + METADATA_HEADER_SIZE (" + std::to_string(metaHeaderSize) +
-                     ") + METADATA_SIZE (" + std::to_string(metaSize) + ") exceed the body size " + std::to_string(size));
+    throw InputError("extended header (" + std::to_string(extSize) + ") + METADATA_HEADER_SIZE (" +
+                     std::to_string(metaHeaderSize) + ") + METADATA_SIZE (" + std::to_string(metaSize) +
+                     ") exceed the body size " + std::to_string(size));
   v.content = body + extSize;
   v.contentSize = size - extSize - metaHeaderSize - metaSize;
   if (metaHeaderSize == 0) {
@@ -69,12 +72,14 @@ BodyView splitBody(uint16_t version, const uint8_t* body, size_t size) {
     v.metadata[key] = std::move(value);
   }
   if (offset != metaSize)
-    throw InputError("metadata entries hold " + std::to_string(offset) + " bytes but METADATA_SIZE says " + std::to_string(metaSize));
+    throw InputError("metadata entries hold " + std::to_string(offset) + " bytes but METADATA_SIZE says " +
+                     std::to_string(metaSize));
   return v;
 }
 
 std::vector<uint8_t> encodeMessage(const OutgoingMessage& m, uint16_t version) {
-  if (version != 1 && version != 2) throw InputError("cannot encode OpenIGTLink header version " + std::to_string(version));
+  if (version != 1 && version != 2)
+    throw InputError("cannot encode OpenIGTLink header version " + std::to_string(version));
   std::vector<uint8_t> out(kHeaderSize);
   if (version == 2) {
     std::vector<uint8_t> metaHeader, metaData;

@@ -20,7 +20,7 @@ constexpr uint16_t kEncodingUsAscii = 3;
 
 struct MetadataValue {
   uint16_t encoding = kEncodingUsAscii;
-  std::string value;  ///< the bytes as sent
+  std::string value; ///< the bytes as sent
 };
 using Metadata = std::map<std::string, MetadataValue>;
 
@@ -28,8 +28,8 @@ using Metadata = std::map<std::string, MetadataValue>;
 struct BodyView {
   const uint8_t* content = nullptr;
   size_t contentSize = 0;
-  Metadata metadata;        ///< empty for version 1
-  uint32_t messageId = 0;   ///< version 2 only
+  Metadata metadata;      ///< empty for version 1
+  uint32_t messageId = 0; ///< version 2 only
 };
 
 /// Take a body apart by its header version: version 1 is all content; version 2 is
@@ -44,7 +44,7 @@ struct OutgoingMessage {
   std::string type, deviceName;
   uint64_t timestamp = 0;
   std::vector<uint8_t> content;
-  Metadata metadata;        ///< sent only in version 2
+  Metadata metadata; ///< sent only in version 2
   uint32_t messageId = 0;
 };
 

@@ -21,7 +21,8 @@ std::string fixedString(const char* s, size_t n) {
 std::string nameProblem(const uint8_t* s, size_t n, bool mayBeEmpty, const char* what) {
   size_t len = 0;
   while (len < n && s[len] != 0) {
-    if (s[len] < 0x20 || s[len] > 0x7e) return std::string(what) + " has a non-printable byte at offset " + std::to_string(len);
+    if (s[len] < 0x20 || s[len] > 0x7e)
+      return std::string(what) + " has a non-printable byte at offset " + std::to_string(len);
     ++len;
   }
   if (len == 0 && !mayBeEmpty) return std::string(what) + " is empty";
@@ -31,7 +32,9 @@ std::string nameProblem(const uint8_t* s, size_t n, bool mayBeEmpty, const char*
 }
 
 void copyName(char* dst, const std::string& s, size_t n, const char* what) {
-  if (s.size() > n) throw InputError(std::string("OpenIGTLink ") + what + " '" + s + "' is longer than " + std::to_string(n) + " characters");
+  if (s.size() > n)
+    throw InputError(std::string("OpenIGTLink ") + what + " '" + s + "' is longer than " + std::to_string(n) +
+                     " characters");
   for (char c : s)
     if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e)
       throw InputError(std::string("OpenIGTLink ") + what + " '" + s + "' has a non-printable character");
@@ -72,7 +75,8 @@ MessageHeader decodeHeader(const uint8_t* bytes) {
 
 std::string headerProblem(const uint8_t* bytes) {
   const unsigned version = (unsigned(bytes[0]) << 8) | bytes[1];
-  if (version == 0 || version > 0xff) return "header version " + std::to_string(version) + " is not a plausible version";
+  if (version == 0 || version > 0xff)
+    return "header version " + std::to_string(version) + " is not a plausible version";
   std::string p = nameProblem(bytes + 2, kTypeNameSize, false, "type name");
   if (p.empty()) p = nameProblem(bytes + 2 + kTypeNameSize, kDeviceNameSize, true, "device name");
   return p;

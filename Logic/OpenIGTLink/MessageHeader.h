@@ -15,12 +15,12 @@ constexpr size_t kTypeNameSize = 12;
 constexpr size_t kDeviceNameSize = 20;
 
 struct MessageHeader {
-  uint16_t version = 1;    ///< header version: 1, or 2 (protocol 3: extended header + metadata)
-  std::string type;        ///< "TRANSFORM", "IMAGE", ... (at most 12 characters)
-  std::string deviceName;  ///< "NeedleToTracker", "Image_Reference", ... (at most 20)
-  uint64_t timestamp = 0;  ///< sender clock, 32.32 fixed point seconds (0 = unused)
-  uint64_t bodySize = 0;   ///< bytes after the header
-  uint64_t crc = 0;        ///< CRC-64 (ECMA-182) of the body
+  uint16_t version = 1;   ///< header version: 1, or 2 (protocol 3: extended header + metadata)
+  std::string type;       ///< "TRANSFORM", "IMAGE", ... (at most 12 characters)
+  std::string deviceName; ///< "NeedleToTracker", "Image_Reference", ... (at most 20)
+  uint64_t timestamp = 0; ///< sender clock, 32.32 fixed point seconds (0 = unused)
+  uint64_t bodySize = 0;  ///< bytes after the header
+  uint64_t crc = 0;       ///< CRC-64 (ECMA-182) of the body
 };
 
 /// Serialise to network byte order. InputError when a name is too long or not ASCII.

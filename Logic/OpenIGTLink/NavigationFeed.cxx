@@ -13,13 +13,13 @@ MonitorFrame monitorFrameOf(const DeviceSample& s) {
   if (!s.image || s.image->pixels.empty()) return f;
   const cv::Mat& p = s.image->pixels;
   if (p.depth() == CV_8U) {
-    f.image = p;  // shared, never written
+    f.image = p; // shared, never written
   } else {
     double lo = 0, hi = 0;
     cv::minMaxLoc(p.reshape(1), &lo, &hi);
     p.convertTo(f.image, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0, hi > lo ? -255.0 * lo / (hi - lo) : 0.0);
   }
-  if (f.image.channels() == 3) cv::cvtColor(f.image, f.image, cv::COLOR_RGB2BGR);  // OpenIGTLink sends RGB
+  if (f.image.channels() == 3) cv::cvtColor(f.image, f.image, cv::COLOR_RGB2BGR); // OpenIGTLink sends RGB
   return f;
 }
 

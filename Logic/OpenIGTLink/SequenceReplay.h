@@ -18,12 +18,12 @@ namespace mtfn::igtlink {
 
 struct ReplayOptions {
   bool loop = false;
-  double speed = 1.0;                        ///< 2 = twice the recorded rate
+  double speed = 1.0; ///< 2 = twice the recorded rate
   std::string imageDevice = "Image_Reference";
   /// true: send the file's timestamps (shifted by whole recording lengths when looping), so
   /// a receiver can match them with a truth file; false: the local UTC clock at sending.
   bool recordedTimestamps = true;
-  bool waitForClient = false;                ///< start the clock when the first client connects
+  bool waitForClient = false; ///< start the clock when the first client connects
 };
 
 struct ReplayStats {

@@ -29,7 +29,8 @@ public:
 
   /// Read exactly n bytes; waits in slices of sliceMs and returns Stopped once `stop` is
   /// set. `got` receives the bytes read (less than n unless Ok).
-  IoResult readExact(uint8_t* buffer, size_t n, const std::atomic<bool>& stop, size_t* got = nullptr, int sliceMs = 100);
+  IoResult readExact(uint8_t* buffer, size_t n, const std::atomic<bool>& stop, size_t* got = nullptr,
+                     int sliceMs = 100);
   /// Write all bytes (blocking socket), giving up after timeoutMs without progress.
   IoResult writeAll(const uint8_t* data, size_t n, int timeoutMs);
 
@@ -46,12 +47,12 @@ private:
 class TcpListener {
 public:
   TcpListener() = default;
-  TcpListener(const std::string& address, int port);  ///< port 0: an ephemeral port
+  TcpListener(const std::string& address, int port); ///< port 0: an ephemeral port
   ~TcpListener();
   TcpListener(TcpListener&& o) noexcept : fd_(o.fd_), port_(o.port_) { o.fd_ = -1; }
   TcpListener& operator=(TcpListener&& o) noexcept;
   int fd() const { return fd_; }
-  int port() const { return port_; }  ///< the bound port (the ephemeral one when 0 was asked)
+  int port() const { return port_; } ///< the bound port (the ephemeral one when 0 was asked)
   /// Accept one pending connection (invalid when none); `peer` gets "address:port".
   TcpSocket accept(std::string* peer = nullptr);
 

@@ -115,9 +115,7 @@ BobyqaResult minimizeBobyqa(const BobyqaObjective& objective, const Eigen::Vecto
   nlopt::result r;
   try {
     r = opt.optimize(x, f);
-  } catch (const nlopt::roundoff_limited&) {
-    r = nlopt::ROUNDOFF_LIMITED;
-  } catch (const nlopt::forced_stop&) {
+  } catch (const nlopt::roundoff_limited&) { r = nlopt::ROUNDOFF_LIMITED; } catch (const nlopt::forced_stop&) {
     if (ctx.error) std::rethrow_exception(ctx.error);
     r = nlopt::FORCED_STOP;
   } catch (const std::invalid_argument& e) {

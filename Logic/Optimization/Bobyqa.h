@@ -30,7 +30,7 @@ struct BobyqaOptions {
   Eigen::VectorXd initialStep;
   double xtolRel = 1e-4;
   double ftolRel = 1e-4;
-  double ftolAbs = -1; ///< <= 0: off
+  double ftolAbs = -1;     ///< <= 0: off
   long maxEvaluations = 0; ///< 0: no limit
   /// What the optimiser sees when the objective returns NaN (or +-inf): a large finite
   /// cost, so a DRR that fails for one pose does not stop the run.
@@ -42,13 +42,13 @@ struct BobyqaOptions {
 };
 
 struct BobyqaResult {
-  Eigen::VectorXd x;   ///< best point found (inside the box)
+  Eigen::VectorXd x;                                   ///< best point found (inside the box)
   double f = std::numeric_limits<double>::quiet_NaN(); ///< its cost
   long evaluations = 0;
-  int code = 0;             ///< nlopt::result as an integer (> 0 success, < 0 failure)
-  std::string codeName;     ///< e.g. "XTOL_REACHED", "ROUNDOFF_LIMITED"
-  bool converged = false;   ///< code > 0, or ROUNDOFF_LIMITED (treated as convergence, as xreg does)
-  bool stopped = false;     ///< onEvaluation asked to stop
+  int code = 0;                ///< nlopt::result as an integer (> 0 success, < 0 failure)
+  std::string codeName;        ///< e.g. "XTOL_REACHED", "ROUNDOFF_LIMITED"
+  bool converged = false;      ///< code > 0, or ROUNDOFF_LIMITED (treated as convergence, as xreg does)
+  bool stopped = false;        ///< onEvaluation asked to stop
   Eigen::VectorXd initialStep; ///< the step NLopt used
 };
 

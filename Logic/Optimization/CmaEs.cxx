@@ -60,8 +60,8 @@ struct Ranked {
 
 } // namespace
 
-CmaEsResult minimizeCmaEs(const BatchObjective& objective, const Eigen::VectorXd& x0,
-                          const Eigen::VectorXd& sigma0, const CmaEsOptions& options) {
+CmaEsResult minimizeCmaEs(const BatchObjective& objective, const Eigen::VectorXd& x0, const Eigen::VectorXd& sigma0,
+                          const CmaEsOptions& options) {
   const int n = int(x0.size());
   if (n < 1) throw InputError("CMA-ES: empty start point");
   if (sigma0.size() != n) throw InputError("CMA-ES: sigma0 must have one entry per parameter");
@@ -228,7 +228,10 @@ CmaEsResult minimizeCmaEs(const BatchObjective& objective, const Eigen::VectorXd
     }
     if (res.generations >= histLen) {
       double lo = genBest, hi = genWorst;
-      for (double v : bestHistory) { lo = std::min(lo, v); hi = std::max(hi, v); }
+      for (double v : bestHistory) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
       if (hi - lo <= options.tolFun) {
         res.stopReason = "tolFun";
         break;

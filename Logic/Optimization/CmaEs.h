@@ -26,11 +26,11 @@ namespace mtfn {
 
 /// What minimizeCmaEs tells CmaEsOptions::onGeneration after a generation is evaluated.
 struct CmaEsGeneration {
-  int generation = 0;     ///< 1, 2, ...
-  long evaluations = 0;   ///< so far, this generation's included
+  int generation = 0;                                     ///< 1, 2, ...
+  long evaluations = 0;                                   ///< so far, this generation's included
   double bestF = std::numeric_limits<double>::infinity(); ///< the best cost so far
-  double sigma = 0;       ///< the step size that sampled this generation
-  double maxStdDev = 0;   ///< its largest per-parameter deviation, max_i sigma sqrt(C_ii)
+  double sigma = 0;                                       ///< the step size that sampled this generation
+  double maxStdDev = 0; ///< its largest per-parameter deviation, max_i sigma sqrt(C_ii)
 };
 
 /// The strategy constants for dimension n and population lambda (tutorial formulas).
@@ -85,12 +85,12 @@ struct CmaEsResult {
   double bestF = std::numeric_limits<double>::infinity();
   long evaluations = 0;
   int generations = 0;
-  std::string stopReason; ///< "stopFitness", "maxEvaluations", "tolFun", "tolX", "tolUpX", "conditionNumber",
-                          ///< "stopped" (onGeneration)
-  double sigma = 0;              ///< final step size
-  Eigen::VectorXd stdDevs;       ///< final sigma sqrt(C_ii) per parameter
-  Eigen::MatrixXd covariance;    ///< final C (without sigma^2)
-  double conditionNumber = 1;    ///< max/min eigenvalue of the final C
+  std::string stopReason;     ///< "stopFitness", "maxEvaluations", "tolFun", "tolX", "tolUpX", "conditionNumber",
+                              ///< "stopped" (onGeneration)
+  double sigma = 0;           ///< final step size
+  Eigen::VectorXd stdDevs;    ///< final sigma sqrt(C_ii) per parameter
+  Eigen::MatrixXd covariance; ///< final C (without sigma^2)
+  double conditionNumber = 1; ///< max/min eigenvalue of the final C
 };
 
 /// Called once per generation with the lambda candidates as the columns of an n x lambda
@@ -101,7 +101,7 @@ using BatchObjective = std::function<void(const Eigen::MatrixXd& candidates, Eig
 /// Minimise from mean x0 with per-parameter initial standard deviations sigma0 (> 0, as
 /// c-cmaes: sigma = sqrt(mean sigma0_i^2), C = diag(sigma0_i^2) / sigma^2). Throws
 /// InputError for mismatched sizes, sigma0 <= 0 or not finite, bad bounds, x0 outside the box.
-CmaEsResult minimizeCmaEs(const BatchObjective& objective, const Eigen::VectorXd& x0,
-                          const Eigen::VectorXd& sigma0, const CmaEsOptions& options = {});
+CmaEsResult minimizeCmaEs(const BatchObjective& objective, const Eigen::VectorXd& x0, const Eigen::VectorXd& sigma0,
+                          const CmaEsOptions& options = {});
 
 } // namespace mtfn

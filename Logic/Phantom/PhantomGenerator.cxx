@@ -101,7 +101,8 @@ VolumeF generatePyramidPhantom(const PyramidDefinition& pyramid, const FrameDefi
   Voxelizer vox(v, grid.supersampling, grid.threads);
   if (frame) paintFrame(vox, *frame);
   for (const auto& s : pyramid.steps) vox.paint(Block(s.center, s.size), static_cast<float>(pyramid.bodyHU));
-  for (const auto& s : pyramid.spheres) vox.paint(Sphere(s.center, s.diameter / 2), static_cast<float>(pyramid.sphereHU));
+  for (const auto& s : pyramid.spheres)
+    vox.paint(Sphere(s.center, s.diameter / 2), static_cast<float>(pyramid.sphereHU));
   return v;
 }
 
@@ -138,7 +139,7 @@ VolumeF generateTorsoPhantom(const PhantomGrid& grid, TorsoPhantomInfo* info) {
   struct Vertebra {
     double z, g, height, spinousX, transverse;
   };
-  const auto vertebra = [&](int id) { // id 0 at z = 0, > 0 cranial
+  const auto vertebra = [&](int id) {                // id 0 at z = 0, > 0 cranial
     const double g = std::max(0.5, 1 - growth * id); // a grid metres long must not shrink them to nothing
     return Vertebra{0, g, bodyH * g * (1 + 0.08 * irregular(id, 0)), 2.5 * s * irregular(id, 2),
                     30 * g * s * (1 + 0.12 * irregular(id, 3))};

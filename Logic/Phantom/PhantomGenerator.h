@@ -23,8 +23,7 @@ VolumeF generateFramePhantom(const FrameDefinition& frame, const PhantomGrid& gr
 
 /// (b) The pyramid phantom (acetal spheres on a stepped body), standing on the frame's
 /// plates when `frame` is given (as in the calibration CT), in FG space.
-VolumeF generatePyramidPhantom(const PyramidDefinition& pyramid, const FrameDefinition* frame,
-                               const PhantomGrid& grid);
+VolumeF generatePyramidPhantom(const PyramidDefinition& pyramid, const FrameDefinition* frame, const PhantomGrid& grid);
 
 /// (c) Endoleak-like torso: body, spine with vertebrae, aorta with contrast, a wire stent,
 /// an aneurysm sac. LPS: x left, y posterior, z head; centred on the grid.

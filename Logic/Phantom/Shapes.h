@@ -27,6 +27,7 @@ public:
   Sphere(const Vec3& c, double r) : c_(c), r_(r) {}
   double bound(const Vec3& p) const override { return (p - c_).norm() - r_; }
   Box3 box() const override { return {c_.array() - r_, c_.array() + r_}; }
+
 private:
   Vec3 c_;
   double r_;
@@ -38,6 +39,7 @@ public:
   Ellipsoid(const Vec3& c, const Vec3& r) : c_(c), r_(r) {}
   double bound(const Vec3& p) const override { return ((p - c_).cwiseQuotient(r_).norm() - 1.0) * r_.minCoeff(); }
   Box3 box() const override { return {c_ - r_, c_ + r_}; }
+
 private:
   Vec3 c_, r_;
 };
@@ -47,6 +49,7 @@ public:
   Block(const Vec3& centre, const Vec3& size) : c_(centre), h_(size / 2) {}
   double bound(const Vec3& p) const override { return ((p - c_).cwiseAbs() - h_).maxCoeff(); }
   Box3 box() const override { return {c_ - h_, c_ + h_}; }
+
 private:
   Vec3 c_, h_;
 };
@@ -63,6 +66,7 @@ public:
   Box3 box() const override {
     return {Vec3(c_.x() - r_.x(), c_.y() - r_.y(), zc_ - hz_), Vec3(c_.x() + r_.x(), c_.y() + r_.y(), zc_ + hz_)};
   }
+
 private:
   Vec2 c_, r_;
   double zc_, hz_;
@@ -79,6 +83,7 @@ public:
     return (p - (a_ + t * ab)).norm() - r_;
   }
   Box3 box() const override { return {a_.cwiseMin(b_).array() - r_, a_.cwiseMax(b_).array() + r_}; }
+
 private:
   Vec3 a_, b_;
   double r_;

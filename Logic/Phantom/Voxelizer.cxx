@@ -7,7 +7,10 @@
 namespace mtfn::phantom {
 
 Voxelizer::Voxelizer(VolumeF& volume, int supersampling, int threads)
-    : vol_(volume), ss_(std::max(1, supersampling)), threads_(threads), indexToPhysical_(volume.indexToPhysical()),
+    : vol_(volume),
+      ss_(std::max(1, supersampling)),
+      threads_(threads),
+      indexToPhysical_(volume.indexToPhysical()),
       halfDiagonal_(0.5 * volume.spacing.norm()) {
   const Mat3 A = indexToPhysical_.topLeftCorner<3, 3>();
   for (int k = 0; k < ss_; ++k)
@@ -37,28 +40,31 @@ void Voxelizer::paint(const Shape& shape, float hu) {
   const Mat3 A = indexToPhysical_.topLeftCorner<3, 3>();
   const Vec3 o = indexToPhysical_.topRightCorner<3, 1>();
   const double inv = 1.0 / subOffsets_.size();
-  parallelFor(i1[2] - i0[2] + 1, threads_, [&](long kb, long ke) {
-    for (long kk = kb; kk < ke; ++kk) {
-      const int k = i0[2] + static_cast<int>(kk);
-      for (int j = i0[1]; j <= i1[1]; ++j) {
-        float* row = &vol_.voxels[vol_.offset(0, j, k)];
-        for (int i = i0[0]; i <= i1[0]; ++i) {
-          const Vec3 p = A * Vec3(i, j, k) + o;
-          const double d = shape.bound(p);
-          if (d > halfDiagonal_) continue;
-          if (d < -halfDiagonal_) {
-            row[i] = hu;
-            continue;
+  parallelFor(
+      i1[2] - i0[2] + 1, threads_,
+      [&](long kb, long ke) {
+        for (long kk = kb; kk < ke; ++kk) {
+          const int k = i0[2] + static_cast<int>(kk);
+          for (int j = i0[1]; j <= i1[1]; ++j) {
+            float* row = &vol_.voxels[vol_.offset(0, j, k)];
+            for (int i = i0[0]; i <= i1[0]; ++i) {
+              const Vec3 p = A * Vec3(i, j, k) + o;
+              const double d = shape.bound(p);
+              if (d > halfDiagonal_) continue;
+              if (d < -halfDiagonal_) {
+                row[i] = hu;
+                continue;
+              }
+              int inside = 0;
+              for (const Vec3& off : subOffsets_) inside += shape.bound(p + off) < 0.0;
+              if (inside == 0) continue;
+              const double f = inside * inv;
+              row[i] = static_cast<float>((1.0 - f) * row[i] + f * hu);
+            }
           }
-          int inside = 0;
-          for (const Vec3& off : subOffsets_) inside += shape.bound(p + off) < 0.0;
-          if (inside == 0) continue;
-          const double f = inside * inv;
-          row[i] = static_cast<float>((1.0 - f) * row[i] + f * hu);
         }
-      }
-    }
-  }, 1);
+      },
+      1);
 }
 
 } // namespace mtfn::phantom

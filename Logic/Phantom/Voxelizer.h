@@ -18,7 +18,7 @@ private:
   int ss_;
   int threads_;
   Mat4 indexToPhysical_;
-  double halfDiagonal_; ///< mm: a voxel lies wholly on one side when |bound| exceeds it
+  double halfDiagonal_;          ///< mm: a voxel lies wholly on one side when |bound| exceeds it
   std::vector<Vec3> subOffsets_; ///< physical offsets of the sub-samples from the voxel centre
 };
 

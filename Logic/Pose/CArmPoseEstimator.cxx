@@ -3,9 +3,9 @@
 #include "Core/Error.h"
 
 #include <algorithm>
-#include <limits>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 namespace mtfn {
@@ -65,8 +65,9 @@ cv::Rect priorSearchBox(const CArmCamera& cam, const FrameDefinition& frame, con
 std::vector<FiducialDetection> detectIn(const cv::Mat& L, const cv::Mat& residual, const FiducialDetectionOptions& det,
                                         const cv::Rect& roi) {
   const cv::Rect full(0, 0, L.cols, L.rows);
-  std::vector<FiducialDetection> d =
-      roi == full ? detectFiducials(L, det, residual) : detectFiducials(L(roi), det, residual.empty() ? residual : residual(roi));
+  std::vector<FiducialDetection> d = roi == full
+                                         ? detectFiducials(L, det, residual)
+                                         : detectFiducials(L(roi), det, residual.empty() ? residual : residual(roi));
   for (auto& e : d) e.uv += Vec2(roi.x, roi.y);
   return d;
 }
@@ -105,7 +106,8 @@ void rejectMirrored(const std::vector<FiducialDetection>& detections, const Fidu
   const FiducialMatch f = matchFiducialsWithoutPrior(flipped, frame, cam, noMirror);
   if (f.size() >= 6 && f.size() >= m.size() + 3 && f.rmsPx < std::max(1.0, m.rmsPx))
     throw ProcessingError("C-arm pose: the fiducial pattern matches far better mirrored (" + std::to_string(f.size()) +
-                          " vs " + std::to_string(m.size()) + " fiducials): the image looks stored mirrored; set "
+                          " vs " + std::to_string(m.size()) +
+                          " fiducials): the image looks stored mirrored; set "
                           "\"flip\" in carm.json");
 }
 
@@ -139,8 +141,8 @@ FiducialMatch detectAndMatch(const cv::Mat& L, const CArmCamera& cam, const Fram
 void requireEnoughPairs(const FiducialMatch& m, const FrameDefinition& frame, size_t detections) {
   if (m.size() < 4)
     throw ProcessingError("C-arm pose: only " + std::to_string(m.size()) + " of " +
-                          std::to_string(frame.fiducials.size()) + " fiducials matched (" +
-                          std::to_string(detections) + " blobs detected); PnP needs 4");
+                          std::to_string(frame.fiducials.size()) + " fiducials matched (" + std::to_string(detections) +
+                          " blobs detected); PnP needs 4");
   // Four or five pairs fit some wrong pose too; below six, only a near-exact fit is
   // believed (Docs/Algorithms.md 3.3: do not navigate on a bad match).
   if (m.size() < 6 && m.rmsPx > 1.0)
@@ -158,8 +160,9 @@ void checkDltIntrinsics(CArmPoseEstimate& est, const std::vector<Vec3>& X, const
     est.dlt = estimateProjectionDlt(est.uv, X);
     est.dltCamera = decomposeProjection(est.dlt->P, X.front());
     if (est.dltCamera->mirrored)
-      throw ProcessingError("C-arm pose: the DLT camera is left-handed: the image looks stored mirrored; set "
-                            "\"flip\" in carm.json");
+      throw ProcessingError(
+          "C-arm pose: the DLT camera is left-handed: the image looks stored mirrored; set "
+          "\"flip\" in carm.json");
     const Mat3& K = est.dltCamera->K;
     est.dltSid = 0.5 * (K(0, 0) * cam.pixelSpacing().x() + K(1, 1) * cam.pixelSpacing().y());
     // A mismatch is a disagreement beyond the tolerance AND beyond what the detections'
@@ -186,8 +189,7 @@ void checkDltIntrinsics(CArmPoseEstimate& est, const std::vector<Vec3>& X, const
           << cam.sid() << " mm, within its uncertainty (";
         if (std::isfinite(relSd))
           s << "+- " << est.dltSidSd << " mm, " << o.sidSignificance << " sd = " << pct(o.sidSignificance * relSd);
-        else
-          s << "unknown: too few or too flat fiducials";
+        else s << "unknown: too few or too flat fiducials";
         s << ")";
       }
       est.notes.push_back(s.str());
@@ -214,7 +216,8 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
   if (frame.fiducials.empty()) throw InputError("C-arm pose: the frame definition has no fiducials");
   if (L.cols != cam.width() || L.rows != cam.height())
     throw InputError("C-arm pose: image " + std::to_string(L.cols) + "x" + std::to_string(L.rows) +
-                     " does not match the camera's " + std::to_string(cam.width()) + "x" + std::to_string(cam.height()));
+                     " does not match the camera's " + std::to_string(cam.width()) + "x" +
+                     std::to_string(cam.height()));
   control.report({poseStage, 0, std::numeric_limits<double>::quiet_NaN(), 0});
   if (control.cancelled()) return cancelledEstimate();
   const auto [dMin, dMax] = expectedDiameters(cam, frame, o);

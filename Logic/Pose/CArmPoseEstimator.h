@@ -23,10 +23,10 @@ struct CArmPoseOptions {
   double minDepth = 300, maxDepth = 950;
   FiducialMatchOptions matching;
   double thresholdSigma = 4;
-  int lowFiducialCount = 12;    ///< fewer matched fiducials set the flag low_fiducial_count
-  double sidTolerance = 0.05;   ///< relative SID disagreement of the DLT that sets sid_mismatch...
-  double sidSignificance = 3;   ///< ...when also beyond this many of its jackknife sd (else the note "SID not verified")
-  int threads = 0;              ///< threads for detection and matching (0 = all cores; matching.threads, when set, wins)
+  int lowFiducialCount = 12;  ///< fewer matched fiducials set the flag low_fiducial_count
+  double sidTolerance = 0.05; ///< relative SID disagreement of the DLT that sets sid_mismatch...
+  double sidSignificance = 3; ///< ...when also beyond this many of its jackknife sd (else the note "SID not verified")
+  int threads = 0;            ///< threads for detection and matching (0 = all cores; matching.threads, when set, wins)
   /// With a prior, detection searches only the box around its predicted fiducials widened
   /// by this many of the largest expected diameters (the whole image when that finds no
   /// match); 0 searches the whole image.
@@ -35,13 +35,13 @@ struct CArmPoseOptions {
 
 struct CArmPoseEstimate {
   std::vector<FiducialDetection> detections;
-  std::vector<int> fiducialIds;  ///< ids of the matched fiducials
-  std::vector<Vec2> uv;          ///< their detected centres (px)
+  std::vector<int> fiducialIds;       ///< ids of the matched fiducials
+  std::vector<Vec2> uv;               ///< their detected centres (px)
   Mat4 FGToSource = Mat4::Identity(); ///< PnP, nominal K
   double pnpRmsPx = 0;
-  std::optional<DltResult> dlt;  ///< absent when the pairs cannot define P (< 6 or coplanar)
+  std::optional<DltResult> dlt; ///< absent when the pairs cannot define P (< 6 or coplanar)
   std::optional<CameraDecomposition> dltCamera;
-  double dltSid = 0;             ///< SID implied by the DLT's focal length (mm)
+  double dltSid = 0; ///< SID implied by the DLT's focal length (mm)
   /// Its jackknife standard deviation (mm; dltImpliedSid), computed only when dltSid is more
   /// than sidTolerance off (else NaN); infinity: unknown.
   double dltSidSd = std::numeric_limits<double>::quiet_NaN();
@@ -49,9 +49,7 @@ struct CArmPoseEstimate {
   std::vector<std::string> notes; ///< human-readable: the flags' reasons, and "SID not verified" (no flag)
   bool cancelled = false;         ///< the call was cancelled (RunControl): nothing else holds
   /// P for navigation: the DLT's when available, else K [R|t] of the PnP pose.
-  Mat34 projection(const CArmCamera& camera) const {
-    return dlt ? dlt->P : camera.projectionMatrix(FGToSource);
-  }
+  Mat34 projection(const CArmCamera& camera) const { return dlt ? dlt->P : camera.projectionMatrix(FGToSource); }
 };
 
 /// Throws ProcessingError when no pose can be given: fewer than 4 fiducials matched, or

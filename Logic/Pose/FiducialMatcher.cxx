@@ -144,9 +144,7 @@ bool fitPose(const std::vector<FiducialDetection>& dets, const FrameDefinition& 
     }
     try {
       out = solvePnP(uv, X, cam);
-    } catch (const ProcessingError&) {
-      return false;
-    }
+    } catch (const ProcessingError&) { return false; }
     std::vector<double> res(uv.size());
     for (size_t n = 0; n < uv.size(); ++n) res[n] = (cam.project(out.XToSource, X[n]) - uv[n]).norm();
     std::vector<double> sorted = res;
@@ -185,13 +183,11 @@ std::vector<Mat4> initialPoses(const std::vector<FiducialDetection>& dets, const
     } else {
       out.push_back(solvePnP(uv, X, cam).XToSource);
     }
-  } catch (const ProcessingError&) {
-  }
+  } catch (const ProcessingError&) {}
   if (prior) {
     try {
       out.push_back(refinePnP(uv, X, cam, *prior).XToSource);
-    } catch (const ProcessingError&) {
-    }
+    } catch (const ProcessingError&) {}
   }
   return out;
 }
@@ -303,9 +299,12 @@ struct Candidates {
 void refineAll(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame, const CArmCamera& cam,
                const std::vector<Mat4>& starts, const FiducialMatchOptions& o, Candidates& c) {
   std::vector<FiducialMatch> m(starts.size());
-  parallelFor(static_cast<long>(starts.size()), o.threads, [&](long b, long e) {
-    for (long i = b; i < e; ++i) m[i] = refineFrom(dets, frame, cam, starts[i], o);
-  }, 1);
+  parallelFor(
+      static_cast<long>(starts.size()), o.threads,
+      [&](long b, long e) {
+        for (long i = b; i < e; ++i) m[i] = refineFrom(dets, frame, cam, starts[i], o);
+      },
+      1);
   for (const FiducialMatch& r : m) c.consider(r);
 }
 
@@ -363,8 +362,9 @@ bool convincing(const FiducialMatch& m, size_t detections) {
 Candidates searchWithoutPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
                               const Layout& layout, const CArmCamera& cam, const FiducialMatchOptions& o);
 
-Candidates matchFromPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame, const Layout& layout,
-                          const CArmCamera& cam, const Mat4& prior, const FiducialMatchOptions& o) {
+Candidates matchFromPrior(const std::vector<FiducialDetection>& dets, const FrameDefinition& frame,
+                          const Layout& layout, const CArmCamera& cam, const Mat4& prior,
+                          const FiducialMatchOptions& o) {
   // A far prior: register its predicted pattern to the detections in 2D first (best
   // shift, then a few rounds of closest-point similarity fits with a shrinking gate),
   // so that 20 mm / 10 deg of prior error (160 px, tens of px of rotation) is absorbed
@@ -421,10 +421,10 @@ FiducialMatch vetted(Candidates c, const FrameDefinition& frame, const FiducialM
   std::vector<Vec3> X;
   for (int f : m.fiducial) X.push_back(frame.fiducials[f].center);
   if (o.refuseFlat && flatness(X) < o.flatThreshold)
-    return refuse("the " + n + " fiducials matched lie in one plane (flat set): the pose has two mirror-tilted "
+    return refuse("the " + n +
+                  " fiducials matched lie in one plane (flat set): the pose has two mirror-tilted "
                   "solutions and no DLT");
-  if (checkAmbiguity && c.alternative.size() >= 4 &&
-      c.alternative.size() + size_t(o.ambiguityPairs) > m.size() &&
+  if (checkAmbiguity && c.alternative.size() >= 4 && c.alternative.size() + size_t(o.ambiguityPairs) > m.size() &&
       c.alternative.rmsPx < std::max(1.5, 2 * m.rmsPx))
     return refuse("ambiguous: " + n + " fiducials matched, but another labelling explains " +
                   std::to_string(c.alternative.size()) + " of the blobs about as well");
@@ -502,42 +502,42 @@ Candidates searchWithoutPrior(const std::vector<FiducialDetection>& dets, const 
   // Each detection's hypotheses on the available cores, gathered in detection order.
   std::vector<std::vector<Hypothesis>> perDet(dets.size());
   parallelFor(static_cast<long>(dets.size()), o.threads, [&](long a0, long a1) {
-  for (size_t a = size_t(a0); a < size_t(a1); ++a)
-    for (size_t b : near[a]) {
-      // (b, a) onto (q, p) is the same map as (a, b) onto (p, q): score mutual neighbours once.
-      if (b < a && std::find(near[b].begin(), near[b].end(), a) != near[b].end()) continue;
-      const double da = dets[a].diameterPx, db = dets[b].diameterPx;
-      if (std::abs(da - db) > 0.2 * std::max(da, db)) continue; // one plane: similar sizes
-      const Vec2 du = dets[b].uv - dets[a].uv;
-      for (size_t p = 0; p < F.size(); ++p)
-        for (size_t q = 0; q < F.size(); ++q) {
-          if (p == q || planeOf[p] < 0 || planeOf[p] != planeOf[q]) continue;
-          const Vec2 dx = X2[q] - X2[p];
-          const double s = du.norm() / dx.norm();
-          const double sizeRatio = s * F[p].diameter / (0.5 * (da + db));
-          if (sizeRatio < 0.75 || sizeRatio > 1.33) continue;
-          // The similarity s R(theta) taking dx onto du, without trigonometry:
-          // s cos = du . dx / |dx|^2, s sin = (dx x du) / |dx|^2.
-          const double n2 = dx.squaredNorm(), sc = du.dot(dx) / n2, ss = (dx.x() * du.y() - dx.y() * du.x()) / n2;
-          Eigen::Matrix2d M;
-          M << sc, -ss, ss, sc;
-          const Vec2 t = dets[a].uv - M * X2[p];
-          int inliers = 0;
-          double err = 0;
-          const double tau = tauMm * s;
-          for (int r : layout.planes[planeOf[p]].members) {
-            const double nearest = nearestWithin(M * X2[r] + t, tau);
-            if (nearest < tau) {
-              ++inliers;
-              err += nearest / s;
+    for (size_t a = size_t(a0); a < size_t(a1); ++a)
+      for (size_t b : near[a]) {
+        // (b, a) onto (q, p) is the same map as (a, b) onto (p, q): score mutual neighbours once.
+        if (b < a && std::find(near[b].begin(), near[b].end(), a) != near[b].end()) continue;
+        const double da = dets[a].diameterPx, db = dets[b].diameterPx;
+        if (std::abs(da - db) > 0.2 * std::max(da, db)) continue; // one plane: similar sizes
+        const Vec2 du = dets[b].uv - dets[a].uv;
+        for (size_t p = 0; p < F.size(); ++p)
+          for (size_t q = 0; q < F.size(); ++q) {
+            if (p == q || planeOf[p] < 0 || planeOf[p] != planeOf[q]) continue;
+            const Vec2 dx = X2[q] - X2[p];
+            const double s = du.norm() / dx.norm();
+            const double sizeRatio = s * F[p].diameter / (0.5 * (da + db));
+            if (sizeRatio < 0.75 || sizeRatio > 1.33) continue;
+            // The similarity s R(theta) taking dx onto du, without trigonometry:
+            // s cos = du . dx / |dx|^2, s sin = (dx x du) / |dx|^2.
+            const double n2 = dx.squaredNorm(), sc = du.dot(dx) / n2, ss = (dx.x() * du.y() - dx.y() * du.x()) / n2;
+            Eigen::Matrix2d M;
+            M << sc, -ss, ss, sc;
+            const Vec2 t = dets[a].uv - M * X2[p];
+            int inliers = 0;
+            double err = 0;
+            const double tau = tauMm * s;
+            for (int r : layout.planes[planeOf[p]].members) {
+              const double nearest = nearestWithin(M * X2[r] + t, tau);
+              if (nearest < tau) {
+                ++inliers;
+                err += nearest / s;
+              }
             }
+            Mat3 A = Mat3::Identity();
+            A.topLeftCorner<2, 2>() = M;
+            A.topRightCorner<2, 1>() = t;
+            perDet[a].push_back({inliers, err, A, planeOf[p]});
           }
-          Mat3 A = Mat3::Identity();
-          A.topLeftCorner<2, 2>() = M;
-          A.topRightCorner<2, 1>() = t;
-          perDet[a].push_back({inliers, err, A, planeOf[p]});
-        }
-    }
+      }
   });
   for (const auto& h : perDet) hyps.insert(hyps.end(), h.begin(), h.end());
   // Only the best 30 with >= 4 inliers are ever tried (below): order just those.
@@ -628,9 +628,7 @@ Candidates withoutPrior(const std::vector<FiducialDetection>& dets, const FrameD
   }
   // Explained about as well either way: a mirror-symmetric layout, whose labels cannot
   // be trusted; the flipped answer is the runner-up.
-  if (f.size() >= 4 && (m.alternative.size() == 0 || better(f, m.alternative))) {
-    m.alternative = f;
-  }
+  if (f.size() >= 4 && (m.alternative.size() == 0 || better(f, m.alternative))) { m.alternative = f; }
   return m;
 }
 

@@ -18,12 +18,12 @@
 namespace mtfn {
 
 struct FiducialMatchOptions {
-  double gateDiameters = 3.0;   ///< assignment gate: predicted-detected distance < k expected diameters
-  double sizeWeight = 1.0;      ///< weight of the relative size difference in the assignment cost
+  double gateDiameters = 3.0; ///< assignment gate: predicted-detected distance < k expected diameters
+  double sizeWeight = 1.0;    ///< weight of the relative size difference in the assignment cost
   int maxIterations = 10;
-  double outlierPx = 3.0;       ///< final pairs must reproject within max(outlierPx, 4 robust sigma)
-  double maxSizeError = 0.15;   ///< final pairs: |detected - expected diameter| <= this fraction
-  bool searchMirrored = true;   ///< when the match is poor, test whether the image is mirrored
+  double outlierPx = 3.0;     ///< final pairs must reproject within max(outlierPx, 4 robust sigma)
+  double maxSizeError = 0.15; ///< final pairs: |detected - expected diameter| <= this fraction
+  bool searchMirrored = true; ///< when the match is poor, test whether the image is mirrored
   /// Threads for the hypotheses' scores and the refinements from several starting poses
   /// (0 = all cores). The result does not depend on it.
   int threads = 0;
@@ -43,11 +43,11 @@ struct FiducialMatchOptions {
 };
 
 struct FiducialMatch {
-  std::vector<int> detection;   ///< per matched pair: index into the detections
-  std::vector<int> fiducial;    ///< per matched pair: index into frame.fiducials
+  std::vector<int> detection;         ///< per matched pair: index into the detections
+  std::vector<int> fiducial;          ///< per matched pair: index into frame.fiducials
   Mat4 FGToSource = Mat4::Identity(); ///< PnP pose from the matched pairs (known K)
-  double rmsPx = 0;             ///< PnP reprojection RMS over the pairs
-  bool mirrored = false;        ///< the best explanation needs a mirrored image (nothing else is set)
+  double rmsPx = 0;                   ///< PnP reprojection RMS over the pairs
+  bool mirrored = false;              ///< the best explanation needs a mirrored image (nothing else is set)
   /// Why no pairs are returned although some were found (too few, flat, ambiguous); empty
   /// when matched, mirrored, or when nothing consistent was found.
   std::string refusal;

@@ -150,9 +150,12 @@ FrameCheckReport checkFrameLayout(const FrameDefinition& frame, const FrameCheck
     for (int j = -n; j <= n; ++j) grid.push_back({i * o.stepDeg, j * o.stepDeg});
   r.views.resize(grid.size());
   if (!r.planes.empty())
-    parallelFor(long(grid.size()), o.threads, [&](long b, long e) {
-      for (long k = b; k < e; ++k) r.views[k] = checkView(frame, o, grid[k].first, grid[k].second, centre);
-    }, 1);
+    parallelFor(
+        long(grid.size()), o.threads,
+        [&](long b, long e) {
+          for (long k = b; k < e; ++k) r.views[k] = checkView(frame, o, grid[k].first, grid[k].second, centre);
+        },
+        1);
   for (size_t k = 0; k < r.views.size(); ++k) {
     const FrameCheckView& v = r.views[k];
     if (v.separationPx < 0) ++r.viewsWithOverlap;
@@ -164,8 +167,9 @@ FrameCheckReport checkFrameLayout(const FrameDefinition& frame, const FrameCheck
     r.problems.push_back("too flat: thickness / extent " + fixed(r.flatness, 3) + " < " + fixed(o.minFlatness, 2) +
                          " (the DLT and the depth need spheres well off one plane; widen the layer gap)");
   if (r.planes.empty()) {
-    r.problems.push_back("no plane facing the beam holds 4 or more spheres: the prior-free matcher seeds its "
-                         "hypotheses within such a plane");
+    r.problems.push_back(
+        "no plane facing the beam holds 4 or more spheres: the prior-free matcher seeds its "
+        "hypotheses within such a plane");
     return r;
   }
   const FrameCheckView* share = nullptr;
@@ -179,16 +183,18 @@ FrameCheckReport checkFrameLayout(const FrameDefinition& frame, const FrameCheck
   const FrameCheckView& w = r.views[r.worst];
   if (w.marginPx < o.minMarginPx)
     r.problems.push_back(std::string("confusable: at ") + angles(w) + " a wrong labelling of " +
-                         std::to_string(w.wrongPairs) + " spheres" + (w.wrongIsMirrored ? " (of the mirrored image)" : "") +
-                         " explains the blobs to " + fixed(w.marginPx, 2) + " px RMS (needs >= " + fixed(o.minMarginPx, 1) +
-                         " px at SID " + fixed(o.camera.sid(), 0) + " mm): a symmetric or near-symmetric layout");
+                         std::to_string(w.wrongPairs) + " spheres" +
+                         (w.wrongIsMirrored ? " (of the mirrored image)" : "") + " explains the blobs to " +
+                         fixed(w.marginPx, 2) + " px RMS (needs >= " + fixed(o.minMarginPx, 1) + " px at SID " +
+                         fixed(o.camera.sid(), 0) + " mm): a symmetric or near-symmetric layout");
   if (share && share->wrongShare >= o.maxWrongShare)
     r.problems.push_back("confusable: at " + angles(*share) + " a wrong labelling explains " +
                          fixed(100 * share->wrongShare, 0) + "% of the " + std::to_string(share->inView) +
                          " blobs (at most " + fixed(100 * o.maxWrongShare, 0) + "%): a periodic layout");
   if (r.viewsUnmatched > 0)
-    r.notes.push_back("no labelling without a prior (refused or none found) in " + std::to_string(r.viewsUnmatched) + " of " +
-                      std::to_string(r.views.size()) + " views (the most oblique): there the pose needs a prior");
+    r.notes.push_back("no labelling without a prior (refused or none found) in " + std::to_string(r.viewsUnmatched) +
+                      " of " + std::to_string(r.views.size()) +
+                      " views (the most oblique): there the pose needs a prior");
   const FrameCheckView& ap = *std::min_element(r.views.begin(), r.views.end(), [](const auto& x, const auto& y) {
     return std::hypot(x.primaryDeg, x.secondaryDeg) < std::hypot(y.primaryDeg, y.secondaryDeg);
   });

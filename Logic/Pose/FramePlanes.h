@@ -11,10 +11,10 @@ namespace mtfn {
 
 /// A plane holding several fiducials (FG frame, mm).
 struct FiducialPlane {
-  std::vector<int> members; ///< indices into frame.fiducials, ascending
-  Vec3 normal{0, 0, 1};     ///< unit, pointing to +z_FG (toward the patient)
+  std::vector<int> members;      ///< indices into frame.fiducials, ascending
+  Vec3 normal{0, 0, 1};          ///< unit, pointing to +z_FG (toward the patient)
   Vec3 e1{1, 0, 0}, e2{0, 1, 0}; ///< in-plane axes, e1 x e2 = normal; e1, e2 = x, y for a plane normal to z
-  double thicknessMm = 0;   ///< largest distance of a member from the fitted plane
+  double thicknessMm = 0;        ///< largest distance of a member from the fitted plane
   /// In-plane coordinates (mm) of a point: (e1 . X, e2 . X); (x, y) for a plane normal to z.
   Vec2 coordinates(const Vec3& X) const { return {e1.dot(X), e2.dot(X)}; }
 };

@@ -85,8 +85,7 @@ std::vector<int> solveAssignment(const Eigen::MatrixXd& cost, double unassignedC
   const double big = (maxAllowed + 1.0) * (std::max(n, m) + 1);
   Eigen::MatrixXd a(n, m);
   for (int i = 0; i < n; ++i)
-    for (int j = 0; j < m; ++j)
-      a(i, j) = (std::isfinite(cost(i, j)) && cost(i, j) < forbidden) ? cost(i, j) : big;
+    for (int j = 0; j < m; ++j) a(i, j) = (std::isfinite(cost(i, j)) && cost(i, j) < forbidden) ? cost(i, j) : big;
   std::vector<int> assign;
   if (n <= m) {
     assign = assignRowsToColumns(a);

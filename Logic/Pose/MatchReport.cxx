@@ -8,11 +8,11 @@ namespace mtfn {
 
 const char* rejectionName(FiducialMatchReport::Rejection r) {
   switch (r) {
-  case FiducialMatchReport::Rejection::Gate: return "gate";
-  case FiducialMatchReport::Rejection::Size: return "size";
-  case FiducialMatchReport::Rejection::Reprojection: return "reprojection";
-  case FiducialMatchReport::Rejection::Taken: return "taken";
-  case FiducialMatchReport::Rejection::NoPose: return "no pose";
+    case FiducialMatchReport::Rejection::Gate: return "gate";
+    case FiducialMatchReport::Rejection::Size: return "size";
+    case FiducialMatchReport::Rejection::Reprojection: return "reprojection";
+    case FiducialMatchReport::Rejection::Taken: return "taken";
+    case FiducialMatchReport::Rejection::NoPose: return "no pose";
   }
   return "?";
 }
@@ -23,12 +23,15 @@ int FiducialMatchReport::count(Rejection r) const {
 
 std::string FiducialMatchReport::summary() const {
   std::ostringstream s;
-  if (expectedInView >= 0) s << expectedInView << " in view" << (overlapping ? " (+" + std::to_string(overlapping) + " overlapping)" : "") << ", ";
+  if (expectedInView >= 0)
+    s << expectedInView << " in view" << (overlapping ? " (+" + std::to_string(overlapping) + " overlapping)" : "")
+      << ", ";
   s << detected << " detected, " << matched << " matched";
   if (!rejected.empty()) {
     s << "; rejected:";
     bool first = true;
-    for (Rejection r : {Rejection::Gate, Rejection::Size, Rejection::Reprojection, Rejection::Taken, Rejection::NoPose}) {
+    for (Rejection r :
+         {Rejection::Gate, Rejection::Size, Rejection::Reprojection, Rejection::Taken, Rejection::NoPose}) {
       const int n = count(r);
       if (!n) continue;
       s << (first ? " " : ", ") << n << " " << rejectionName(r);

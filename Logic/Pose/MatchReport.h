@@ -27,11 +27,11 @@ struct FiducialMatchReport {
     NoPose        ///< nothing to compare with: the view was refused or nothing matched
   };
   struct RejectedBlob {
-    int detection = 0;        ///< index into the detections
+    int detection = 0; ///< index into the detections
     Rejection why = Rejection::NoPose;
-    int nearestId = -1;       ///< id of the nearest predicted sphere (-1: none)
-    double distancePx = 0;    ///< to it
-    double sizeRatio = 0;     ///< detected / expected diameter
+    int nearestId = -1;    ///< id of the nearest predicted sphere (-1: none)
+    double distancePx = 0; ///< to it
+    double sizeRatio = 0;  ///< detected / expected diameter
   };
   std::vector<RejectedBlob> rejected;
   std::vector<int> missedIds; ///< expected in view, not matched

@@ -23,7 +23,8 @@ CvProblem toCv(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const CA
   if (uv.size() < 4) throw ProcessingError("PnP: needs at least 4 point pairs, got " + std::to_string(uv.size()));
   CvProblem p;
   for (size_t i = 0; i < uv.size(); ++i) {
-    if (!uv[i].allFinite() || !X[i].allFinite()) throw ProcessingError("PnP: point pair " + std::to_string(i) + " is not finite");
+    if (!uv[i].allFinite() || !X[i].allFinite())
+      throw ProcessingError("PnP: point pair " + std::to_string(i) + " is not finite");
     p.object.emplace_back(X[i].x(), X[i].y(), X[i].z());
     p.image.emplace_back(uv[i].x(), uv[i].y());
   }

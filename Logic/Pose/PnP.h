@@ -21,7 +21,8 @@ PnPResult solvePnP(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, cons
 /// of a small plate, the two mirror-tilted poses fit almost equally well and only other
 /// points can tell them apart. Each is refined by LM. Throws as solvePnP; the points
 /// must be coplanar.
-std::vector<PnPResult> solvePlanarPnP(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const CArmCamera& camera);
+std::vector<PnPResult> solvePlanarPnP(const std::vector<Vec2>& uv, const std::vector<Vec3>& X,
+                                      const CArmCamera& camera);
 
 /// Same, starting from a pose guess (refinement only; for tracking across frames).
 PnPResult refinePnP(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const CArmCamera& camera,

@@ -121,7 +121,8 @@ DltResult estimateProjectionDlt(const std::vector<Vec2>& uv, const std::vector<V
   const int n = static_cast<int>(uv.size());
   if (n < 6) throw ProcessingError("DLT: needs at least 6 point pairs, got " + std::to_string(n));
   for (int i = 0; i < n; ++i)
-    if (!uv[i].allFinite() || !X[i].allFinite()) throw ProcessingError("DLT: point pair " + std::to_string(i) + " is not finite");
+    if (!uv[i].allFinite() || !X[i].allFinite())
+      throw ProcessingError("DLT: point pair " + std::to_string(i) + " is not finite");
   // Coplanar or collinear 3D points leave P undetermined (a family of solutions): refuse.
   Vec3 c = Vec3::Zero();
   for (const auto& p : X) c += p;
@@ -130,7 +131,8 @@ DltResult estimateProjectionDlt(const std::vector<Vec2>& uv, const std::vector<V
   for (int i = 0; i < n; ++i) D.row(i) = (X[i] - c).transpose();
   const Vec3 sv = Eigen::JacobiSVD<Eigen::MatrixXd>(D).singularValues();
   if (sv[0] <= 0 || sv[2] / sv[0] < 0.02)
-    throw ProcessingError("DLT: the 3D points are (nearly) coplanar (thickness/extent " + std::to_string(sv[2] / std::max(sv[0], 1e-300)) +
+    throw ProcessingError("DLT: the 3D points are (nearly) coplanar (thickness/extent " +
+                          std::to_string(sv[2] / std::max(sv[0], 1e-300)) +
                           "): use points from both layers, or PnP with known intrinsics");
 
   const Mat3 T = o.normalize ? normalization2D(uv) : Mat3::Identity();

@@ -12,32 +12,33 @@
 namespace mtfn {
 
 struct DltOptions {
-  bool normalize = true;     ///< Hartley normalisation; off only to show why it is needed
-  bool refine = true;        ///< gold-standard LM refinement of the linear estimate
+  bool normalize = true;       ///< Hartley normalisation; off only to show why it is needed
+  bool refine = true;          ///< gold-standard LM refinement of the linear estimate
   double minConditioning = 10; ///< required sigma_11 / sigma_12 of the DLT system
 };
 
 struct DltResult {
-  Mat34 P;                   ///< scaled so that the third row of its left 3x3 has unit norm, det > 0
-  Mat34 linearP;             ///< the linear DLT before refinement (same scaling)
-  double rmsPx = 0;          ///< RMS 2D reprojection distance of P (px)
+  Mat34 P;          ///< scaled so that the third row of its left 3x3 has unit norm, det > 0
+  Mat34 linearP;    ///< the linear DLT before refinement (same scaling)
+  double rmsPx = 0; ///< RMS 2D reprojection distance of P (px)
   double linearRmsPx = 0;
-  double conditioning = 0;   ///< sigma_11 / sigma_12 of the normalised system
+  double conditioning = 0; ///< sigma_11 / sigma_12 of the normalised system
 };
 
 /// Throws ProcessingError, never a wrong matrix, when the pairs cannot define P: fewer
 /// than 6, sizes that differ, non-finite values, all 3D points (nearly) coplanar or
 /// collinear, or a system whose conditioning is below minConditioning.
-DltResult estimateProjectionDlt(const std::vector<Vec2>& uv, const std::vector<Vec3>& X, const DltOptions& options = {});
+DltResult estimateProjectionDlt(const std::vector<Vec2>& uv, const std::vector<Vec3>& X,
+                                const DltOptions& options = {});
 
 /// RMS 2D distance (px) between uv and the projections of X under P.
 double reprojectionRms(const Mat34& P, const std::vector<Vec2>& uv, const std::vector<Vec3>& X);
 
 struct CameraDecomposition {
-  Mat3 K;          ///< upper triangular, K(2,2) = 1, positive diagonal
-  Mat3 R;          ///< rotation of T_X^Source (det = +1 unless `mirrored`)
-  Vec3 t;          ///< translation of T_X^Source (mm)
-  Vec3 centre;     ///< focal spot in frame X (mm)
+  Mat3 K;                ///< upper triangular, K(2,2) = 1, positive diagonal
+  Mat3 R;                ///< rotation of T_X^Source (det = +1 unless `mirrored`)
+  Vec3 t;                ///< translation of T_X^Source (mm)
+  Vec3 centre;           ///< focal spot in frame X (mm)
   bool mirrored = false; ///< det R = -1 after fixing signs: the image is stored mirrored
   Mat4 XToSource() const { return makeRigid(R, t); }
 };

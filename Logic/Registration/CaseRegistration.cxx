@@ -14,9 +14,9 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 
 std::string methodName(RegistrationMethod m) {
   switch (m) {
-  case RegistrationMethod::Ours: return "ours";
-  case RegistrationMethod::Naive: return "naive";
-  case RegistrationMethod::PoseOnly: return "pose-only";
+    case RegistrationMethod::Ours: return "ours";
+    case RegistrationMethod::Naive: return "naive";
+    case RegistrationMethod::PoseOnly: return "pose-only";
   }
   return "?";
 }
@@ -48,7 +48,8 @@ Mat4 nominalPatientToSource(const CArmSpec& carm, const Vec3& ctCentre, std::vec
   if (!carm.angles && notes) notes->push_back("carm.json has no angles: AP assumed");
   if (!carm.sod && notes)
     notes->push_back("carm.json has no sod: " + std::to_string(nominalSod(carm)) + " mm (0.6 SID) assumed");
-  return invertRigid(sourceToLPSFromAngles(a.primary * M_PI / 180, a.secondary * M_PI / 180, nominalSod(carm), ctCentre));
+  return invertRigid(
+      sourceToLPSFromAngles(a.primary * M_PI / 180, a.secondary * M_PI / 180, nominalSod(carm), ctCentre));
 }
 
 Mat4 correctionFromResult(const RegistrationResult& r) {
@@ -87,7 +88,8 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
   bool naive = o.method == RegistrationMethod::Naive;
   Mat4 init = Mat4::Identity();
   if (!naive) {
-    const Mat4& patientToFG = o.method == RegistrationMethod::PoseOnly ? *o.correctionPatientToFG : image.initPatientToFG;
+    const Mat4& patientToFG =
+        o.method == RegistrationMethod::PoseOnly ? *o.correctionPatientToFG : image.initPatientToFG;
     if (o.givenFGToSource) {
       r.FGToSource = *o.givenFGToSource;
       r.P = cam.projectionMatrix(*o.givenFGToSource);
@@ -158,7 +160,8 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
     if (r.status == statusName(RegistrationStatus::Ok)) r.status = statusName(RegistrationStatus::Flagged);
     if (costSuspect)
       rep.notes.push_back("final similarity cost " + std::to_string(res.cost) + " above " +
-                          std::to_string(suspectCost) + ": the images barely correlate (or a neighbouring "
+                          std::to_string(suspectCost) +
+                          ": the images barely correlate (or a neighbouring "
                           "vertebra was matched)");
     if (rmsSuspect)
       rep.notes.push_back("PnP reprojection RMS " + std::to_string(*r.reprojectionRmsPx) + " px above " +

@@ -22,7 +22,7 @@
 namespace mtfn {
 
 enum class RegistrationMethod { Ours, Naive, PoseOnly };
-std::string methodName(RegistrationMethod m); ///< "ours" | "naive" | "pose-only"
+std::string methodName(RegistrationMethod m);            ///< "ours" | "naive" | "pose-only"
 RegistrationMethod parseMethod(const std::string& name); ///< InputError for another name
 
 /// The image side of a case (the CT is passed apart: it is large and shared between cases).
@@ -60,10 +60,10 @@ struct CaseRegistrationOptions {
 };
 
 struct CaseRegistrationReport {
-  RegistrationResult result; ///< what result.json holds
+  RegistrationResult result;                           ///< what result.json holds
   std::optional<FluoroCTRegistrationResult> intensity; ///< absent for PoseOnly
-  std::optional<CArmPoseEstimate> pose;                 ///< absent for Naive, a given pose or a failed PnP
-  std::vector<std::string> notes;                       ///< human-readable, for the log
+  std::optional<CArmPoseEstimate> pose;                ///< absent for Naive, a given pose or a failed PnP
+  std::vector<std::string> notes;                      ///< human-readable, for the log
 };
 
 /// The cost above which a result is suspect: options.suspectCost, else by the fine weighting.

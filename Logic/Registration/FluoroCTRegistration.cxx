@@ -40,8 +40,9 @@ double initialCost(const RegistrationLevel& coarse, const Mat4& initial, int thr
   double maxv = 0;
   cv::minMaxLoc(drr, nullptr, &maxv);
   if (!(maxv > 0))
-    throw InputError("registration: the CT does not overlap the view at the initial pose (the DRR is zero "
-                     "everywhere); check the CT and the initial pose");
+    throw InputError(
+        "registration: the CT does not overlap the view at the initial pose (the DRR is zero "
+        "everywhere); check the CT and the initial pose");
   return c;
 }
 
@@ -53,7 +54,8 @@ struct ProgressShares {
   ProgressShares(const FluoroCTRegistrationOptions& o, bool search) {
     if (o.runCoarse && search) {
       const TranslationSearchOptions s = translationSearchOptions(o);
-      this->search = (2 * std::floor(s.halfWidthMm.x() / s.stepMm) + 1) * (2 * std::floor(s.halfWidthMm.y() / s.stepMm) + 1);
+      this->search =
+          (2 * std::floor(s.halfWidthMm.x() / s.stepMm) + 1) * (2 * std::floor(s.halfWidthMm.y() / s.stepMm) + 1);
     }
     if (o.runCoarse) coarse = 450.0 * (search ? o.searchStarts : 1);
     if (o.runFine) fine = 250;
@@ -77,8 +79,9 @@ double registrationCostAt(const cv::Mat& fixedFull, const LevelVolumes& volumes,
   if (!why.empty()) throw InputError("registration: the pose is not rigid: " + why);
   const int threads = threadCount(o.threads);
   const bool fine = stage == RegistrationStage::Fine;
-  const RegistrationLevel L(fixedFull, volumes, fine ? o.fineLevel : o.coarseLevel, fine ? o.fineRadius : o.coarseRadius,
-                            fine ? o.fineWeighting : o.coarseWeighting, o.mask, threads);
+  const RegistrationLevel L(fixedFull, volumes, fine ? o.fineLevel : o.coarseLevel,
+                            fine ? o.fineRadius : o.coarseRadius, fine ? o.fineWeighting : o.coarseWeighting, o.mask,
+                            threads);
   cv::Mat drr;
   return L.cost(pose, drr, threads);
 }
@@ -107,9 +110,8 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
     // Where CMA-ES starts: the initial pose, or stage 0's best local minima (with their costs).
     std::vector<StartPose> starts{{initial, res.initialCost}};
     if (o.runCoarse && search) {
-      const TranslationSearchResult s = runTranslationSearchStage(coarse, centrePatient, initial,
-                                                                  translationSearchOptions(o),
-                                                                  control.part(0, share.search));
+      const TranslationSearchResult s = runTranslationSearchStage(
+          coarse, centrePatient, initial, translationSearchOptions(o), control.part(0, share.search));
       res.searchEvaluations = res.coarseEvaluations = s.evaluations;
       if (s.cancelled) return cancelled(res, initial, t0);
       starts = s.starts;

@@ -84,13 +84,13 @@ struct FluoroCTRegistrationOptions {
 
 struct FluoroCTRegistrationResult {
   Mat4 patientToSource = Mat4::Identity();
-  double initialCost = 0;  ///< PGNCC of the initial pose at the coarse level
-  double coarseCost = 0;   ///< end of stage 1 (coarse level)
-  double cost = 0;         ///< final cost (fine level when stage 2 ran)
+  double initialCost = 0;                        ///< PGNCC of the initial pose at the coarse level
+  double coarseCost = 0;                         ///< end of stage 1 (coarse level)
+  double cost = 0;                               ///< final cost (fine level when stage 2 ran)
   Mat4 coarsePatientToSource = Mat4::Identity(); ///< the pose stage 1 handed to stage 2
   double fineStartCost = 0; ///< stage 2's cost at its start, i.e. at coarsePatientToSource (oracle 12.c)
   long coarseEvaluations = 0, fineEvaluations = 0; ///< coarse: stage 0 and 1 together
-  long searchEvaluations = 0; ///< of coarseEvaluations, stage 0's grid
+  long searchEvaluations = 0;                      ///< of coarseEvaluations, stage 0's grid
   long evaluations() const { return coarseEvaluations + fineEvaluations; }
   double coarseSeconds = 0, fineSeconds = 0, totalSeconds = 0;
   std::string coarseStop, fineStop;
@@ -118,9 +118,8 @@ enum class RegistrationStage { Coarse, Fine };
 /// The cost a stage (its level, patch radius and weighting from `options`, with the options'
 /// mask) gives the pose T_Patient^Source, nothing optimised: what the stage sees, for
 /// diagnostics (truth vs result) and oracle 12.c. Same input checks as registerFluoroToCT.
-double registrationCostAt(const cv::Mat& fixedLineIntegral, const LevelVolumes& volumes,
-                          const Mat4& patientToSource, RegistrationStage stage,
-                          const FluoroCTRegistrationOptions& options = {});
+double registrationCostAt(const cv::Mat& fixedLineIntegral, const LevelVolumes& volumes, const Mat4& patientToSource,
+                          RegistrationStage stage, const FluoroCTRegistrationOptions& options = {});
 
 
 } // namespace mtfn

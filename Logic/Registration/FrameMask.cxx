@@ -55,8 +55,8 @@ cv::Mat frameMask(const FrameDefinition& frame, const CArmCamera& cam, const Mat
       const Vec3 h = plate.size / 2;
       std::array<Vec3, 8> c;
       for (int i = 0; i < 8; ++i)
-        c[std::size_t(i)] = plate.center + Vec3((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(),
-                                                (i & 4) ? h.z() : -h.z());
+        c[std::size_t(i)] =
+            plate.center + Vec3((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(), (i & 4) ? h.z() : -h.z());
       for (int axis : {1, 2}) // side faces: x = +-h.x (bit 1) and y = +-h.y (bit 2)
         for (int side : {0, axis}) {
           std::vector<cv::Point> quad;

@@ -47,10 +47,13 @@ double RegistrationLevel::cost(const Mat4& pose, cv::Mat& drr, int castThreads) 
 
 void RegistrationLevel::costs(const std::vector<Mat4>& poses, int threads, Eigen::VectorXd& values) const {
   values.resize(Eigen::Index(poses.size()));
-  parallelFor(long(poses.size()), threads, [&](long begin, long end) {
-    cv::Mat drr;
-    for (long i = begin; i < end; ++i) values[i] = cost(poses[std::size_t(i)], drr, 1);
-  }, 1);
+  parallelFor(
+      long(poses.size()), threads,
+      [&](long begin, long end) {
+        cv::Mat drr;
+        for (long i = begin; i < end; ++i) values[i] = cost(poses[std::size_t(i)], drr, 1);
+      },
+      1);
 }
 
 } // namespace mtfn

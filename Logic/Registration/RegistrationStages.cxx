@@ -48,8 +48,8 @@ void checkTranslationSearchOptions(const TranslationSearchOptions& o) {
     throw InputError("registration: searchHalfWidthMm must be finite and >= 0 (mm)");
   if (!(o.stepMm > 0) || !std::isfinite(o.stepMm)) throw InputError("registration: searchStepMm must be > 0 (mm)");
   if (o.starts < 1) throw InputError("registration: searchStarts must be >= 1");
-  const double points = (2 * std::floor(o.halfWidthMm.x() / o.stepMm) + 1) *
-                        (2 * std::floor(o.halfWidthMm.y() / o.stepMm) + 1);
+  const double points =
+      (2 * std::floor(o.halfWidthMm.x() / o.stepMm) + 1) * (2 * std::floor(o.halfWidthMm.y() / o.stepMm) + 1);
   if (points > 10000)
     throw InputError("registration: the translation grid would have " + std::to_string(long(points)) +
                      " points (at most 10000): widen searchStepMm or narrow searchHalfWidthMm");
@@ -193,8 +193,9 @@ CoarseStageResult runCoarseStage(const RegistrationLevel& L, const Vec3& centreP
       res.found = true;
       res.patientToSource = pose;
       res.cost = c;
-      res.stop = starts.size() > 1 ? "start " + std::to_string(k + 1) + " of " + std::to_string(starts.size()) + ": " + stop
-                                   : stop;
+      res.stop = starts.size() > 1
+                     ? "start " + std::to_string(k + 1) + " of " + std::to_string(starts.size()) + ": " + stop
+                     : stop;
     }
     report(res.evaluations, c, double(k + 1) / double(starts.size()));
   }

@@ -71,13 +71,13 @@ TranslationSearchResult runTranslationSearchStage(const RegistrationLevel& coars
 
 struct CoarseStageOptions {
   PoseParameterKind parameters = PoseParameterKind::Se3;
-  Vec6 sigma = Vec6::Ones(); ///< initial standard deviations (rad x3, mm x3: Source x, y, depth z)
-  double boxSigmas = 0;      ///< search box: +-boxSigmas of them
-  int populationSize = 0;    ///< lambda (>= 2)
-  long maxEvaluations = 0;   ///< per start
+  Vec6 sigma = Vec6::Ones();   ///< initial standard deviations (rad x3, mm x3: Source x, y, depth z)
+  double boxSigmas = 0;        ///< search box: +-boxSigmas of them
+  int populationSize = 0;      ///< lambda (>= 2)
+  long maxEvaluations = 0;     ///< per start
   double tolX = 0, tolFun = 0; ///< tolX in sigma units
-  std::uint64_t seed = 1;    ///< start k (0-based) runs with seed + k
-  int threads = 0;           ///< the lambda DRRs of a generation in parallel; 0 = all cores
+  std::uint64_t seed = 1;      ///< start k (0-based) runs with seed + k
+  int threads = 0;             ///< the lambda DRRs of a generation in parallel; 0 = all cores
 };
 CoarseStageOptions coarseStageOptions(const FluoroCTRegistrationOptions& options);
 
@@ -103,8 +103,8 @@ struct FineStageOptions {
   PoseParameterKind parameters = PoseParameterKind::Se3;
   Vec6 halfWidth = Vec6::Ones(); ///< box half-widths about the start (rad x3, mm x3); initial step a quarter
   long maxEvaluations = 0;
-  double xtolRel = 0;            ///< final trust radius relative to the initial step
-  int threads = 0;               ///< each DRR and similarity multi-threaded; 0 = all cores
+  double xtolRel = 0; ///< final trust radius relative to the initial step
+  int threads = 0;    ///< each DRR and similarity multi-threaded; 0 = all cores
 };
 FineStageOptions fineStageOptions(const FluoroCTRegistrationOptions& options);
 
@@ -113,7 +113,7 @@ struct FineStageResult {
   double cost = 0;
   double startCost = 0; ///< the cost at the start pose (BOBYQA's first evaluation; oracle 12.c)
   long evaluations = 0;
-  std::string stop;     ///< NLopt's result name, e.g. "XTOL_REACHED"
+  std::string stop; ///< NLopt's result name, e.g. "XTOL_REACHED"
   bool cancelled = false;
 };
 

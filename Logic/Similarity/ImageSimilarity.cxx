@@ -12,8 +12,8 @@
 namespace mtfn {
 namespace {
 
-constexpr double kSdClamp = 1e-6;     // xreg's lower bound on a patch's standard deviation
-constexpr double kWeightSkip = 1e-6;  // patches with weight <= this are skipped
+constexpr double kSdClamp = 1e-6;    // xreg's lower bound on a patch's standard deviation
+constexpr double kWeightSkip = 1e-6; // patches with weight <= this are skipped
 // A patch's sum of squared deviations below this fraction of the whole component's sum
 // of squares (the largest integral-image entry) is rounding noise of the O(1) sums: the
 // patch is flat (rho = 0). Rounding of the differences is ~1e-15 of that entry.
@@ -99,8 +99,8 @@ PatchGradNcc::PatchGradNcc(const cv::Mat& fixed, const PatchGradNccOptions& opti
   if (r_ < 1) throw InputError("PGNCC: patch radius must be >= 1");
   const int side = 2 * r_ + 1;
   if (side > size_.width || side > size_.height)
-    throw InputError("PGNCC: patch side " + std::to_string(side) + " exceeds the image " +
-                     std::to_string(size_.width) + "x" + std::to_string(size_.height));
+    throw InputError("PGNCC: patch side " + std::to_string(side) + " exceeds the image " + std::to_string(size_.width) +
+                     "x" + std::to_string(size_.height));
   checkMask(options.mask, size_);
 
   const int pr = size_.height - 2 * r_, pc = size_.width - 2 * r_;
@@ -157,8 +157,7 @@ PatchGradNcc::PatchGradNcc(const cv::Mat& fixed, const PatchGradNccOptions& opti
         const double mean = s1 / k;
         const double ss = s2 - s1 * mean; // sum of squared deviations
         comp.meanF.at<double>(i, j) = mean;
-        comp.sdFN.at<double>(i, j) =
-            ss <= flat ? 0.0 : std::max(std::sqrt(ss / (k - 1)), kSdClamp) * k;
+        comp.sdFN.at<double>(i, j) = ss <= flat ? 0.0 : std::max(std::sqrt(ss / (k - 1)), kSdClamp) * k;
       }
   }
 }
@@ -254,7 +253,11 @@ double pearsonCorrelation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mas
     const double* br = b.ptr<double>(i);
     const unsigned char* mr = mask.empty() ? nullptr : mask.ptr<unsigned char>(i);
     for (int j = 0; j < a.cols; ++j)
-      if (!mr || mr[j]) { sa += ar[j]; sb += br[j]; ++count; }
+      if (!mr || mr[j]) {
+        sa += ar[j];
+        sb += br[j];
+        ++count;
+      }
   }
   if (count < 2) return 0;
   const double ma = sa / double(count), mb = sb / double(count);
@@ -266,7 +269,9 @@ double pearsonCorrelation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mas
     for (int j = 0; j < a.cols; ++j)
       if (!mr || mr[j]) {
         const double da = ar[j] - ma, db = br[j] - mb;
-        saa += da * da; sbb += db * db; sab += da * db;
+        saa += da * da;
+        sbb += db * db;
+        sab += da * db;
       }
   }
   // Constant (to rounding) on the used pixels: no correlation.

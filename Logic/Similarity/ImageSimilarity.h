@@ -15,8 +15,8 @@
 #include <opencv2/core.hpp>
 
 #include <memory>
-#include <vector>
 #include <string>
+#include <vector>
 
 namespace mtfn {
 
@@ -109,9 +109,9 @@ public:
 
 private:
   struct Component {
-    cv::Mat f;      ///< centred fixed gradient, CV_64F
-    cv::Mat meanF;  ///< per patch, CV_64F (patch-centre layout)
-    cv::Mat sdFN;   ///< per patch sd_f * N (clamped), CV_64F; 0 marks a flat fixed patch
+    cv::Mat f;     ///< centred fixed gradient, CV_64F
+    cv::Mat meanF; ///< per patch, CV_64F (patch-centre layout)
+    cv::Mat sdFN;  ///< per patch sd_f * N (clamped), CV_64F; 0 marks a flat fixed patch
   };
   /// The used-pixel indicator (CV_64F 0/1) when masked pixels are excluded, else empty.
   cv::Mat used_;
@@ -145,6 +145,7 @@ public:
   double cost(const cv::Mat& moving) const override;
   std::string name() const override { return "ncc"; }
   cv::Size size() const override { return size_; }
+
 private:
   cv::Size size_;
   cv::Mat f_;    ///< fixed, CV_64F
@@ -159,6 +160,7 @@ public:
   double cost(const cv::Mat& moving) const override;
   std::string name() const override { return "gradncc"; }
   cv::Size size() const override { return size_; }
+
 private:
   cv::Size size_;
   cv::Mat fx_, fy_; ///< fixed gradients, CV_64F

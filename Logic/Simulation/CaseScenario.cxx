@@ -12,9 +12,7 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 /// Rigid motion rotating by R about `centre`, then translating by t.
-Mat4 aboutCentre(const Mat3& R, const Vec3& centre, const Vec3& t) {
-  return makeRigid(R, centre - R * centre + t);
-}
+Mat4 aboutCentre(const Mat3& R, const Vec3& centre, const Vec3& t) { return makeRigid(R, centre - R * centre + t); }
 
 Vec3 randomUnit(std::mt19937_64& rng) {
   std::normal_distribution<double> N;

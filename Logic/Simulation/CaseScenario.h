@@ -13,14 +13,14 @@
 namespace mtfn {
 
 struct CaseScenario {
-  double primaryDeg = 0, secondaryDeg = 0; ///< LAO/RAO (> 0 LAO), CRA/CAU (> 0 CRA)
-  double sod = 600;                        ///< mm, source to isocentre
-  Vec3 isocentreOffset{0, 0, 0};           ///< mm (Table), from the CT centre
-  double fgDepth = 170;                    ///< mm posterior of the isocentre
-  Vec3 patientShift{0, 0, 0};              ///< mm (Table), patient movement
-  Vec3 patientRotationDeg{0, 0, 0};        ///< about the CT centre, Euler x-y-z (Table axes)
+  double primaryDeg = 0, secondaryDeg = 0;  ///< LAO/RAO (> 0 LAO), CRA/CAU (> 0 CRA)
+  double sod = 600;                         ///< mm, source to isocentre
+  Vec3 isocentreOffset{0, 0, 0};            ///< mm (Table), from the CT centre
+  double fgDepth = 170;                     ///< mm posterior of the isocentre
+  Vec3 patientShift{0, 0, 0};               ///< mm (Table), patient movement
+  Vec3 patientRotationDeg{0, 0, 0};         ///< about the CT centre, Euler x-y-z (Table axes)
   double initErrorMm = 5, initErrorDeg = 3; ///< size of the init.json perturbation
-  std::uint64_t seed = 1;                  ///< direction of the init perturbation
+  std::uint64_t seed = 1;                   ///< direction of the init perturbation
 };
 
 struct CasePoses {

@@ -24,29 +24,29 @@ double distanceToTrace(const CoilPattern& p, const Vec2& xy) {
   const Vec2 q(c * d.x() + s * d.y(), -s * d.x() + c * d.y()); // pattern axes
   if (std::abs(q.x()) > p.halfExtent + p.traceWidthMm || std::abs(q.y()) > p.halfExtent + p.traceWidthMm) return 1e300;
   switch (p.family) {
-  case CoilPattern::Family::RectangularLoops: {
-    double best = 1e300;
-    for (int k = 0; k < p.turns; ++k) {
-      const double a = p.innerHalfSize + k * p.pitch;
-      if (a > p.halfExtent || a * p.aspect > p.halfExtent) break;
-      best = std::min(best, toRectangle(q, a, a * p.aspect));
+    case CoilPattern::Family::RectangularLoops: {
+      double best = 1e300;
+      for (int k = 0; k < p.turns; ++k) {
+        const double a = p.innerHalfSize + k * p.pitch;
+        if (a > p.halfExtent || a * p.aspect > p.halfExtent) break;
+        best = std::min(best, toRectangle(q, a, a * p.aspect));
+      }
+      return best;
     }
-    return best;
-  }
-  case CoilPattern::Family::Grid: {
-    // Lines at multiples of the pitch (offset by half a pitch from the centre) in both axes.
-    auto toLines = [&](double x) { return std::abs(x - p.pitch * (std::floor(x / p.pitch) + 0.5)); };
-    return std::min(toLines(q.x()), toLines(q.y()));
-  }
-  case CoilPattern::Family::Spiral: {
-    // Archimedean r = r0 + pitch * theta / 2pi over `turns` turns: the radial distance to the
-    // nearest winding (exact enough when the pitch is small against the radius).
-    const double r = q.norm(), theta = std::atan2(q.y(), q.x());
-    const double phase = (theta < 0 ? theta + 2 * M_PI : theta) / (2 * M_PI);
-    double best = 1e300;
-    for (int n = 0; n < p.turns; ++n) best = std::min(best, std::abs(r - (p.innerHalfSize + p.pitch * (n + phase))));
-    return best;
-  }
+    case CoilPattern::Family::Grid: {
+      // Lines at multiples of the pitch (offset by half a pitch from the centre) in both axes.
+      auto toLines = [&](double x) { return std::abs(x - p.pitch * (std::floor(x / p.pitch) + 0.5)); };
+      return std::min(toLines(q.x()), toLines(q.y()));
+    }
+    case CoilPattern::Family::Spiral: {
+      // Archimedean r = r0 + pitch * theta / 2pi over `turns` turns: the radial distance to the
+      // nearest winding (exact enough when the pitch is small against the radius).
+      const double r = q.norm(), theta = std::atan2(q.y(), q.x());
+      const double phase = (theta < 0 ? theta + 2 * M_PI : theta) / (2 * M_PI);
+      double best = 1e300;
+      for (int n = 0; n < p.turns; ++n) best = std::min(best, std::abs(r - (p.innerHalfSize + p.pitch * (n + phase))));
+      return best;
+    }
   }
   return 1e300;
 }

@@ -14,18 +14,18 @@
 namespace mtfn {
 
 struct SimulationOptions {
-  double muWater = 0.0194;       ///< 1/mm at about 70 keV
+  double muWater = 0.0194;         ///< 1/mm at about 70 keV
   double muAir = 0.0194e-3 * 1.29; ///< 1/mm: air is not empty (density 1.29e-3 of water, same mass attenuation)
-  double photons = 2000;         ///< expected counts per pixel without attenuation (N0)
-  double focalSpot = 0.6;        ///< mm, nominal focal-spot size (FWHM)
-  FrameMaterials frame;          ///< the mounting frame's materials; frame.fiducials etc. toggle parts
+  double photons = 2000;           ///< expected counts per pixel without attenuation (N0)
+  double focalSpot = 0.6;          ///< mm, nominal focal-spot size (FWHM)
+  FrameMaterials frame;            ///< the mounting frame's materials; frame.fiducials etc. toggle parts
   bool includeFrame = true;
   bool noise = true;
   /// Also render the image without the fiducials and coil traces (SimulatedFluoro::clean,
   /// ::artifacts): the truth a decomposition is tested against. Costs a second frame pass.
   bool artifactsApart = false;
   std::uint64_t seed = 1;
-  int threads = 0;               ///< 0 = all cores
+  int threads = 0; ///< 0 = all cores
 };
 
 struct SimulatedFluoro {

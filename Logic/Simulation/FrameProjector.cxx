@@ -67,8 +67,8 @@ cv::Mat frameLineIntegral(const FrameDefinition& frame, const CArmCamera& cam, c
   std::vector<PlateRay> plates;
   for (const auto& p : frame.plates)
     plates.push_back({m.plates ? std::max(0.0, m.muWater * (1.0 + p.hu / 1000.0)) : 0.0, p.center - p.size / 2,
-                      p.center + p.size / 2, (m.coils && p.material == "fg") ? coilLoopHalfSizes(p) : std::vector<double>{},
-                      &p});
+                      p.center + p.size / 2,
+                      (m.coils && p.material == "fg") ? coilLoopHalfSizes(p) : std::vector<double>{}, &p});
   for (int v = 0; v < cam.height(); ++v) {
     float* row = L.ptr<float>(v);
     for (int u = 0; u < cam.width(); ++u) {
@@ -103,10 +103,13 @@ cv::Mat frameLineIntegral(const FrameDefinition& frame, const CArmCamera& cam, c
       const double r = f.diameter / 2;
       // Conservative pixel box: the sphere's angular radius at its depth, plus margin.
       const Vec2 uv = cam.project(cS);
-      const double reach = (r / std::sqrt(std::max(1e-9, cS.z() * cS.z() - r * r))) * cam.sid() /
-                               cam.pixelSpacing().minCoeff() * 1.5 + 2;
-      const int u0 = std::max(0, int(std::floor(uv.x() - reach))), u1 = std::min(cam.width() - 1, int(std::ceil(uv.x() + reach)));
-      const int v0 = std::max(0, int(std::floor(uv.y() - reach))), v1 = std::min(cam.height() - 1, int(std::ceil(uv.y() + reach)));
+      const double reach =
+          (r / std::sqrt(std::max(1e-9, cS.z() * cS.z() - r * r))) * cam.sid() / cam.pixelSpacing().minCoeff() * 1.5 +
+          2;
+      const int u0 = std::max(0, int(std::floor(uv.x() - reach))),
+                u1 = std::min(cam.width() - 1, int(std::ceil(uv.x() + reach)));
+      const int v0 = std::max(0, int(std::floor(uv.y() - reach))),
+                v1 = std::min(cam.height() - 1, int(std::ceil(uv.y() + reach)));
       const Vec3 cFG = f.center;
       for (int v = v0; v <= v1; ++v)
         for (int u = u0; u <= u1; ++u) {

@@ -11,11 +11,11 @@
 namespace mtfn {
 
 struct FrameMaterials {
-  double muAluminium = 0.062;   ///< 1/mm, Al at about 70 keV (NIST: 0.23 cm^2/g x 2.70 g/cm^3)
-  double muCoil = 0.035;        ///< 1/mm, copper-epoxy windings averaged over a trace
-  double coilRadius = 0.4;      ///< mm, radius of a coil trace
-  double muWater = 0.0194;      ///< 1/mm, for the plates' HU
-  int sphereSupersampling = 4;  ///< sub-rays per axis over pixels a sphere's projection touches
+  double muAluminium = 0.062;  ///< 1/mm, Al at about 70 keV (NIST: 0.23 cm^2/g x 2.70 g/cm^3)
+  double muCoil = 0.035;       ///< 1/mm, copper-epoxy windings averaged over a trace
+  double coilRadius = 0.4;     ///< mm, radius of a coil trace
+  double muWater = 0.0194;     ///< 1/mm, for the plates' HU
+  int sphereSupersampling = 4; ///< sub-rays per axis over pixels a sphere's projection touches
   bool plates = true, coils = true, fiducials = true;
 };
 

@@ -14,18 +14,18 @@ namespace mtfn {
 
 double sphereMu(ImagingVariations::SphereMaterial m) {
   switch (m) {
-  case ImagingVariations::SphereMaterial::Aluminium: return 0.062;
-  case ImagingVariations::SphereMaterial::Steel: return 0.6;
-  case ImagingVariations::SphereMaterial::TungstenCarbide: return 5.0;
+    case ImagingVariations::SphereMaterial::Aluminium: return 0.062;
+    case ImagingVariations::SphereMaterial::Steel: return 0.6;
+    case ImagingVariations::SphereMaterial::TungstenCarbide: return 5.0;
   }
   return 0.062;
 }
 
 const char* sphereMaterialName(ImagingVariations::SphereMaterial m) {
   switch (m) {
-  case ImagingVariations::SphereMaterial::Aluminium: return "aluminium";
-  case ImagingVariations::SphereMaterial::Steel: return "steel";
-  case ImagingVariations::SphereMaterial::TungstenCarbide: return "tungsten-carbide";
+    case ImagingVariations::SphereMaterial::Aluminium: return "aluminium";
+    case ImagingVariations::SphereMaterial::Steel: return "steel";
+    case ImagingVariations::SphereMaterial::TungstenCarbide: return "tungsten-carbide";
   }
   return "?";
 }
@@ -85,7 +85,8 @@ SimulatedFluoro simulateVariedFluoro(const VolumeF& ct, const FrameDefinition& f
   cv::Mat L = siddonDrr(att, cam, patientToSource, o.threads);
   if (o.includeFrame) {
     FrameMaterials m = o.frame;
-    if (var.sphereMaterial != ImagingVariations::SphereMaterial::Aluminium) m.muAluminium = sphereMu(var.sphereMaterial);
+    if (var.sphereMaterial != ImagingVariations::SphereMaterial::Aluminium)
+      m.muAluminium = sphereMu(var.sphereMaterial);
     if (var.coils) m.coils = false;
     L += frameLineIntegral(frame, cam, FGToSource, m);
     if (var.coils) L += coilLineIntegral(*var.coils, cam, FGToSource);
@@ -99,7 +100,8 @@ SimulatedFluoro simulateVariedFluoro(const VolumeF& ct, const FrameDefinition& f
   const double depth = transformPoint(patientToSource, ct.center()).z();
   const double sigma = focalSpotBlurSigmaPx(o.focalSpot, cam.sid(), depth, cam.pixelSpacing().minCoeff());
   if (sigma > 0.05) cv::GaussianBlur(I, I, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
-  if (var.scatterFraction > 0) I += var.scatterFraction * smoothVeil(I, var.scatterSigmaMm / cam.pixelSpacing().minCoeff());
+  if (var.scatterFraction > 0)
+    I += var.scatterFraction * smoothVeil(I, var.scatterSigmaMm / cam.pixelSpacing().minCoeff());
 
   double photons = o.photons;
   if (var.automaticDose)

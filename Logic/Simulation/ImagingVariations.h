@@ -43,7 +43,8 @@ ImagingVariations randomImagingVariations(std::mt19937_64& rng);
 /// simulateFluoro with the variations. `photonsUsed`, when given, receives the tube
 /// output after the dose control (counts per pixel without attenuation).
 SimulatedFluoro simulateVariedFluoro(const VolumeF& ctHU, const FrameDefinition& frame, const CArmCamera& camera,
-                                     const Mat4& patientToSource, const Mat4& FGToSource, const SimulationOptions& options,
-                                     const ImagingVariations& variations, double* photonsUsed = nullptr);
+                                     const Mat4& patientToSource, const Mat4& FGToSource,
+                                     const SimulationOptions& options, const ImagingVariations& variations,
+                                     double* photonsUsed = nullptr);
 
 } // namespace mtfn

@@ -44,14 +44,13 @@ int decimalsOf(double v) { return std::abs(v - std::round(v)) < 1e-9 ? 0 : 1; }
 
 std::vector<std::string> monitorFontFiles() {
   std::vector<std::string> out;
-  for (const char* f : {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-                        "/usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf",
-                        "/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf",
-                        "/usr/share/fonts/truetype/dejavu/DejaVuSerif.ttf",
-                        "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-                        "/usr/share/fonts/truetype/liberation/LiberationSans-Bold.ttf",
-                        "/usr/share/fonts/truetype/liberation/LiberationMono-Regular.ttf",
-                        "/usr/share/fonts/truetype/liberation/LiberationSerif-Regular.ttf"}) {
+  for (const char* f :
+       {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf",
+        "/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSerif.ttf",
+        "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+        "/usr/share/fonts/truetype/liberation/LiberationSans-Bold.ttf",
+        "/usr/share/fonts/truetype/liberation/LiberationMono-Regular.ttf",
+        "/usr/share/fonts/truetype/liberation/LiberationSerif-Regular.ttf"}) {
     std::error_code ec;
     if (std::filesystem::is_regular_file(f, ec)) out.push_back(f);
   }
@@ -93,9 +92,9 @@ std::string sidOverlayText(double sidMm, bool cm, int style) {
   const double v = cm ? sidMm / 10.0 : sidMm;
   const std::string n = number(v, decimalsOf(v)), unit = cm ? "cm" : "mm";
   switch (style % 3) {
-  case 1: return "SID: " + n + " " + unit;
-  case 2: return "SID " + n + unit;
-  default: return "SID " + n + " " + unit;
+    case 1: return "SID: " + n + " " + unit;
+    case 2: return "SID " + n + unit;
+    default: return "SID " + n + " " + unit;
   }
 }
 
@@ -103,9 +102,9 @@ std::string primaryOverlayText(double deg, int style) {
   const std::string label = deg < 0 ? "RAO" : "LAO";
   const std::string n = number(std::abs(deg), decimalsOf(deg));
   switch (style % 3) {
-  case 1: return label + " " + n;
-  case 2: return n + "\xC2\xB0 " + label;
-  default: return label + " " + n + "\xC2\xB0";
+    case 1: return label + " " + n;
+    case 2: return n + "\xC2\xB0 " + label;
+    default: return label + " " + n + "\xC2\xB0";
   }
 }
 
@@ -113,18 +112,20 @@ std::string secondaryOverlayText(double deg, bool german, int style) {
   const std::string label = deg < 0 ? (german ? "KAU" : "CAU") : (german ? "KRA" : "CRA");
   const std::string n = number(std::abs(deg), decimalsOf(deg));
   switch (style % 3) {
-  case 1: return label + " " + n;
-  case 2: return n + "\xC2\xB0 " + label;
-  default: return label + " " + n + "\xC2\xB0";
+    case 1: return label + " " + n;
+    case 2: return n + "\xC2\xB0 " + label;
+    default: return label + " " + n + "\xC2\xB0";
   }
 }
 
 SimulatedMonitorFrame simulateMonitorFrame(const cv::Mat& fluoro, const MonitorLayout& layout,
                                            const MonitorFrameSpec& spec) {
   if (spec.width < 64 || spec.height < 64) throw InputError("monitor simulator: frame smaller than 64 x 64 px");
-  if (fluoro.empty() || fluoro.channels() != 1) throw InputError("monitor simulator: the fluoro picture must be one grey channel");
+  if (fluoro.empty() || fluoro.channels() != 1)
+    throw InputError("monitor simulator: the fluoro picture must be one grey channel");
   if (!(spec.scale > 0.1 && spec.scale <= 4)) throw InputError("monitor simulator: scale must lie in (0.1, 4]");
-  if (spec.jpegQuality < 0 || spec.jpegQuality > 100) throw InputError("monitor simulator: jpegQuality must lie in 0..100");
+  if (spec.jpegQuality < 0 || spec.jpegQuality > 100)
+    throw InputError("monitor simulator: jpegQuality must lie in 0..100");
   const std::string problem = monitorLayoutProblem(layout);
   if (!problem.empty()) throw InputError("monitor simulator: layout: " + problem);
   const cv::Size size(spec.width, spec.height);
@@ -135,12 +136,13 @@ SimulatedMonitorFrame simulateMonitorFrame(const cv::Mat& fluoro, const MonitorL
                              : cv::Rect(int(0.03 * spec.width), int(0.075 * spec.height), int(0.85 * spec.height),
                                         int(0.85 * spec.height));
   }
-  if ((fr & cv::Rect(0, 0, spec.width, spec.height)) != fr) throw InputError("monitor simulator: fluoroRect outside the frame");
+  if ((fr & cv::Rect(0, 0, spec.width, spec.height)) != fr)
+    throw InputError("monitor simulator: fluoroRect outside the frame");
 
   const cv::Scalar bg = spec.darkTheme ? cv::Scalar(12, 12, 12) : cv::Scalar(222, 222, 222);
   const cv::Scalar ink = spec.textColour[0] >= 0 ? spec.textColour
-                         : spec.darkTheme       ? cv::Scalar(235, 235, 235)
-                                                : cv::Scalar(30, 20, 10);
+                         : spec.darkTheme        ? cv::Scalar(235, 235, 235)
+                                                 : cv::Scalar(30, 20, 10);
   cv::Mat img(size, CV_8UC3, bg);
 
   cv::Mat pic8;
@@ -170,8 +172,8 @@ SimulatedMonitorFrame simulateMonitorFrame(const cv::Mat& fluoro, const MonitorL
     picBgr.copyTo(img(fr));
   }
 
-  const std::string font = spec.fontPath.empty() ? (monitorFontFiles().empty() ? "" : monitorFontFiles().front())
-                                                 : spec.fontPath;
+  const std::string font =
+      spec.fontPath.empty() ? (monitorFontFiles().empty() ? "" : monitorFontFiles().front()) : spec.fontPath;
   if (font.empty()) throw InputError("monitor simulator: no TrueType font found (install fonts-dejavu-core)");
   cv::freetype::FreeType2& ft = fontFor(font);
   auto draw = [&](const NormalizedRect& nr, const std::string& text, const std::string& what) {
@@ -181,8 +183,8 @@ SimulatedMonitorFrame simulateMonitorFrame(const cv::Mat& fluoro, const MonitorL
     const int margin = std::max(2, spec.textPx / 4);
     if (ts.width + margin > r.width || ts.height > r.height)
       throw InputError("monitor simulator: " + what + ": \"" + text + "\" at " + std::to_string(spec.textPx) +
-                       " px does not fit its region of " + std::to_string(r.width) + " x " +
-                       std::to_string(r.height) + " px");
+                       " px does not fit its region of " + std::to_string(r.width) + " x " + std::to_string(r.height) +
+                       " px");
     const cv::Point org(r.x + margin, r.y + (r.height + ts.height) / 2);
     ft.putText(img, text, org, spec.textPx, ink, -1, cv::LINE_AA, true);
     return cv::Rect(org.x, org.y - ts.height, ts.width, ts.height + baseline);
@@ -198,11 +200,13 @@ SimulatedMonitorFrame simulateMonitorFrame(const cv::Mat& fluoro, const MonitorL
   auto scaled = [&](double v) { return v * spec.scale; };
   out.fluoroRect = fr;
   if (spec.scale != 1) {
-    cv::resize(img, img, cv::Size(int(std::lround(spec.width * spec.scale)), int(std::lround(spec.height * spec.scale))),
-               0, 0, spec.scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+    cv::resize(img, img,
+               cv::Size(int(std::lround(spec.width * spec.scale)), int(std::lround(spec.height * spec.scale))), 0, 0,
+               spec.scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
     auto sr = [&](const cv::Rect& r) {
       const int x0 = int(std::lround(scaled(r.x))), y0 = int(std::lround(scaled(r.y)));
-      return cv::Rect(x0, y0, int(std::lround(scaled(r.x + r.width))) - x0, int(std::lround(scaled(r.y + r.height))) - y0);
+      return cv::Rect(x0, y0, int(std::lround(scaled(r.x + r.width))) - x0,
+                      int(std::lround(scaled(r.y + r.height))) - y0);
     };
     out.fluoroRect = sr(fr);
     for (auto& [name, box] : out.textBoxes) box = sr(box);

@@ -16,7 +16,7 @@
 namespace mtfn {
 
 struct MonitorFrameSpec {
-  int width = 1280, height = 1024;   ///< the monitor as rendered, px (before `scale`)
+  int width = 1280, height = 1024; ///< the monitor as rendered, px (before `scale`)
   /// Where the fluoroscopic picture goes, px; empty: the layout's fluoro_region, else a square
   /// of 0.85 H at (0.03 W, 0.075 H).
   cv::Rect fluoroRect;
@@ -29,18 +29,18 @@ struct MonitorFrameSpec {
   std::map<std::string, std::string> texts;
   /// Further text not in the layout (patient name, clock, dose): normalized region -> text.
   std::vector<std::pair<NormalizedRect, std::string>> decorations;
-  double blurSigma = 0;              ///< px, Gaussian, before scaling
-  double scale = 1;                  ///< the grabbed frame's size over the rendered one
-  double noiseSigma = 0;             ///< grey levels, Gaussian, after scaling
-  int jpegQuality = 0;               ///< 1..100, 0: no compression
+  double blurSigma = 0;  ///< px, Gaussian, before scaling
+  double scale = 1;      ///< the grabbed frame's size over the rendered one
+  double noiseSigma = 0; ///< grey levels, Gaussian, after scaling
+  int jpegQuality = 0;   ///< 1..100, 0: no compression
   std::uint64_t seed = 1;
 };
 
 struct SimulatedMonitorFrame {
-  cv::Mat bgr;                 ///< CV_8UC3, round(width * scale) x round(height * scale)
-  cv::Rect fluoroRect;         ///< px of the returned frame
-  cv::Point2d circleCentre;    ///< circular field only, px of the returned frame
-  double circleRadius = 0;     ///< px of the returned frame
+  cv::Mat bgr;                               ///< CV_8UC3, round(width * scale) x round(height * scale)
+  cv::Rect fluoroRect;                       ///< px of the returned frame
+  cv::Point2d circleCentre;                  ///< circular field only, px of the returned frame
+  double circleRadius = 0;                   ///< px of the returned frame
   std::map<std::string, cv::Rect> textBoxes; ///< the drawn text's box per field, px of the returned frame
 };
 

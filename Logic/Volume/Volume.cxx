@@ -11,8 +11,8 @@ std::string volumeProblem(const Volume<T>& v) {
   if (v.size[0] <= 0 || v.size[1] <= 0 || v.size[2] <= 0) {
     s << "it has no voxels (size " << v.size[0] << "x" << v.size[1] << "x" << v.size[2] << ")";
   } else if (v.voxels.size() != v.voxelCount()) {
-    s << "it holds " << v.voxels.size() << " voxel values for a " << v.size[0] << "x" << v.size[1] << "x"
-      << v.size[2] << " grid";
+    s << "it holds " << v.voxels.size() << " voxel values for a " << v.size[0] << "x" << v.size[1] << "x" << v.size[2]
+      << " grid";
   } else if (!v.spacing.allFinite() || v.spacing.minCoeff() <= 0.0) {
     s << "its spacing (" << v.spacing.transpose() << ") mm is not positive";
   } else if (!v.origin.allFinite()) {

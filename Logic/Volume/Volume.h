@@ -12,21 +12,18 @@ namespace mtfn {
 
 template <class T>
 struct Volume {
-  std::array<int, 3> size{0, 0, 0}; ///< voxels along i, j, k
-  Vec3 spacing{1, 1, 1};            ///< mm
-  Vec3 origin{0, 0, 0};             ///< mm, LPS, centre of voxel (0,0,0)
+  std::array<int, 3> size{0, 0, 0};  ///< voxels along i, j, k
+  Vec3 spacing{1, 1, 1};             ///< mm
+  Vec3 origin{0, 0, 0};              ///< mm, LPS, centre of voxel (0,0,0)
   Mat3 direction = Mat3::Identity(); ///< columns: LPS directions of the i, j, k axes
   std::vector<T> voxels;
 
   Volume() = default;
   Volume(std::array<int, 3> n, const Vec3& sp, const Vec3& org, const Mat3& dir = Mat3::Identity(), T fill = T())
-      : size(n), spacing(sp), origin(org), direction(dir),
-        voxels(static_cast<size_t>(n[0]) * n[1] * n[2], fill) {}
+      : size(n), spacing(sp), origin(org), direction(dir), voxels(static_cast<size_t>(n[0]) * n[1] * n[2], fill) {}
 
   size_t voxelCount() const { return static_cast<size_t>(size[0]) * size[1] * size[2]; }
-  size_t offset(int i, int j, int k) const {
-    return (static_cast<size_t>(k) * size[1] + j) * size[0] + i;
-  }
+  size_t offset(int i, int j, int k) const { return (static_cast<size_t>(k) * size[1] + j) * size[0] + i; }
   T& at(int i, int j, int k) { return voxels[offset(i, j, k)]; }
   const T& at(int i, int j, int k) const { return voxels[offset(i, j, k)]; }
 
@@ -38,13 +35,9 @@ struct Volume {
     return A;
   }
   Vec3 physicalPoint(const Vec3& index) const { return origin + direction * spacing.cwiseProduct(index); }
-  Vec3 continuousIndex(const Vec3& p) const {
-    return (direction.transpose() * (p - origin)).cwiseQuotient(spacing);
-  }
+  Vec3 continuousIndex(const Vec3& p) const { return (direction.transpose() * (p - origin)).cwiseQuotient(spacing); }
   /// Physical centre of the voxel grid (mm, LPS).
-  Vec3 center() const {
-    return physicalPoint(Vec3((size[0] - 1) / 2.0, (size[1] - 1) / 2.0, (size[2] - 1) / 2.0));
-  }
+  Vec3 center() const { return physicalPoint(Vec3((size[0] - 1) / 2.0, (size[1] - 1) / 2.0, (size[2] - 1) / 2.0)); }
 };
 
 using VolumeF = Volume<float>;

@@ -16,7 +16,8 @@ int vtkMRMLMTFNRegistrationNodeTest1(int argc, char* argv[]) {
     CHECK_INT(vtkMRMLMTFNRegistrationNode::GetMethodFromString(vtkMRMLMTFNRegistrationNode::GetMethodAsString(m)), m);
   for (int s = 0; s < vtkMRMLMTFNRegistrationNode::Status_Last; ++s)
     CHECK_INT(vtkMRMLMTFNRegistrationNode::GetStatusFromString(vtkMRMLMTFNRegistrationNode::GetStatusAsString(s)), s);
-  CHECK_STRING(vtkMRMLMTFNRegistrationNode::GetMethodAsString(vtkMRMLMTFNRegistrationNode::MethodPoseOnly), "pose-only");
+  CHECK_STRING(vtkMRMLMTFNRegistrationNode::GetMethodAsString(vtkMRMLMTFNRegistrationNode::MethodPoseOnly),
+               "pose-only");
   CHECK_INT(vtkMRMLMTFNRegistrationNode::GetStatusFromString("fallback_naive"),
             vtkMRMLMTFNRegistrationNode::StatusFallbackNaive);
   CHECK_INT(vtkMRMLMTFNRegistrationNode::GetMethodFromString("xreg"), -1);

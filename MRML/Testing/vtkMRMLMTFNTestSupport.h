@@ -29,4 +29,6 @@ inline vtkSmartPointer<vtkMRMLScene> mtfnWriteAndReadBack(vtkMRMLScene* scene, c
 }
 
 /// The test's output folder: argv[1] when given, else the working directory.
-inline std::string mtfnTestDir(int argc, char* argv[]) { return argc > 1 ? std::string(argv[1]) + "/" : std::string("./"); }
+inline std::string mtfnTestDir(int argc, char* argv[]) {
+  return argc > 1 ? std::string(argv[1]) + "/" : std::string("./");
+}

@@ -23,7 +23,9 @@ vtkStandardNewMacro(vtkSlicerMTFluoroNavEngineLogic);
 vtkSlicerMTFluoroNavEngineLogic::vtkSlicerMTFluoroNavEngineLogic() = default;
 vtkSlicerMTFluoroNavEngineLogic::~vtkSlicerMTFluoroNavEngineLogic() = default;
 
-void vtkSlicerMTFluoroNavEngineLogic::PrintSelf(ostream& os, vtkIndent indent) { this->Superclass::PrintSelf(os, indent); }
+void vtkSlicerMTFluoroNavEngineLogic::PrintSelf(ostream& os, vtkIndent indent) {
+  this->Superclass::PrintSelf(os, indent);
+}
 
 void vtkSlicerMTFluoroNavEngineLogic::SetMRMLSceneInternal(vtkMRMLScene* newScene) {
   vtkNew<vtkIntArray> events;
@@ -51,8 +53,7 @@ bool vtkSlicerMTFluoroNavEngineLogic::GetCamera(vtkMRMLMTFNCalibrationNode* cali
   camera->SetSID(calibration->GetSID());
   if (calibration->GetPrincipalPointSet())
     camera->SetPrincipalPoint(calibration->GetPrincipalPoint()[0], calibration->GetPrincipalPoint()[1]);
-  else
-    camera->UseImageCentre();
+  else camera->UseImageCentre();
   return true;
 }
 
@@ -66,7 +67,8 @@ void vtkSlicerMTFluoroNavEngineLogic::SetCamera(vtkMRMLMTFNCalibrationNode* cali
   calibration->SetPrincipalPointSet(camera->GetPrincipalPointSet());
 }
 
-bool vtkSlicerMTFluoroNavEngineLogic::SetShotPose(vtkMRMLMTFNCalibrationNode* calibration, vtkMTFNCArmPoseEstimator* pose) {
+bool vtkSlicerMTFluoroNavEngineLogic::SetShotPose(vtkMRMLMTFNCalibrationNode* calibration,
+                                                  vtkMTFNCArmPoseEstimator* pose) {
   if (!calibration || !pose || pose->GetLastErrorKind() != 0 || pose->GetNumberOfMatchedFiducials() == 0) return false;
   MRMLNodeModifyBlocker blocker(calibration);
   calibration->SetFGToSource(pose->GetFGToSource());

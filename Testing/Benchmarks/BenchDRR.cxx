@@ -66,16 +66,16 @@ void drr(benchmark::State& state, int level, Config config) {
   state.SetLabel(std::string(raySamplingName(plan.sampling)) + " " + simdKernelName(plan.kernel) + " step " +
                  std::to_string(plan.stepMm).substr(0, 5) + " mm, volume /" + std::to_string(f[0]) + "x" +
                  std::to_string(f[1]) + "x" + std::to_string(f[2]));
-  state.counters["rays_per_s"] =
-      benchmark::Counter(static_cast<double>(cam.width()) * cam.height(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(cam.width()) * cam.height(),
+                                                    benchmark::Counter::kIsIterationInvariantRate);
 }
 
 const int registered = [] {
   for (int level : {8, 4, 2, 1}) {
     const std::string px = std::to_string(1017 / level);
-    for (auto [config, name] : {std::pair{Config::PerLevelPlanes, "PerLevelPlanes"},
-                                std::pair{Config::PerLevelUniform, "PerLevelUniform"},
-                                std::pair{Config::FullResDefault, "FullResDefault"}}) {
+    for (auto [config, name] :
+         {std::pair{Config::PerLevelPlanes, "PerLevelPlanes"}, std::pair{Config::PerLevelUniform, "PerLevelUniform"},
+          std::pair{Config::FullResDefault, "FullResDefault"}}) {
       benchmark::RegisterBenchmark(("DRR/" + px + "px/" + name).c_str(),
                                    [level, config = config](benchmark::State& st) { drr(st, level, config); })
           ->Arg(1)

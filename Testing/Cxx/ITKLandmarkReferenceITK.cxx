@@ -36,9 +36,7 @@ bool itkLandmarkRigid(const double* from, const double* to, int n, double R[9], 
       t[r] = off[r];
     }
     return true;
-  } catch (const itk::ExceptionObject&) {
-    return false;
-  }
+  } catch (const itk::ExceptionObject&) { return false; }
 }
 
 } // namespace mtfn::test

@@ -17,9 +17,9 @@ TEST(CLI, VersionHelpAndUsageErrors) {
   const auto v = runCli("--version");
   EXPECT_EQ(v.exitCode, 0);
   EXPECT_NE(v.out.find("mtfn " MTFN_VERSION), std::string::npos);
-  EXPECT_EQ(runCli("").exitCode, 1);                 // a subcommand is required
+  EXPECT_EQ(runCli("").exitCode, 1); // a subcommand is required
   EXPECT_EQ(runCli("no-such-command").exitCode, 1);
-  EXPECT_EQ(runCli("phantom torso").exitCode, 1);    // --out missing
+  EXPECT_EQ(runCli("phantom torso").exitCode, 1); // --out missing
   for (const char* cmd : {"phantom", "simulate", "demo", "info"}) {
     const auto h = runCli(std::string(cmd) + " --help");
     EXPECT_EQ(h.exitCode, 0) << cmd;
@@ -42,7 +42,9 @@ TEST(CLI, PhantomTorsoWritesCTAndTargets) {
 
 TEST(CLI, SimulateWritesACompleteCase) {
   test::TempDir tmp;
-  ASSERT_EQ(runCli("phantom torso --size 73 56 80 --spacing 4 4 5 --supersampling 2 -o " + tmp.file("torso.nrrd")).exitCode, 0);
+  ASSERT_EQ(
+      runCli("phantom torso --size 73 56 80 --spacing 4 4 5 --supersampling 2 -o " + tmp.file("torso.nrrd")).exitCode,
+      0);
   const std::string caseDir = tmp.file("cases/lao10");
   const auto r = runCli("simulate --ct " + tmp.file("torso.nrrd") + " --out " + caseDir +
                         " --primary 10 --secondary -5 --width 160 --height 128 --pixel-spacing 1.8 --seed 4"
@@ -90,16 +92,19 @@ TEST(CLI, BadInputGivesExitCode2AndNamesTheFile) {
 
 TEST(CLI, CaseWithWrongImageSizeIsRefused) {
   test::TempDir tmp;
-  ASSERT_EQ(runCli("phantom torso --size 30 24 30 --spacing 10 10 12 --supersampling 1 -o " + tmp.file("t.nrrd")).exitCode, 0);
+  ASSERT_EQ(
+      runCli("phantom torso --size 30 24 30 --spacing 10 10 12 --supersampling 1 -o " + tmp.file("t.nrrd")).exitCode,
+      0);
   const std::string dir = tmp.file("case");
-  ASSERT_EQ(runCli("simulate --ct " + tmp.file("t.nrrd") + " --out " + dir + " --width 64 --height 64 --pixel-spacing 4.5").exitCode, 0);
+  ASSERT_EQ(
+      runCli("simulate --ct " + tmp.file("t.nrrd") + " --out " + dir + " --width 64 --height 64 --pixel-spacing 4.5")
+          .exitCode,
+      0);
   CArmSpec carm = readCArm(dir + "/carm.json");
   carm.width = 65;
   writeCArm(carm, dir + "/carm.json");
   try {
     readCase(dir);
     FAIL() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("65x64"), std::string::npos) << e.what();
-  }
+  } catch (const InputError& e) { EXPECT_NE(std::string(e.what()).find("65x64"), std::string::npos) << e.what(); }
 }

@@ -54,9 +54,9 @@ const nlohmann::json* fieldNamed(const nlohmann::json& j, const std::string& nam
 
 TEST(CLIMonitor, ReadMonitorWithALayout) {
   test::TempDir tmp;
-  const std::string frame =
-      writeFrame(tmp, "m.png", {{"sid", "SID 105 cm"}, {"primary", "RAO 32\xC2\xB0"}, {"secondary", "CRA 12\xC2\xB0"},
-                                {"kv", "81 kV"}});
+  const std::string frame = writeFrame(
+      tmp, "m.png",
+      {{"sid", "SID 105 cm"}, {"primary", "RAO 32\xC2\xB0"}, {"secondary", "CRA 12\xC2\xB0"}, {"kv", "81 kV"}});
   const auto r = runCli("read-monitor " + frame + " --layout simulated --json");
   ASSERT_EQ(r.exitCode, 0) << r.out << r.err;
   const nlohmann::json j = parseJson(r.out);
@@ -79,7 +79,8 @@ TEST(CLIMonitor, ReadMonitorWithALayout) {
 
 TEST(CLIMonitor, ReadMonitorFlagsAMissingFieldWithExitCode4) {
   test::TempDir tmp;
-  const std::string frame = writeFrame(tmp, "nosid.png", {{"primary", "LAO 8\xC2\xB0"}, {"secondary", "CAU 20\xC2\xB0"}});
+  const std::string frame =
+      writeFrame(tmp, "nosid.png", {{"primary", "LAO 8\xC2\xB0"}, {"secondary", "CAU 20\xC2\xB0"}});
   const auto r = runCli("read-monitor " + frame + " --layout simulated --json");
   EXPECT_EQ(r.exitCode, 4) << r.err;
   const nlohmann::json j = parseJson(r.out);
@@ -116,8 +117,8 @@ TEST(CLIMonitor, ReadMonitorBadInputExitsWith2) {
 
 TEST(CLIMonitor, ReadMonitorFindsAndWritesALayoutThatReadsTheSameAgain) {
   test::TempDir tmp;
-  const std::string frame =
-      writeFrame(tmp, "m.png", {{"sid", "SID 110 cm"}, {"primary", "LAO 42\xC2\xB0"}, {"secondary", "KRA 7\xC2\xB0"}}, 24);
+  const std::string frame = writeFrame(
+      tmp, "m.png", {{"sid", "SID 110 cm"}, {"primary", "LAO 42\xC2\xB0"}, {"secondary", "KRA 7\xC2\xB0"}}, 24);
   const std::string layout = tmp.file("found.json");
   const auto found = runCli("read-monitor " + frame + " --json --write-layout " + layout);
   ASSERT_TRUE(found.exitCode == 0 || found.exitCode == 4) << found.err;

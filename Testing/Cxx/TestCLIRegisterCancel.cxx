@@ -42,7 +42,8 @@ TEST(CLIRegisterCancel, SigintMidCmaEsExits130WithoutAResult) {
   // Stage 0 on: three CMA-ES runs after the grid, so the coarse stage lasts long after its
   // first progress line.
   const std::string out = tmp.file("result.json"), err = tmp.file("stderr.txt");
-  std::vector<std::string> args{MTFN_CLI, "register", caseDir, "--method", "ours", "--search-mm", "20", "20", "--out", out};
+  std::vector<std::string> args{MTFN_CLI,      "register", caseDir, "--method", "ours",
+                                "--search-mm", "20",       "20",    "--out",    out};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

@@ -15,9 +15,14 @@ using test::runCli;
 
 TEST(CLI, RoadmapDrawsTheToolAtItsProjection) {
   test::TempDir tmp;
-  ASSERT_EQ(runCli("phantom torso --size 30 24 30 --spacing 10 10 12 --supersampling 1 -o " + tmp.file("t.nrrd")).exitCode, 0);
+  ASSERT_EQ(
+      runCli("phantom torso --size 30 24 30 --spacing 10 10 12 --supersampling 1 -o " + tmp.file("t.nrrd")).exitCode,
+      0);
   const std::string dir = tmp.file("case");
-  ASSERT_EQ(runCli("simulate --ct " + tmp.file("t.nrrd") + " --out " + dir + " --width 200 --height 160 --pixel-spacing 1.5").exitCode, 0);
+  ASSERT_EQ(
+      runCli("simulate --ct " + tmp.file("t.nrrd") + " --out " + dir + " --width 200 --height 160 --pixel-spacing 1.5")
+          .exitCode,
+      0);
   const EvaluationCase c = readCase(dir);
   RegistrationResult pose;
   pose.method = "pose";
@@ -30,12 +35,16 @@ TEST(CLI, RoadmapDrawsTheToolAtItsProjection) {
   // The needle's sensor sits 15 mm above the frame centre; no tip calibration: tip = origin.
   const Vec3 tipFG(5, -3, 15);
   const Mat4 needleToTracker = invertRigid(cal.trackerToFG) * makeTranslation(tipFG);
-  std::ofstream(tmp.file("needle.json")) << "{\"NeedleToTracker\": [["
-                                         << needleToTracker(0, 0) << "," << needleToTracker(0, 1) << "," << needleToTracker(0, 2) << "," << needleToTracker(0, 3) << "],["
-                                         << needleToTracker(1, 0) << "," << needleToTracker(1, 1) << "," << needleToTracker(1, 2) << "," << needleToTracker(1, 3) << "],["
-                                         << needleToTracker(2, 0) << "," << needleToTracker(2, 1) << "," << needleToTracker(2, 2) << "," << needleToTracker(2, 3) << "],[0,0,0,1]]}";
-  const auto r = runCli("roadmap " + dir + " --pose " + tmp.file("result.json") + " --calibration " + tmp.file("cal.json") +
-                        " --tool-pose " + tmp.file("needle.json") + " -o " + tmp.file("overlay.png"));
+  std::ofstream(tmp.file("needle.json")) << "{\"NeedleToTracker\": [[" << needleToTracker(0, 0) << ","
+                                         << needleToTracker(0, 1) << "," << needleToTracker(0, 2) << ","
+                                         << needleToTracker(0, 3) << "],[" << needleToTracker(1, 0) << ","
+                                         << needleToTracker(1, 1) << "," << needleToTracker(1, 2) << ","
+                                         << needleToTracker(1, 3) << "],[" << needleToTracker(2, 0) << ","
+                                         << needleToTracker(2, 1) << "," << needleToTracker(2, 2) << ","
+                                         << needleToTracker(2, 3) << "],[0,0,0,1]]}";
+  const auto r =
+      runCli("roadmap " + dir + " --pose " + tmp.file("result.json") + " --calibration " + tmp.file("cal.json") +
+             " --tool-pose " + tmp.file("needle.json") + " -o " + tmp.file("overlay.png"));
   ASSERT_EQ(r.exitCode, 0) << r.err;
   std::stringstream s(r.out);
   std::string word;
@@ -53,8 +62,8 @@ TEST(CLI, RoadmapDrawsTheToolAtItsProjection) {
   shift(0, 2) = 7;
   both.P = shift * *pose.P;
   writeResult(both, tmp.file("both.json"));
-  const std::string rest = " --calibration " + tmp.file("cal.json") + " --tool-pose " + tmp.file("needle.json") + " -o " +
-                           tmp.file("o3.png");
+  const std::string rest = " --calibration " + tmp.file("cal.json") + " --tool-pose " + tmp.file("needle.json") +
+                           " -o " + tmp.file("o3.png");
   for (const std::string proj : {"dlt", "pnp"}) {
     const auto rp = runCli("roadmap " + dir + " --pose " + tmp.file("both.json") + " --projection " + proj + rest);
     ASSERT_EQ(rp.exitCode, 0) << rp.err;
@@ -70,5 +79,7 @@ TEST(CLI, RoadmapDrawsTheToolAtItsProjection) {
   // A non-rigid tool pose is refused with exit code 2.
   std::ofstream(tmp.file("bad.json")) << "{\"NeedleToTracker\": [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}";
   EXPECT_EQ(runCli("roadmap " + dir + " --pose " + tmp.file("result.json") + " --calibration " + tmp.file("cal.json") +
-                   " --tool-pose " + tmp.file("bad.json") + " -o " + tmp.file("o2.png")).exitCode, 2);
+                   " --tool-pose " + tmp.file("bad.json") + " -o " + tmp.file("o2.png"))
+                .exitCode,
+            2);
 }

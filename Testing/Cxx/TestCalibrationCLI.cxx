@@ -52,7 +52,8 @@ protected:
     const FrameDefinition frame = test::projectFrame();
     const PyramidDefinition pyramid = test::projectPyramid();
     const FrameDefinition f = test::moved(frame, fgToCT());
-    VolumeF ct = generatePyramidPhantom(test::moved(pyramid, fgToCT()), &f, test::cubeGrid(0.75, 150, Mat3::Identity(), 120));
+    VolumeF ct =
+        generatePyramidPhantom(test::moved(pyramid, fgToCT()), &f, test::cubeGrid(0.75, 150, Mat3::Identity(), 120));
     for (float& v : ct.voxels) v = std::nearbyint(v); // integer HU, as a scanner writes
     writeVolume(ct, ctPath(), VoxelType::Int16);
     std::vector<PyramidDefinition::Sphere> s = pyramid.spheres;
@@ -69,7 +70,8 @@ protected:
     std::mt19937 rng(seed);
     std::normal_distribution<double> n(0, sigma);
     std::vector<Vec3> p;
-    for (const Vec3& x : spheresFG_) p.push_back(transformPoint(invertRigid(trackerToFG()), x) + Vec3(n(rng), n(rng), n(rng)));
+    for (const Vec3& x : spheresFG_)
+      p.push_back(transformPoint(invertRigid(trackerToFG()), x) + Vec3(n(rng), n(rng), n(rng)));
     return p;
   }
   static std::unique_ptr<test::TempDir> dir_;
@@ -130,7 +132,8 @@ TEST(CalibrationCLIPivot, BadInputAndTooLittlePivoting) {
   EXPECT_NE(r.err.find(tmp.file("bad.igs.mha") + ": line 2"), std::string::npos) << r.err;
   // A tool the recording does not hold, an unknown file type, a missing file -> 2.
   writePlusSequence(pivotRecording(Vec3(0, 0, 100), Vec3::Zero()), tmp.file("p.igs.mha"));
-  r = runCli("calibrate-pivot --input " + q(tmp.file("p.igs.mha")) + " --tool NeedleToTracker --out " + q(tmp.file("o.json")));
+  r = runCli("calibrate-pivot --input " + q(tmp.file("p.igs.mha")) + " --tool NeedleToTracker --out " +
+             q(tmp.file("o.json")));
   EXPECT_EQ(r.exitCode, 2);
   EXPECT_NE(r.err.find("StylusToTracker"), std::string::npos) << r.err; // lists what is there
   r = runCli("calibrate-pivot --input " + q(tmp.file("p.txt")) + " --out " + q(tmp.file("o.json")));
@@ -190,13 +193,15 @@ TEST_F(CalibrationCLI, TrackerBadInputAndFailedFits) {
   // Wrong number of points -> 2.
   std::vector<Vec3> tips = tipsMT(0.2, 43);
   writeTargets({tips.begin(), tips.begin() + 12}, file("twelve.csv"));
-  auto r = runCli("calibrate-tracker --ct " + q(ctPath()) + " --points " + q(file("twelve.csv")) + " --out " + q(file("x.json")));
+  auto r = runCli("calibrate-tracker --ct " + q(ctPath()) + " --points " + q(file("twelve.csv")) + " --out " +
+                  q(file("x.json")));
   EXPECT_EQ(r.exitCode, 2) << r.err;
   EXPECT_NE(r.err.find("13 spheres"), std::string::npos) << r.err;
   // Points in the wrong order -> 3, naming the spheres.
   std::swap(tips[6], tips[10]);
   writeTargets(tips, file("swapped.csv"));
-  r = runCli("calibrate-tracker --ct " + q(ctPath()) + " --points " + q(file("swapped.csv")) + " --out " + q(file("x.json")));
+  r = runCli("calibrate-tracker --ct " + q(ctPath()) + " --points " + q(file("swapped.csv")) + " --out " +
+             q(file("x.json")));
   EXPECT_EQ(r.exitCode, 3) << r.err;
   EXPECT_NE(r.err.find("7 (median"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("11 (median"), std::string::npos) << r.err;
@@ -204,14 +209,16 @@ TEST_F(CalibrationCLI, TrackerBadInputAndFailedFits) {
   // A CT without the pyramid -> 3; a missing CT or a malformed points file -> 2.
   const FrameDefinition frame = test::projectFrame();
   writeVolume(generateFramePhantom(frame, test::cubeGrid(1.0, 130, Mat3::Identity(), 62)), file("frame_only.nrrd"));
-  r = runCli("calibrate-tracker --ct " + q(file("frame_only.nrrd")) + " --points " + q(file("swapped.csv")) + " --out " +
-             q(file("x.json")));
+  r = runCli("calibrate-tracker --ct " + q(file("frame_only.nrrd")) + " --points " + q(file("swapped.csv")) +
+             " --out " + q(file("x.json")));
   EXPECT_EQ(r.exitCode, 3) << r.err;
   EXPECT_NE(r.err.find("pyramid spheres"), std::string::npos) << r.err;
-  r = runCli("calibrate-tracker --ct " + q(file("absent.nrrd")) + " --points " + q(file("swapped.csv")) + " --out " + q(file("x.json")));
+  r = runCli("calibrate-tracker --ct " + q(file("absent.nrrd")) + " --points " + q(file("swapped.csv")) + " --out " +
+             q(file("x.json")));
   EXPECT_EQ(r.exitCode, 2);
   std::ofstream(file("bad.csv")) << "x,y,z\n1,2\n";
-  r = runCli("calibrate-tracker --ct " + q(ctPath()) + " --points " + q(file("bad.csv")) + " --out " + q(file("x.json")));
+  r = runCli("calibrate-tracker --ct " + q(ctPath()) + " --points " + q(file("bad.csv")) + " --out " +
+             q(file("x.json")));
   EXPECT_EQ(r.exitCode, 2);
   EXPECT_NE(r.err.find("bad.csv: line 2"), std::string::npos) << r.err;
   // Usage: both or neither point source, a recording without a tip file -> 1.

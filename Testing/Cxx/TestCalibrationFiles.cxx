@@ -1,7 +1,7 @@
 // Tracker data files (Plus sequence metafiles, pose CSV) and the calibration JSON files:
 // real recordings, round trips, and malformed input named by file and line/field.
-#include "IO/CalibrationFiles.h"
 #include "Core/Error.h"
+#include "IO/CalibrationFiles.h"
 #include "IO/PlusSequence.h"
 #include "IO/PoseCsv.h"
 #include "TestSupport.h"
@@ -18,9 +18,7 @@ namespace {
 std::string errorOf(const std::function<void()>& f) {
   try {
     f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
+  } catch (const InputError& e) { return e.what(); }
   return "(no InputError)";
 }
 
@@ -137,7 +135,8 @@ TEST(CalibrationFiles, MalformedSequencesNameFileAndLine) {
   // Header cut before ElementDataFile, no DimSize, a duplicated field.
   check(replaced(threeFrames(), "ElementDataFile = LOCAL\n", ""), {"ElementDataFile"});
   check(replaced(threeFrames(), "DimSize = 0 0 3\n", ""), {"DimSize"});
-  check(replaced(threeFrames(), "Seq_Frame0001_Timestamp = 1.6\n", "Seq_Frame0001_Timestamp = 1.6\nSeq_Frame0001_Timestamp = 1.6\n"),
+  check(replaced(threeFrames(), "Seq_Frame0001_Timestamp = 1.6\n",
+                 "Seq_Frame0001_Timestamp = 1.6\nSeq_Frame0001_Timestamp = 1.6\n"),
         {"line 11", "twice"});
   EXPECT_NE(errorOf([&] { readPlusSequence(tmp.file("absent.igs.mha")); }).find("cannot open"), std::string::npos);
 }
@@ -213,5 +212,6 @@ TEST(CalibrationFiles, CalibrationJsonRoundTripAndValidation) {
   EXPECT_NE(e.find("TrackerToFG"), std::string::npos) << e;
   write(tmp.file("y.json"), R"({"format": "mtfn-result/1"})");
   EXPECT_NE(errorOf([&] { readTrackerCalibration(tmp.file("y.json")); }).find("format"), std::string::npos);
-  EXPECT_NE(errorOf([&] { readToolCalibration(tmp.file("y.json")); }).find("mtfn-tool-calibration/1"), std::string::npos);
+  EXPECT_NE(errorOf([&] { readToolCalibration(tmp.file("y.json")); }).find("mtfn-tool-calibration/1"),
+            std::string::npos);
 }

@@ -18,8 +18,8 @@ namespace {
 constexpr double kDeg = M_PI / 180;
 
 struct PivotData {
-  std::vector<Mat4> poses; // T_Tool^MT
-  Vec3 tip{12.5, -3.0, 160.0};   // tool frame, a stylus ~16 cm long
+  std::vector<Mat4> poses;         // T_Tool^MT
+  Vec3 tip{12.5, -3.0, 160.0};     // tool frame, a stylus ~16 cm long
   Vec3 pivot{40.0, -25.0, -180.0}; // tracker frame
 };
 
@@ -89,9 +89,7 @@ TEST(CalibrationPivot, RefusesAPureTranslation) {
   try {
     calibratePivot(makePivot(50, 2, 1, 0.0, 4).poses);
     FAIL() << "a 5 degree recording was accepted";
-  } catch (const ProcessingError& e) {
-    EXPECT_NE(std::string(e.what()).find("deg"), std::string::npos);
-  }
+  } catch (const ProcessingError& e) { EXPECT_NE(std::string(e.what()).find("deg"), std::string::npos); }
 }
 
 TEST(CalibrationPivot, RefusesRotationAboutOneAxis) {
@@ -145,9 +143,7 @@ TEST(CalibrationPivot, RefusesTooFewOrNonRigidPoses) {
   try {
     calibratePivot(e.poses);
     FAIL();
-  } catch (const InputError& x) {
-    EXPECT_NE(std::string(x.what()).find("pose 4"), std::string::npos) << x.what();
-  }
+  } catch (const InputError& x) { EXPECT_NE(std::string(x.what()).find("pose 4"), std::string::npos) << x.what(); }
 }
 
 TEST(CalibrationPivot, TipFrameConvention) {

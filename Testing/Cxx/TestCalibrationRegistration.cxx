@@ -4,8 +4,8 @@
 #include "Core/Error.h"
 #include "ITKLandmarkReference.h"
 
-#include <Eigen/SVD>
 #include <gtest/gtest.h>
+#include <Eigen/SVD>
 
 #include <cmath>
 #include <iostream>
@@ -131,7 +131,8 @@ TEST(CalibrationRegistration, FreStatisticsMatchTheClosedForm) {
       EXPECT_NEAR(expected, 0.5634, 5e-4); // the figure Docs/Algorithms.md quotes (0.56)
     }
     EXPECT_NEAR(measured / expected, 1.0, 0.05) << "N = " << N << ": FRE_rms " << measured << " vs " << expected;
-    std::cout << "[ FRE statistics ] N = " << N << ": FRE_rms " << measured << " mm, closed form " << expected << " mm\n";
+    std::cout << "[ FRE statistics ] N = " << N << ": FRE_rms " << measured << " mm, closed form " << expected
+              << " mm\n";
   }
 }
 
@@ -174,15 +175,15 @@ TEST(CalibrationRegistration, AgreesWithITKLandmarkInitializer) {
 TEST(CalibrationRegistration, RefusesBadInput) {
   std::mt19937 rng(3);
   const std::vector<Vec3> p = randomPoints(rng, 5, 50);
-  EXPECT_THROW(registerPoints({p[0], p[1]}, {p[0], p[1]}), InputError);          // < 3 points
-  EXPECT_THROW(registerPoints(p, {p[0], p[1], p[2]}), InputError);                // mismatched sizes
+  EXPECT_THROW(registerPoints({p[0], p[1]}, {p[0], p[1]}), InputError); // < 3 points
+  EXPECT_THROW(registerPoints(p, {p[0], p[1], p[2]}), InputError);      // mismatched sizes
   std::vector<Vec3> bad = p;
   bad[2].y() = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THROW(registerPoints(bad, p), InputError);                                // non-finite
+  EXPECT_THROW(registerPoints(bad, p), InputError); // non-finite
   EXPECT_THROW(registerPoints(p, bad), InputError);
-  EXPECT_THROW(registerPoints(p, p, {1, 1, -1, 1, 1}), InputError);                // negative weight
-  EXPECT_THROW(registerPoints(p, p, {1, 1, 1}), InputError);                       // weight count
-  EXPECT_THROW(registerPoints(p, p, {1, 1, 0, 0, 0}), InputError);                 // 2 weighted points
+  EXPECT_THROW(registerPoints(p, p, {1, 1, -1, 1, 1}), InputError); // negative weight
+  EXPECT_THROW(registerPoints(p, p, {1, 1, 1}), InputError);        // weight count
+  EXPECT_THROW(registerPoints(p, p, {1, 1, 0, 0, 0}), InputError);  // 2 weighted points
   // Collinear points: the rotation about their line is undetermined.
   std::vector<Vec3> line;
   for (int i = 0; i < 6; ++i) line.push_back(Vec3(1, 2, 3) + i * Vec3(10, 5, -3));
@@ -193,7 +194,8 @@ TEST(CalibrationRegistration, RefusesBadInput) {
     EXPECT_NE(std::string(e.what()).find("collinear"), std::string::npos) << e.what();
   }
   // All points in one place.
-  EXPECT_THROW(registerPoints(std::vector<Vec3>(4, Vec3(1, 2, 3)), std::vector<Vec3>(4, Vec3(0, 0, 0))), ProcessingError);
+  EXPECT_THROW(registerPoints(std::vector<Vec3>(4, Vec3(1, 2, 3)), std::vector<Vec3>(4, Vec3(0, 0, 0))),
+               ProcessingError);
 }
 
 TEST(CalibrationRegistration, WeightsLeaveOneOutAndUnits) {
@@ -228,9 +230,7 @@ TEST(CalibrationRegistration, WeightsLeaveOneOutAndUnits) {
   EXPECT_GT(r4.treLeaveOneOutMm[2], r4.residualsMm[2]);
   EXPECT_NEAR(r4.treLeaveOneOutMm[2], 6.0, 1.0);
   for (int i = 0; i < 8; ++i)
-    if (i != 2) {
-      EXPECT_LT(r4.treLeaveOneOutMm[i], r4.treLeaveOneOutMm[2]);
-    }
+    if (i != 2) { EXPECT_LT(r4.treLeaveOneOutMm[i], r4.treLeaveOneOutMm[2]); }
   EXPECT_GT(r4.treLeaveOneOutRmsMm, r4.freMm);
 
   // Three points: no leave-one-out fit is possible.

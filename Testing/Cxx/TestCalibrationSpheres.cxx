@@ -17,7 +17,8 @@ namespace {
 
 double worstCentroidError(const SphereIdentification& id, const std::vector<DefinitionSphere>& truthInCT) {
   double worst = 0;
-  for (size_t d = 0; d < truthInCT.size(); ++d) worst = std::max(worst, (id.centroidOfDefinition[d] - truthInCT[d].center).norm());
+  for (size_t d = 0; d < truthInCT.size(); ++d)
+    worst = std::max(worst, (id.centroidOfDefinition[d] - truthInCT[d].center).norm());
   return worst;
 }
 
@@ -82,9 +83,11 @@ TEST(CalibrationSpheres, AluminiumAndAcetalAreSeparated) {
   const PyramidDefinition p = moved(pyramid, T);
   const VolumeF ct = generatePyramidPhantom(p, &f, test::cubeGrid(0.5, 150, Mat3::Identity(), 120));
 
-  const SphereIdentification acetal = identifySpheres(ct, pyramidSpheres(pyramid), sphereOptionsFor(pyramid.sphereHU, 8.0));
+  const SphereIdentification acetal =
+      identifySpheres(ct, pyramidSpheres(pyramid), sphereOptionsFor(pyramid.sphereHU, 8.0));
   EXPECT_EQ(acetal.extraction.spheres.size(), 13u) << acetal.extraction.summary();
-  EXPECT_GT(acetal.extraction.rejectedPeak + acetal.extraction.rejectedVolume, 0); // the Al spheres were there to reject
+  EXPECT_GT(acetal.extraction.rejectedPeak + acetal.extraction.rejectedVolume,
+            0); // the Al spheres were there to reject
   for (const auto& s : acetal.extraction.spheres) EXPECT_LE(s.peakHU, 400);
   EXPECT_LT(worstCentroidError(acetal, pyramidSpheres(p)), 0.1);
   expectIdsCorrect(acetal, pyramidSpheres(p));

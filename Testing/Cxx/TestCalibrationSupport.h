@@ -13,7 +13,9 @@
 
 namespace mtfn::test {
 
-inline FrameDefinition projectFrame() { return readFrame(std::string(MTFN_SOURCE_DIR) + "/Resources/Frames/MountingFrame19.frame.json"); }
+inline FrameDefinition projectFrame() {
+  return readFrame(std::string(MTFN_SOURCE_DIR) + "/Resources/Frames/MountingFrame19.frame.json");
+}
 inline PyramidDefinition projectPyramid() {
   return readPyramid(std::string(MTFN_SOURCE_DIR) + "/Resources/Phantoms/Pyramid13.pyramid.json");
 }
@@ -49,8 +51,8 @@ inline PhantomGrid cubeGrid(double spacing, double extentMm, const Mat3& directi
 /// by a few degrees, and moves between them in `moveS` seconds; `leadIn` adds a pause of
 /// 3 s at `leadInPoint` first (a stylus lying on the table). Tip noise `sigma` mm per axis,
 /// 20 Hz, every 17th frame INVALID.
-inline PlusSequence dwellRecording(const std::vector<Vec3>& tipsMT, const Vec3& tipInStylus, double sigma, unsigned seed,
-                                   bool leadIn = false, const Vec3& leadInPoint = Vec3(300, 0, -100),
+inline PlusSequence dwellRecording(const std::vector<Vec3>& tipsMT, const Vec3& tipInStylus, double sigma,
+                                   unsigned seed, bool leadIn = false, const Vec3& leadInPoint = Vec3(300, 0, -100),
                                    double dwellS = 2.0, double moveS = 1.5) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0, sigma);

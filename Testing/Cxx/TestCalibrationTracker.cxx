@@ -106,9 +106,7 @@ TEST(CalibrationTracker, DistanceCheckNamesTheWrongSphere) {
     pairWithSpheres(stylus, p, mt, fg, ids);
     try {
       calibrateTracker(mt, fg, ids);
-    } catch (const ProcessingError& x) {
-      return std::string(x.what());
-    }
+    } catch (const ProcessingError& x) { return std::string(x.what()); }
     return std::string("(accepted)");
   };
   // Spheres 4 and 5 digitised in the wrong order.

@@ -72,7 +72,8 @@ TEST(CaseIO, CArmRoundTripWithAllFields) {
 
 TEST(CaseIO, MinimalCArmDefaults) {
   test::TempDir tmp;
-  writeText(tmp.file("c.json"), R"({"image_size":[64,48],"pixel_spacing":[0.5,0.5],"sid":1100,"intensity":"line_integral"})");
+  writeText(tmp.file("c.json"),
+            R"({"image_size":[64,48],"pixel_spacing":[0.5,0.5],"sid":1100,"intensity":"line_integral"})");
   const CArmSpec c = readCArm(tmp.file("c.json"));
   EXPECT_FALSE(c.principalPoint);
   EXPECT_FALSE(c.sod);
@@ -94,7 +95,8 @@ TEST(CaseIO, CArmErrorsNameFileAndField) {
   check(R"({"image_size":[64,48],"pixel_spacing":[0.5,0.5],"sid":"far","intensity":"line_integral"})", {"sid"});
   check(R"({"image_size":[64,48],"pixel_spacing":[0.5,0.5],"sid":1100,"intensity":"log"})", {"intensity"});
   check(R"({"image_size":[64,48],"pixel_spacing":[0.5,0.5],"sid":1100,"intensity":"display"})", {"display"});
-  check(R"({"image_size":[64,48],"pixel_spacing":[0.5,0.5],"sid":1100,"sod":1200,"intensity":"line_integral"})", {"sod"});
+  check(R"({"image_size":[64,48],"pixel_spacing":[0.5,0.5],"sid":1100,"sod":1200,"intensity":"line_integral"})",
+        {"sod"});
   check(R"({"image_size":[64,48], "pixel_spacing": )", {p, "not valid JSON"});
   expectInputError([&] { readCArm(tmp.file("absent.json")); }, {"absent.json", "cannot open"});
 }
@@ -149,7 +151,9 @@ TEST(CaseIO, FrameRoundTripAndErrors) {
   expectInputError([&] { readFrame(p); }, {p, "fiducials[0].layer"});
   writeText(p, R"({"fiducials":[{"id":1,"layer":"top","center":[0,0],"diameter":4}]})");
   expectInputError([&] { readFrame(p); }, {"fiducials[0].center", "3 numbers"});
-  writeText(p, R"({"fiducials":[{"id":1,"layer":"top","center":[0,0,0],"diameter":4},{"id":1,"layer":"top","center":[0,0,0],"diameter":4}]})");
+  writeText(
+      p,
+      R"({"fiducials":[{"id":1,"layer":"top","center":[0,0,0],"diameter":4},{"id":1,"layer":"top","center":[0,0,0],"diameter":4}]})");
   expectInputError([&] { readFrame(p); }, {"appears twice"});
   writeText(p, R"({"fiducials":[]})");
   expectInputError([&] { readFrame(p); }, {"fiducials"});

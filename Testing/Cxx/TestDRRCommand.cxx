@@ -47,9 +47,7 @@ void makeCase(Case& c) {
   writePose(c.pose, c.dir.file("pose.json"));
 }
 
-bool haveCli() {
-  return std::filesystem::exists(MTFN_CLI);
-}
+bool haveCli() { return std::filesystem::exists(MTFN_CLI); }
 
 } // namespace
 

@@ -82,9 +82,9 @@ VolumeF torsoCT() {
 }
 
 struct PlastimatchResult {
-  cv::Mat image;   ///< line integral (output x 10), CV_32F, rows = v
-  Mat34 P;         ///< its projection matrix, rows: column, row, depth
-  Vec2 ic;         ///< its image centre (column, row)
+  cv::Mat image; ///< line integral (output x 10), CV_32F, rows = v
+  Mat34 P;       ///< its projection matrix, rows: column, row, depth
+  Vec2 ic;       ///< its image centre (column, row)
   double seconds = 0;
 };
 
@@ -146,8 +146,8 @@ void compareWithPlastimatch(const CArmCamera& cam, const Mat4& pose, const char*
     const Vec2 theirs(pl.ic.x() + h.x() / h.z(), pl.ic.y() + h.y() / h.z());
     const Vec2 ours = cam.project(pose, X);
     // It prints the matrix with 9 significant digits: agreement to ~1e-6 px.
-    EXPECT_LT((theirs - ours).norm(), 1e-4) << what << ": point " << X.transpose() << " theirs "
-                                            << theirs.transpose() << " ours " << ours.transpose();
+    EXPECT_LT((theirs - ours).norm(), 1e-4)
+        << what << ": point " << X.transpose() << " theirs " << theirs.transpose() << " ours " << ours.transpose();
   }
 
   // 2. The exact tracers agree to float rounding (same voxel boxes, same segments).

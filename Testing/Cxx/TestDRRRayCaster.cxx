@@ -109,8 +109,7 @@ TEST_P(DRRRayCasterSampling, BoxAlongAxesAndObliqueMatchesChord) {
     for (const double t : {t0, t1}) {
       const Vec3 p = a + t * D;
       int nearFaces = 0; // coordinates within `margin` of a face plane (the crossed face is one)
-      for (int ax = 0; ax < 3; ++ax)
-        nearFaces += std::min(p[ax] - lo[ax], hi[ax] - p[ax]) < margin;
+      for (int ax = 0; ax < 3; ++ax) nearFaces += std::min(p[ax] - lo[ax], hi[ax] - p[ax]) < margin;
       if (nearFaces > 1) return false;
     }
     return true;
@@ -360,7 +359,7 @@ TEST(DRRRayCaster, VoxelPlanesAlongEveryAxisAndDirection) {
       const RayCastPlan plan = planRayCast(torso(), cam, pose, o);
       ASSERT_EQ(plan.sampling, RaySampling::VoxelPlanes) << axis;
       EXPECT_EQ(plan.planeAxis, axis);
-      EXPECT_GT(plan.stepMm, 1.5);  // the torso's 1.5 mm planes, slightly oblique
+      EXPECT_GT(plan.stepMm, 1.5); // the torso's 1.5 mm planes, slightly oblique
       EXPECT_LT(plan.stepMm, 1.56);
       // Same field as finely sampled uniform marching (0.3 mm): the plane samples must
       // reproduce it closely; the exact tracer's field differs at edges (see above).
@@ -478,13 +477,14 @@ TEST(DRRAttenuation, BlockAverageKeepsMassAndCentres) {
     for (int j = 0; j < 2; ++j)
       for (int i = 0; i < 3; ++i) cm += c.mu(i, j, k) * 12.0;
   EXPECT_NEAR(cm, mass, 1e-4 * mass);
-  const double v000 = (mu.at(0, 0, 0) + mu.at(1, 0, 0) + mu.at(0, 1, 0) + mu.at(1, 1, 0) + mu.at(0, 2, 0) +
-                       mu.at(1, 2, 0) + mu.at(0, 0, 1) + mu.at(1, 0, 1) + mu.at(0, 1, 1) + mu.at(1, 1, 1) +
-                       mu.at(0, 2, 1) + mu.at(1, 2, 1)) / 12.0;
+  const double v000 =
+      (mu.at(0, 0, 0) + mu.at(1, 0, 0) + mu.at(0, 1, 0) + mu.at(1, 1, 0) + mu.at(0, 2, 0) + mu.at(1, 2, 0) +
+       mu.at(0, 0, 1) + mu.at(1, 0, 1) + mu.at(0, 1, 1) + mu.at(1, 1, 1) + mu.at(0, 2, 1) + mu.at(1, 2, 1)) /
+      12.0;
   EXPECT_NEAR(c.mu(0, 0, 0), v000, 1e-7);
   // The last block along i holds one fine voxel of two along i, so 6 of 12 real voxels.
-  const double v200 = (mu.at(4, 0, 0) + mu.at(4, 1, 0) + mu.at(4, 2, 0) + mu.at(4, 0, 1) + mu.at(4, 1, 1) +
-                       mu.at(4, 2, 1)) / 12.0;
+  const double v200 =
+      (mu.at(4, 0, 0) + mu.at(4, 1, 0) + mu.at(4, 2, 0) + mu.at(4, 0, 1) + mu.at(4, 1, 1) + mu.at(4, 2, 1)) / 12.0;
   EXPECT_NEAR(c.mu(2, 0, 0), v200, 1e-7);
   // The non-zero box covers the whole coarse grid here, and an all-air volume has none.
   EXPECT_EQ(c.nonZeroBox().hi, (std::array<int, 3>{2, 1, 1}));

@@ -103,19 +103,22 @@ inline VolumeF torsoLikeMu(std::array<int, 3> n, const Vec3& spacing, const Mat3
     if (ex * ex + ey * ey > 1.0 || std::abs(p.z()) > 0.45 * ext.z()) return 0.0f;
     double mu = 0.019 * (1.0 + 0.05 * std::sin(p.z() / 23.0) + 0.04 * ex);
     const double lx = (std::abs(p.x()) - 0.45 * ax) / (0.3 * ax), ly = (p.y() + 0.1 * ay) / (0.55 * ay);
-    if (lx * lx + ly * ly < 1.0) mu = 0.004;                       // lungs
+    if (lx * lx + ly * ly < 1.0) mu = 0.004; // lungs
     const double sx = p.x() / (0.14 * ax), sy = (p.y() - 0.55 * ay) / (0.14 * ay);
-    if (sx * sx + sy * sy < 1.0) mu = 0.035;                       // spine
+    if (sx * sx + sy * sy < 1.0) mu = 0.035; // spine
     const double vx = (p.x() - 0.12 * ax) / (0.06 * ax), vy = (p.y() - 0.25 * ay) / (0.06 * ay);
-    if (vx * vx + vy * vy < 1.0) mu = 0.028;                       // contrast vessel
+    if (vx * vx + vy * vy < 1.0) mu = 0.028; // contrast vessel
     return static_cast<float>(mu);
   };
   // Origin so that the grid is centred on (0, 0, 0) whatever the direction.
   const Vec3 origin = -(direction * half);
-  VolumeF v = voxelise(n, spacing, origin, direction, [&](const Vec3& p) {
-    // Evaluate the shape in the grid's own axes so a rotated grid holds a rotated torso.
-    return f(direction.transpose() * p);
-  }, 3);
+  VolumeF v = voxelise(
+      n, spacing, origin, direction,
+      [&](const Vec3& p) {
+        // Evaluate the shape in the grid's own axes so a rotated grid holds a rotated torso.
+        return f(direction.transpose() * p);
+      },
+      3);
   return v;
 }
 

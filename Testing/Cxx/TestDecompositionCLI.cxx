@@ -36,18 +36,21 @@ TEST(DecompositionCLI, DecomposeACaseAndRefuseBadInput) {
     EXPECT_TRUE(std::filesystem::exists(tmp.file("out") + "/" + f)) << f;
   // The two images add up to the case's line integrals.
   const EvaluationCase c = readCase(tmp.file("case"));
-  const cv::Mat a = readImage(tmp.file("out") + "/artifact_free.mha"), res = readImage(tmp.file("out") + "/residual.mha");
+  const cv::Mat a = readImage(tmp.file("out") + "/artifact_free.mha"),
+                res = readImage(tmp.file("out") + "/residual.mha");
   EXPECT_LT(cv::norm(a + res - c.fluoroLineIntegral, cv::NORM_INF), 1e-5);
 
   // Bad input: a missing model, an image without a case, a wrong model output name.
-  const auto m = runCli("decompose " + tmp.file("case") + " --out " + tmp.file("o2") + " --model " + tmp.file("no.onnx"));
+  const auto m =
+      runCli("decompose " + tmp.file("case") + " --out " + tmp.file("o2") + " --model " + tmp.file("no.onnx"));
   EXPECT_NE(m.exitCode, 0);
   std::ofstream(tmp.file("junk.onnx")) << "junk";
-  const auto k = runCli("decompose " + tmp.file("case") + " --out " + tmp.file("o3") + " --model " + tmp.file("junk.onnx"));
+  const auto k =
+      runCli("decompose " + tmp.file("case") + " --out " + tmp.file("o3") + " --model " + tmp.file("junk.onnx"));
   EXPECT_EQ(k.exitCode, 2) << k.err;
   EXPECT_NE(k.err.find("not an ONNX model"), std::string::npos) << k.err;
-  const auto n = runCli("decompose " + tmp.file("case") + " --out " + tmp.file("o4") + " --model " + tmp.file("junk.onnx") +
-                        " --model-output both");
+  const auto n = runCli("decompose " + tmp.file("case") + " --out " + tmp.file("o4") + " --model " +
+                        tmp.file("junk.onnx") + " --model-output both");
   EXPECT_EQ(n.exitCode, 2) << n.err;
 }
 
@@ -79,9 +82,12 @@ TEST(DecompositionCLI, ConditionAMonitorFrame) {
   // ones: enough for crop, OCR, detection and the pose).
   cv::Mat grey;
   v.sim.lineIntegral.convertTo(grey, CV_8U, -200.0 / 6.0, 230.0);
-  const MonitorLayout layout = readMonitorLayout(std::string(MTFN_SOURCE_DIR) + "/Resources/MonitorLayouts/simulated.json");
+  const MonitorLayout layout =
+      readMonitorLayout(std::string(MTFN_SOURCE_DIR) + "/Resources/MonitorLayouts/simulated.json");
   MonitorFrameSpec spec;
-  spec.texts = {{"sid", sidOverlayText(1000, true)}, {"primary", primaryOverlayText(0)}, {"secondary", secondaryOverlayText(0, false)}};
+  spec.texts = {{"sid", sidOverlayText(1000, true)},
+                {"primary", primaryOverlayText(0)},
+                {"secondary", secondaryOverlayText(0, false)}};
   const SimulatedMonitorFrame f = simulateMonitorFrame(grey, layout, spec);
   writeColorImage(f.bgr, tmp.file("frame.png"));
   // The C-arm as calibrated for this monitor: spacing per monitor pixel; a stale SID the
@@ -102,8 +108,8 @@ TEST(DecompositionCLI, ConditionAMonitorFrame) {
   EXPECT_EQ(j.at("sid_mm"), 1000.0);
   EXPECT_TRUE(j.at("pose").get<bool>()) << r.err;
   EXPECT_GE(j.at("fiducials_detected").get<int>(), 12);
-  for (const char* name : {"fluoro.mha", "artifact_free.mha", "residual.mha", "carm.json", "fiducials.json", "overview.png",
-                           "condition.json"})
+  for (const char* name : {"fluoro.mha", "artifact_free.mha", "residual.mha", "carm.json", "fiducials.json",
+                           "overview.png", "condition.json"})
     EXPECT_TRUE(std::filesystem::exists(tmp.file("out") + "/" + name)) << name;
   EXPECT_DOUBLE_EQ(readCArm(tmp.file("out") + "/carm.json").sid, 1000.0);
   // No fluoroscopic region: a clear failure.

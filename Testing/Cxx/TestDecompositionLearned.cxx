@@ -50,7 +50,7 @@ cv::Mat testImage(int w, int h) {
   return L;
 }
 
-#define MTFN_REQUIRE_MODEL(ok)                                                                  \
+#define MTFN_REQUIRE_MODEL(ok) \
   if (!(ok)) GTEST_SKIP() << "python3-onnx (/usr/bin/python3 -c 'import onnx') is not available"
 
 } // namespace

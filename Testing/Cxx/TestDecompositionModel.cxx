@@ -62,8 +62,10 @@ TEST(DecompositionModel, BlurredProfileMatchesABruteForceConvolution) {
   double dt, dk;
   // (inside one table cell: t in [0.93, 0.9325], kappa in [0.07, 0.08])
   const double p = blurredSphereProfile(0.931, 0.073, &dt, &dk);
-  EXPECT_NEAR(dt, (blurredSphereProfile(0.9312, 0.073) - blurredSphereProfile(0.9308, 0.073)) / 0.0004, 0.02 * std::abs(dt) + 1e-3);
-  EXPECT_NEAR(dk, (blurredSphereProfile(0.931, 0.074) - blurredSphereProfile(0.931, 0.072)) / 0.002, 0.02 * std::abs(dk) + 1e-3);
+  EXPECT_NEAR(dt, (blurredSphereProfile(0.9312, 0.073) - blurredSphereProfile(0.9308, 0.073)) / 0.0004,
+              0.02 * std::abs(dt) + 1e-3);
+  EXPECT_NEAR(dk, (blurredSphereProfile(0.931, 0.074) - blurredSphereProfile(0.931, 0.072)) / 0.002,
+              0.02 * std::abs(dk) + 1e-3);
   EXPECT_GT(p, 0);
 }
 
@@ -149,7 +151,8 @@ TEST(DecompositionModel, CoilTracesFoundAndRendered) {
   EXPECT_GE(ce.traces.size(), 5u);
   EXPECT_LE(ce.traces.size(), 8u); // a line may be split where it crosses the step, never more
   for (const CoilTrace& t : ce.traces)
-    std::cout << "  trace " << t.a.transpose() << " -> " << t.b.transpose() << " peak " << t.peak << " snr " << t.snr << "\n";
+    std::cout << "  trace " << t.a.transpose() << " -> " << t.b.transpose() << " peak " << t.peak << " snr " << t.snr
+              << "\n";
   for (const CoilTrace& t : ce.traces) EXPECT_NEAR(t.peak, mu * 2 * r, 0.25 * mu * 2 * r);
   // The estimate removes most of the traces' energy.
   const double before = cv::norm(truth), after = cv::norm(truth - ce.image);

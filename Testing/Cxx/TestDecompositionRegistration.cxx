@@ -14,7 +14,9 @@ using namespace mtfn;
 
 TEST(DecompositionRegistration, ArtifactFreeImageRegistersAtLeastAsWell) {
   const VolumeF& ct = test::decompositionTorso();
-  struct View { double primary, secondary; };
+  struct View {
+    double primary, secondary;
+  };
   double sumRaw = 0, sumDec = 0;
   int n = 0;
   for (const View vw : {View{0, 0}, View{10, 1}}) {

@@ -79,12 +79,14 @@ TEST(DecompositionSimulated, FiducialsFoundAndTheImageCloserToTheTruth) {
       worst = std::max(worst, e);
     }
     // No false fiducials: everything kept is one of the frame's.
-    for (const Vec2& p : found) EXPECT_LT(nearest(p, truth.all), 0.25 * truth.diameter) << view << ": false fiducial at " << p.transpose();
+    for (const Vec2& p : found)
+      EXPECT_LT(nearest(p, truth.all), 0.25 * truth.diameter) << view << ": false fiducial at " << p.transpose();
 
     // Closer to the truth: whole image, and where the artefacts are.
     cv::Mat where = v.sim.artifacts > 1e-4, dil;
     cv::dilate(where, dil, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
-    const double before = test::psnrDb(v.sim.lineIntegral, v.sim.clean), after = test::psnrDb(d.artifactFree, v.sim.clean);
+    const double before = test::psnrDb(v.sim.lineIntegral, v.sim.clean),
+                 after = test::psnrDb(d.artifactFree, v.sim.clean);
     const double beforeA = test::psnrDb(v.sim.lineIntegral, v.sim.clean, dil);
     const double afterA = test::psnrDb(d.artifactFree, v.sim.clean, dil);
     std::cout << view << ": " << truth.visible.size() << " visible, " << d.fiducials.size() << " kept, "
@@ -106,8 +108,10 @@ TEST(DecompositionSimulated, FiducialsFoundAndTheImageCloserToTheTruth) {
     const std::vector<FiducialDetection> onResidual = detectFiducials(v.sim.lineIntegral, det, d.residual);
     std::vector<Vec2> detected;
     for (const auto& e : onResidual) detected.push_back(e.uv);
-    for (const Vec2& p : truth.visible) EXPECT_LT(nearest(p, detected), 0.25 * truth.diameter) << view << ": residual misses " << p.transpose();
-    for (const Vec2& p : detected) EXPECT_LT(nearest(p, truth.all), 0.25 * truth.diameter) << view << ": residual false at " << p.transpose();
+    for (const Vec2& p : truth.visible)
+      EXPECT_LT(nearest(p, detected), 0.25 * truth.diameter) << view << ": residual misses " << p.transpose();
+    for (const Vec2& p : detected)
+      EXPECT_LT(nearest(p, truth.all), 0.25 * truth.diameter) << view << ": residual false at " << p.transpose();
   }
 }
 
@@ -126,9 +130,9 @@ TEST(DecompositionSimulated, SphereFitsRecoverTheTrueProjections) {
     start.radiusPx = 0.5 * fid.diameter * f / p.z() * 1.05;
     const SphereFit fit = fitSphereModel(v.sim.lineIntegral, start);
     const double e = (fit.model.centre - v.cam.project(p)).norm();
-    std::cout << "id " << fid.id << " R " << 0.5 * fid.diameter * f / p.z() << " fit R " << fit.model.radiusPx << " sigma "
-              << fit.model.sigmaPx << " peak " << fit.model.peak() << " err " << e << " noise " << fit.noise
-              << (fit.converged ? "" : " NOT CONVERGED") << "\n";
+    std::cout << "id " << fid.id << " R " << 0.5 * fid.diameter * f / p.z() << " fit R " << fit.model.radiusPx
+              << " sigma " << fit.model.sigmaPx << " peak " << fit.model.peak() << " err " << e << " noise "
+              << fit.noise << (fit.converged ? "" : " NOT CONVERGED") << "\n";
     errs.push_back(e);
     peaks.push_back(fit.model.peak());
     EXPECT_LT(e, 0.25 * 2 * start.radiusPx / 1.05) << "id " << fid.id;
@@ -140,4 +144,3 @@ TEST(DecompositionSimulated, SphereFitsRecoverTheTrueProjections) {
   EXPECT_LT(errs[errs.size() / 2], 1.0);
   EXPECT_NEAR(peaks[peaks.size() / 2], 0.062 * 4, 0.1 * 0.062 * 4);
 }
-

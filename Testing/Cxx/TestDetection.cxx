@@ -17,8 +17,8 @@ namespace {
 
 struct View {
   cv::Mat L;
-  std::vector<Vec2> truth;  ///< projections of the sphere centres in the image
-  double dMin, dMax;        ///< expected diameters (px)
+  std::vector<Vec2> truth; ///< projections of the sphere centres in the image
+  double dMin, dMax;       ///< expected diameters (px)
 };
 
 /// Only the aluminium spheres, exact chords, plus Gaussian noise of 2% of the peak.
@@ -118,7 +118,8 @@ TEST(Detection, WrongSizedBlobsAreRejected) {
   o.minDiameterPx = 0.9 * v.dMin;
   o.maxDiameterPx = 1.1 * v.dMax;
   for (const auto& d : detectFiducials(v.L, o)) {
-    for (const auto& b : blobs) EXPECT_GT((d.uv - b.first).norm(), 10.0) << "blob at " << b.first.transpose() << " accepted";
+    for (const auto& b : blobs)
+      EXPECT_GT((d.uv - b.first).norm(), 10.0) << "blob at " << b.first.transpose() << " accepted";
   }
 }
 

@@ -30,13 +30,12 @@ int references(const std::vector<StudyCase>& cases) {
 TEST(EvaluationDesigns, GridIncludesItsEndsAndNamesTheOption) {
   EXPECT_EQ(designGrid({0, 10, 2.5}, "--range"), (std::vector<double>{0, 2.5, 5, 7.5, 10}));
   EXPECT_EQ(designGrid({-0.3, 0.3, 0.1}, "--range").size(), 7u) << "HI within rounding";
-  for (const std::vector<double>& bad : {std::vector<double>{10, 0, 5}, {0, 10, 0}, {0, 10}, {0, NAN, 1}, {0, 1e6, 1}}) {
+  for (const std::vector<double>& bad :
+       {std::vector<double>{10, 0, 5}, {0, 10, 0}, {0, 10}, {0, NAN, 1}, {0, 1e6, 1}}) {
     try {
       designGrid(bad, "--range");
       ADD_FAILURE() << "no InputError";
-    } catch (const InputError& e) {
-      EXPECT_EQ(std::string(e.what()).rfind("--range", 0), 0u) << e.what();
-    }
+    } catch (const InputError& e) { EXPECT_EQ(std::string(e.what()).rfind("--range", 0), 0u) << e.what(); }
   }
 }
 
@@ -67,9 +66,7 @@ TEST(EvaluationDesigns, SidReferenceIsNearestTheMiddle) {
   ASSERT_EQ(cases.size(), 3u);
   EXPECT_EQ(references(cases), 1);
   for (const StudyCase& c : cases)
-    if (c.reference) {
-      EXPECT_EQ(c.sid, 1050);
-    }
+    if (c.reference) { EXPECT_EQ(c.sid, 1050); }
   StudyDesign d = design();
   d.range = {500, 800, 100};
   EXPECT_THROW(sidCases(d), InputError) << "an SID at or below the SOD";

@@ -101,5 +101,6 @@ TEST(PoseRobustness, CoilFamiliesMaterialsDistractorsAndMirroredViews) {
   EXPECT_EQ(r.wrong, 0);
   // The row's CSV line has as many fields as the header.
   const std::string line = poseRobustnessCsvLine(r), header = poseRobustnessCsvHeader();
-  EXPECT_EQ(std::count(line.begin(), line.begin() + line.find('"'), ','), std::count(header.begin(), header.end(), ','));
+  EXPECT_EQ(std::count(line.begin(), line.begin() + line.find('"'), ','),
+            std::count(header.begin(), header.end(), ','));
 }

@@ -65,8 +65,8 @@ TEST(EvaluationPoseStudy, ExactProjectionsGiveZeroPoseError) {
 
   // Five matched fiducials: the larger groups have no subset to draw.
   std::vector<FiducialCountGroup> few = fiducialCountGroups();
-  addFiducialSubsetTrials({ids.begin(), ids.begin() + 5}, {uv.begin(), uv.begin() + 5}, frame, cam, FGToSource, trials, rng,
-                          few);
+  addFiducialSubsetTrials({ids.begin(), ids.begin() + 5}, {uv.begin(), uv.begin() + 5}, frame, cam, FGToSource, trials,
+                          rng, few);
   EXPECT_EQ(few[0].rotationDeg.n + few[0].failures.n, 0) << "19-17 of 5";
   EXPECT_EQ(few[5].rotationDeg.n + few[5].failures.n, trials) << "5 of 5";
 }

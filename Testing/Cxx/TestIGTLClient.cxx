@@ -66,12 +66,12 @@ TEST(IGTLClient, ReceivesDebianTrackerServerAndReconnectsAfterItsConnectionClose
   const auto s = store->latest("Tracker", "TRANSFORM");
   ASSERT_TRUE(s && s->transform);
   EXPECT_EQ(s->headerVersion, 1);
-  EXPECT_EQ(s->toolStatus, "");  // version 1 carries no status
+  EXPECT_EQ(s->toolStatus, ""); // version 1 carries no status
   // TrackerServer's path: (50 cos phi, 50 sin phi, 50 cos phi).
   const Vec3 t = s->transform->topRightCorner<3, 1>();
   EXPECT_NEAR(t.x(), t.z(), 1e-3);
   EXPECT_NEAR(std::hypot(t.x(), t.y()), 50.0, 1e-3);
-  EXPECT_EQ(s->senderTime, 0.0);  // TrackerServer never sets a timestamp (0 = unused)
+  EXPECT_EQ(s->senderTime, 0.0); // TrackerServer never sets a timestamp (0 = unused)
 #endif
 }
 
@@ -80,14 +80,18 @@ TEST(IGTLClient, ReceivesDebianImagerServerFramesBitForBit) {
   GTEST_SKIP() << "openigtlink-examples sources were not found at configure time";
 #else
   std::vector<std::string> files;
-  for (int i = 1; i <= 5; ++i) files.push_back(test::readFileBytes(std::string(MTFN_IGTL_EXAMPLE_IMAGES) + "/igtlTestImage" + std::to_string(i) + ".raw"));
+  for (int i = 1; i <= 5; ++i)
+    files.push_back(
+        test::readFileBytes(std::string(MTFN_IGTL_EXAMPLE_IMAGES) + "/igtlTestImage" + std::to_string(i) + ".raw"));
   if (files[0].size() != 65536) GTEST_SKIP() << "ImagerServer's test images not found in " MTFN_IGTL_EXAMPLE_IMAGES;
   const int port = test::freeLoopbackPort();
-  test::ChildProcess server({MTFN_IGTL_ImagerServer, std::to_string(port), "20", std::string(MTFN_IGTL_EXAMPLE_IMAGES) + "/"});
+  test::ChildProcess server(
+      {MTFN_IGTL_ImagerServer, std::to_string(port), "20", std::string(MTFN_IGTL_EXAMPLE_IMAGES) + "/"});
   auto store = std::make_shared<DeviceStore>();
   IgtlClient client(loopback(port), store);
   client.start();
-  ASSERT_TRUE(test::waitUntil([&] { return messagesOf(*store, "ImagerClient", "IMAGE") >= 6; }, 30)) << client.stats().lastError;
+  ASSERT_TRUE(test::waitUntil([&] { return messagesOf(*store, "ImagerClient", "IMAGE") >= 6; }, 30))
+      << client.stats().lastError;
   client.stop();
   const auto s = store->latest("ImagerClient", "IMAGE");
   ASSERT_TRUE(s && s->image);
@@ -118,7 +122,8 @@ TEST(IGTLClient, HandBuiltStreamWithEveryKindOfTroubleStaysInSync) {
   std::vector<uint8_t> stream;
   auto add = [&](const std::vector<uint8_t>& m) { stream.insert(stream.end(), m.begin(), m.end()); };
   add(test::handMessage(1, "TRANSFORM", "NeedleToTracker", 1ull << 32, test::handTransformContent(A)));
-  add(test::handMessage(2, "TRANSFORM", "StylusToTracker", 2ull << 32, test::handTransformContent(B), {{"TransformStatus", "MISSING"}}, 9));
+  add(test::handMessage(2, "TRANSFORM", "StylusToTracker", 2ull << 32, test::handTransformContent(B),
+                        {{"TransformStatus", "MISSING"}}, 9));
   // An unknown type, version 2, with metadata: skipped by its body size.
   add(test::handMessage(2, "FOOBAR", "Whatever", 0, std::vector<uint8_t>(1000, 0x55), {{"k", "v"}}));
   // A bad CRC: dropped, counted.
@@ -126,9 +131,10 @@ TEST(IGTLClient, HandBuiltStreamWithEveryKindOfTroubleStaysInSync) {
   bad.back() ^= 0xff;
   add(bad);
   // Version 2 with metadata sizes that do not add up (CRC right): malformed, counted.
-  auto broken = test::handMessage(2, "TRANSFORM", "ProbeToTracker", 0, test::handTransformContent(A), {{"TransformStatus", "OK"}});
+  auto broken = test::handMessage(2, "TRANSFORM", "ProbeToTracker", 0, test::handTransformContent(A),
+                                  {{"TransformStatus", "OK"}});
   {
-    Bytes fix;  // METADATA_SIZE one short of its 17 bytes, then a fresh CRC over the altered body
+    Bytes fix; // METADATA_SIZE one short of its 17 bytes, then a fresh CRC over the altered body
     broken[58 + 7] -= 1;
     fix.u64(test::bitwiseCrc64(broken.data() + 58, broken.size() - 58));
     std::copy(fix.v.begin(), fix.v.end(), broken.begin() + 50);
@@ -137,9 +143,11 @@ TEST(IGTLClient, HandBuiltStreamWithEveryKindOfTroubleStaysInSync) {
   // A version-3 header (unknown framing): skipped by its body size.
   add(test::handMessage(3, "TRANSFORM", "NeedleToTracker", 0, test::handTransformContent(B)));
   // STATUS, STRING, POSITION, TDATA, all hand-built.
-  add(test::handMessage(1, "STATUS", "Tracker", 0, Bytes().u16(13).u64(7).fixed("NoTool", 20).raw("Needle out of field").u8(0).v));
+  add(test::handMessage(1, "STATUS", "Tracker", 0,
+                        Bytes().u16(13).u64(7).fixed("NoTool", 20).raw("Needle out of field").u8(0).v));
   add(test::handMessage(1, "STRING", "Info", 0, Bytes().u16(3).u16(5).raw("hello").v));
-  add(test::handMessage(1, "POSITION", "PointerToTracker", 0, Bytes().f32(4).f32(5).f32(6).f32(0).f32(0).f32(0).f32(1).v));
+  add(test::handMessage(1, "POSITION", "PointerToTracker", 0,
+                        Bytes().f32(4).f32(5).f32(6).f32(0).f32(0).f32(0).f32(1).v));
   {
     Bytes td;
     td.fixed("Tool0", 20).u8(2).u8(0).raw(test::handTransformContent(A));
@@ -150,7 +158,8 @@ TEST(IGTLClient, HandBuiltStreamWithEveryKindOfTroubleStaysInSync) {
   add(test::handMessage(1, "TRANSFORM", "NeedleToTracker", 4ull << 32, test::handTransformContent(B)));
   // Sent in small pieces to exercise partial reads.
   for (size_t off = 0; off < stream.size(); off += 333) {
-    ASSERT_TRUE(test::sendAll(fd, std::vector<uint8_t>(stream.begin() + off, stream.begin() + std::min(stream.size(), off + 333))));
+    ASSERT_TRUE(test::sendAll(
+        fd, std::vector<uint8_t>(stream.begin() + off, stream.begin() + std::min(stream.size(), off + 333))));
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   ASSERT_TRUE(test::waitUntil([&] { return messagesOf(*store, "NeedleToTracker", "TRANSFORM") == 2; }, 10));
@@ -177,7 +186,7 @@ TEST(IGTLClient, HandBuiltStreamWithEveryKindOfTroubleStaysInSync) {
   EXPECT_LT((td->trackingData[0].matrix - A).cwiseAbs().maxCoeff(), 1e-5);
 
   EXPECT_EQ(countersOf(*store, "NeedleToTracker", "TRANSFORM").badCrc, 1u);
-  EXPECT_EQ(countersOf(*store, "NeedleToTracker", "TRANSFORM").skippedUnknown, 1u);  // the version-3 one
+  EXPECT_EQ(countersOf(*store, "NeedleToTracker", "TRANSFORM").skippedUnknown, 1u); // the version-3 one
   EXPECT_EQ(countersOf(*store, "Whatever", "FOOBAR").skippedUnknown, 1u);
   const auto probe = countersOf(*store, "ProbeToTracker", "TRANSFORM");
   EXPECT_EQ(probe.malformed, 1u);
@@ -187,7 +196,7 @@ TEST(IGTLClient, HandBuiltStreamWithEveryKindOfTroubleStaysInSync) {
   EXPECT_EQ(st.badCrc, 1u);
   EXPECT_EQ(st.malformed, 1u);
   EXPECT_EQ(st.skippedUnknown, 2u);
-  EXPECT_EQ(st.messages, 7u);  // 2 needle, stylus, status, string, position, tdata
+  EXPECT_EQ(st.messages, 7u); // 2 needle, stylus, status, string, position, tdata
 
   // A body size of a gigabyte: not allocated, not skipped; the connection is dropped and
   // the client comes back.
@@ -241,14 +250,15 @@ TEST(IGTLClient, ServerRestartMidStreamReconnectsWithinAGenerousBound) {
                                                       test::handTransformContent(Mat4::Identity()))));
     ASSERT_TRUE(test::waitUntil([&] { return messagesOf(*store, "NeedleToTracker", "TRANSFORM") == 5; }, 10));
     test::closeFd(fd);
-  }  // the server is gone; the client retries with back-off
+  } // the server is gone; the client retries with back-off
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   test::TestListener second(port);
   const auto restarted = std::chrono::steady_clock::now();
   const int fd = second.accept(20000);
   ASSERT_GE(fd, 0) << "the client did not come back to the restarted server";
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - restarted).count();
-  std::printf("[ figure ] reconnection after a server restart: %.3f s after the server listened again (goal <= 1 s)\n", seconds);
+  std::printf("[ figure ] reconnection after a server restart: %.3f s after the server listened again (goal <= 1 s)\n",
+              seconds);
   ASSERT_TRUE(test::sendAll(fd, test::handMessage(1, "TRANSFORM", "NeedleToTracker", 6ull << 32,
                                                   test::handTransformContent(Mat4::Identity()))));
   ASSERT_TRUE(test::waitUntil([&] { return messagesOf(*store, "NeedleToTracker", "TRANSFORM") == 6; }, 10));

@@ -28,9 +28,7 @@ using mtfn::test::Bytes;
 
 namespace {
 
-Mat4 sampleTransform() {
-  return makeRigid(rotationFromEulerXYZ(Vec3(0.3, -0.7, 1.1)), Vec3(12.5, -40.25, 301.0));
-}
+Mat4 sampleTransform() { return makeRigid(rotationFromEulerXYZ(Vec3(0.3, -0.7, 1.1)), Vec3(12.5, -40.25, 301.0)); }
 
 struct Parsed {
   MessageHeader header;
@@ -58,7 +56,8 @@ TEST(IGTLCodec, Crc64MatchesTheEcma182CheckValueABitwiseImplementationAndLibOpen
     for (auto& x : b) x = uint8_t(rng());
     EXPECT_EQ(crc64(b.data(), n), test::bitwiseCrc64(b.data(), n)) << n << " bytes";
     EXPECT_EQ(crc64(b.data(), n), ::crc64(b.data(), n, 0)) << n << " bytes, libOpenIGTLink";
-    if (n >= 5) EXPECT_EQ(crc64(b.data() + 5, n - 5, crc64(b.data(), 5)), crc64(b.data(), n)) << "continued over two pieces";
+    if (n >= 5)
+      EXPECT_EQ(crc64(b.data() + 5, n - 5, crc64(b.data(), 5)), crc64(b.data(), n)) << "continued over two pieces";
   }
 }
 
@@ -96,14 +95,15 @@ TEST(IGTLCodec, HandBuiltVersion1TransformParsesAndOurEncoderReproducesItByteFor
 TEST(IGTLCodec, HandBuiltVersion2TransformWithTransformStatusMetadata) {
   const Mat4 T = sampleTransform();
   const auto content = test::handTransformContent(T);
-  const auto msg = test::handMessage(2, "TRANSFORM", "StylusToTracker", 77, content, {{"TransformStatus", "INVALID"}}, 42);
+  const auto msg =
+      test::handMessage(2, "TRANSFORM", "StylusToTracker", 77, content, {{"TransformStatus", "INVALID"}}, 42);
   // body = 12 (extended header) + 48 (content) + 2 + 8 (metadata header) + 15 + 7 (key, value)
   ASSERT_EQ(msg.size(), 58u + 12u + 48u + 10u + 22u);
   EXPECT_EQ(msg[58], 0);
-  EXPECT_EQ(msg[59], 12);  // EXT_HEADER_SIZE
-  EXPECT_EQ(msg[61], 10);  // METADATA_HEADER_SIZE
-  EXPECT_EQ(msg[65], 22);  // METADATA_SIZE
-  EXPECT_EQ(msg[69], 42);  // MESSAGE_ID
+  EXPECT_EQ(msg[59], 12); // EXT_HEADER_SIZE
+  EXPECT_EQ(msg[61], 10); // METADATA_HEADER_SIZE
+  EXPECT_EQ(msg[65], 22); // METADATA_SIZE
+  EXPECT_EQ(msg[69], 42); // MESSAGE_ID
   const Parsed p = parse(msg);
   EXPECT_EQ(p.header.version, 2);
   EXPECT_EQ(p.body.messageId, 42u);
@@ -114,7 +114,8 @@ TEST(IGTLCodec, HandBuiltVersion2TransformWithTransformStatusMetadata) {
   EXPECT_EQ(p.body.metadata.at("TransformStatus").encoding, kEncodingUsAscii);
   EXPECT_LT((decodeTransform(p.body.content, p.body.contentSize) - T).cwiseAbs().maxCoeff(), 1e-4);
 
-  OutgoingMessage out{"TRANSFORM", "StylusToTracker", 77, encodeTransform(T), {{"TransformStatus", {3, "INVALID"}}}, 42};
+  OutgoingMessage out{"TRANSFORM", "StylusToTracker", 77, encodeTransform(T), {{"TransformStatus", {3, "INVALID"}}},
+                      42};
   EXPECT_EQ(encodeMessage(out, 2), msg);
   // The same message in version 1 drops the metadata and the extended header.
   EXPECT_EQ(encodeMessage(out, 1), test::handMessage(1, "TRANSFORM", "StylusToTracker", 77, content));
@@ -139,24 +140,23 @@ TEST(IGTLCodec, MalformedVersion2BodiesNameTheField) {
     try {
       splitBody(2, b.data(), b.size());
       ADD_FAILURE() << "no error for " << what;
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-    }
+    } catch (const InputError& e) { EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what(); }
   };
-  const auto good = body(test::handMessage(2, "TRANSFORM", "X", 0, test::handTransformContent(Mat4::Identity()), {{"k", "v"}}));
+  const auto good =
+      body(test::handMessage(2, "TRANSFORM", "X", 0, test::handTransformContent(Mat4::Identity()), {{"k", "v"}}));
   expectError(std::vector<uint8_t>(good.begin(), good.begin() + 11), "extended header");
   auto b = good;
-  b[1] = 8;  // EXT_HEADER_SIZE 8
+  b[1] = 8; // EXT_HEADER_SIZE 8
   expectError(b, "EXT_HEADER_SIZE");
   b = good;
-  b[7] = 200;  // METADATA_SIZE beyond the body
+  b[7] = 200; // METADATA_SIZE beyond the body
   expectError(b, "exceed the body size");
   b = good;
-  b[3] = 12;  // METADATA_HEADER_SIZE inconsistent with INDEX_COUNT
+  b[3] = 12; // METADATA_HEADER_SIZE inconsistent with INDEX_COUNT
   b[7] = 0;
   expectError(b, "INDEX_COUNT");
   b = good;
-  b[b.size() - 2 - 8 + 1] = 9;  // KEY_SIZE of entry 0 runs past the metadata
+  b[b.size() - 2 - 8 + 1] = 9; // KEY_SIZE of entry 0 runs past the metadata
   expectError(b, "runs past METADATA_SIZE");
   EXPECT_THROW(splitBody(3, good.data(), good.size()), InputError);
 }
@@ -165,19 +165,19 @@ TEST(IGTLCodec, HeaderProblemsDetectAStreamOutOfSync) {
   auto msg = test::handMessage(1, "TRANSFORM", "Tool", 0, test::handTransformContent(Mat4::Identity()));
   EXPECT_EQ(headerProblem(msg.data()), "");
   auto b = msg;
-  b[0] = 0x41;  // version 0x4101
+  b[0] = 0x41; // version 0x4101
   EXPECT_NE(headerProblem(b.data()), "");
   b = msg;
   b[1] = 0;
   EXPECT_NE(headerProblem(b.data()), "");
   b = msg;
-  b[4] = 0x07;  // control character in the type name
+  b[4] = 0x07; // control character in the type name
   EXPECT_NE(headerProblem(b.data()), "");
   b = msg;
-  b[2] = 0;  // empty type name
+  b[2] = 0; // empty type name
   EXPECT_NE(headerProblem(b.data()), "");
   b = msg;
-  b[30] = 'x';  // garbage after the device name's zero
+  b[30] = 'x'; // garbage after the device name's zero
   EXPECT_NE(headerProblem(b.data()), "");
   // Image bytes seen as a header (what a lost sync looks like).
   std::vector<uint8_t> pixels(58, 0x80);
@@ -311,12 +311,12 @@ TEST(IGTLCodec, HandBuiltBigEndianImageAndBadImageSizes) {
   EXPECT_EQ(im.coordinate, 2);
   auto bad = b.v;
   bad.pop_back();
-  EXPECT_THROW(decodeImage(bad.data(), bad.size()), InputError);  // voxel bytes short
+  EXPECT_THROW(decodeImage(bad.data(), bad.size()), InputError); // voxel bytes short
   bad = b.v;
-  bad[3] = 9;  // scalar type 9
+  bad[3] = 9; // scalar type 9
   EXPECT_THROW(decodeImage(bad.data(), bad.size()), InputError);
   bad = b.v;
-  bad[65] = 2;  // sub-volume offset i = 2 with size 3 leaves the image
+  bad[65] = 2; // sub-volume offset i = 2 with size 3 leaves the image
   EXPECT_THROW(decodeImage(bad.data(), bad.size()), InputError);
   EXPECT_THROW(decodeImage(b.v.data(), 40), InputError);
 }

@@ -51,12 +51,12 @@ TEST(IGTLCommands, ServeIsReadBackByIgtlReceive) {
   for (const auto& d : j["devices"]) byName[d["name"].get<std::string>() + "/" + d["type"].get<std::string>()] = d;
   ASSERT_TRUE(byName.count("NeedleToTracker/TRANSFORM")) << r.out;
   const auto& needle = byName["NeedleToTracker/TRANSFORM"];
-  EXPECT_EQ(needle["count"], 30);  // a version-2 client also gets the MISSING ones
+  EXPECT_EQ(needle["count"], 30); // a version-2 client also gets the MISSING ones
   EXPECT_EQ(needle["header_version"], 2);
-  EXPECT_EQ(needle["tool_status"], "MISSING");  // frame 29
+  EXPECT_EQ(needle["tool_status"], "MISSING"); // frame 29
   EXPECT_NEAR(needle["translation_mm"][0].get<double>(), 29.0, 1e-6);
   EXPECT_NEAR(needle["last_timestamp"].get<double>(), 50 + 0.05 * 29, 1e-6);
-  EXPECT_GT(needle["rate_hz"].get<double>(), 10.0);  // recorded at 20 Hz
+  EXPECT_GT(needle["rate_hz"].get<double>(), 10.0); // recorded at 20 Hz
   const auto& ref = byName["ReferenceToTracker/TRANSFORM"];
   EXPECT_EQ(ref["count"], 30);
   EXPECT_NEAR(ref["translation_mm"][0].get<double>(), 100.0, 1e-6);
@@ -89,7 +89,7 @@ TEST(IGTLCommands, NoServerBadRecordingAndBadAddress) {
   EXPECT_NE(none.err.find("could not connect"), std::string::npos) << none.err;
   test::TempDir dir;
   const std::string bad = dir.file("bad.igs.mha");
-  std::ofstream(bad) << "ObjectType = Image\nDimSize = 0 0 1\nSeq_Frame0000_Timestamp = 1\n";  // no ElementDataFile
+  std::ofstream(bad) << "ObjectType = Image\nDimSize = 0 0 1\nSeq_Frame0000_Timestamp = 1\n"; // no ElementDataFile
   const auto r = test::runCli("serve '" + bad + "' --port 0");
   EXPECT_EQ(r.exitCode, 2) << r.err;
   EXPECT_NE(r.err.find("ElementDataFile"), std::string::npos) << r.err;

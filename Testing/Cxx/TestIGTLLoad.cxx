@@ -47,7 +47,7 @@ TEST(IGTLLoad, ThreeSecondsOf30FpsMegapixelFramesAnd40HzTransformsArriveComplete
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) base.at<uint8_t>(r, c) = uint8_t(r * 7 + c * 3);
   std::atomic<int> images{0}, badImages{0}, transforms{0}, badTransforms{0};
-  int nextImage = 0, nextPose = 0;  // touched by the receiving thread only
+  int nextImage = 0, nextPose = 0; // touched by the receiving thread only
   client.setObserver([&](const std::shared_ptr<const DeviceSample>& s) {
     if (s->type == "IMAGE") {
       const int f = std::stoi(s->metadata.at("Frame").value);
@@ -66,7 +66,8 @@ TEST(IGTLLoad, ThreeSecondsOf30FpsMegapixelFramesAnd40HzTransformsArriveComplete
     }
   });
   client.start();
-  ASSERT_TRUE(test::waitUntil([&] { return server.stats().clients.size() == 1 && server.stats().clients[0].headerVersion == 2; }, 10));
+  ASSERT_TRUE(test::waitUntil(
+      [&] { return server.stats().clients.size() == 1 && server.stats().clients[0].headerVersion == 2; }, 10));
   const double rss0 = rssMb();
   const auto start = std::chrono::steady_clock::now();
   int sentImages = 0, sentPoses = 0;
@@ -75,7 +76,8 @@ TEST(IGTLLoad, ThreeSecondsOf30FpsMegapixelFramesAnd40HzTransformsArriveComplete
     const double tImage = sentImages / 30.0, tPose = sentPoses / 40.0;
     const double t = std::min(tImage, tPose);
     if (t >= seconds) break;
-    std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(t)));
+    std::this_thread::sleep_until(
+        start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(t)));
     if (tImage <= tPose) {
       // base + frame number, wrapping modulo 256 (cv::add would saturate)
       for (int r = 0; r < H; ++r) {
@@ -85,12 +87,20 @@ TEST(IGTLLoad, ThreeSecondsOf30FpsMegapixelFramesAnd40HzTransformsArriveComplete
       }
       ImageContent im;
       im.pixels = frame;
-      server.broadcast({"IMAGE", "Image_Reference", timestampFromSeconds(1000 + tImage), encodeImage(im),
-                        {{"Frame", {3, std::to_string(sentImages)}}}, 0});
+      server.broadcast({"IMAGE",
+                        "Image_Reference",
+                        timestampFromSeconds(1000 + tImage),
+                        encodeImage(im),
+                        {{"Frame", {3, std::to_string(sentImages)}}},
+                        0});
       ++sentImages;
     } else {
-      server.broadcast({"TRANSFORM", "NeedleToTracker", timestampFromSeconds(1000 + tPose), encodeTransform(poseNumber(sentPoses)),
-                        {{"TransformStatus", {3, "OK"}}}, 0});
+      server.broadcast({"TRANSFORM",
+                        "NeedleToTracker",
+                        timestampFromSeconds(1000 + tPose),
+                        encodeTransform(poseNumber(sentPoses)),
+                        {{"TransformStatus", {3, "OK"}}},
+                        0});
       ++sentPoses;
     }
   }
@@ -106,8 +116,8 @@ TEST(IGTLLoad, ThreeSecondsOf30FpsMegapixelFramesAnd40HzTransformsArriveComplete
   EXPECT_EQ(cs.badCrc + cs.malformed + cs.outOfSync + cs.oversized + cs.truncated, 0u);
   EXPECT_EQ(cs.connects, 1u);
   EXPECT_EQ(ss.dropped, 0u);
-  std::printf("[ figure ] %d frames of %dx%d and %d transforms in %.1f s; RSS %.0f -> %.0f MB\n", sentImages, W, H, sentPoses,
-              seconds, rss0, rss1);
+  std::printf("[ figure ] %d frames of %dx%d and %d transforms in %.1f s; RSS %.0f -> %.0f MB\n", sentImages, W, H,
+              sentPoses, seconds, rss0, rss1);
   // Latest-value store and bounded queues: memory does not follow the amount streamed
   // (about 270 MB here); a generous bound, not a measurement.
   EXPECT_LT(rss1 - rss0, 100.0);

@@ -36,8 +36,10 @@ std::string writeSequence(const test::TempDir& dir, const std::string& name, int
   std::ofstream out(path, std::ios::binary);
   out << "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
       << "CompressedData = " << (compress ? "True" : "False") << "\n"
-      << (compress ? "CompressedDataSize = " + std::to_string(data.size()) + "\n" : "") << "ElementSpacing = 0.5 0.25 1\n"
-      << "DimSize = " << w << " " << h << " 2\nElementNumberOfChannels = " << channels << "\nElementType = " << type << "\n"
+      << (compress ? "CompressedDataSize = " + std::to_string(data.size()) + "\n" : "")
+      << "ElementSpacing = 0.5 0.25 1\n"
+      << "DimSize = " << w << " " << h << " 2\nElementNumberOfChannels = " << channels << "\nElementType = " << type
+      << "\n"
       << "Seq_Frame0000_NeedleToTrackerTransform = 1 0 0 1 0 1 0 2 0 0 1 3 0 0 0 1\n"
       << "Seq_Frame0000_NeedleToTrackerTransformStatus = OK\nSeq_Frame0000_Timestamp = 10\n"
       << "Seq_Frame0001_NeedleToTrackerTransform = 1 0 0 4 0 1 0 5 0 0 1 6 0 0 0 1\n"
@@ -66,7 +68,7 @@ TEST(IGTLReplay, CompressedPlusFramesMatchItksMetaImageReader) {
   EXPECT_TRUE(L.compressed);
   EXPECT_NEAR(L.spacing[0], 0.3, 1e-12);
   EXPECT_EQ(L.orientation, "MFA");
-  const VolumeF itk = readVolume(path);  // ITK's MetaIO inflates the same data independently
+  const VolumeF itk = readVolume(path); // ITK's MetaIO inflates the same data independently
   ASSERT_EQ(itk.size[0], 320);
   ASSERT_EQ(itk.size[2], 20);
   cv::Mat frame;
@@ -75,7 +77,8 @@ TEST(IGTLReplay, CompressedPlusFramesMatchItksMetaImageReader) {
   while (reader.next(frame)) {
     ASSERT_EQ(frame.type(), CV_8UC1);
     for (int r = 0; r < 240; ++r)
-      for (int c = 0; c < 320; ++c) maxDiff = std::max(maxDiff, std::abs(frame.at<uint8_t>(r, c) - double(itk.at(c, r, frames))));
+      for (int c = 0; c < 320; ++c)
+        maxDiff = std::max(maxDiff, std::abs(frame.at<uint8_t>(r, c) - double(itk.at(c, r, frames))));
     ++frames;
   }
   EXPECT_EQ(frames, 20);
@@ -101,7 +104,7 @@ TEST(IGTLReplay, HandWrittenRawAndZlibFramesRgbAnd16Bit) {
   }
   std::vector<uint8_t> u16(5 * 2 * 2 * 2);
   for (size_t i = 0; i < u16.size(); i += 2) {
-    u16[i] = uint8_t(i);        // little-endian 16-bit: low byte first
+    u16[i] = uint8_t(i); // little-endian 16-bit: low byte first
     u16[i + 1] = uint8_t(0x80);
   }
   PlusImageReader r16(writeSequence(dir, "u16.igs.mha", 5, 2, 1, "MET_USHORT", u16, true));
@@ -123,10 +126,11 @@ TEST(IGTLReplay, HandWrittenRawAndZlibFramesRgbAnd16Bit) {
     std::ofstream(zpath, std::ios::binary) << bytes;
   }
   PlusImageReader zr(zpath);
-  test::expectInputError([&] {
-    while (zr.next(f)) {
-    }
-  }, zpath, "ends early");
+  test::expectInputError(
+      [&] {
+        while (zr.next(f)) {}
+      },
+      zpath, "ends early");
 }
 
 TEST(IGTLReplay, ReplayOfARecordingReadBackByVersion1AndVersion2Clients) {
@@ -154,17 +158,19 @@ TEST(IGTLReplay, ReplayOfARecordingReadBackByVersion1AndVersion2Clients) {
   });
   c1.start();
   c2.start();
-  ASSERT_TRUE(test::waitUntil([&] {
-    const auto st = server.stats();
-    return st.clients.size() == 2 && (st.clients[0].headerVersion == 2 || st.clients[1].headerVersion == 2);
-  }, 10));
+  ASSERT_TRUE(test::waitUntil(
+      [&] {
+        const auto st = server.stats();
+        return st.clients.size() == 2 && (st.clients[0].headerVersion == 2 || st.clients[1].headerVersion == 2);
+      },
+      10));
   std::atomic<bool> stop{false};
   const ReplayStats rs = replay.run(server, stop);
   EXPECT_EQ(rs.frames, 2u);
-  EXPECT_EQ(rs.images, 1u);  // frame 1's image is INVALID
+  EXPECT_EQ(rs.images, 1u); // frame 1's image is INVALID
   EXPECT_EQ(rs.transforms, 2u);
   EXPECT_EQ(rs.invalidTransforms, 1u);
-  EXPECT_GE(rs.seconds, 0.1 - 0.02);  // the recorded 0.1 s between the frames
+  EXPECT_GE(rs.seconds, 0.1 - 0.02); // the recorded 0.1 s between the frames
   ASSERT_TRUE(test::waitUntil([&] { return messagesOf(*s2, "NeedleToTracker", "TRANSFORM") == 2; }, 10));
   ASSERT_TRUE(test::waitUntil([&] { return messagesOf(*s1, "Image_Reference", "IMAGE") == 1; }, 10));
   c1.stop();
@@ -186,7 +192,7 @@ TEST(IGTLReplay, ReplayOfARecordingReadBackByVersion1AndVersion2Clients) {
   // The image reached the version-2 client before the frame's transform.
   std::lock_guard<std::mutex> lock(m);
   ASSERT_GE(all2.size(), 3u);
-  EXPECT_EQ(all2[1]->type, "IMAGE");  // all2[0]: the STATUS answer to GET_STATUS
+  EXPECT_EQ(all2[1]->type, "IMAGE"); // all2[0]: the STATUS answer to GET_STATUS
   EXPECT_EQ(all2[2]->type, "TRANSFORM");
   server.stop();
 }
@@ -194,7 +200,7 @@ TEST(IGTLReplay, ReplayOfARecordingReadBackByVersion1AndVersion2Clients) {
 TEST(IGTLReplay, RealTrackerRecordingStatusCountsSurviveTheReplay) {
   MTFN_REQUIRE_SHARED(path, "plus/EightLandmarkPointsTracked.igs.mha");
   ReplayOptions ro;
-  ro.speed = 100;  // about 66 s recorded: 0.7 s here
+  ro.speed = 100; // about 66 s recorded: 0.7 s here
   ro.waitForClient = true;
   SequenceReplay replay(path, ro);
   EXPECT_FALSE(replay.images().hasImages());
@@ -207,7 +213,8 @@ TEST(IGTLReplay, RealTrackerRecordingStatusCountsSurviveTheReplay) {
   co.port = server.port();
   IgtlClient client(co, s2);
   client.start();
-  ASSERT_TRUE(test::waitUntil([&] { return server.clientCount() == 1 && server.stats().clients[0].headerVersion == 2; }, 10));
+  ASSERT_TRUE(
+      test::waitUntil([&] { return server.clientCount() == 1 && server.stats().clients[0].headerVersion == 2; }, 10));
   std::atomic<bool> stop{false};
   const ReplayStats rs = replay.run(server, stop);
   uint64_t expected = 0;
@@ -249,9 +256,9 @@ TEST(IGTLReplay, WrittenImageSequenceReadsBackWithItkOurReaderAndTheTrackerReade
   }
   for (bool compress : {true, false}) {
     const std::string path = dir.file(compress ? "z.igs.mha" : "raw.igs.mha");
-    writePlusSequenceWithImages(seq, 9, 7, CV_16UC1, Vec3(0.4, 0.5, 1), [&](int f) { return f == 3 ? cv::Mat() : frames[f]; },
-                                path, compress);
-    const VolumeF itk = readVolume(path);  // ITK's MetaImage reader, independently
+    writePlusSequenceWithImages(
+        seq, 9, 7, CV_16UC1, Vec3(0.4, 0.5, 1), [&](int f) { return f == 3 ? cv::Mat() : frames[f]; }, path, compress);
+    const VolumeF itk = readVolume(path); // ITK's MetaImage reader, independently
     ASSERT_EQ(itk.size[0], 9);
     ASSERT_EQ(itk.size[1], 7);
     ASSERT_EQ(itk.size[2], 5);
@@ -264,9 +271,7 @@ TEST(IGTLReplay, WrittenImageSequenceReadsBackWithItkOurReaderAndTheTrackerReade
     EXPECT_TRUE(reader.layout().frameValid[4]);
     cv::Mat got;
     for (int f = 0; reader.next(got); ++f) {
-      if (f != 3) {
-        EXPECT_EQ(cv::norm(got, frames[f], cv::NORM_INF), 0.0);
-      }
+      if (f != 3) { EXPECT_EQ(cv::norm(got, frames[f], cv::NORM_INF), 0.0); }
     }
     const PlusSequence back = readPlusSequence(path);
     EXPECT_EQ(back.frameCount, 5);
@@ -302,10 +307,12 @@ TEST(IGTLReplay, LoopingShiftsTimestampsByWholeRecordingLengths) {
   client.start();
   std::atomic<bool> stop{false};
   std::thread player([&] { replay.run(server, stop); });
-  const bool enough = test::waitUntil([&] {
-    std::lock_guard<std::mutex> lock(m);
-    return times.size() >= 3;  // frame 0 of each pass (frame 1 is MISSING: version 2 gets it too)
-  }, 20);
+  const bool enough = test::waitUntil(
+      [&] {
+        std::lock_guard<std::mutex> lock(m);
+        return times.size() >= 3; // frame 0 of each pass (frame 1 is MISSING: version 2 gets it too)
+      },
+      20);
   stop = true;
   player.join();
   client.stop();

@@ -119,7 +119,8 @@ TEST(IGTLServer, DebianReceiveClientReadsOurTransformsAndImageWithItsCrcCheck) {
   ASSERT_TRUE(test::waitUntil([&] { return server.clientCount() == 1; }, 10));
   const int n = 5;
   for (int i = 1; i <= n; ++i)
-    server.broadcast({"TRANSFORM", "NeedleToTracker", timestampFromSeconds(100 + i), encodeTransform(poseNumber(i)), {}, 0});
+    server.broadcast(
+        {"TRANSFORM", "NeedleToTracker", timestampFromSeconds(100 + i), encodeTransform(poseNumber(i)), {}, 0});
   ImageContent im;
   im.pixels = cv::Mat(240, 320, CV_8UC1);
   for (int r = 0; r < 240; ++r)
@@ -162,21 +163,24 @@ TEST(IGTLServer, AnswersAHandBuiltVersion2GetStatusInVersion2AndServesTrackingDa
   EXPECT_EQ(m.type, "STATUS");
   EXPECT_TRUE(m.crcOk);
   ASSERT_GE(m.body.size(), 12u + 30u);
-  EXPECT_EQ(m.body[1], 12);           // EXT_HEADER_SIZE
-  EXPECT_EQ(m.body[12 + 1], 1);       // STATUS code 1 = OK
+  EXPECT_EQ(m.body[1], 12);     // EXT_HEADER_SIZE
+  EXPECT_EQ(m.body[12 + 1], 1); // STATUS code 1 = OK
   // STT_TDATA (resolution i32, coordinate name char[32]) in version 2 -> RTS_TDATA, then TDATA.
-  ASSERT_TRUE(test::sendAll(fd, test::handMessage(2, "STT_TDATA", "Tracker", 0, Bytes().u32(0).fixed("Tracker", 32).v)));
+  ASSERT_TRUE(
+      test::sendAll(fd, test::handMessage(2, "STT_TDATA", "Tracker", 0, Bytes().u32(0).fixed("Tracker", 32).v)));
   ASSERT_TRUE(readMessage(fd, m));
   EXPECT_EQ(m.type, "RTS_TDATA");
   EXPECT_TRUE(m.crcOk);
-  ASSERT_TRUE(test::waitUntil([&] { return !server.stats().clients.empty() && server.stats().clients[0].trackingData; }, 5));
+  ASSERT_TRUE(
+      test::waitUntil([&] { return !server.stats().clients.empty() && server.stats().clients[0].trackingData; }, 5));
   server.broadcast({"TDATA", "Tracker", 0, encodeTrackingData({{"NeedleToTracker", 2, poseNumber(3)}}), {}, 0},
                    Audience::TrackingDataSubscribers);
-  server.broadcast({"TRANSFORM", "NeedleToTracker", 0, encodeTransform(poseNumber(3)), {{"TransformStatus", {3, "OK"}}}, 0});
+  server.broadcast(
+      {"TRANSFORM", "NeedleToTracker", 0, encodeTransform(poseNumber(3)), {{"TransformStatus", {3, "OK"}}}, 0});
   ASSERT_TRUE(readMessage(fd, m));
   EXPECT_EQ(m.type, "TDATA");
   EXPECT_EQ(m.version, 2);
-  ASSERT_EQ(m.body.size(), 12u + 70u + 2u);  // extended header, one element, INDEX_COUNT 0
+  ASSERT_EQ(m.body.size(), 12u + 70u + 2u); // extended header, one element, INDEX_COUNT 0
   EXPECT_EQ(std::string(reinterpret_cast<char*>(&m.body[12])), "NeedleToTracker");
   ASSERT_TRUE(readMessage(fd, m));
   EXPECT_EQ(m.type, "TRANSFORM");
@@ -195,16 +199,22 @@ TEST(IGTLServer, Version1AndVersion2ClientsSideBySideEachInItsVersion) {
   IgtlClient c1(clientOf(server, false), s1), c2(clientOf(server, true), s2);
   c1.start();
   c2.start();
-  ASSERT_TRUE(test::waitUntil([&] {
-    const auto st = server.stats();
-    int v2 = 0;
-    for (const auto& c : st.clients) v2 += c.headerVersion == 2;
-    return st.clients.size() == 2 && v2 == 1;
-  }, 10));
+  ASSERT_TRUE(test::waitUntil(
+      [&] {
+        const auto st = server.stats();
+        int v2 = 0;
+        for (const auto& c : st.clients) v2 += c.headerVersion == 2;
+        return st.clients.size() == 2 && v2 == 1;
+      },
+      10));
   for (int i = 1; i <= 20; ++i) {
     const bool ok = i % 4 != 0;
-    const OutgoingMessage m{"TRANSFORM", "NeedleToTracker", timestampFromSeconds(i), encodeTransform(poseNumber(i)),
-                            {{"TransformStatus", {3, ok ? "OK" : "MISSING"}}}, 0};
+    const OutgoingMessage m{"TRANSFORM",
+                            "NeedleToTracker",
+                            timestampFromSeconds(i),
+                            encodeTransform(poseNumber(i)),
+                            {{"TransformStatus", {3, ok ? "OK" : "MISSING"}}},
+                            0};
     // As PlusServer with valid transforms only for version 1: an invalid one goes to v2 only.
     server.broadcast(m, ok ? Audience::All : Audience::Version2Only);
   }
@@ -218,7 +228,7 @@ TEST(IGTLServer, Version1AndVersion2ClientsSideBySideEachInItsVersion) {
   EXPECT_EQ(b->toolStatus, "MISSING");
   EXPECT_DOUBLE_EQ(b->senderTime, 20.0);
   EXPECT_LT((*b->transform - poseNumber(20)).cwiseAbs().maxCoeff(), 1e-4);
-  EXPECT_TRUE(s2->latest("", "STATUS").has_value());  // the answer to its version-2 GET_STATUS
+  EXPECT_TRUE(s2->latest("", "STATUS").has_value()); // the answer to its version-2 GET_STATUS
   c1.stop();
   c2.stop();
   server.stop();
@@ -226,10 +236,10 @@ TEST(IGTLServer, Version1AndVersion2ClientsSideBySideEachInItsVersion) {
 
 TEST(IGTLServer, AClientThatNeverReadsNeitherBlocksOthersNorGrowsMemory) {
   ServerOptions o = ephemeral();
-  o.maxQueuedBytesPerClient = 16u << 20;  // the reader may stall ~0.3 s on a loaded machine without a loss
+  o.maxQueuedBytesPerClient = 16u << 20; // the reader may stall ~0.3 s on a loaded machine without a loss
   IgtlServer server(o);
   server.start();
-  const int silent = connectRaw(server.port());  // connects and never reads
+  const int silent = connectRaw(server.port()); // connects and never reads
   ASSERT_GE(silent, 0);
   auto store = std::make_shared<DeviceStore>();
   IgtlClient reader(clientOf(server, true), store);
@@ -237,7 +247,7 @@ TEST(IGTLServer, AClientThatNeverReadsNeitherBlocksOthersNorGrowsMemory) {
   ASSERT_TRUE(test::waitUntil([&] { return server.clientCount() == 2; }, 10));
   ImageContent im;
   im.pixels = cv::Mat(512, 512, CV_8UC1, cv::Scalar(7));
-  const int frames = 200;  // 50 MB in all: beyond the silent client's socket buffers and 16 MB queue
+  const int frames = 200; // 50 MB in all: beyond the silent client's socket buffers and 16 MB queue
   for (int i = 1; i <= frames; ++i) {
     im.pixels.at<uint8_t>(0, 0) = uint8_t(i);
     server.broadcast({"IMAGE", "Image_Reference", timestampFromSeconds(i), encodeImage(im), {}, 0});
@@ -259,7 +269,7 @@ TEST(IGTLServer, AClientThatNeverReadsNeitherBlocksOthersNorGrowsMemory) {
 
 TEST(IGTLServer, RefusesAnAddressItCannotBind) {
   ServerOptions o;
-  o.address = "203.0.113.7";  // TEST-NET-3: not an address of this machine
+  o.address = "203.0.113.7"; // TEST-NET-3: not an address of this machine
   o.port = 0;
   EXPECT_THROW(IgtlServer server(o), InputError);
 }

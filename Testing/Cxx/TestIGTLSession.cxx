@@ -37,8 +37,9 @@ TEST(IGTLSession, SimulatedSessionMatchesItsTruthAndItsShots) {
   auto r = test::runCli("phantom torso --size 60 46 120 --spacing 5 5 3.4 --out '" + ct + "'");
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const std::string out = dir.file("session");
-  r = test::runCli("simulate-session --ct '" + ct + "' --out '" + out +
-                   "' --size 96 --pixel-spacing 3 --duration 3 --shots 0 1.5 --shot-primary 0 15 --insert-start 0.5 --insert-end 2.5");
+  r = test::runCli(
+      "simulate-session --ct '" + ct + "' --out '" + out +
+      "' --size 96 --pixel-spacing 3 --duration 3 --shots 0 1.5 --shot-primary 0 15 --insert-start 0.5 --insert-end 2.5");
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const nlohmann::json truth = nlohmann::json::parse(test::readFileBytes(out + "/session.json"));
   EXPECT_EQ(truth["format"], "mtfn-session/1");
@@ -82,11 +83,11 @@ TEST(IGTLSession, SimulatedSessionMatchesItsTruthAndItsShots) {
   cv::Mat frame;
   int shown = 0;
   for (int f = 0; images.next(frame); ++f) {
-    const bool monitorTick = f % 4 == 0;  // 40 Hz tracker, 10 fps monitor
+    const bool monitorTick = f % 4 == 0; // 40 Hz tracker, 10 fps monitor
     EXPECT_EQ(images.layout().frameValid[size_t(f)], monitorTick) << f;
     if (!monitorTick) continue;
-    const cv::Mat& expected = monitors[f < 60 ? 0 : 1];  // shot 1 at 1.5 s = frame 60
-    EXPECT_LE(cv::norm(frame, expected, cv::NORM_INF), 1.0) << "frame " << f;  // float vs double rounding
+    const cv::Mat& expected = monitors[f < 60 ? 0 : 1];                       // shot 1 at 1.5 s = frame 60
+    EXPECT_LE(cv::norm(frame, expected, cv::NORM_INF), 1.0) << "frame " << f; // float vs double rounding
     ++shown;
   }
   EXPECT_EQ(shown, 30);

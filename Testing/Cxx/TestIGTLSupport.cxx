@@ -6,16 +6,16 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <chrono>
 #include <csignal>
 #include <cstring>
-#include <fcntl.h>
 #include <fstream>
-#include <spawn.h>
 #include <sstream>
-#include <sys/wait.h>
-#include <thread>
 #include <stdexcept>
+#include <thread>
 
 namespace mtfn::test {
 
@@ -61,8 +61,8 @@ std::vector<uint8_t> handTransformContent(const Mat4& m) {
   return b.v;
 }
 
-std::vector<uint8_t> handMessage(uint16_t version, const std::string& type, const std::string& device, uint64_t timestamp,
-                                 const std::vector<uint8_t>& content,
+std::vector<uint8_t> handMessage(uint16_t version, const std::string& type, const std::string& device,
+                                 uint64_t timestamp, const std::vector<uint8_t>& content,
                                  const std::vector<std::pair<std::string, std::string>>& metadata, uint32_t messageId) {
   Bytes body;
   if (version >= 2) {

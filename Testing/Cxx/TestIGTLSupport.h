@@ -23,7 +23,7 @@ struct Bytes {
   Bytes& u32(uint32_t x);
   Bytes& u64(uint64_t x);
   Bytes& f32(float x);
-  Bytes& fixed(const std::string& s, size_t n);  ///< zero-padded to n bytes
+  Bytes& fixed(const std::string& s, size_t n); ///< zero-padded to n bytes
   Bytes& raw(const std::string& s);
   Bytes& raw(const std::vector<uint8_t>& b);
 };
@@ -34,8 +34,8 @@ std::vector<uint8_t> handTransformContent(const Mat4& m);
 /// A complete message: 58-byte header (version, type, device, timestamp, body size, CRC)
 /// followed by the body; for version 2 the body is the 12-byte extended header, the
 /// content, the metadata header and the metadata (keys in the order given).
-std::vector<uint8_t> handMessage(uint16_t version, const std::string& type, const std::string& device, uint64_t timestamp,
-                                 const std::vector<uint8_t>& content,
+std::vector<uint8_t> handMessage(uint16_t version, const std::string& type, const std::string& device,
+                                 uint64_t timestamp, const std::vector<uint8_t>& content,
                                  const std::vector<std::pair<std::string, std::string>>& metadata = {},
                                  uint32_t messageId = 0);
 
@@ -48,6 +48,7 @@ public:
   int port() const { return port_; }
   /// Accept one connection (-1 after timeoutMs).
   int accept(int timeoutMs);
+
 private:
   int fd_ = -1, port_ = 0;
 };
@@ -62,6 +63,7 @@ public:
   ~ChildProcess();
   void stop();
   bool running();
+
 private:
   int pid_ = -1;
 };

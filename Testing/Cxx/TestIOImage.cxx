@@ -104,17 +104,28 @@ Bytes makePng(int w, int h, int colourType, int bitDepth, const std::vector<std:
 /// 16-bit samples.
 Bytes makeTiff16(int w, int h, const std::vector<std::vector<std::uint16_t>>& pages) {
   Bytes t = {'I', 'I', 42, 0, 0, 0, 0, 0};
-  auto put16 = [&t](size_t at, std::uint16_t v) { t[at] = v & 0xFF; t[at + 1] = v >> 8; };
-  auto put32 = [&t](size_t at, std::uint32_t v) { for (int i = 0; i < 4; ++i) t[at + i] = (v >> (8 * i)) & 0xFF; };
+  auto put16 = [&t](size_t at, std::uint16_t v) {
+    t[at] = v & 0xFF;
+    t[at + 1] = v >> 8;
+  };
+  auto put32 = [&t](size_t at, std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) t[at + i] = (v >> (8 * i)) & 0xFF;
+  };
   size_t linkAt = 4; // where the offset of the next IFD goes
   for (const auto& page : pages) {
     const size_t data = t.size();
-    for (const std::uint16_t v : page) t.insert(t.end(), {static_cast<std::uint8_t>(v), static_cast<std::uint8_t>(v >> 8)});
+    for (const std::uint16_t v : page)
+      t.insert(t.end(), {static_cast<std::uint8_t>(v), static_cast<std::uint8_t>(v >> 8)});
     const size_t ifd = t.size();
     put32(linkAt, static_cast<std::uint32_t>(ifd));
-    const std::uint32_t entries[][3] = {{256, 4, std::uint32_t(w)}, {257, 4, std::uint32_t(h)}, {258, 3, 16},
-                                        {259, 3, 1}, {262, 3, 1}, {273, 4, std::uint32_t(data)},
-                                        {277, 3, 1}, {278, 4, std::uint32_t(h)},
+    const std::uint32_t entries[][3] = {{256, 4, std::uint32_t(w)},
+                                        {257, 4, std::uint32_t(h)},
+                                        {258, 3, 16},
+                                        {259, 3, 1},
+                                        {262, 3, 1},
+                                        {273, 4, std::uint32_t(data)},
+                                        {277, 3, 1},
+                                        {278, 4, std::uint32_t(h)},
                                         {279, 4, std::uint32_t(page.size() * 2)}};
     const int n = sizeof entries / sizeof entries[0];
     t.resize(ifd + 2 + 12 * n + 4, 0);
@@ -136,7 +147,9 @@ Bytes makeTiff16(int w, int h, const std::vector<std::vector<std::uint16_t>>& pa
 /// first page of a little-endian TIFF.
 std::pair<int, int> tiffSampleType(const Bytes& t) {
   auto rd16 = [&t](size_t at) { return t[at] | (t[at + 1] << 8); };
-  auto rd32 = [&t](size_t at) { return std::uint32_t(t[at]) | (t[at + 1] << 8) | (t[at + 2] << 16) | (std::uint32_t(t[at + 3]) << 24); };
+  auto rd32 = [&t](size_t at) {
+    return std::uint32_t(t[at]) | (t[at + 1] << 8) | (t[at + 2] << 16) | (std::uint32_t(t[at + 3]) << 24);
+  };
   EXPECT_EQ(t.at(0), 'I') << "test parser reads little-endian TIFF only";
   const std::uint32_t ifd = rd32(4);
   int bits = 0, format = 1;
@@ -270,9 +283,9 @@ TEST_P(IOImageRoundTrip, BitExactAndStoredDepth) {
   const cv::Mat img = pattern(W, H, [&](int u, int v) -> float {
     const int n = v * W + u;
     switch (c.depth) {
-    case ImageDepth::UInt8: return static_cast<float>((n * 13) % 256);
-    case ImageDepth::UInt16: return static_cast<float>((n * 2741) % 65536);
-    case ImageDepth::Float32: break;
+      case ImageDepth::UInt8: return static_cast<float>((n * 13) % 256);
+      case ImageDepth::UInt16: return static_cast<float>((n * 2741) % 65536);
+      case ImageDepth::Float32: break;
     }
     return static_cast<float>(std::sin(0.1 * n) * std::pow(10.0, n % 9 - 4));
   });
@@ -294,22 +307,17 @@ TEST_P(IOImageRoundTrip, BitExactAndStoredDepth) {
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << "temporary file left";
 }
 
-INSTANTIATE_TEST_SUITE_P(Formats, IOImageRoundTrip,
-                         testing::Values(ImageCase{"a.png", ImageDepth::UInt8, 8, 0},
-                                         ImageCase{"a.png", ImageDepth::UInt16, 16, 0},
-                                         ImageCase{"a.tif", ImageDepth::UInt8, 0, 8},
-                                         ImageCase{"a.tif", ImageDepth::UInt16, 0, 16},
-                                         ImageCase{"a.tiff", ImageDepth::Float32, 0, 32},
-                                         ImageCase{"a.mha", ImageDepth::Float32, 0, 0},
-                                         ImageCase{"a.mha", ImageDepth::UInt16, 0, 0},
-                                         ImageCase{"a.mhd", ImageDepth::Float32, 0, 0}),
-                         [](const testing::TestParamInfo<ImageCase>& p) {
-                           std::string n = p.param.file;
-                           n[1] = '_';
-                           return n + (p.param.depth == ImageDepth::UInt8    ? "_8"
-                                       : p.param.depth == ImageDepth::UInt16 ? "_16"
-                                                                             : "_float");
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Formats, IOImageRoundTrip,
+    testing::Values(ImageCase{"a.png", ImageDepth::UInt8, 8, 0}, ImageCase{"a.png", ImageDepth::UInt16, 16, 0},
+                    ImageCase{"a.tif", ImageDepth::UInt8, 0, 8}, ImageCase{"a.tif", ImageDepth::UInt16, 0, 16},
+                    ImageCase{"a.tiff", ImageDepth::Float32, 0, 32}, ImageCase{"a.mha", ImageDepth::Float32, 0, 0},
+                    ImageCase{"a.mha", ImageDepth::UInt16, 0, 0}, ImageCase{"a.mhd", ImageDepth::Float32, 0, 0}),
+    [](const testing::TestParamInfo<ImageCase>& p) {
+      std::string n = p.param.file;
+      n[1] = '_';
+      return n + (p.param.depth == ImageDepth::UInt8 ? "_8" : p.param.depth == ImageDepth::UInt16 ? "_16" : "_float");
+    });
 
 TEST(IOImage, IntegerDepthsRoundToNearest) {
   mtfn::test::TempDir dir;

@@ -48,8 +48,8 @@ TEST(IOStudyCsv, AppendedRowsComeBackOnReopening) {
     csv.append(row(15, "naive"));
     EXPECT_TRUE(csv.done(row(15, "naive").c, "naive"));
   }
-  EXPECT_EQ(slurp(path), studyCsvHeader() + "\n" + studyCsvLine(row(0, "ours")) + "\n" + studyCsvLine(row(15, "naive")) +
-                             "\n");
+  EXPECT_EQ(slurp(path),
+            studyCsvHeader() + "\n" + studyCsvLine(row(0, "ours")) + "\n" + studyCsvLine(row(15, "naive")) + "\n");
   std::vector<std::string> notes;
   const StudyCsv again(path, "--csv " + path, [&](const std::string& m) { notes.push_back(m); });
   ASSERT_EQ(again.rows().size(), 2u);

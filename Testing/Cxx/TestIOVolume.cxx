@@ -47,8 +47,8 @@ VolumeF testVolume(bool integral, const Mat3& direction = skewRotation()) {
 
 void expectNear(const Vec3& a, const Vec3& b, double relTol, const char* what) {
   for (int r = 0; r < 3; ++r)
-    EXPECT_LE(std::abs(a[r] - b[r]), relTol * std::max(1.0, std::abs(b[r]))) << what << "[" << r << "]: " << a[r]
-                                                                               << " vs " << b[r];
+    EXPECT_LE(std::abs(a[r] - b[r]), relTol * std::max(1.0, std::abs(b[r])))
+        << what << "[" << r << "]: " << a[r] << " vs " << b[r];
 }
 
 void expectGeometry(const VolumeF& got, const VolumeF& want, double relTol) {
@@ -246,9 +246,9 @@ std::string niftiHeader(const std::array<int, 3>& n, const Vec3& spacing, const 
   put(72, std::int16_t(16)); // bitpix
   const float pixdim[8] = {1, float(spacing[0]), float(spacing[1]), float(spacing[2]), 1, 1, 1, 1};
   put(76, pixdim);
-  put(108, 352.0f); // vox_offset
-  put(112, 1.0f);   // scl_slope
-  put(123, char(2)); // xyzt_units: mm
+  put(108, 352.0f);          // vox_offset
+  put(112, 1.0f);            // scl_slope
+  put(123, char(2));         // xyzt_units: mm
   put(252, std::int16_t(0)); // qform_code
   put(254, std::int16_t(1)); // sform_code: scanner
   for (int r = 0; r < 3; ++r)
@@ -281,16 +281,27 @@ struct RealCt {
   int slices;
   float minHu, maxHu;
   double sum;
-  struct Sample { int i, j, k; float hu; } samples[5];
+  struct Sample {
+    int i, j, k;
+    float hu;
+  } samples[5];
 };
 
 // Reference values from an independent reader (numpy on the gunzipped NIfTI): header
 // sform_code 2 with srow = diag(3, 3, 3) and offset (-177.95632934570312,
 // 11.319000244140625, 94.3017578125) in RAS; the voxel sum, extremes and samples.
 const RealCt kRealCts[] = {
-    {"ct/totalseg_example_ct.nii.gz", 112, -1207, 3382, -496851173.0,
+    {"ct/totalseg_example_ct.nii.gz",
+     112,
+     -1207,
+     3382,
+     -496851173.0,
      {{0, 0, 0, -1023}, {61, 50, 56, 164}, {121, 100, 111, -997}, {30, 70, 5, -73}, {100, 20, 109, -110}}},
-    {"ct/totalseg_example_ct_sm.nii.gz", 30, -1100, 1207, -130894872.0,
+    {"ct/totalseg_example_ct_sm.nii.gz",
+     30,
+     -1100,
+     1207,
+     -130894872.0,
      {{0, 0, 0, -1024}, {61, 50, 15, 0}, {121, 100, 29, -997}, {30, 70, 5, -44}, {100, 20, 27, -110}}},
 };
 
@@ -432,17 +443,17 @@ TEST(IOVolume, MalformedFilesAreInputErrorsNamingTheFile) {
                    dir.file("zero_spacing.mha"), "spacing");
   expectInputError(read(metaFile(dir, "no_voxels.mha", base + "DimSize = 0 4 4\n", 0)), dir.file("no_voxels.mha"),
                    "no voxels");
-  expectInputError(read(metaFile(dir, "shear.mha",
-                                 base + "TransformMatrix = 1 0 0 0.5 1 0 0 0 1\nDimSize = 2 2 2\n", 16)),
-                   dir.file("shear.mha"), "not orthonormal");
-  expectInputError(read(metaFile(dir, "fourd.mha",
-                                 "NDims = 4\nBinaryData = True\nBinaryDataByteOrderMSB = False\nDimSize = 2 2 2 2\n",
-                                 32)),
-                   dir.file("fourd.mha"), "4D");
+  expectInputError(
+      read(metaFile(dir, "shear.mha", base + "TransformMatrix = 1 0 0 0.5 1 0 0 0 1\nDimSize = 2 2 2\n", 16)),
+      dir.file("shear.mha"), "not orthonormal");
+  expectInputError(
+      read(metaFile(dir, "fourd.mha",
+                    "NDims = 4\nBinaryData = True\nBinaryDataByteOrderMSB = False\nDimSize = 2 2 2 2\n", 32)),
+      dir.file("fourd.mha"), "4D");
   expectInputError(read(metaFile(dir, "vector.mha", base + "DimSize = 2 2 2\nElementNumberOfChannels = 3\n", 48)),
                    dir.file("vector.mha"), "components");
-  expectInputError(read(metaFile(dir, "truncated.mha", base + "DimSize = 20 20 20\n", 100)),
-                   dir.file("truncated.mha"), "incomplete");
+  expectInputError(read(metaFile(dir, "truncated.mha", base + "DimSize = 20 20 20\n", 100)), dir.file("truncated.mha"),
+                   "incomplete");
   expectInputError(read(metaFile(dir, "flat.mha",
                                  "NDims = 2\nBinaryData = True\nBinaryDataByteOrderMSB = False\nDimSize = 4 4\n", 32)),
                    dir.file("flat.mha"), "2D");
@@ -455,8 +466,9 @@ TEST(IOVolume, MalformedFilesAreInputErrorsNamingTheFile) {
   writeBytes(badType, "NRRD0004\ntype: banana\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n\n", "", 0);
   expectInputError(read(badType), badType, "couldn't parse type");
   const std::vector<std::int16_t> eight(8, 1);
-  const std::string nrrdHead = "NRRD0004\ntype: short\ndimension: 3\nspace: left-posterior-superior\nsizes: 2 2 2\n"
-                               "endian: little\nencoding: raw\nspace origin: (0,0,0)\n";
+  const std::string nrrdHead =
+      "NRRD0004\ntype: short\ndimension: 3\nspace: left-posterior-superior\nsizes: 2 2 2\n"
+      "endian: little\nencoding: raw\nspace origin: (0,0,0)\n";
   const std::string zeroNrrd = dir.file("zero.nrrd");
   writeBytes(zeroNrrd, nrrdHead + "spacings: 0 1 1\n\n", eight.data(), 16);
   expectInputError(read(zeroNrrd), zeroNrrd, "spacing (0) invalid"); // refused by the NRRD parser itself
@@ -487,18 +499,22 @@ TEST(IOVolume, TruncatedDataIsAnInputError) {
   mtfn::test::TempDir dir;
   VolumeF v({40, 30, 20}, Vec3(1, 1, 1), Vec3(0, 0, 0));
   for (size_t i = 0; i < v.voxels.size(); ++i) v.voxels[i] = static_cast<float>(i % 1000) - 500.0f;
-  struct Case { const char* header; const char* data; bool compress; };
-  for (const Case c : {Case{"a.mha", "a.mha", false}, Case{"b.mha", "b.mha", true}, Case{"c.mhd", "c.raw", false},
-                       Case{"d.mhd", "d.zraw", true}, Case{"e.nii", "e.nii", false},
-                       Case{"f.nii.gz", "f.nii.gz", true}, Case{"g.nrrd", "g.nrrd", false},
-                       Case{"h.nrrd", "h.nrrd", true}, Case{"i.nhdr", "i.raw.gz", true}}) {
+  struct Case {
+    const char* header;
+    const char* data;
+    bool compress;
+  };
+  for (const Case c :
+       {Case{"a.mha", "a.mha", false}, Case{"b.mha", "b.mha", true}, Case{"c.mhd", "c.raw", false},
+        Case{"d.mhd", "d.zraw", true}, Case{"e.nii", "e.nii", false}, Case{"f.nii.gz", "f.nii.gz", true},
+        Case{"g.nrrd", "g.nrrd", false}, Case{"h.nrrd", "h.nrrd", true}, Case{"i.nhdr", "i.raw.gz", true}}) {
     const std::string header = dir.file(c.header), data = dir.file(c.data);
     mtfn::writeVolume(v, header, VoxelType::Int16, c.compress);
     ASSERT_TRUE(fs::exists(data)) << data;
     fs::resize_file(data, fs::file_size(data) / 2);
-    expectInputError([&] { mtfn::readVolume(header); }, header, c.data[0] == 'g' || c.data[0] == 'h' || c.data[0] == 'i'
-                                                                     ? std::string(c.header)
-                                                                     : std::string("incomplete"));
+    expectInputError(
+        [&] { mtfn::readVolume(header); }, header,
+        c.data[0] == 'g' || c.data[0] == 'h' || c.data[0] == 'i' ? std::string(c.header) : std::string("incomplete"));
   }
 }
 

@@ -34,7 +34,10 @@ SimulatedMonitorFrame render(cv::Size size, bool circle, bool dark, double scale
   return simulateMonitorFrame(syntheticFluoroPicture({600, 600}, 3), simulatedLayout(), s);
 }
 
-struct CropCase { cv::Size size; bool circle, dark; };
+struct CropCase {
+  cv::Size size;
+  bool circle, dark;
+};
 
 class MonitorCropSizes : public ::testing::TestWithParam<CropCase> {};
 

@@ -12,10 +12,12 @@
 namespace {
 
 using namespace mtfn;
-using mtfn::test::TempDir;
 using mtfn::test::expectInputError;
+using mtfn::test::TempDir;
 
-std::string resource(const std::string& name) { return std::string(MTFN_SOURCE_DIR) + "/Resources/MonitorLayouts/" + name; }
+std::string resource(const std::string& name) {
+  return std::string(MTFN_SOURCE_DIR) + "/Resources/MonitorLayouts/" + name;
+}
 
 void writeText(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
@@ -66,8 +68,11 @@ TEST(MonitorLayout, PixelRegionRoundsOutwardAndScales) {
   EXPECT_EQ(a, cv::Rect(921, 102, 334, 52)); // 921.6 -> 921, 1254.4 -> 1255; 102.4 -> 102, 153.6 -> 154
   const cv::Rect b = pixelRegion(r, {640, 512}, "f");
   EXPECT_EQ(b, cv::Rect(460, 51, 168, 26)); // 460.8 -> 460, 627.2 -> 628; 51.2 -> 51, 76.8 -> 77
-  expectInputError([] { pixelRegion({0.9, 0.1, 0.2, 0.05}, {1280, 1024}, "field 'sid' region"); }, "field 'sid'",
-                   "outside the frame");
+  expectInputError(
+      [] {
+        pixelRegion({0.9, 0.1, 0.2, 0.05}, {1280, 1024}, "field 'sid' region");
+      },
+      "field 'sid'", "outside the frame");
 }
 
 TEST(MonitorLayout, BadFilesNameTheField) {
@@ -87,7 +92,8 @@ TEST(MonitorLayout, BadFilesNameTheField) {
   bad(R"({"fields": [{"name": "sid", "region": [0.1, 0.1, 0.1, 0.05], "pattern": "SID ([0-9]+"}]})",
       "not a valid regular expression");
   bad(R"({"fields": [{"name": "sid", "region": [0.1, 0.1, 0.1, 0.05], "unit": "m"}]})", "unit must be");
-  bad(R"({"fields": [{"name": "sid", "region": [0.1, 0.1, 0.1, 0.05], "range": [900, 800]}]})", "min must be below max");
+  bad(R"({"fields": [{"name": "sid", "region": [0.1, 0.1, 0.1, 0.05], "range": [900, 800]}]})",
+      "min must be below max");
   bad(R"({"format": "mtfn-carm/1", "fields": []})", "not a monitor layout");
   bad(R"({"fluoro_region": [0.5, 0.5, 0.6, 0.2], "fields": [{"name": "sid", "region": [0.1, 0.1, 0.1, 0.05]}]})",
       "fluoro_region reaches outside");

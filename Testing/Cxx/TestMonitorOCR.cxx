@@ -80,7 +80,8 @@ TEST(MonitorOCR, GermanLabelsOnTheSidePanelLayout) {
   s.height = 1200;
   s.textPx = 24;
   s.darkTheme = true;
-  s.texts = {{"primary", "RAO 25\xC2\xB0"}, {"secondary", "KAU 18\xC2\xB0"}, {"sid", "SID 105 cm"}, {"zoom", "FD 22 cm"}};
+  s.texts = {
+      {"primary", "RAO 25\xC2\xB0"}, {"secondary", "KAU 18\xC2\xB0"}, {"sid", "SID 105 cm"}, {"zoom", "FD 22 cm"}};
   const SimulatedMonitorFrame f = simulateMonitorFrame(picture(), panel, s);
   OverlayReader& reader = sharedReader();
   reader.reset();
@@ -96,7 +97,8 @@ TEST(MonitorOCR, UnchangedRegionsAreNotReadAgain) {
   OverlayReader& reader = sharedReader();
   reader.reset();
   const MonitorLayout layout = layoutNamed("simulated");
-  const auto texts = std::map<std::string, std::string>{{"sid", "SID 100 cm"}, {"primary", "LAO 30"}, {"secondary", "CRA 5"}};
+  const auto texts =
+      std::map<std::string, std::string>{{"sid", "SID 100 cm"}, {"primary", "LAO 30"}, {"secondary", "CRA 5"}};
   const SimulatedMonitorFrame f = frameWith(texts);
   const long before = reader.recognitions();
   const MonitorReading first = reader.read(f.bgr, layout);
@@ -128,7 +130,8 @@ TEST(MonitorOCR, FailedReadHoldsTheLastGoodValueWithAFlag) {
   OverlayReader& reader = sharedReader();
   reader.reset();
   const MonitorLayout layout = layoutNamed("simulated");
-  const MonitorReading good = reader.read(frameWith({{"sid", "SID 95 cm"}, {"primary", "RAO 10"}, {"secondary", "CAU 20"}}).bgr, layout);
+  const MonitorReading good =
+      reader.read(frameWith({{"sid", "SID 95 cm"}, {"primary", "RAO 10"}, {"secondary", "CAU 20"}}).bgr, layout);
   ASSERT_TRUE(good.geometryValid());
   // The SID field vanishes, the primary becomes unreadable (a heavy blur), the secondary implausible.
   SimulatedMonitorFrame bad = frameWith({{"secondary", "CAU 99"}, {"primary", "RAO 10"}});

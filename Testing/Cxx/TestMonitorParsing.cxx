@@ -41,7 +41,7 @@ TEST(MonitorParsing, SidInCentimetresAndMillimetres) {
   EXPECT_DOUBLE_EQ(valueOf(MonitorFieldKind::Sid, "SID: 105,5 cm"), 1055);
   EXPECT_DOUBLE_EQ(valueOf(MonitorFieldKind::Sid, "SID 1180mm"), 1180);
   EXPECT_DOUBLE_EQ(valueOf(MonitorFieldKind::Sid, "FDA 120 cm"), 1200);      // German: Fokus-Detektor-Abstand
-  EXPECT_DOUBLE_EQ(valueOf(MonitorFieldKind::Sid, "SID 98", "cm"), 980);    // the layout's unit
+  EXPECT_DOUBLE_EQ(valueOf(MonitorFieldKind::Sid, "SID 98", "cm"), 980);     // the layout's unit
   EXPECT_DOUBLE_EQ(valueOf(MonitorFieldKind::Sid, "SID 980 mm", "cm"), 980); // the text's unit wins
 }
 
@@ -60,15 +60,15 @@ TEST(MonitorParsing, AnglesWithEnglishAndGermanLabelsAndSigns) {
 }
 
 TEST(MonitorParsing, RefusesWhatCouldBeAWrongValue) {
-  EXPECT_EQ(flagOf(MonitorFieldKind::Primary, "30"), "unparsed");          // no direction
-  EXPECT_EQ(flagOf(MonitorFieldKind::Primary, "LAO -5"), "unparsed");      // label and sign contradict
-  EXPECT_EQ(flagOf(MonitorFieldKind::Primary, "CRA 10"), "unparsed");      // the other axis' label
+  EXPECT_EQ(flagOf(MonitorFieldKind::Primary, "30"), "unparsed");     // no direction
+  EXPECT_EQ(flagOf(MonitorFieldKind::Primary, "LAO -5"), "unparsed"); // label and sign contradict
+  EXPECT_EQ(flagOf(MonitorFieldKind::Primary, "CRA 10"), "unparsed"); // the other axis' label
   EXPECT_EQ(flagOf(MonitorFieldKind::Secondary, "LAO 10"), "unparsed");
   EXPECT_EQ(flagOf(MonitorFieldKind::Sid, "SID 100"), "no_unit");
-  EXPECT_EQ(flagOf(MonitorFieldKind::Sid, "SID 10 cm"), "out_of_range");   // 100 mm
+  EXPECT_EQ(flagOf(MonitorFieldKind::Sid, "SID 10 cm"), "out_of_range"); // 100 mm
   EXPECT_EQ(flagOf(MonitorFieldKind::Sid, "SID 1000 cm"), "out_of_range");
   EXPECT_EQ(flagOf(MonitorFieldKind::Secondary, "CRA 120"), "out_of_range");
-  EXPECT_EQ(flagOf(MonitorFieldKind::Sid, "SlD 1OO cm"), "unparsed");      // misread letters
+  EXPECT_EQ(flagOf(MonitorFieldKind::Sid, "SlD 1OO cm"), "unparsed"); // misread letters
   EXPECT_EQ(flagOf(MonitorFieldKind::Sid, ""), "unparsed");
 }
 

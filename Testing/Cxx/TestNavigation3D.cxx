@@ -44,10 +44,11 @@ TEST(Navigation3D, RoundTripAndTargetDistance) {
   const Mat4 wanted = test::perturbation(rng, 50, 40);
   const Mat4 toolToTracker = invertRigid(tfg) * invertRigid(fts) * pts * wanted;
   EXPECT_LT((toolToPatient(pts, fts, tfg, toolToTracker) - wanted).cwiseAbs().maxCoeff(), 1e-9);
-  const ToolInPatient t = toolInPatient(wanted, Vec3::Zero(), Vec3(0, 0, 50), Vec3(3, 4, 12) + transformPoint(wanted, Vec3::Zero()));
+  const ToolInPatient t =
+      toolInPatient(wanted, Vec3::Zero(), Vec3(0, 0, 50), Vec3(3, 4, 12) + transformPoint(wanted, Vec3::Zero()));
   ASSERT_TRUE(t.targetDistanceMm);
   EXPECT_NEAR(*t.targetDistanceMm, 13.0, 1e-9);
-  EXPECT_LT((t.direction + wanted.block<3, 1>(0, 2)).norm(), 1e-12);  // shaft at +z: the needle points along -z
+  EXPECT_LT((t.direction + wanted.block<3, 1>(0, 2)).norm(), 1e-12); // shaft at +z: the needle points along -z
   EXPECT_THROW(toolInPatient(wanted, Vec3::Zero(), Vec3::Zero()), InputError);
 }
 

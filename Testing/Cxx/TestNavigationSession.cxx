@@ -47,7 +47,8 @@ NavigationConfig config() {
   return c;
 }
 
-TrackerSample sample(const Mat4& toolToTracker, double t, NavClock::time_point received, const std::string& status = "OK") {
+TrackerSample sample(const Mat4& toolToTracker, double t, NavClock::time_point received,
+                     const std::string& status = "OK") {
   return TrackerSample{toolToTracker, status, t, received};
 }
 
@@ -113,7 +114,7 @@ TEST(NavigationSession, MissingFiducialsKeepsTheLastCalibration) {
   ASSERT_TRUE(s.waitIdle(60));
   const Mat4 tool = makeTranslation(Vec3(5, 0, 80));
   const NavigationState before = s.onToolSample(sample(tool, 1.0, now));
-  s.onFrame({monitorImage(viewAt(8), false), 2.0, now});  // a shot without the fiducials
+  s.onFrame({monitorImage(viewAt(8), false), 2.0, now}); // a shot without the fiducials
   ASSERT_TRUE(s.waitIdle(60));
   const NavigationState after = s.onToolSample(sample(tool, 2.0, NavClock::now()));
   EXPECT_TRUE(after.hasFlag("missing_fiducials"));
@@ -124,13 +125,13 @@ TEST(NavigationSession, MissingFiducialsKeepsTheLastCalibration) {
 
 TEST(NavigationSession, ReferenceMovedBetweenShotsMatchedByTimestamp) {
   NavigationConfig c = config();
-  c.trackerTimeOffset = 0.5;  // tracker clock 0.5 s behind the image's
+  c.trackerTimeOffset = 0.5; // tracker clock 0.5 s behind the image's
   NavigationSession s(c, nullptr);
   const auto now = NavClock::now();
   const Mat4 ref = makeTranslation(Vec3(0, 70, 12));
   const Mat4 moved = makeTranslation(Vec3(4, 70, 12));
   s.onReferenceSample(sample(ref, 0.5, now));
-  s.onFrame({monitorImage(viewAt(4)), 1.0, now});  // matches the sample at 0.5 + 0.5
+  s.onFrame({monitorImage(viewAt(4)), 1.0, now}); // matches the sample at 0.5 + 0.5
   ASSERT_TRUE(s.waitIdle(60));
   // A moved sample far from the next shot's moment, the unmoved one at it: no flag.
   s.onReferenceSample(sample(moved, 2.0, now));
@@ -149,7 +150,7 @@ TEST(NavigationSession, ReferenceMovedBetweenShotsMatchedByTimestamp) {
 }
 
 TEST(NavigationSession, SuspectCostAgainstThisPatientsHistory) {
-  const NavigationConfig c = config();  // absolute 0.35, margin >= 0.05, 4 MADs
+  const NavigationConfig c = config(); // absolute 0.35, margin >= 0.05, 4 MADs
   EXPECT_FALSE(registrationCostSuspect(0.30, {}, c));
   EXPECT_TRUE(registrationCostSuspect(0.40, {}, c));
   EXPECT_TRUE(registrationCostSuspect(std::nan(""), {}, c));

@@ -67,9 +67,9 @@ TEST(OptimizationBobyqa, Rosenbrock2D) {
   o.xtolRel = 1e-10;
   o.ftolRel = -1;
   o.maxEvaluations = 5000;
-  const BobyqaResult r = minimizeBobyqa(
-      [](const VectorXd& x) { return 100 * std::pow(x[1] - x[0] * x[0], 2) + std::pow(1 - x[0], 2); },
-      (VectorXd(2) << -1.2, 1.0).finished(), o);
+  const BobyqaResult r =
+      minimizeBobyqa([](const VectorXd& x) { return 100 * std::pow(x[1] - x[0] * x[0], 2) + std::pow(1 - x[0], 2); },
+                     (VectorXd(2) << -1.2, 1.0).finished(), o);
   EXPECT_TRUE(r.converged) << r.codeName;
   EXPECT_NEAR(r.x[0], 1.0, 1e-5);
   EXPECT_NEAR(r.x[1], 1.0, 1e-5);
@@ -120,9 +120,7 @@ TEST(OptimizationBobyqa, EvaluationHookReportsAndStops) {
   for (size_t k = 0; k < seen.size(); ++k) {
     EXPECT_EQ(seen[k].evaluations, long(k) + 1);
     EXPECT_LE(seen[k].bestF, seen[k].f);
-    if (k > 0) {
-      EXPECT_LE(seen[k].bestF, seen[k - 1].bestF);
-    }
+    if (k > 0) { EXPECT_LE(seen[k].bestF, seen[k - 1].bestF); }
   }
   EXPECT_EQ(seen.back().bestF, plain.f);
 
@@ -153,9 +151,9 @@ TEST(OptimizationBobyqa, MaxEvaluationsAndErrors) {
   bad.initialStep = VectorXd::Zero(4);
   EXPECT_THROW(minimizeBobyqa([](const VectorXd&) { return 0.0; }, VectorXd::Zero(4), bad), InputError);
   // An exception in the objective reaches the caller unchanged.
-  EXPECT_THROW(minimizeBobyqa([](const VectorXd&) -> double { throw ProcessingError("drr failed"); },
-                              VectorXd::Zero(4), o),
-               ProcessingError);
+  EXPECT_THROW(
+      minimizeBobyqa([](const VectorXd&) -> double { throw ProcessingError("drr failed"); }, VectorXd::Zero(4), o),
+      ProcessingError);
 }
 
 } // namespace

@@ -175,9 +175,7 @@ TEST(OptimizationCmaEs, GenerationHookReportsAndStops) {
     EXPECT_EQ(seen[k].evaluations, long(k + 1) * lambda);
     EXPECT_GT(seen[k].sigma, 0);
     EXPECT_GT(seen[k].maxStdDev, 0);
-    if (k > 0) {
-      EXPECT_LE(seen[k].bestF, seen[k - 1].bestF);
-    }
+    if (k > 0) { EXPECT_LE(seen[k].bestF, seen[k - 1].bestF); }
   }
   EXPECT_EQ(seen.back().bestF, plain.bestF);
 
@@ -271,9 +269,13 @@ double pythonMedianEvaluations(const std::string& function, int runs) {
       "n = 6\n"
       "def sphere(x): return float(np.sum(x * x))\n"
       "def ellipsoid(x): return float(sum(10 ** (6.0 * i / (n - 1)) * x[i] ** 2 for i in range(n)))\n"
-      "f = " + function + "\n"
+      "f = " +
+      function +
+      "\n"
       "counts = []\n"
-      "for seed in range(1, " + std::to_string(runs + 1) + "):\n"
+      "for seed in range(1, " +
+      std::to_string(runs + 1) +
+      "):\n"
       "    es = CMA(mean=np.ones(n), sigma=0.3, seed=seed)\n"
       "    evals, best = 0, float('inf')\n"
       "    while best >= 1e-10 and evals < 100000:\n"

@@ -13,9 +13,7 @@ using namespace mtfn;
 namespace {
 
 FrameDefinition bundledFrame() { return readFrame(MTFN_SOURCE_DIR "/Resources/Frames/MountingFrame19.frame.json"); }
-PyramidDefinition bundledPyramid() {
-  return readPyramid(MTFN_SOURCE_DIR "/Resources/Phantoms/Pyramid13.pyramid.json");
-}
+PyramidDefinition bundledPyramid() { return readPyramid(MTFN_SOURCE_DIR "/Resources/Phantoms/Pyramid13.pyramid.json"); }
 
 /// Centroid of (v - background) over the voxels within `radius` mm of `guess`. With a
 /// uniform background this is exactly the centroid of the painted coverage fractions.

@@ -101,14 +101,17 @@ TEST(Dlt, RefusesDegenerateInput) {
     }
   EXPECT_THROW(estimateProjectionDlt(flat.uv, flat.X), ProcessingError);
   // Five points.
-  EXPECT_THROW(estimateProjectionDlt({v.uv.begin(), v.uv.begin() + 5}, {v.X.begin(), v.X.begin() + 5}), ProcessingError);
+  EXPECT_THROW(estimateProjectionDlt({v.uv.begin(), v.uv.begin() + 5}, {v.X.begin(), v.X.begin() + 5}),
+               ProcessingError);
   // NaN.
   Views bad = v;
   bad.uv[3].x() = std::nan("");
   EXPECT_THROW(estimateProjectionDlt(bad.uv, bad.X), ProcessingError);
   // PnP: three points are refused, coplanar four are fine.
-  EXPECT_THROW(solvePnP({v.uv.begin(), v.uv.begin() + 3}, {v.X.begin(), v.X.begin() + 3}, kDeepFluoroLike), ProcessingError);
-  EXPECT_NO_THROW(solvePnP({flat.uv.begin(), flat.uv.begin() + 4}, {flat.X.begin(), flat.X.begin() + 4}, kDeepFluoroLike));
+  EXPECT_THROW(solvePnP({v.uv.begin(), v.uv.begin() + 3}, {v.X.begin(), v.X.begin() + 3}, kDeepFluoroLike),
+               ProcessingError);
+  EXPECT_NO_THROW(
+      solvePnP({flat.uv.begin(), flat.uv.begin() + 4}, {flat.X.begin(), flat.X.begin() + 4}, kDeepFluoroLike));
 }
 
 TEST(PnP, RecoversThePoseUnderNoise) {
@@ -147,9 +150,9 @@ TEST(PnP, AgreesWithTheDltDecomposition) {
     const Mat4 T = poseAt800(rng);
     const Views exact = project(f, kDeepFluoroLike, T, 0, rng);
     const Mat3 Re = decomposeProjection(estimateProjectionDlt(exact.uv, exact.X).P, exact.X[0]).R;
-    EXPECT_LT(rotationAngle(solvePnP(exact.uv, exact.X, kDeepFluoroLike).XToSource.topLeftCorner<3, 3>() *
-                            Re.transpose()),
-              1e-6); // acos near 1 resolves about 1e-8 rad
+    EXPECT_LT(
+        rotationAngle(solvePnP(exact.uv, exact.X, kDeepFluoroLike).XToSource.topLeftCorner<3, 3>() * Re.transpose()),
+        1e-6); // acos near 1 resolves about 1e-8 rad
     const Views v = project(f, kDeepFluoroLike, T, 0.3, rng);
     const Mat3 Rp = solvePnP(v.uv, v.X, kDeepFluoroLike).XToSource.topLeftCorner<3, 3>();
     const CameraDecomposition d = decomposeProjection(estimateProjectionDlt(v.uv, v.X).P, v.X[0]);

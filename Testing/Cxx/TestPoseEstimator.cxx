@@ -96,7 +96,8 @@ TEST(PoseEstimator, PriorSearchesNearItsPredictionAndFallsBack) {
   const size_t free = estimateCArmPose(v.L, cam, frame).fiducialIds.size();
   for (const Vec3& shift : {Vec3(3, -2, 5), Vec3(60, 0, 0)}) {
     CArmPoseOptions o;
-    o.priorFGToSource = v.poses.FGToSource * makeRigid(Eigen::AngleAxisd(2 * M_PI / 180, Vec3::UnitX()).toRotationMatrix(), shift);
+    o.priorFGToSource =
+        v.poses.FGToSource * makeRigid(Eigen::AngleAxisd(2 * M_PI / 180, Vec3::UnitX()).toRotationMatrix(), shift);
     const CArmPoseEstimate e = estimateCArmPose(v.L, cam, frame, o);
     EXPECT_GE(e.fiducialIds.size() + 2, free) << shift.transpose();
     EXPECT_GE(e.fiducialIds.size(), 12u) << shift.transpose();
@@ -209,9 +210,7 @@ TEST(PoseEstimator, FewFiducialsInViewAreFlagged) {
       const bool flagged = std::find(e.flags.begin(), e.flags.end(), "low_fiducial_count") != e.flags.end();
       EXPECT_EQ(flagged, e.fiducialIds.size() < 12) << "shift " << shift;
       EXPECT_LT(rotationErrorDeg(e.FGToSource, T), 0.5);
-      if (shift == 0.0) {
-        EXPECT_EQ(e.fiducialIds.size(), 19u);
-      }
+      if (shift == 0.0) { EXPECT_EQ(e.fiducialIds.size(), 19u); }
     } catch (const ProcessingError& e) {
       EXPECT_NE(std::string(e.what()).find("fiducials matched"), std::string::npos) << e.what();
       EXPECT_GT(shift, 0.0);

@@ -68,7 +68,8 @@ TEST(FrameCheck, BundledFramePasses) {
 
 TEST(FrameCheck, SymmetricLayoutIsRefused) {
   std::vector<Vec3> c;
-  for (const Vec3& p : {Vec3(9.2, 14.8, 0), Vec3(-11, -18.3, 0), Vec3(20.4, -9.1, 0), Vec3(3, 24, 0), Vec3(24.5, 10, 0)}) {
+  for (const Vec3& p :
+       {Vec3(9.2, 14.8, 0), Vec3(-11, -18.3, 0), Vec3(20.4, -9.1, 0), Vec3(3, 24, 0), Vec3(24.5, 10, 0)}) {
     c.push_back(p);
     c.push_back(Vec3(-p.x(), -p.y(), 0));
   }

@@ -4,8 +4,8 @@
 // the synthetic truth labels; a refusal is never a wrong label.
 #include "Pose/FiducialMatcher.h"
 #include "Pose/FrameLayoutGenerator.h"
-#include "Pose/MatchReport.h"
 #include "Pose/FramePlanes.h"
+#include "Pose/MatchReport.h"
 #include "TestPoseSupport.h"
 
 #include <gtest/gtest.h>
@@ -24,7 +24,8 @@ void score(const FiducialMatch& m, const test::SyntheticDetections& s, const Fra
   ++t.views;
   for (int id : s.truthId) t.genuine += id >= 0;
   if (!m.refusal.empty() || m.mirrored) ++t.refused;
-  for (size_t n = 0; n < m.size(); ++n) (s.truthId[m.detection[n]] == f.fiducials[m.fiducial[n]].id ? t.correct : t.wrong)++;
+  for (size_t n = 0; n < m.size(); ++n)
+    (s.truthId[m.detection[n]] == f.fiducials[m.fiducial[n]].id ? t.correct : t.wrong)++;
 }
 
 FrameDefinition layoutWith(const std::vector<Vec3>& centres) {
@@ -42,7 +43,8 @@ FrameDefinition layoutWith(const std::vector<Vec3>& centres) {
 /// A layout with a 180-degree symmetry about the z axis: each sphere has a twin at (-x, -y).
 FrameDefinition symmetricLayout() {
   std::vector<Vec3> c;
-  for (const Vec3& p : {Vec3(9.2, 14.8, 0), Vec3(-11, -18.3, 0), Vec3(20.4, -9.1, 0), Vec3(3, 24, 0), Vec3(24.5, 10, 0)}) {
+  for (const Vec3& p :
+       {Vec3(9.2, 14.8, 0), Vec3(-11, -18.3, 0), Vec3(20.4, -9.1, 0), Vec3(3, 24, 0), Vec3(24.5, 10, 0)}) {
     c.push_back(p);
     c.push_back(Vec3(-p.x(), -p.y(), 0));
   }
@@ -136,8 +138,9 @@ TEST(Matching, RandomLayoutsAllLabelsCorrectWithoutPrior) {
     }
   }
   std::cout << t.views << " views: " << t.correct << " of " << t.genuine << " labelled, " << t.wrong << " wrong, "
-            << t.refused << " refused; " << unseedable.views << " views with < 4 spheres of any plane: "
-            << unseedable.correct << " of " << unseedable.genuine << " labelled, " << unseedable.wrong << " wrong\n";
+            << t.refused << " refused; " << unseedable.views
+            << " views with < 4 spheres of any plane: " << unseedable.correct << " of " << unseedable.genuine
+            << " labelled, " << unseedable.wrong << " wrong\n";
   EXPECT_EQ(t.wrong + unseedable.wrong, 0);
   EXPECT_EQ(t.refused, 0);
   EXPECT_EQ(t.correct, t.genuine);
@@ -158,9 +161,7 @@ TEST(Matching, PartialVisibilityNeverGivesAWrongLabel) {
       const FiducialMatch m = matchFiducialsWithoutPrior(s.detections, f, cam);
       score(m, s, f, t);
       posed += m.size() > 0;
-      if (m.size()) {
-        EXPECT_GE(m.size(), 6u);
-      }
+      if (m.size()) { EXPECT_GE(m.size(), 6u); }
     }
   }
   std::cout << t.views << " views, " << posed << " posed, " << t.refused << " refused; " << t.correct << " of "
@@ -246,12 +247,14 @@ TEST(MatchReport, CountsAndReasonsAgreeWithTheTruth) {
     if (std::find(s.truthId.begin(), s.truthId.end(), fid.id) != s.truthId.end()) continue;
     bool overlaps = false; // spheres whose blobs merge are not detected, and not expected
     for (const Fiducial& o : f.fiducials)
-      if (o.id != fid.id && (cam.project(T, o.center) - cam.project(T, fid.center)).norm() < 0.5 * (blob(o) + blob(fid)))
+      if (o.id != fid.id &&
+          (cam.project(T, o.center) - cam.project(T, fid.center)).norm() < 0.5 * (blob(o) + blob(fid)))
         overlaps = true;
     if (!overlaps) missing = fid.id;
   }
   ASSERT_GE(missing, 0);
-  const Fiducial& mf = *std::find_if(f.fiducials.begin(), f.fiducials.end(), [&](const Fiducial& x) { return x.id == missing; });
+  const Fiducial& mf =
+      *std::find_if(f.fiducials.begin(), f.fiducials.end(), [&](const Fiducial& x) { return x.id == missing; });
   FiducialDetection half;
   half.uv = cam.project(T, mf.center);
   half.diameterPx = 0.5 * blob(mf);

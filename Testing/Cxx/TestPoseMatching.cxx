@@ -41,7 +41,8 @@ void expectAllLabelsCorrect(std::uint64_t seed, bool withPrior) {
     wrong += sc.wrong;
     missed += genuine(s) - sc.correct;
     if (sc.wrong || sc.correct != genuine(s))
-      std::cout << "trial " << t << ": " << sc.correct << " correct, " << sc.wrong << " wrong of " << genuine(s) << "\n";
+      std::cout << "trial " << t << ": " << sc.correct << " correct, " << sc.wrong << " wrong of " << genuine(s)
+                << "\n";
   }
   EXPECT_EQ(wrong, 0);
   EXPECT_EQ(missed, 0);

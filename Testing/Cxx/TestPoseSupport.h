@@ -10,7 +10,9 @@
 
 namespace mtfn::test {
 
-inline FrameDefinition bundledFrame() { return readFrame(MTFN_SOURCE_DIR "/Resources/Frames/MountingFrame19.frame.json"); }
+inline FrameDefinition bundledFrame() {
+  return readFrame(MTFN_SOURCE_DIR "/Resources/Frames/MountingFrame19.frame.json");
+}
 
 inline CArmCamera paperCamera() { return CArmCamera(1017, 1017, 1000.0, Vec2(0.29, 0.29)); }
 
@@ -43,8 +45,9 @@ struct SyntheticDetections {
 /// sigma (px) and 3% size noise; `drop` of them removed, `spurious` blobs added away from
 /// every fiducial's projection (one at a missing sphere's place would be that sphere),
 /// shuffled.
-inline SyntheticDetections syntheticDetections(std::mt19937_64& rng, const FrameDefinition& frame, const CArmCamera& cam,
-                                               const Mat4& T, double sigma, int drop, int spurious) {
+inline SyntheticDetections syntheticDetections(std::mt19937_64& rng, const FrameDefinition& frame,
+                                               const CArmCamera& cam, const Mat4& T, double sigma, int drop,
+                                               int spurious) {
   std::normal_distribution<double> N;
   SyntheticDetections s;
   const double f = cam.focalLengthPx().x();
@@ -57,7 +60,9 @@ inline SyntheticDetections syntheticDetections(std::mt19937_64& rng, const Frame
       order.push_back(static_cast<int>(i));
   }
   auto projected = [&](int i) { return cam.project(T, frame.fiducials[i].center); };
-  auto diameter = [&](int i) { return frame.fiducials[i].diameter * f / transformPoint(T, frame.fiducials[i].center).z(); };
+  auto diameter = [&](int i) {
+    return frame.fiducials[i].diameter * f / transformPoint(T, frame.fiducials[i].center).z();
+  };
   std::vector<int> separate;
   for (int i : order) {
     bool overlaps = false;

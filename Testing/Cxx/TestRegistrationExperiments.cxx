@@ -39,9 +39,7 @@ std::map<std::string, StudyRow> rowsOf(const std::string& csv) {
   std::map<std::string, StudyRow> m;
   const auto ls = lines(slurp(csv));
   EXPECT_FALSE(ls.empty());
-  if (!ls.empty()) {
-    EXPECT_EQ(ls[0], studyCsvHeader());
-  }
+  if (!ls.empty()) { EXPECT_EQ(ls[0], studyCsvHeader()); }
   for (size_t i = 1; i < ls.size(); ++i) {
     const auto r = parseStudyCsvLine(ls[i]);
     EXPECT_TRUE(r) << "line " << i + 1 << " does not parse: " << ls[i];
@@ -172,9 +170,7 @@ TEST_F(RegistrationExperimentsCli, RowsMatchEvaluateAndResumeSkipsOrRedoes) {
   for (const auto& [k, row] : rows) withCorrection += row.correction ? 1 : 0;
   EXPECT_LE(withCorrection, 1);
   for (const auto& [k, row] : rows)
-    if (row.method == "pose-only" && row.status != "failed") {
-      EXPECT_EQ(withCorrection, 1);
-    }
+    if (row.method == "pose-only" && row.status != "failed") { EXPECT_EQ(withCorrection, 1); }
 
   // A second run registers nothing and leaves the CSV as it was.
   const std::string before = slurp(csv());
@@ -206,9 +202,7 @@ TEST_F(RegistrationExperimentsCli, RowsMatchEvaluateAndResumeSkipsOrRedoes) {
   ASSERT_TRUE(last);
   const StudyRow& redone = after.at(last->c.key() + "\n" + last->method);
   ASSERT_EQ(bool(redone.mPD), bool(last->mPD));
-  if (last->mPD) {
-    EXPECT_NEAR(*redone.mPD, *last->mPD, 1e-9);
-  }
+  if (last->mPD) { EXPECT_NEAR(*redone.mPD, *last->mPD, 1e-9); }
   EXPECT_EQ(redone.status, last->status);
 }
 

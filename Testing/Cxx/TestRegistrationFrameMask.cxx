@@ -38,7 +38,10 @@ TEST(RegistrationFrameMask, CoversEveryPartTheSimulatorDraws) {
     ASSERT_EQ(mask.type(), CV_8UC1);
     ASSERT_EQ(mask.size(), cv::Size(400, 400));
 
-    struct Part { const char* name; bool fiducials, coils, plates, edgesOnly; };
+    struct Part {
+      const char* name;
+      bool fiducials, coils, plates, edgesOnly;
+    };
     for (const Part& p : {Part{"fiducials", true, false, false, false}, Part{"coils", false, true, false, false},
                           Part{"plate edges", false, false, true, true}}) {
       FrameMaterials m;
@@ -75,7 +78,8 @@ TEST(RegistrationFrameMask, OptionsAndBadInput) {
   // A larger margin masks more.
   FrameMaskOptions wide;
   wide.marginPx = 5;
-  EXPECT_LT(cv::countNonZero(frameMask(frame, cam, FGToSource, wide)), cv::countNonZero(frameMask(frame, cam, FGToSource)));
+  EXPECT_LT(cv::countNonZero(frameMask(frame, cam, FGToSource, wide)),
+            cv::countNonZero(frameMask(frame, cam, FGToSource)));
   // The frame behind the source draws nothing.
   Mat4 behind = FGToSource;
   behind(2, 3) = -behind(2, 3);

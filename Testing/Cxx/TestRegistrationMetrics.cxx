@@ -96,9 +96,14 @@ TEST(RegistrationMetrics, MissingInputsAreOmittedOrRefused) {
 
 TEST(RegistrationMetrics, EvaluateCommand) {
   test::TempDir tmp;
-  ASSERT_EQ(test::runCli("phantom torso --size 30 24 30 --spacing 10 10 12 --supersampling 1 -o " + tmp.file("t.nrrd")).exitCode, 0);
+  ASSERT_EQ(test::runCli("phantom torso --size 30 24 30 --spacing 10 10 12 --supersampling 1 -o " + tmp.file("t.nrrd"))
+                .exitCode,
+            0);
   const std::string dir = tmp.file("case");
-  ASSERT_EQ(test::runCli("simulate --ct " + tmp.file("t.nrrd") + " --out " + dir + " --width 64 --height 64 --pixel-spacing 4.5").exitCode, 0);
+  ASSERT_EQ(test::runCli("simulate --ct " + tmp.file("t.nrrd") + " --out " + dir +
+                         " --width 64 --height 64 --pixel-spacing 4.5")
+                .exitCode,
+            0);
   const CaseTruth truth = readTruth(dir + "/truth.json");
   const size_t nTargets = readTargets(dir + "/targets.csv").size();
   ASSERT_GT(nTargets, 0u);

@@ -6,9 +6,9 @@
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
 #include "IO/VolumeIO.h"
+#include "Phantom/PhantomGenerator.h"
 #include "Registration/CaseRegistration.h"
 #include "Registration/FluoroCTRegistration.h"
-#include "Phantom/PhantomGenerator.h"
 #include "Registration/Metrics.h"
 #include "Similarity/ImageSimilarity.h"
 #include "Simulation/FluoroSimulator.h"
@@ -145,8 +145,8 @@ TEST_F(RegistrationTorsoCase, PoseOnlyAndBadInput) {
   // pose-only with the case's own init as the correction: PnP pose x init, no intensity step
   const std::string corr = tmp_->file("corr.json");
   writeInitPose(c.initPatientToFG, corr);
-  const auto p = runCli("register " + caseDir() + " --method pose-only --correction " + corr + " --out " +
-                        tmp_->file("po.json"));
+  const auto p =
+      runCli("register " + caseDir() + " --method pose-only --correction " + corr + " --out " + tmp_->file("po.json"));
   ASSERT_TRUE(p.exitCode == 0 || p.exitCode == 4) << p.err;
   const RegistrationResult po = readResult(tmp_->file("po.json"));
   ASSERT_TRUE(po.PatientToSource && po.FGToSource);
@@ -158,7 +158,8 @@ TEST_F(RegistrationTorsoCase, PoseOnlyAndBadInput) {
   // a NaN in init.json
   const std::string bad = tmp_->file("bad");
   std::filesystem::copy(caseDir(), bad, std::filesystem::copy_options::recursive);
-  std::ofstream(bad + "/init.json") << R"({"format": "mtfn-init/1", "PatientToFG": [[1,0,0,NaN],[0,1,0,0],[0,0,1,0],[0,0,0,1]]})";
+  std::ofstream(bad + "/init.json")
+      << R"({"format": "mtfn-init/1", "PatientToFG": [[1,0,0,NaN],[0,1,0,0],[0,0,1,0],[0,0,0,1]]})";
   const auto n = runCli("register " + bad + " --method ours --out " + tmp_->file("nan.json"));
   EXPECT_EQ(n.exitCode, 2) << n.err;
   EXPECT_NE(n.err.find("init.json"), std::string::npos) << n.err;
@@ -436,9 +437,9 @@ TEST(RegistrationPipeline, TranslationSearchRecoversAStartBeyondTheCmaEsBox) {
   const FluoroCTRegistrationResult searched = registerFluoroToCT(fixed, v.vols, v.ct.center(), init, o);
   const double mpdPlain = meanProjectionDistance(targets, v.G, plain.patientToSource, v.cam);
   const double mpdSearched = meanProjectionDistance(targets, v.G, searched.patientToSource, v.cam);
-  std::cout << "start mPD " << meanProjectionDistance(targets, v.G, init, v.cam) << " mm; without the grid "
-            << mpdPlain << " mm (cost " << plain.cost << "), with it " << mpdSearched << " mm (cost " << searched.cost
-            << ", " << searched.searchEvaluations << " grid + " << searched.coarseEvaluations - searched.searchEvaluations
+  std::cout << "start mPD " << meanProjectionDistance(targets, v.G, init, v.cam) << " mm; without the grid " << mpdPlain
+            << " mm (cost " << plain.cost << "), with it " << mpdSearched << " mm (cost " << searched.cost << ", "
+            << searched.searchEvaluations << " grid + " << searched.coarseEvaluations - searched.searchEvaluations
             << " CMA-ES evaluations, " << searched.coarseStop << ")\n";
   EXPECT_EQ(searched.searchEvaluations, 9 * 15); // +-20 / 5 -> 9 columns, +-35 / 5 -> 15 rows
   EXPECT_LT(mpdSearched, 1.5);

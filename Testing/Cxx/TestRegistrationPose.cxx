@@ -11,9 +11,7 @@ namespace {
 using namespace mtfn;
 
 /// A typical reference pose: CT about 600 mm in front of the source, rotated.
-Mat4 referencePose() {
-  return makeRigid(rotationFromEulerXYZ(Vec3(0.3, -0.5, 1.2)), Vec3(12.0, -30.0, 640.0));
-}
+Mat4 referencePose() { return makeRigid(rotationFromEulerXYZ(Vec3(0.3, -0.5, 1.2)), Vec3(12.0, -30.0, 640.0)); }
 const Vec3 kCentre(105.0, -80.0, 42.0); // volume centre, Patient mm
 
 const PoseParameterKind kKinds[] = {PoseParameterKind::Se3, PoseParameterKind::RotationVector,
@@ -52,7 +50,8 @@ TEST(RegistrationPose, RotationPivotsAboutTheVolumeCentreInSourceAxes) {
     // Oracle 9.b: the centre's Source coordinates do not move.
     EXPECT_LT((transformPoint(T, kCentre) - p.centreSource()).norm(), 1e-10) << toString(k);
     // Any other point turns about it by R, with R acting in Source axes.
-    const Mat3 R = k == PoseParameterKind::EulerXYZ ? rotationFromEulerXYZ(d.head<3>()) : rotationFromVector(d.head<3>());
+    const Mat3 R =
+        k == PoseParameterKind::EulerXYZ ? rotationFromEulerXYZ(d.head<3>()) : rotationFromVector(d.head<3>());
     const Vec3 q(-20.0, 55.0, 130.0);
     const Vec3 before = transformPoint(referencePose(), q), after = transformPoint(T, q);
     EXPECT_LT((after - (p.centreSource() + R * (before - p.centreSource()))).norm(), 1e-10) << toString(k);

@@ -84,9 +84,7 @@ TEST(RegistrationProgress, ReportsInOrderAndMonotone) {
     const ProgressUpdate& p = rec.updates[k - 1];
     EXPECT_GE(u.fraction, p.fraction) << k;
     EXPECT_GE(u.evaluations, p.evaluations) << k;
-    if (!std::isnan(p.bestCost)) {
-      EXPECT_LE(u.bestCost, p.bestCost) << k;
-    }
+    if (!std::isnan(p.bestCost)) { EXPECT_LE(u.bestCost, p.bestCost) << k; }
   }
   for (size_t k = 1; k < rec.updates.size(); ++k) EXPECT_GE(rec.updates[k].fraction, rec.updates[k - 1].fraction);
   EXPECT_EQ(order, (std::vector<std::string>{"translation search", "coarse", "fine"}));
@@ -118,7 +116,8 @@ TEST(RegistrationProgress, CancelMidCmaEsFromAnotherThread) {
   long seenAtRequest = -1;
   Clock::time_point requested;
   std::thread watcher([&] {
-    while (!finished && coarseEvaluations < 5 * o.populationSize) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    while (!finished && coarseEvaluations < 5 * o.populationSize)
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
     if (finished) return;
     seenAtRequest = coarseEvaluations;
     requested = Clock::now();

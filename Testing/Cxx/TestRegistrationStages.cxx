@@ -90,7 +90,8 @@ TEST(RegistrationStages, TranslationSearchFindsTheShiftOfAShiftedStart) {
   EXPECT_LT(v.mpd(r.starts[0].patientToSource), 1e-6);
   for (size_t k = 1; k < r.starts.size(); ++k) {
     EXPECT_LE(r.starts[k - 1].cost, r.starts[k].cost); // cheapest first
-    const Vec3 a = r.starts[k].patientToSource.topRightCorner<3, 1>(), b = r.starts[0].patientToSource.topRightCorner<3, 1>();
+    const Vec3 a = r.starts[k].patientToSource.topRightCorner<3, 1>(),
+               b = r.starts[0].patientToSource.topRightCorner<3, 1>();
     EXPECT_GE((a - b).norm(), o.searchMinSeparationMm - 1e-9); // distinct basins
   }
   // Bad options are refused before any work.

@@ -27,7 +27,8 @@ struct SmallTorso {
   std::vector<Vec3> targets; ///< a box 80 x 120 mm about the CT centre, and the centre
 
   explicit SmallTorso(bool paperDetector = false)
-      : cam(paperDetector ? CArmCamera(1017, 1017, 1000, Vec2(0.29, 0.29)) : CArmCamera(256, 256, 1000, Vec2(1.16, 1.16))),
+      : cam(paperDetector ? CArmCamera(1017, 1017, 1000, Vec2(0.29, 0.29))
+                          : CArmCamera(256, 256, 1000, Vec2(1.16, 1.16))),
         vols(ct, cam, 600, {8, 4}) {
     for (int dx : {-40, 40})
       for (int dz : {-60, 60}) targets.push_back(ct.center() + Vec3(dx, 0, dz));

@@ -102,7 +102,10 @@ double patchCostsRef(const cv::Mat& m, const cv::Mat& f, int r, const cv::Mat& m
       double mm = 0, fm = 0;
       for (int a = 0; a < side; ++a)
         for (int b = 0; b < side; ++b)
-          if (in(a, b)) { mm += m.at<double>(i + a, j + b); fm += f.at<double>(i + a, j + b); }
+          if (in(a, b)) {
+            mm += m.at<double>(i + a, j + b);
+            fm += f.at<double>(i + a, j + b);
+          }
       mm /= n;
       fm /= n;
       double vm = 0, vf = 0;
@@ -295,7 +298,8 @@ TEST(SimilarityPGNCC, MaskZeroingHalfTheImage) {
   // the boundary -- which does change the cost when the mask only weights the patches.
   o.maskMode = PatchGradNccOptions::MaskMode::ExcludePixels;
   const PatchGradNcc excluding(fixed, o);
-  for (int j = 0; j < wts.cols; ++j) EXPECT_NEAR(excluding.patchWeights().at<double>(7, j), wts.at<double>(7, j), 1e-15);
+  for (int j = 0; j < wts.cols; ++j)
+    EXPECT_NEAR(excluding.patchWeights().at<double>(7, j), wts.at<double>(7, j), 1e-15);
   const double baseX = excluding.cost(moving);
   EXPECT_LT(std::abs(baseX - pgnccRef(moving, fixed, r, mask, true)) / baseX, 1e-9);
   cv::Mat near = moving.clone();
@@ -320,7 +324,7 @@ TEST(SimilarityPGNCC, SignalWeightingDiscountsPatchesWithoutStructure) {
   cv::Mat noise;
   whiteNoise(w, h, 82).convertTo(noise, CV_32F);
   const cv::Mat fixed = structure + noise; // the left half: noise only
-  const auto faint = [&](unsigned seed) { // the moving image: the structure plus a faint left texture
+  const auto faint = [&](unsigned seed) {  // the moving image: the structure plus a faint left texture
     cv::Mat m = structure.clone(), t = smoothRandomField(w / 2, h, seed) * 0.05f;
     t.copyTo(m(cv::Rect(0, 0, w / 2, h)));
     return m;

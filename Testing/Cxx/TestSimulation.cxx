@@ -40,9 +40,9 @@ TEST(Simulation, PoissonCountsHaveTheRightMeanAndVariance) {
   const SimulatedFluoro s = simulateFluoro(airCT(), FrameDefinition{}, cam, pose, Mat4::Identity(), o);
   cv::Scalar mean, sd;
   cv::meanStdDev(s.counts, mean, sd);
-  EXPECT_NEAR(mean[0], 2000.0, 20.0);             // +-1%
-  EXPECT_NEAR(sd[0] * sd[0], 2000.0, 60.0);       // +-3%
-  EXPECT_EQ(cv::countNonZero(s.noiseFree), 0);    // L == 0 exactly
+  EXPECT_NEAR(mean[0], 2000.0, 20.0);          // +-1%
+  EXPECT_NEAR(sd[0] * sd[0], 2000.0, 60.0);    // +-3%
+  EXPECT_EQ(cv::countNonZero(s.noiseFree), 0); // L == 0 exactly
 }
 
 TEST(Simulation, NoisyLineIntegralHasTheDeltaMethodBias) {
@@ -55,8 +55,8 @@ TEST(Simulation, NoisyLineIntegralHasTheDeltaMethodBias) {
   o.includeFrame = false;
   o.focalSpot = 0;
   o.photons = 2000 * std::exp(-1.0);
-  const SimulatedFluoro s = simulateFluoro(airCT(), FrameDefinition{}, cam, makeTranslation(Vec3(0, 0, 600)),
-                                           Mat4::Identity(), o);
+  const SimulatedFluoro s =
+      simulateFluoro(airCT(), FrameDefinition{}, cam, makeTranslation(Vec3(0, 0, 600)), Mat4::Identity(), o);
   const double lambda = o.photons;
   EXPECT_NEAR(cv::mean(s.lineIntegral)[0], 1.0 / (2 * lambda), 2e-4);
 }

@@ -2,22 +2,21 @@
 
 #include "Core/Error.h"
 
+#include <sys/wait.h>
+#include <unistd.h>
 #include <array>
 #include <atomic>
 #include <cstdio>
 #include <fstream>
 #include <random>
 #include <sstream>
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace mtfn::test {
 
 TempDir::TempDir() {
   static std::atomic<int> n{0};
-  path_ = std::filesystem::temp_directory_path() /
-          ("mtfn_test_" + std::to_string(::getpid()) + "_" + std::to_string(n++) + "_" +
-           std::to_string(std::random_device{}()));
+  path_ = std::filesystem::temp_directory_path() / ("mtfn_test_" + std::to_string(::getpid()) + "_" +
+                                                    std::to_string(n++) + "_" + std::to_string(std::random_device{}()));
   std::filesystem::create_directories(path_);
 }
 
@@ -48,9 +47,7 @@ void expectInputError(const std::function<void()>& f, const std::string& path, c
     const std::string msg = e.what();
     EXPECT_NE(msg.find(path), std::string::npos) << "message lacks the path: " << msg;
     EXPECT_NE(msg.find(what), std::string::npos) << "message lacks '" << what << "': " << msg;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not an InputError for " << path << ": " << e.what();
-  }
+  } catch (const std::exception& e) { ADD_FAILURE() << "not an InputError for " << path << ": " << e.what(); }
 }
 
 CommandResult runCli(const std::string& args) {

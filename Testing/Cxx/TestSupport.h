@@ -15,6 +15,7 @@ public:
   ~TempDir();
   const std::filesystem::path& path() const { return path_; }
   std::string file(const std::string& name) const { return (path_ / name).string(); }
+
 private:
   std::filesystem::path path_;
 };
@@ -26,12 +27,15 @@ std::string sharedData(const std::string& relative);
 void expectInputError(const std::function<void()>& f, const std::string& path, const std::string& what);
 
 /// Run the mtfn tool with arguments; returns its exit code, stdout and stderr.
-struct CommandResult { int exitCode; std::string out, err; };
+struct CommandResult {
+  int exitCode;
+  std::string out, err;
+};
 CommandResult runCli(const std::string& args);
 
 } // namespace mtfn::test
 
 /// Skip the current test, with a message, when a shared data file is absent.
-#define MTFN_REQUIRE_SHARED(var, rel)                                                   \
-  const std::string var = ::mtfn::test::sharedData(rel);                                \
+#define MTFN_REQUIRE_SHARED(var, rel)                    \
+  const std::string var = ::mtfn::test::sharedData(rel); \
   if (var.empty()) GTEST_SKIP() << "shared data " << rel << " not found under " MTFN_SHARED_DATA

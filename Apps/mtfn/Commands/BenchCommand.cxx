@@ -50,8 +50,8 @@ bool integralInt16(const VolumeF& v) {
 bool havePlastimatch() { return std::system("command -v plastimatch >/dev/null 2>&1") == 0; }
 
 struct PlastimatchRun {
-  double ms = -1;     ///< its own "Total time", < 0 when it failed
-  double rssMb = -1;  ///< its peak RSS from GNU time, < 0 when /usr/bin/time is absent
+  double ms = -1;    ///< its own "Total time", < 0 when it failed
+  double rssMb = -1; ///< its peak RSS from GNU time, < 0 when /usr/bin/time is absent
 };
 
 /// One `plastimatch drr` run with our camera and pose (geometry mapping as in
@@ -71,13 +71,12 @@ PlastimatchRun runPlastimatch(const std::string& mha, const CArmCamera& cam, con
   cmd.precision(12);
   cmd << "OMP_NUM_THREADS=" << threads << " ";
   if (gnuTime) cmd << "/usr/bin/time -f %M -o '" << rss << "' ";
-  cmd << "plastimatch drr -t raw -i " << algorithm << " -r \"" << cam.width()
-      << " " << cam.height() << "\" -z \"" << cam.width() * cam.pixelSpacing().x() << " "
-      << cam.height() * cam.pixelSpacing().y() << "\" -c \"" << cam.principalPoint().x() << " "
-      << cam.principalPoint().y() << "\" --sad " << sad << " --sid " << cam.sid() << " -o \"" << iso.x() << " "
-      << iso.y() << " " << iso.z() << "\" -n \"" << -zS.x() << " " << -zS.y() << " " << -zS.z() << "\" --vup \""
-      << -yS.x() << " " << -yS.y() << " " << -yS.z() << "\" -O '" << (dir / "pl").string() << "' '" << mha
-      << "' > '" << log << "' 2>&1";
+  cmd << "plastimatch drr -t raw -i " << algorithm << " -r \"" << cam.width() << " " << cam.height() << "\" -z \""
+      << cam.width() * cam.pixelSpacing().x() << " " << cam.height() * cam.pixelSpacing().y() << "\" -c \""
+      << cam.principalPoint().x() << " " << cam.principalPoint().y() << "\" --sad " << sad << " --sid " << cam.sid()
+      << " -o \"" << iso.x() << " " << iso.y() << " " << iso.z() << "\" -n \"" << -zS.x() << " " << -zS.y() << " "
+      << -zS.z() << "\" --vup \"" << -yS.x() << " " << -yS.y() << " " << -yS.z() << "\" -O '" << (dir / "pl").string()
+      << "' '" << mha << "' > '" << log << "' 2>&1";
   PlastimatchRun run;
   if (std::system(cmd.str().c_str()) != 0) return run;
   std::ifstream in(log);
@@ -303,8 +302,8 @@ std::optional<Row> timePlastimatch(const DrrBench& b, const std::string& alg, in
 // ---- The benchmark: set up, then each thread count, level and configuration, printed as timed ----
 
 void runBenchDrr(const BenchDrrOptions& o) {
-  const SimdKernel kernel = o.kernel == "scalar" ? SimdKernel::Scalar
-                            : o.kernel == "avx2"  ? SimdKernel::AVX2
+  const SimdKernel kernel = o.kernel == "scalar"   ? SimdKernel::Scalar
+                            : o.kernel == "avx2"   ? SimdKernel::AVX2
                             : o.kernel == "avx512" ? SimdKernel::AVX512
                                                    : SimdKernel::Auto;
   const DrrBench b = setUpDrrBench(o);
@@ -314,8 +313,9 @@ void runBenchDrr(const BenchDrrOptions& o) {
     return o.quick ? std::max(2, r / 5) : r;
   };
   if (!o.json)
-    std::printf("level  detector   impl                 config                    sampling      kernel  step_mm  "
-                "downsamp  th  median_ms     p90_ms    rss_mb  vs_ref  plastimatch/mtfn\n");
+    std::printf(
+        "level  detector   impl                 config                    sampling      kernel  step_mm  "
+        "downsamp  th  median_ms     p90_ms    rss_mb  vs_ref  plastimatch/mtfn\n");
   if (!simdKernelSupported(kernel)) throw InputError("this CPU cannot run the " + o.kernel + " kernel");
   cv::Mat out;
   for (int threads : threadList) {
@@ -342,8 +342,9 @@ void addBenchCommand(CLI::App& app) {
   bench->require_subcommand(1);
   auto o = std::make_shared<BenchDrrOptions>();
   auto* drr = bench->add_subcommand(
-      "drr", "DRR ray casting at levels 8, 4, 2, 1 of a 1017^2, 0.29 mm detector (SID 1000, source 600 mm from "
-             "the CT centre), 1 and 2 threads, against plastimatch drr -i exact / uniform in the same run");
+      "drr",
+      "DRR ray casting at levels 8, 4, 2, 1 of a 1017^2, 0.29 mm detector (SID 1000, source 600 mm from "
+      "the CT centre), 1 and 2 threads, against plastimatch drr -i exact / uniform in the same run");
   drr->add_option("--ct", o->ct, "CT to use (default: the torso phantom on a 365x280x797, 0.8x0.8x0.5 mm grid)")
       ->check(CLI::ExistingPath);
   drr->add_flag("--json", o->json, "One JSON object per line on stdout (Docs/Formats.md); logs on stderr");

@@ -85,7 +85,9 @@ void runBenchDecompose(const BenchDecomposeOptions& o) {
     const auto t3 = Clock::now();
     const double c1 = processCpuMs();
     if (run < 0) continue;
-    auto ms = [](Clock::time_point a, Clock::time_point b) { return 1e3 * std::chrono::duration<double>(b - a).count(); };
+    auto ms = [](Clock::time_point a, Clock::time_point b) {
+      return 1e3 * std::chrono::duration<double>(b - a).count();
+    };
     crop.push_back(ms(t0, t1));
     dec.push_back(ms(t1, t2));
     det.push_back(ms(t2, t3));
@@ -95,13 +97,24 @@ void runBenchDecompose(const BenchDecomposeOptions& o) {
     traces = d.coilTraces.size();
     detected = found.size();
   }
-  const Stats sc = summarise(crop), sd = summarise(dec), st = summarise(det), sa = summarise(total), su = summarise(cpu);
+  const Stats sc = summarise(crop), sd = summarise(dec), st = summarise(det), sa = summarise(total),
+              su = summarise(cpu);
   if (o.json) {
-    nlohmann::json j = {{"name", "decompose"},       {"impl", "classical"},        {"threads", threads},
-                        {"median_ms", sa.median},     {"p90_ms", sa.p90},           {"peak_rss_mb", peakRssMb()},
-                        {"detector", {1017, 1017}},   {"monitor", {1280, 1024}},    {"crop_median_ms", sc.median},
-                        {"decompose_median_ms", sd.median}, {"detect_median_ms", st.median}, {"cpu_median_ms", su.median},
-                        {"fiducials", fiducials},     {"coil_traces", traces},      {"detected_on_residual", detected},
+    nlohmann::json j = {{"name", "decompose"},
+                        {"impl", "classical"},
+                        {"threads", threads},
+                        {"median_ms", sa.median},
+                        {"p90_ms", sa.p90},
+                        {"peak_rss_mb", peakRssMb()},
+                        {"detector", {1017, 1017}},
+                        {"monitor", {1280, 1024}},
+                        {"crop_median_ms", sc.median},
+                        {"decompose_median_ms", sd.median},
+                        {"detect_median_ms", st.median},
+                        {"cpu_median_ms", su.median},
+                        {"fiducials", fiducials},
+                        {"coil_traces", traces},
+                        {"detected_on_residual", detected},
                         {"runs", o.runs}};
     std::cout << j.dump() << "\n";
   } else {
@@ -109,8 +122,9 @@ void runBenchDecompose(const BenchDecomposeOptions& o) {
                 o.runs);
     std::printf("  crop %.1f ms, decomposition %.1f ms, detection on the residual %.1f ms\n", sc.median, sd.median,
                 st.median);
-    std::printf("  total %.1f ms (p90 %.1f), CPU %.1f ms; %zu fiducials, %zu coil stretches, %zu blobs on the residual\n",
-                sa.median, sa.p90, su.median, fiducials, traces, detected);
+    std::printf(
+        "  total %.1f ms (p90 %.1f), CPU %.1f ms; %zu fiducials, %zu coil stretches, %zu blobs on the residual\n",
+        sa.median, sa.p90, su.median, fiducials, traces, detected);
   }
 }
 

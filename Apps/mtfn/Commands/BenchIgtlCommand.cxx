@@ -58,7 +58,9 @@ Tail tail(std::vector<double> v) {
   return t;
 }
 
-Mat4 poseNumber(int k) { return makeRigid(rotationFromEulerXYZ(Vec3(0.001 * k, 0.2, -0.1)), Vec3(k % 1000, -k % 1000, 0.5)); }
+Mat4 poseNumber(int k) {
+  return makeRigid(rotationFromEulerXYZ(Vec3(0.001 * k, 0.2, -0.1)), Vec3(k % 1000, -k % 1000, 0.5));
+}
 
 void run(const BenchIgtlOptions& o) {
   if (o.size < 16 || o.size > 4096) throw InputError("--size must be 16..4096");
@@ -80,7 +82,7 @@ void run(const BenchIgtlOptions& o) {
   std::atomic<uint64_t> images{0}, transforms{0}, corrupted{0}, outOfOrder{0};
   int nextImage = 0, nextPose = 0;
   client.setObserver([&](const std::shared_ptr<const DeviceSample>& s) {
-    if (s->type != "IMAGE" && s->type != "TRANSFORM") return;  // e.g. the STATUS answering GET_STATUS
+    if (s->type != "IMAGE" && s->type != "TRANSFORM") return; // e.g. the STATUS answering GET_STATUS
     const double readToStore = std::chrono::duration<double, std::milli>(s->stored - s->received).count();
     const auto sentAt = Clock::time_point(Clock::duration(std::stoll(s->metadata.at("SentAt").value)));
     const double sendToStore = std::chrono::duration<double, std::milli>(s->stored - sentAt).count();
@@ -120,8 +122,8 @@ void run(const BenchIgtlOptions& o) {
       while (!busyStop) x = std::sqrt(x * 1.0000001 + 1e-9);
     });
 
-  log("streaming " + std::to_string(W) + "x" + std::to_string(H) + " frames at " + std::to_string(o.fps) + " fps and transforms at " +
-      std::to_string(o.hz) + " Hz for " + std::to_string(o.seconds) + " s over loopback" +
+  log("streaming " + std::to_string(W) + "x" + std::to_string(H) + " frames at " + std::to_string(o.fps) +
+      " fps and transforms at " + std::to_string(o.hz) + " Hz for " + std::to_string(o.seconds) + " s over loopback" +
       (o.busyThreads ? " with " + std::to_string(o.busyThreads) + " busy threads" : ""));
   std::vector<double> rss{rssMb()};
   const double cpu0 = processCpuMs();
@@ -132,7 +134,8 @@ void run(const BenchIgtlOptions& o) {
   for (;;) {
     const double tImage = sentImages / o.fps, tPose = sentPoses / o.hz, t = std::min(tImage, tPose);
     if (t >= o.seconds) break;
-    std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t)));
+    std::this_thread::sleep_until(start +
+                                  std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t)));
     if (t >= nextRss) {
       rss.push_back(rssMb());
       nextRss += 1;
@@ -146,12 +149,20 @@ void run(const BenchIgtlOptions& o) {
       }
       ImageContent im;
       im.pixels = frame;
-      server.broadcast({"IMAGE", "Image_Reference", timestampFromSeconds(1000 + tImage), encodeImage(im),
-                        {{"Frame", {3, std::to_string(sentImages)}}, {"SentAt", {3, sent}}}, 0});
+      server.broadcast({"IMAGE",
+                        "Image_Reference",
+                        timestampFromSeconds(1000 + tImage),
+                        encodeImage(im),
+                        {{"Frame", {3, std::to_string(sentImages)}}, {"SentAt", {3, sent}}},
+                        0});
       ++sentImages;
     } else {
-      server.broadcast({"TRANSFORM", "NeedleToTracker", timestampFromSeconds(1000 + tPose), encodeTransform(poseNumber(sentPoses)),
-                        {{"TransformStatus", {3, "OK"}}, {"SentAt", {3, sent}}}, 0});
+      server.broadcast({"TRANSFORM",
+                        "NeedleToTracker",
+                        timestampFromSeconds(1000 + tPose),
+                        encodeTransform(poseNumber(sentPoses)),
+                        {{"TransformStatus", {3, "OK"}}, {"SentAt", {3, sent}}},
+                        0});
       ++sentPoses;
     }
   }
@@ -174,37 +185,62 @@ void run(const BenchIgtlOptions& o) {
   const double rssAfter1s = rss.size() > 2 ? rss[2] : rss.back();
   if (o.json) {
     auto line = [&](const char* name, const Tail& t) {
-      nlohmann::json j{{"name", name}, {"impl", "mtfn"}, {"threads", 2 + o.busyThreads}, {"median_ms", t.p50},
-                       {"p90_ms", nullptr}, {"p99_ms", t.p99}, {"max_ms", t.max}, {"n", t.n}, {"peak_rss_mb", peakRssMb()},
-                       {"detector", {W, H}}, {"busy_threads", o.busyThreads}};
+      nlohmann::json j{{"name", name},
+                       {"impl", "mtfn"},
+                       {"threads", 2 + o.busyThreads},
+                       {"median_ms", t.p50},
+                       {"p90_ms", nullptr},
+                       {"p99_ms", t.p99},
+                       {"max_ms", t.max},
+                       {"n", t.n},
+                       {"peak_rss_mb", peakRssMb()},
+                       {"detector", {W, H}},
+                       {"busy_threads", o.busyThreads}};
       std::cout << j.dump() << std::endl;
     };
     line("igtl_read_to_store_transform", rt);
     line("igtl_read_to_store_image", ri);
     line("igtl_send_to_store_transform", st);
     line("igtl_send_to_store_image", si);
-    nlohmann::json s{{"name", "igtl_load"}, {"impl", "mtfn"}, {"seconds", wall}, {"frames_sent", sentImages},
-                     {"frames_received", uint64_t(images)}, {"transforms_sent", sentPoses},
-                     {"transforms_received", uint64_t(transforms)}, {"lost", lost}, {"corrupted", uint64_t(corrupted)},
-                     {"out_of_order", uint64_t(outOfOrder)}, {"server_dropped", ss.dropped}, {"bad_crc", cs.badCrc},
-                     {"rss_start_mb", rss.front()}, {"rss_after_1s_mb", rssAfter1s}, {"rss_max_mb", rssMax},
-                     {"rss_end_mb", rss.back()}, {"peak_rss_mb", peakRssMb()}, {"cpu_ms", cpu}, {"busy_threads", o.busyThreads}};
+    nlohmann::json s{{"name", "igtl_load"},
+                     {"impl", "mtfn"},
+                     {"seconds", wall},
+                     {"frames_sent", sentImages},
+                     {"frames_received", uint64_t(images)},
+                     {"transforms_sent", sentPoses},
+                     {"transforms_received", uint64_t(transforms)},
+                     {"lost", lost},
+                     {"corrupted", uint64_t(corrupted)},
+                     {"out_of_order", uint64_t(outOfOrder)},
+                     {"server_dropped", ss.dropped},
+                     {"bad_crc", cs.badCrc},
+                     {"rss_start_mb", rss.front()},
+                     {"rss_after_1s_mb", rssAfter1s},
+                     {"rss_max_mb", rssMax},
+                     {"rss_end_mb", rss.back()},
+                     {"peak_rss_mb", peakRssMb()},
+                     {"cpu_ms", cpu},
+                     {"busy_threads", o.busyThreads}};
     std::cout << s.dump() << std::endl;
   } else {
-    std::printf("OpenIGTLink loopback load, %.1f s: %d frames %dx%d uint8 at %.0f fps + %d transforms at %.0f Hz, header v2%s\n",
-                wall, sentImages, W, H, o.fps, sentPoses, o.hz,
-                o.busyThreads ? (", " + std::to_string(o.busyThreads) + " busy threads").c_str() : "");
-    std::printf("  received   %llu/%d frames, %llu/%d transforms; lost %llu, corrupted %llu, out of order %llu, "
-                "dropped by the server %llu, bad CRC %llu\n",
-                (unsigned long long)images.load(), sentImages, (unsigned long long)transforms.load(), sentPoses,
-                (unsigned long long)lost, (unsigned long long)corrupted.load(), (unsigned long long)outOfOrder.load(),
-                (unsigned long long)ss.dropped, (unsigned long long)cs.badCrc);
-    std::printf("  read complete -> in store: transforms p50 %.3f p99 %.3f max %.3f ms; images p50 %.3f p99 %.3f max %.3f ms\n",
-                rt.p50, rt.p99, rt.max, ri.p50, ri.p99, ri.max);
-    std::printf("  broadcast -> in store:     transforms p50 %.3f p99 %.3f max %.3f ms; images p50 %.3f p99 %.3f max %.3f ms\n",
-                st.p50, st.p99, st.max, si.p50, si.p99, si.max);
-    std::printf("  memory     RSS %.0f MB at the start, %.0f after 1 s, max %.0f, %.0f at the end (peak %.0f)\n", rss.front(),
-                rssAfter1s, rssMax, rss.back(), peakRssMb());
+    std::printf(
+        "OpenIGTLink loopback load, %.1f s: %d frames %dx%d uint8 at %.0f fps + %d transforms at %.0f Hz, header v2%s\n",
+        wall, sentImages, W, H, o.fps, sentPoses, o.hz,
+        o.busyThreads ? (", " + std::to_string(o.busyThreads) + " busy threads").c_str() : "");
+    std::printf(
+        "  received   %llu/%d frames, %llu/%d transforms; lost %llu, corrupted %llu, out of order %llu, "
+        "dropped by the server %llu, bad CRC %llu\n",
+        (unsigned long long)images.load(), sentImages, (unsigned long long)transforms.load(), sentPoses,
+        (unsigned long long)lost, (unsigned long long)corrupted.load(), (unsigned long long)outOfOrder.load(),
+        (unsigned long long)ss.dropped, (unsigned long long)cs.badCrc);
+    std::printf(
+        "  read complete -> in store: transforms p50 %.3f p99 %.3f max %.3f ms; images p50 %.3f p99 %.3f max %.3f ms\n",
+        rt.p50, rt.p99, rt.max, ri.p50, ri.p99, ri.max);
+    std::printf(
+        "  broadcast -> in store:     transforms p50 %.3f p99 %.3f max %.3f ms; images p50 %.3f p99 %.3f max %.3f ms\n",
+        st.p50, st.p99, st.max, si.p50, si.p99, si.max);
+    std::printf("  memory     RSS %.0f MB at the start, %.0f after 1 s, max %.0f, %.0f at the end (peak %.0f)\n",
+                rss.front(), rssAfter1s, rssMax, rss.back(), peakRssMb());
     std::printf("  CPU        %.0f ms over %.1f s wall (%.0f%% of one core)\n", cpu, wall, 100 * cpu / (1000 * wall));
   }
 }
@@ -212,8 +248,9 @@ void run(const BenchIgtlOptions& o) {
 void addBenchIgtl(CLI::App& bench) {
   auto o = std::make_shared<BenchIgtlOptions>();
   auto* sub = bench.add_subcommand(
-      "igtl", "Loopback OpenIGTLink load through the engine's server and client: lost/corrupted messages, memory, latency "
-              "from a message's last byte read to its value in the store");
+      "igtl",
+      "Loopback OpenIGTLink load through the engine's server and client: lost/corrupted messages, memory, latency "
+      "from a message's last byte read to its value in the store");
   sub->add_option("--seconds", o->seconds, "Duration")->capture_default_str()->check(CLI::PositiveNumber);
   sub->add_option("--fps", o->fps, "Frames per second")->capture_default_str()->check(CLI::PositiveNumber);
   sub->add_option("--hz", o->hz, "Transforms per second")->capture_default_str()->check(CLI::PositiveNumber);

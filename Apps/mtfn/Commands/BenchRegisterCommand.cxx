@@ -9,12 +9,12 @@
 #include "CommandSupport.h"
 
 #include "Core/Error.h"
+#include "DRR/RayCaster.h"
 #include "Geometry/ImageLevels.h"
 #include "IO/CaseIO.h"
 #include "IO/VolumeIO.h"
 #include "Registration/CaseRegistration.h"
 #include "Registration/Metrics.h"
-#include "DRR/RayCaster.h"
 #include "Similarity/ImageSimilarity.h"
 #include "Simulation/CaseScenario.h"
 #include "Simulation/FluoroSimulator.h"
@@ -50,14 +50,14 @@ using Clock = std::chrono::steady_clock;
 
 struct RegisterBench {
   VolumeF ct;
-  CArmSpec carm;                 ///< the paper's detector
-  CasePoses poses;               ///< the truth and the perturbed start
+  CArmSpec carm;   ///< the paper's detector
+  CasePoses poses; ///< the truth and the perturbed start
   FrameDefinition frame;
   SimulatedFluoro img;
-  std::vector<Vec3> targets;     ///< bone targets for the mPD
+  std::vector<Vec3> targets; ///< bone targets for the mPD
   CaseRegistrationOptions ro;
   std::unique_ptr<LevelVolumes> volumes;
-  double prepareMs = 0;          ///< building the level volumes (not in the timed runs)
+  double prepareMs = 0; ///< building the level volumes (not in the timed runs)
 };
 
 RegisterBench setUpRegisterBench(const BenchRegisterOptions& o) {
@@ -107,7 +107,10 @@ RegisterBench setUpRegisterBench(const BenchRegisterOptions& o) {
 
 /// What one evaluation costs at a stage's level (one thread, at the true pose, no mask):
 /// the DRR and the similarity apart, CPU ms.
-struct LevelCost { int level, radius; double drrMs, similarityMs; };
+struct LevelCost {
+  int level, radius;
+  double drrMs, similarityMs;
+};
 
 std::vector<LevelCost> timeOneEvaluation(const RegisterBench& b) {
   std::vector<LevelCost> perLevel;
@@ -125,7 +128,8 @@ std::vector<LevelCost> timeOneEvaluation(const RegisterBench& b) {
     double castCpu = 0, simCpu = 0;
     for (int i = 0; i < n; ++i) {
       double c0 = processCpuMs();
-      castDrr(volumes.volume(level), volumes.camera(level), b.poses.patientToSource, volumes.castOptions(level, 1), drr);
+      castDrr(volumes.volume(level), volumes.camera(level), b.poses.patientToSource, volumes.castOptions(level, 1),
+              drr);
       castCpu += processCpuMs() - c0;
       c0 = processCpuMs();
       (void)metric.cost(drr);
@@ -173,8 +177,8 @@ RegisterRuns timeRegistrations(RegisterBench& b, int runs) {
       if (!truthCost) {
         FluoroCTRegistrationOptions at = b.ro.intensity;
         at.mask = rep.intensity->mask;
-        truthCost = registrationCostAt(b.img.lineIntegral, *b.volumes, b.poses.patientToSource, RegistrationStage::Fine,
-                                       at);
+        truthCost =
+            registrationCostAt(b.img.lineIntegral, *b.volumes, b.poses.patientToSource, RegistrationStage::Fine, at);
       }
       log("  fine-level cost: result " + std::to_string(rep.intensity->cost) + ", truth " + std::to_string(*truthCost));
     }
@@ -192,9 +196,9 @@ void printRegisterBench(const BenchRegisterOptions& o, const RegisterBench& b, c
   const CArmSpec& carm = b.carm;
   const VolumeF& ct = b.ct;
   const LevelVolumes& volumes = *b.volumes;
-  const Stats T = summarise(runs.total), P = summarise(runs.pose), C = summarise(runs.coarse),
-              F = summarise(runs.fine), E = summarise(runs.evals), U = summarise(runs.cpu),
-              CE = summarise(runs.coarseEvals), FE = summarise(runs.fineEvals), M = summarise(runs.mpd);
+  const Stats T = summarise(runs.total), P = summarise(runs.pose), C = summarise(runs.coarse), F = summarise(runs.fine),
+              E = summarise(runs.evals), U = summarise(runs.cpu), CE = summarise(runs.coarseEvals),
+              FE = summarise(runs.fineEvals), M = summarise(runs.mpd);
   const double coarseMsPerEval = CE.median > 0 ? C.median / CE.median : 0;
   const double fineMsPerEval = FE.median > 0 ? F.median / FE.median : 0;
   if (o.json) {
@@ -257,8 +261,9 @@ void runBenchRegister(const BenchRegisterOptions& o) {
 void addBenchRegister(CLI::App& bench) {
   auto o = std::make_shared<BenchRegisterOptions>();
   auto* sub = bench.add_subcommand(
-      "register", "One full registration of a simulated 1017^2 image against the paper-sized CT (timed from the "
-                  "image in memory to the pose; CT and level volumes resident)");
+      "register",
+      "One full registration of a simulated 1017^2 image against the paper-sized CT (timed from the "
+      "image in memory to the pose; CT and level volumes resident)");
   sub->add_option("--ct", o->ct, "CT to use (default: the torso phantom on a 365x280x797, 0.8x0.8x0.5 mm grid)")
       ->check(CLI::ExistingPath);
   sub->add_option("--method", o->method, "ours | naive | pose-only")
@@ -289,7 +294,8 @@ void addBenchRegister(CLI::App& bench) {
          [o](const std::string& w) { o->stages.coarseWeighting = o->stages.fineWeighting = parsePatchWeighting(w); },
          "PGNCC patch weighting of both stages: signal (default) | uniform (xreg's)")
       ->check(CLI::IsMember(patchWeightingNames()));
-  sub->add_flag("--given-carm-pose", o->givenPose, "Use the true C-arm pose instead of PnP (times the intensity step alone)");
+  sub->add_flag("--given-carm-pose", o->givenPose,
+                "Use the true C-arm pose instead of PnP (times the intensity step alone)");
   sub->add_flag("--json", o->json, "One JSON object on stdout (Docs/Formats.md); logs on stderr");
   sub->callback([o] { runBenchRegister(*o); });
 }

@@ -2,9 +2,9 @@
 // recording of the tool pivoted about its tip (Docs/Calibration.md).
 #include "CommandSupport.h"
 
-#include "IO/CalibrationFiles.h"
 #include "Calibration/PivotCalibration.h"
 #include "Core/Error.h"
+#include "IO/CalibrationFiles.h"
 #include "IO/PoseCsv.h"
 
 #include <nlohmann/json.hpp>
@@ -86,10 +86,12 @@ void run(const PivotOptions& o) {
     std::ostringstream s;
     s.setf(std::ios::fixed);
     s.precision(3);
-    s << rec.name << " (tip in the " << o.tool.substr(0, o.tool.rfind("To")) << " frame): " << vec(r.tipInTool) << " mm\n"
+    s << rec.name << " (tip in the " << o.tool.substr(0, o.tool.rfind("To")) << " frame): " << vec(r.tipInTool)
+      << " mm\n"
       << "pivot point in the tracker frame: " << vec(r.pivotInTracker) << " mm\n"
       << "RMS error: " << r.rmsErrorMm << " mm (mean " << r.meanErrorMm << ", max " << r.maxErrorMm << ") over "
-      << r.posesUsed << " poses, " << rec.outliers << " outliers rejected, " << tp.skipped << " invalid frames skipped\n"
+      << r.posesUsed << " poses, " << rec.outliers << " outliers rejected, " << tp.skipped
+      << " invalid frames skipped\n"
       << "rotation spread: " << r.rotationSpreadDeg << " deg (weakest axis " << r.weakestAxisSpreadDeg << " deg RMS)\n";
     if (!rec.flags.empty()) s << "flagged: many outliers (" << rec.outliers << " of " << tp.table.poses.size() << ")\n";
     std::cout << s.str();
@@ -110,7 +112,9 @@ void addCalibratePivotCommand(CLI::App& app) {
   cmd->add_option("--min-spread-deg", o->minSpreadDeg, "Smallest accepted rotation spread between two poses (deg)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--min-poses", o->minPoses, "Fewest valid poses accepted")->capture_default_str()->check(CLI::Range(3, 1000000));
+  cmd->add_option("--min-poses", o->minPoses, "Fewest valid poses accepted")
+      ->capture_default_str()
+      ->check(CLI::Range(3, 1000000));
   cmd->add_flag("--keep-outliers", o->keepOutliers, "Do not reject outlier poses (default: reject beyond mean + 3 SD)");
   cmd->add_flag("--json", o->json, "Print the result as one JSON line on stdout (logs stay on stderr)");
   cmd->callback([o] { run(*o); });

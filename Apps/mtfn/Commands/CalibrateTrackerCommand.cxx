@@ -2,9 +2,9 @@
 // mounting frame and the stylus tip on each pyramid sphere (Docs/Calibration.md).
 #include "CommandSupport.h"
 
-#include "IO/CalibrationFiles.h"
 #include "Calibration/TrackerCalibration.h"
 #include "Core/Error.h"
+#include "IO/CalibrationFiles.h"
 #include "IO/CaseIO.h"
 #include "IO/PoseCsv.h"
 #include "IO/VolumeIO.h"
@@ -39,7 +39,8 @@ std::string abs(const std::string& p) { return std::filesystem::absolute(p).stri
 std::vector<Vec3> stylusFromSequence(const TrackerOptions& o, const PyramidInFG& pyr) {
   const TrackedPoses tp = readTrackedPoses(o.sequence, o.tool);
   if (tp.table.timestamps.size() != tp.table.poses.size())
-    throw InputError(o.sequence + ": dwell detection needs timestamps (a Plus sequence, or a pose CSV with a "
+    throw InputError(o.sequence +
+                     ": dwell detection needs timestamps (a Plus sequence, or a pose CSV with a "
                      "timestamp column)");
   const ToolCalibrationRecord tip = readToolCalibration(o.tip);
   const Vec3 r = tip.tipToTool.topRightCorner<3, 1>();
@@ -85,7 +86,8 @@ void run(const TrackerOptions& o) {
     if (pyr.found[k])
       for (const auto& s : pyramid.spheres)
         if (s.id == pyr.ids[k]) placement = std::max(placement, (pyr.centersFG[k] - s.center).norm());
-  log("pyramid placement: spheres up to " + f3(placement) + " mm from their nominal FG positions (the CT positions are used)");
+  log("pyramid placement: spheres up to " + f3(placement) +
+      " mm from their nominal FG positions (the CT positions are used)");
 
   std::vector<Vec3> stylus;
   if (!o.points.empty()) stylus = readTargets(o.points);
@@ -105,7 +107,8 @@ void run(const TrackerOptions& o) {
   rec.date = utcNowIso8601();
   rec.inputs["ct"] = abs(o.ct);
   rec.inputs["frame"] = abs(o.frameFile.empty() ? resourcesDir() + "/Frames/MountingFrame19.frame.json" : o.frameFile);
-  rec.inputs["pyramid"] = abs(o.pyramidFile.empty() ? resourcesDir() + "/Phantoms/Pyramid13.pyramid.json" : o.pyramidFile);
+  rec.inputs["pyramid"] =
+      abs(o.pyramidFile.empty() ? resourcesDir() + "/Phantoms/Pyramid13.pyramid.json" : o.pyramidFile);
   if (!o.points.empty()) rec.inputs["points"] = abs(o.points);
   else {
     rec.inputs["sequence"] = abs(o.sequence);
@@ -143,8 +146,8 @@ void run(const TrackerOptions& o) {
   } else {
     std::ostringstream s;
     s << "TrackerToFG (T_MT^FG) from " << ids.size() << " spheres: FRE " << f3(r.fit.freMm) << " mm, leave-one-out TRE "
-      << f3(rec.treLooMm) << " mm, scale " << f3(r.fit.scale) << ", distance check max " << f3(r.distances.maxDisagreementMm)
-      << " mm\n";
+      << f3(rec.treLooMm) << " mm, scale " << f3(r.fit.scale) << ", distance check max "
+      << f3(r.distances.maxDisagreementMm) << " mm\n";
     for (int i = 0; i < 4; ++i)
       s << "  [" << f3(r.trackerToFG(i, 0)) << " " << f3(r.trackerToFG(i, 1)) << " " << f3(r.trackerToFG(i, 2)) << " "
         << f3(r.trackerToFG(i, 3)) << "]\n";
@@ -162,10 +165,12 @@ void addCalibrateTrackerCommand(CLI::App& app) {
       "calibrate-tracker",
       "Tracker-to-frame calibration TrackerToFG (T_MT^FG) from a CT of the pyramid phantom on the mounting frame and "
       "the stylus tip on each pyramid sphere (ascending id order). Exit 3 when the points do not fit.");
-  cmd->add_option("--ct", o->ct, "CT of the pyramid on the frame (HU): .nrrd, .mha, .nii.gz or a DICOM folder")->required();
+  cmd->add_option("--ct", o->ct, "CT of the pyramid on the frame (HU): .nrrd, .mha, .nii.gz or a DICOM folder")
+      ->required();
   cmd->add_option("--frame", o->frameFile, "Frame definition (default Resources/Frames/MountingFrame19)");
   cmd->add_option("--pyramid", o->pyramidFile, "Pyramid definition (default Resources/Phantoms/Pyramid13)");
-  auto* pts = cmd->add_option("--points", o->points, "Digitised stylus tips in MT, CSV with header x,y,z, one per sphere");
+  auto* pts =
+      cmd->add_option("--points", o->points, "Digitised stylus tips in MT, CSV with header x,y,z, one per sphere");
   auto* seq = cmd->add_option("--sequence", o->sequence,
                               "Tracked recording (Plus .igs.mha or timestamped pose CSV) with a dwell on each sphere");
   auto* tip = cmd->add_option("--tip", o->tip, "Tip calibration for --sequence (mtfn calibrate-pivot output)");
@@ -175,22 +180,28 @@ void addCalibrateTrackerCommand(CLI::App& app) {
   cmd->add_option("--out", o->out, "Output JSON (mtfn-calibration/1), e.g. TrackerToFG.json")->required();
   cmd->add_option("--al-hu", o->alHU, "Expected HU window LO HI of the aluminium fiducials (default 0.6-1.6 x nominal)")
       ->expected(2);
-  cmd->add_option("--acetal-hu", o->acetalHU, "Expected HU window LO HI of the acetal spheres (default 0.6-1.6 x nominal)")
+  cmd->add_option("--acetal-hu", o->acetalHU,
+                  "Expected HU window LO HI of the acetal spheres (default 0.6-1.6 x nominal)")
       ->expected(2);
   cmd->add_option("--distance-tolerance", o->distanceTolerance,
                   "Largest per-sphere median disagreement of inter-sphere distances, MT vs CT (mm)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-fre", o->maxFre, "FRE above this is flagged, exit 4 (mm)")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--dwell-window", o->dwell.windowS, "Dwell detection: window (s)")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--max-fre", o->maxFre, "FRE above this is flagged, exit 4 (mm)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--dwell-window", o->dwell.windowS, "Dwell detection: window (s)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--dwell-still-mm", o->dwell.stillRmsMm, "Dwell detection: RMS tip motion counted as still (mm)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--dwell-min", o->dwell.minDurationS, "Dwell detection: shortest dwell (s)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--dwell-min", o->dwell.minDurationS, "Dwell detection: shortest dwell (s)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", o->json, "Print the result as one JSON line on stdout (logs stay on stderr)");
   cmd->callback([o, pts, seq] {
-    if (pts->count() == 0 && seq->count() == 0)
-      throw CLI::RequiredError("--points or --sequence (with --tip)");
+    if (pts->count() == 0 && seq->count() == 0) throw CLI::RequiredError("--points or --sequence (with --tip)");
     run(*o);
   });
 }

@@ -41,8 +41,9 @@ void run(const CarmFromDicomOptions& o) {
     if (!hasExtension(o.image, ".mha") && !hasExtension(o.image, ".mhd")) {
       double lo = 0, hi = 0;
       cv::minMaxLoc(f.image, &lo, &hi);
-      if (lo < 0 || hi > 65535) throw InputError(o.image + ": the frame's values (" + std::to_string(lo) + " to " +
-                                                 std::to_string(hi) + ") do not fit PNG/TIFF; write .mha");
+      if (lo < 0 || hi > 65535)
+        throw InputError(o.image + ": the frame's values (" + std::to_string(lo) + " to " + std::to_string(hi) +
+                         ") do not fit PNG/TIFF; write .mha");
       depth = hi <= 255 ? ImageDepth::UInt8 : ImageDepth::UInt16;
     }
     writeImage(f.image, o.image, depth);
@@ -72,9 +73,12 @@ void run(const CarmFromDicomOptions& o) {
 
 void addCarmFromDicomCommand(CLI::App& app) {
   auto o = std::make_shared<CarmFromDicomOptions>();
-  auto* sub = app.add_subcommand("carm-from-dicom", "carm.json from a DICOM X-ray image's geometry tags (XA/RF, multi-frame, JPEG Lossless)");
+  auto* sub = app.add_subcommand(
+      "carm-from-dicom", "carm.json from a DICOM X-ray image's geometry tags (XA/RF, multi-frame, JPEG Lossless)");
   sub->add_option("FILE", o->file, "the DICOM file")->required();
-  sub->add_option("--frame", o->frame, "frame of a multi-frame file, 0-based")->capture_default_str()->check(CLI::NonNegativeNumber);
+  sub->add_option("--frame", o->frame, "frame of a multi-frame file, 0-based")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--pixel-spacing", o->pixelSpacing,
                   "mm per pixel at the detector, when ImagerPixelSpacing (0018,1164) is absent (or to override it)")
       ->check(CLI::PositiveNumber);

@@ -50,7 +50,8 @@ void run(const ConditionOptions& o) {
   if (!crop.found) {
     std::string why;
     for (const auto& f : crop.flags) why += " " + f;
-    throw ProcessingError(o.frame + ": no fluoroscopic region found (" + (why.empty() ? std::string(" no reason") : why) + " )");
+    throw ProcessingError(o.frame + ": no fluoroscopic region found (" +
+                          (why.empty() ? std::string(" no reason") : why) + " )");
   }
   const cv::Mat grey = croppedFluoro(monitor, crop);
   timing["crop"] = ms(t);
@@ -67,7 +68,8 @@ void run(const ConditionOptions& o) {
   flags.insert(flags.end(), reading.flags.begin(), reading.flags.end());
   if (reading.sidMm) carm.sid = *reading.sidMm;
   else notes.push_back("no SID read: carm.json's " + std::to_string(carm.sid) + " mm kept");
-  if (reading.primaryDeg && reading.secondaryDeg) carm.angles = CArmSpec::Angles{*reading.primaryDeg, *reading.secondaryDeg};
+  if (reading.primaryDeg && reading.secondaryDeg)
+    carm.angles = CArmSpec::Angles{*reading.primaryDeg, *reading.secondaryDeg};
   if (carm.width != grey.cols || carm.height != grey.rows) {
     notes.push_back("carm.json's image_size " + std::to_string(carm.width) + "x" + std::to_string(carm.height) +
                     " replaced by the crop's " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows));
@@ -99,10 +101,9 @@ void run(const ConditionOptions& o) {
   std::optional<CArmPoseEstimate> pose;
   try {
     pose = estimateCArmPose(L, cam, frame);
-  } catch (const ProcessingError& e) {
-    notes.push_back(std::string("no C-arm pose on the raw crop: ") + e.what());
-  }
-  DecompositionOptions dopt = decompositionOptionsFor(cam, frame, pose ? std::optional<Mat4>(pose->FGToSource) : std::nullopt);
+  } catch (const ProcessingError& e) { notes.push_back(std::string("no C-arm pose on the raw crop: ") + e.what()); }
+  DecompositionOptions dopt =
+      decompositionOptionsFor(cam, frame, pose ? std::optional<Mat4>(pose->FGToSource) : std::nullopt);
   FluoroDecomposition d;
   if (pose) {
     dopt.centrePriorPx = 0.5;
@@ -154,8 +155,12 @@ void run(const ConditionOptions& o) {
   timing["total"] = total;
   nlohmann::json fields = nlohmann::json::array();
   for (const FieldReading& f : reading.fields)
-    fields.push_back({{"name", f.name}, {"raw_text", f.rawText}, {"value", optionalJson(f.value)}, {"valid", f.valid},
-                      {"held", f.held}, {"flags", f.flags}});
+    fields.push_back({{"name", f.name},
+                      {"raw_text", f.rawText},
+                      {"value", optionalJson(f.value)},
+                      {"valid", f.valid},
+                      {"held", f.held},
+                      {"flags", f.flags}});
   nlohmann::json j = {{"format", "mtfn-condition/1"},
                       {"crop", {crop.rect.x, crop.rect.y, crop.rect.width, crop.rect.height}},
                       {"sid_mm", optionalJson(reading.sidMm)},
@@ -178,8 +183,8 @@ void run(const ConditionOptions& o) {
     std::cout << "conditioned " << o.frame << ": crop " << crop.rect.width << "x" << crop.rect.height << " at ("
               << crop.rect.x << ", " << crop.rect.y << "), SID "
               << (reading.sidMm ? std::to_string(*reading.sidMm) + " mm" : std::string("(not read)")) << ", "
-              << found.size() << " fiducials on the residual, " << d.coilTraces.size() << " coil stretches; "
-              << total << " ms; written to " << o.out << "\n";
+              << found.size() << " fiducials on the residual, " << d.coilTraces.size() << " coil stretches; " << total
+              << " ms; written to " << o.out << "\n";
   }
   if (!reading.geometryValid() || std::any_of(d.flags.begin(), d.flags.end(), [](const std::string& f) {
         return f == "fiducial_inpainted" || f == "no_fiducials";
@@ -197,7 +202,8 @@ void addConditionCommand(CLI::App& app) {
   sub->add_option("--carm", o->carm, "carm.json of this C-arm and zoom (monitor-pixel spacing)")
       ->required()
       ->check(CLI::ExistingFile);
-  sub->add_option("--frame", o->fiducialFrame, "frame.json (default: the bundled mounting frame)")->check(CLI::ExistingFile);
+  sub->add_option("--frame", o->fiducialFrame, "frame.json (default: the bundled mounting frame)")
+      ->check(CLI::ExistingFile);
   sub->add_option("-o,--out", o->out, "output folder")->required();
   sub->add_option("--tessdata", o->tessdata, "Tesseract's tessdata folder (default $TESSDATA_PREFIX, else Debian's)");
   sub->add_option("--language", o->language, "Tesseract language(s)")->capture_default_str();

@@ -122,13 +122,14 @@ void run(const DecomposeOptions& o) {
   if (o.json) {
     std::cout << j.dump() << "\n";
   } else {
-    std::cout << "decomposition (" << method << (seeds.empty() ? "" : ", seeds from " + seeds) << "): "
-              << d.fiducials.size() << " fiducials, " << d.coilTraces.size() << " coil stretches, " << seconds * 1e3
-              << " ms; written to " << o.out << "\n";
+    std::cout << "decomposition (" << method << (seeds.empty() ? "" : ", seeds from " + seeds)
+              << "): " << d.fiducials.size() << " fiducials, " << d.coilTraces.size() << " coil stretches, "
+              << seconds * 1e3 << " ms; written to " << o.out << "\n";
     for (const auto& f : d.flags) std::cout << "flag: " << f << "\n";
   }
-  const bool flagged = std::any_of(d.flags.begin(), d.flags.end(),
-                                   [](const std::string& f) { return f == "fiducial_inpainted" || f == "no_fiducials"; });
+  const bool flagged = std::any_of(d.flags.begin(), d.flags.end(), [](const std::string& f) {
+    return f == "fiducial_inpainted" || f == "no_fiducials";
+  });
   if (flagged) setExitCode(Flagged);
 }
 
@@ -140,17 +141,21 @@ void addDecomposeCommand(CLI::App& app) {
   sub->add_option("input", o->input, "Evaluation case folder, or an image file (line integrals unless --carm)")
       ->required()
       ->check(CLI::ExistingPath);
-  sub->add_option("-o,--out", o->out, "Folder to write artifact_free.mha, residual.mha, overview.png, decomposition.json")
+  sub->add_option("-o,--out", o->out,
+                  "Folder to write artifact_free.mha, residual.mha, overview.png, decomposition.json")
       ->required();
   sub->add_option("--carm", o->carm, "carm.json for an image file (its domain and geometry)")->check(CLI::ExistingFile);
-  sub->add_option("--frame", o->frame, "frame.json (with --carm: the pose seeds the fiducials)")->check(CLI::ExistingFile);
-  sub->add_option("--blur", o->blur, "Blur of the spheres' images (px); negative: fitted per sphere")->capture_default_str();
+  sub->add_option("--frame", o->frame, "frame.json (with --carm: the pose seeds the fiducials)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--blur", o->blur, "Blur of the spheres' images (px); negative: fitted per sphere")
+      ->capture_default_str();
   sub->add_flag("--no-coils", o->noCoils, "Leave the coil traces in the artifact-free image");
   sub->add_option("--model", o->model, "A learned decomposition (ONNX; contract in Docs/Decomposition.md)")
       ->check(CLI::ExistingFile);
   sub->add_option("--model-output", o->modelOutput, "What the model outputs: artifact-free | residual")
       ->capture_default_str();
-  sub->add_option("--model-scale", o->modelScale, "Input normalisation: x = (L - offset) / scale")->capture_default_str();
+  sub->add_option("--model-scale", o->modelScale, "Input normalisation: x = (L - offset) / scale")
+      ->capture_default_str();
   sub->add_option("--model-offset", o->modelOffset, "Input normalisation offset")->capture_default_str();
   sub->add_option("--model-multiple", o->modelMultiple, "The model's height and width must be multiples of this")
       ->capture_default_str();

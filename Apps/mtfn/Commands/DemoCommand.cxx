@@ -47,7 +47,8 @@ void run(const DemoOptions& o) {
     VolumeF v = generateFramePhantom(frame, g);
     roundHU(v);
     writeVolume(v, (out / "phantoms/frame_ct.nrrd").string(), VoxelType::Int16);
-    std::cout << "   frame_ct.nrrd     mounting frame, " << frame.fiducials.size() << " Al fiducials, 260x260x120 @ 0.5 mm\n";
+    std::cout << "   frame_ct.nrrd     mounting frame, " << frame.fiducials.size()
+              << " Al fiducials, 260x260x120 @ 0.5 mm\n";
   }
   g.size = {260, 260, 220};
   {
@@ -87,8 +88,9 @@ void run(const DemoOptions& o) {
   cv::minMaxLoc(c.fluoroLineIntegral, &lmin, &lmax);
   std::cout << "   case_ap/          ct.nrrd -> ../phantoms/torso_ct.nrrd, fluoro.png, carm.json, frame.json,\n"
             << "                     init.json, truth.json, targets.csv, simulation.json\n"
-            << "   " << s.fiducialsInView << " of " << frame.fiducials.size() << " fiducials in view, " << c.targets.size()
-            << " targets, line integral " << lmin << ".." << lmax << ", rendered in " << s.renderSeconds << " s\n";
+            << "   " << s.fiducialsInView << " of " << frame.fiducials.size() << " fiducials in view, "
+            << c.targets.size() << " targets, line integral " << lmin << ".." << lmax << ", rendered in "
+            << s.renderSeconds << " s\n";
 
   std::cout << "\n3. C-arm pose from the fiducials (detect, match without prior, DLT, PnP)\n";
   const CArmCamera cam = c.carm.camera();
@@ -109,9 +111,7 @@ void run(const DemoOptions& o) {
         for (const auto& f : e.flags) std::cout << " " << f;
       }
       std::cout << "\n";
-    } catch (const ProcessingError& e) {
-      std::cout << "   no pose: " << e.what() << "\n";
-    }
+    } catch (const ProcessingError& e) { std::cout << "   no pose: " << e.what() << "\n"; }
   }
 
   std::cout << "\n4. Fluoro-CT registration, 'ours' (PnP pose x init.json, CMA-ES at level 8, BOBYQA at level 4)\n";
@@ -136,7 +136,8 @@ void run(const DemoOptions& o) {
 
 void addDemoCommand(CLI::App& app) {
   auto o = std::make_shared<DemoOptions>();
-  auto* sub = app.add_subcommand("demo", "Run the demo on built-in data: phantoms, a simulated case, its C-arm pose and registration");
+  auto* sub = app.add_subcommand(
+      "demo", "Run the demo on built-in data: phantoms, a simulated case, its C-arm pose and registration");
   sub->add_option("-o,--out", o->out, "Output folder")->capture_default_str();
   sub->add_flag("--full", o->full, "Torso at the paper's full size (365x280x797)");
   sub->add_option("--threads", o->threads, "Threads (0 = all cores)");

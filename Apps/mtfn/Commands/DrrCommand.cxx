@@ -18,7 +18,7 @@ namespace {
 struct DrrOptions {
   std::string ct, carm, pose, out;
   int level = 1;
-  double step = 0;   // 0 = the default step
+  double step = 0; // 0 = the default step
   int threads = 0;
   double muWater = kMuWater70keV;
   std::vector<int> downsample;
@@ -70,8 +70,9 @@ void run(const DrrOptions& o) {
 void addDrrCommand(CLI::App& app) {
   auto o = std::make_shared<DrrOptions>();
   auto* sub = app.add_subcommand(
-      "drr", "Render a DRR: line integrals of mu (mu * mm) from the focal spot to each pixel, as a float image.\n"
-             "The image is in the camera's own orientation (carm.json's flip is not applied).");
+      "drr",
+      "Render a DRR: line integrals of mu (mu * mm) from the focal spot to each pixel, as a float image.\n"
+      "The image is in the camera's own orientation (carm.json's flip is not applied).");
   sub->add_option("--ct", o->ct, "CT in HU: NRRD, MHA, NIfTI or a DICOM folder")->required()->check(CLI::ExistingPath);
   sub->add_option("--carm", o->carm, "carm.json: image size, pixel spacing, SID, principal point")
       ->required()
@@ -95,7 +96,9 @@ void addDrrCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   sub->add_flag("--exact", o->exact, "Exact path lengths (Siddon-Jacobs) instead of ray marching; slow");
-  sub->add_option("--threads", o->threads, "Threads (0 = all cores)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  sub->add_option("--threads", o->threads, "Threads (0 = all cores)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   sub->callback([o] { run(*o); });
 }
 

@@ -30,9 +30,10 @@ VolumeF patient(const PoseStudyOptions& o) {
 void fiducialCount(const PoseStudyOptions& o) {
   const FrameDefinition frame = readFrame(resourcesDir() + "/Frames/MountingFrame19.frame.json");
   const FiducialCountStudy s = runFiducialCountStudy(patient(o), frame, o, [](const std::string& m) { log(m); });
-  std::printf("fiducial-count study: %d views (LAO/RAO -30..30 x CRA/CAU -10..10), %d subsets per group and view, %s, "
-              "%g photons\n",
-              s.views, o.trials, o.anatomy ? "with the torso" : "residual-like images (frame only)", o.photons);
+  std::printf(
+      "fiducial-count study: %d views (LAO/RAO -30..30 x CRA/CAU -10..10), %d subsets per group and view, %s, "
+      "%g photons\n",
+      s.views, o.trials, o.anatomy ? "with the torso" : "residual-like images (frame only)", o.photons);
   std::printf("%-8s %6s %18s %22s %16s %6s\n", "group", "poses", "rotation err (deg)", "translation err (mm)",
               "reproj RMS (px)", "fails");
   for (const FiducialCountGroup& g : s.groups)
@@ -44,9 +45,10 @@ void fiducialCount(const PoseStudyOptions& o) {
 void roadmapStudy(const PoseStudyOptions& o) {
   const FrameDefinition frame = readFrame(resourcesDir() + "/Frames/MountingFrame19.frame.json");
   const VolumeF ct = patient(o);
-  std::printf("virtual augmentation (2D navigation): %d images per view (own quantum noise), %d needle poses each "
-              "(tip and a point 50 mm up its shaft), tracker noise 0.1 mm per axis, %s, %g photons\n",
-              o.images, o.trials, o.anatomy ? "with the torso" : "residual-like images (frame only)", o.photons);
+  std::printf(
+      "virtual augmentation (2D navigation): %d images per view (own quantum noise), %d needle poses each "
+      "(tip and a point 50 mm up its shaft), tracker noise 0.1 mm per axis, %s, %g photons\n",
+      o.images, o.trials, o.anatomy ? "with the torso" : "residual-like images (frame only)", o.photons);
   std::printf("%-12s %-4s %9s %24s %26s %26s %20s\n", "view", "P", "fiducials", "tip distance (mm)", "signed x (mm)",
               "signed y (mm)", "angle (deg)");
   for (const RoadmapViewStudy& v : runRoadmapStudy(ct, frame, o, [](const std::string& m) { log(m); })) {
@@ -72,7 +74,9 @@ void poseTiming(const PoseStudyOptions& o) {
               o.anatomy ? "with the torso" : "residual-like", o.photons, std::max(3, o.trials), defaultThreadCount());
   for (bool withPrior : {false, true}) {
     CArmPoseOptions opts;
-    if (withPrior) opts.priorFGToSource = v.poses.FGToSource * makeRigid(Eigen::AngleAxisd(2 * kDeg, Vec3::UnitX()).toRotationMatrix(), Vec3(3, -2, 5));
+    if (withPrior)
+      opts.priorFGToSource =
+          v.poses.FGToSource * makeRigid(Eigen::AngleAxisd(2 * kDeg, Vec3::UnitX()).toRotationMatrix(), Vec3(3, -2, 5));
     std::vector<double> ms, cpu;
     size_t matched = 0;
     for (int r = 0; r < std::max(3, o.trials); ++r) {
@@ -99,16 +103,20 @@ void addExperimentCommand(CLI::App& app) {
   cmd->require_subcommand(1);
   auto add = [&](CLI::App* sub) {
     sub->add_option("--photons", o->photons, "Photons per pixel without attenuation")->capture_default_str();
-    sub->add_flag("--with-anatomy", o->anatomy, "Put the torso phantom behind the frame (default: residual-like images)");
+    sub->add_flag("--with-anatomy", o->anatomy,
+                  "Put the torso phantom behind the frame (default: residual-like images)");
     sub->add_option("--seed", o->seed, "Seed")->capture_default_str();
-    sub->add_option("--trials", o->trials, "Subsets (fiducial-count) or needle poses (roadmap) per view")->capture_default_str();
+    sub->add_option("--trials", o->trials, "Subsets (fiducial-count) or needle poses (roadmap) per view")
+        ->capture_default_str();
   };
   auto* fc = cmd->add_subcommand("fiducial-count", "Pose error against the number of fiducials used (paper Fig. 7B)");
   add(fc);
   fc->callback([o] { fiducialCount(*o); });
   auto* rm = cmd->add_subcommand("roadmap", "Virtual augmentation error of 2D navigation (paper Table II)");
   add(rm);
-  rm->add_option("--images", o->images, "Images per view, each with its own noise")->capture_default_str()->check(CLI::PositiveNumber);
+  rm->add_option("--images", o->images, "Images per view, each with its own noise")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   rm->callback([o] { roadmapStudy(*o); });
   auto* pt = cmd->add_subcommand("pose-timing", "Time detect + match + DLT + PnP on a 1017x1017 frame");
   add(pt);

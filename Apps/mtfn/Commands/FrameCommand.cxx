@@ -82,11 +82,11 @@ void printReport(const FrameCheckReport& r, const FrameCheckOptions& c, const st
     std::printf("  worst margin: %.2f px at %+g/%+g deg (a wrong labelling of %zu spheres%s; needs >= %g px)\n",
                 w.marginPx, w.primaryDeg, w.secondaryDeg, w.wrongPairs, w.wrongIsMirrored ? ", mirrored image" : "",
                 c.minMarginPx);
-  else
-    std::printf("  worst margin: no wrong labelling of 6 or more spheres found in any view\n");
-  std::printf("  smallest projected separation: %.1f px between blob edges at %+g/%+g deg; blobs overlap in %d of %zu "
-              "views (the detector drops merged pairs)\n",
-              s.separationPx, s.primaryDeg, s.secondaryDeg, r.viewsWithOverlap, r.views.size());
+  else std::printf("  worst margin: no wrong labelling of 6 or more spheres found in any view\n");
+  std::printf(
+      "  smallest projected separation: %.1f px between blob edges at %+g/%+g deg; blobs overlap in %d of %zu "
+      "views (the detector drops merged pairs)\n",
+      s.separationPx, s.primaryDeg, s.secondaryDeg, r.viewsWithOverlap, r.views.size());
   for (const auto& n : r.notes) std::printf("  note: %s\n", n.c_str());
   for (const auto& p : r.problems) std::printf("  problem: %s\n", p.c_str());
   std::printf("  verdict: %s\n", r.ok() ? "ok" : "refused");
@@ -110,7 +110,8 @@ void generate(const CheckOptions& o) {
   spec.diameter = o.diameter;
   spec.minSpacing = o.spacingOnPlane;
   spec.minCrossSpacing = o.crossSpacing;
-  const FrameDefinition like = readFrame(o.frame.empty() ? resourcesDir() + "/Frames/MountingFrame19.frame.json" : o.frame);
+  const FrameDefinition like =
+      readFrame(o.frame.empty() ? resourcesDir() + "/Frames/MountingFrame19.frame.json" : o.frame);
   const FrameCheckOptions c = checkOptions(o);
   FrameCheckReport r;
   const FrameDefinition f = proposeFrameLayout(spec, like, o.seed, c, r, o.attempts);
@@ -125,9 +126,11 @@ void addCameraOptions(CLI::App* sub, CheckOptions& o) {
   sub->add_option("--pixel-spacing", o.spacing, "Detector pixel spacing (mm)")->check(CLI::PositiveNumber);
   sub->add_option("--image-size", o.width, "Image width = height (px)")->check(CLI::PositiveNumber);
   sub->add_option("--source-to-frame", o.distance, "Focal spot to the frame's centre (mm)")->check(CLI::PositiveNumber);
-  sub->add_option("--max-angle", o.maxAngle, "Views LAO/RAO and CRA/CAU within +- this (deg)")->check(CLI::NonNegativeNumber);
+  sub->add_option("--max-angle", o.maxAngle, "Views LAO/RAO and CRA/CAU within +- this (deg)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--step", o.step, "Angle step (deg)")->check(CLI::PositiveNumber);
-  sub->add_option("--min-margin", o.margin, "Required margin over the best wrong labelling (px)")->check(CLI::NonNegativeNumber);
+  sub->add_option("--min-margin", o.margin, "Required margin over the best wrong labelling (px)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_flag("--json", o.json, "Print one JSON object on stdout");
 }
 
@@ -135,8 +138,9 @@ void addFrameCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("frame", "Check a frame's fiducial layout, or generate one that passes");
   cmd->require_subcommand(1);
   auto c = std::make_shared<CheckOptions>();
-  auto* chk = cmd->add_subcommand("check", "Worst-case ambiguity of a layout over the C-arm's views, separation, "
-                                           "coplanarity, and a verdict (exit 4 when refused)");
+  auto* chk = cmd->add_subcommand("check",
+                                  "Worst-case ambiguity of a layout over the C-arm's views, separation, "
+                                  "coplanarity, and a verdict (exit 4 when refused)");
   chk->add_option("frame", c->frame, "FRAME.json (mtfn-frame/1)")->required()->check(CLI::ExistingFile);
   addCameraOptions(chk, *c);
   chk->callback([c] {

@@ -28,14 +28,14 @@ struct ReceiveOptions {
 
 const char* scalarName(int t) {
   switch (t) {
-  case 2: return "int8";
-  case 3: return "uint8";
-  case 4: return "int16";
-  case 5: return "uint16";
-  case 6: return "int32";
-  case 10: return "float32";
-  case 11: return "float64";
-  default: return "?";
+    case 2: return "int8";
+    case 3: return "uint8";
+    case 4: return "int16";
+    case 5: return "uint16";
+    case 6: return "int32";
+    case 10: return "float32";
+    case 11: return "float64";
+    default: return "?";
   }
 }
 
@@ -62,8 +62,9 @@ void run(const ReceiveOptions& o) {
   const ClientStats st = client.stats();
   const auto devices = store->report();
   if (st.connects == 0)
-    throw ProcessingError("could not connect to " + o.host + ":" + std::to_string(o.port) + " within " + fixed(o.duration, 1) +
-                          " s (" + std::to_string(st.connectFailures) + " attempts): " + st.lastError);
+    throw ProcessingError("could not connect to " + o.host + ":" + std::to_string(o.port) + " within " +
+                          fixed(o.duration, 1) + " s (" + std::to_string(st.connectFailures) +
+                          " attempts): " + st.lastError);
 
   std::vector<std::string> flags;
   uint64_t total = 0, deviceErrors = 0;
@@ -121,7 +122,9 @@ void run(const ReceiveOptions& o) {
           for (const auto& t : s.trackingData) tools.push_back(t.name);
           e["tools"] = tools;
         }
-        if (s.status) e["status"] = {{"code", s.status->code}, {"name", statusCodeName(s.status->code)}, {"message", s.status->message}};
+        if (s.status)
+          e["status"] = {
+              {"code", s.status->code}, {"name", statusCodeName(s.status->code)}, {"message", s.status->message}};
         if (s.text) e["text"] = s.text->text;
       }
       list.push_back(e);
@@ -130,40 +133,49 @@ void run(const ReceiveOptions& o) {
     std::cout << j.dump() << std::endl;
   } else {
     std::ostringstream s;
-    s << "connected to " << o.host << ":" << o.port << " (" << st.connects << " connection" << (st.connects == 1 ? "" : "s")
-      << ", " << st.connectFailures << " failed attempts), " << st.messages << " messages in " << fixed(o.duration, 1) << " s\n";
+    s << "connected to " << o.host << ":" << o.port << " (" << st.connects << " connection"
+      << (st.connects == 1 ? "" : "s") << ", " << st.connectFailures << " failed attempts), " << st.messages
+      << " messages in " << fixed(o.duration, 1) << " s\n";
     char line[512];
-    std::snprintf(line, sizeof line, "%-20s %-10s %7s %8s %18s %3s  %s\n", "device", "type", "count", "rate_Hz", "last_timestamp_s",
-                  "hdr", "value / errors");
+    std::snprintf(line, sizeof line, "%-20s %-10s %7s %8s %18s %3s  %s\n", "device", "type", "count", "rate_Hz",
+                  "last_timestamp_s", "hdr", "value / errors");
     s << line;
     for (const auto& d : devices) {
       std::string value;
       if (d.latest) {
         const DeviceSample& x = *d.latest;
         if (x.transform)
-          value = "t = (" + fixed((*x.transform)(0, 3), 2) + ", " + fixed((*x.transform)(1, 3), 2) + ", " + fixed((*x.transform)(2, 3), 2) +
-                  ") mm, status " + (x.toolStatus.empty() ? "n/a (v1)" : x.toolStatus);
+          value = "t = (" + fixed((*x.transform)(0, 3), 2) + ", " + fixed((*x.transform)(1, 3), 2) + ", " +
+                  fixed((*x.transform)(2, 3), 2) + ") mm, status " + (x.toolStatus.empty() ? "n/a (v1)" : x.toolStatus);
         if (x.image)
-          value = std::to_string(x.image->size[0]) + "x" + std::to_string(x.image->size[1]) + "x" + std::to_string(x.image->size[2]) + " " +
-                  scalarName(x.image->scalarType) + (x.image->components == 3 ? " RGB" : x.image->components == 1 ? " grey" : "") +
+          value = std::to_string(x.image->size[0]) + "x" + std::to_string(x.image->size[1]) + "x" +
+                  std::to_string(x.image->size[2]) + " " + scalarName(x.image->scalarType) +
+                  (x.image->components == 3   ? " RGB"
+                   : x.image->components == 1 ? " grey"
+                                              : "") +
                   ", " + fixed(x.image->spacing[0], 3) + " mm/px";
         if (!x.trackingData.empty()) value = std::to_string(x.trackingData.size()) + " tools";
-        if (x.status) value = statusCodeName(x.status->code) + (x.status->message.empty() ? "" : ": " + x.status->message);
+        if (x.status)
+          value = statusCodeName(x.status->code) + (x.status->message.empty() ? "" : ": " + x.status->message);
         if (x.text) value = "\"" + x.text->text.substr(0, 60) + "\"";
       }
       std::string errors;
       if (d.counters.badCrc) errors += " bad CRC " + std::to_string(d.counters.badCrc) + ";";
-      if (d.counters.malformed) errors += " malformed " + std::to_string(d.counters.malformed) + " (" + d.counters.lastError + ");";
-      if (d.counters.skippedUnknown) errors += " skipped " + std::to_string(d.counters.skippedUnknown) + " (type not decoded);";
-      std::snprintf(line, sizeof line, "%-20s %-10s %7llu %8.2f %18s %3s  %s%s\n", d.deviceName.empty() ? "(no name)" : d.deviceName.c_str(), d.type.c_str(),
+      if (d.counters.malformed)
+        errors += " malformed " + std::to_string(d.counters.malformed) + " (" + d.counters.lastError + ");";
+      if (d.counters.skippedUnknown)
+        errors += " skipped " + std::to_string(d.counters.skippedUnknown) + " (type not decoded);";
+      std::snprintf(line, sizeof line, "%-20s %-10s %7llu %8.2f %18s %3s  %s%s\n",
+                    d.deviceName.empty() ? "(no name)" : d.deviceName.c_str(), d.type.c_str(),
                     static_cast<unsigned long long>(d.counters.messages), d.counters.ratePerSecond,
                     d.latest ? fixed(d.latest->senderTime, 3).c_str() : "-",
                     ("v" + std::to_string(d.counters.lastHeaderVersion)).c_str(), value.c_str(), errors.c_str());
       s << line;
     }
     if (st.outOfSync + st.oversized + st.truncated + st.disconnects > 0)
-      s << "stream: " << st.outOfSync << " out of sync, " << st.oversized << " oversized, " << st.truncated << " cut short, "
-        << st.disconnects << " disconnects" << (st.lastError.empty() ? "" : "; last: " + st.lastError) << "\n";
+      s << "stream: " << st.outOfSync << " out of sync, " << st.oversized << " oversized, " << st.truncated
+        << " cut short, " << st.disconnects << " disconnects" << (st.lastError.empty() ? "" : "; last: " + st.lastError)
+        << "\n";
     if (!flags.empty()) {
       s << "flagged:";
       for (const auto& f : flags) s << " " << f;
@@ -184,7 +196,9 @@ void addIgtlReceiveCommand(CLI::App& app) {
   cmd->add_option("--host", o->host, "Server address")->capture_default_str();
   cmd->add_option("--port", o->port, "Server port")->capture_default_str()->check(CLI::Range(1, 65535));
   cmd->add_option("--duration", o->duration, "Seconds to listen")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_flag("--v1", o->v1, "Stay a header-version-1 client (by default a version-2 GET_STATUS asks Plus for v2 and its tool status)");
+  cmd->add_flag(
+      "--v1", o->v1,
+      "Stay a header-version-1 client (by default a version-2 GET_STATUS asks Plus for v2 and its tool status)");
   cmd->add_flag("--tdata", o->tdata, "Send STT_TDATA after connecting (PlusServer then also streams TDATA)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout (logs stay on stderr)");
   cmd->callback([o] { run(*o); });

@@ -7,9 +7,7 @@ namespace mtfn::cli {
 namespace {
 void addInfoCommand(CLI::App& app) {
   auto* sub = app.add_subcommand("info", "Print the version and the resources folder in use");
-  sub->callback([] {
-    std::cout << "mtfn " << MTFN_VERSION << "\nresources: " << resourcesDir() << "\n";
-  });
+  sub->callback([] { std::cout << "mtfn " << MTFN_VERSION << "\nresources: " << resourcesDir() << "\n"; });
 }
 const CommandRegistration reg{"info", &addInfoCommand};
 } // namespace

@@ -105,8 +105,9 @@ void addMonitorOcrExperiment(CLI::App& parent) {
   auto o = std::make_shared<MonitorOcrOptions>();
   auto* sub = parent.add_subcommand(
       "monitor-ocr", "Overlay OCR (SID, angles) on simulated monitor frames: recall per text size, wrong-valid counts");
-  sub->add_flag("--full", o->full, "The full sweep (8 fonts x 12 sizes x 2 themes x 4 degradations) instead of the "
-                                   "small set the tests use");
+  sub->add_flag("--full", o->full,
+                "The full sweep (8 fonts x 12 sizes x 2 themes x 4 degradations) instead of the "
+                "small set the tests use");
   sub->add_option("--seed", o->seed, "Seed of the shown values and degradations")->capture_default_str();
   sub->add_flag("--failures", o->failures, "Log every frame with a field not read right");
   sub->add_option("--every", o->every, "Every n-th frame of the set only (a sample)")
@@ -193,24 +194,29 @@ void runBenchOcr(const BenchOcrOptions& o) {
     line("tesseract-lstm changed frame", C, static_cast<int>(layout.fields.size()), CF.median * geometryFields);
     line("unchanged frame", U, static_cast<int>(layout.fields.size()), CU.median);
   } else {
-    std::printf("OCR read, simulated layout (%zu fields, %d of them SID/angles/zoom), %s frame, %d px text, %d runs, "
-                "frames resident, 1 thread\n",
-                layout.fields.size(), geometryFields, frameSize.c_str(), o.textPx, o.runs);
-    std::printf("  changed field    median %7.2f ms  p90 %7.2f ms  CPU median %7.2f ms  (%.0f renderings read, median)\n",
-                F.median, F.p90, CF.median, R.median);
+    std::printf(
+        "OCR read, simulated layout (%zu fields, %d of them SID/angles/zoom), %s frame, %d px text, %d runs, "
+        "frames resident, 1 thread\n",
+        layout.fields.size(), geometryFields, frameSize.c_str(), o.textPx, o.runs);
+    std::printf(
+        "  changed field    median %7.2f ms  p90 %7.2f ms  CPU median %7.2f ms  (%.0f renderings read, median)\n",
+        F.median, F.p90, CF.median, R.median);
     std::printf("  changed frame    median %7.2f ms  p90 %7.2f ms  (every field read)\n", C.median, C.p90);
-    std::printf("  unchanged frame  median %7.3f ms  p90 %7.3f ms  CPU median %7.3f ms  (no recognition: the regions' "
-                "pixels compared)\n",
-                U.median, U.p90, CU.median);
-    std::printf("  (wall times on a loaded machine run far above the CPU times; the CPU time of one thread is what an "
-                "idle core takes)\n");
+    std::printf(
+        "  unchanged frame  median %7.3f ms  p90 %7.3f ms  CPU median %7.3f ms  (no recognition: the regions' "
+        "pixels compared)\n",
+        U.median, U.p90, CU.median);
+    std::printf(
+        "  (wall times on a loaded machine run far above the CPU times; the CPU time of one thread is what an "
+        "idle core takes)\n");
   }
 }
 
 void addBenchOcr(CLI::App& bench) {
   auto o = std::make_shared<BenchOcrOptions>();
-  auto* sub = bench.add_subcommand("ocr", "One OCR read of the monitor overlay: a changed field, a changed frame, an "
-                                          "unchanged frame (frames resident)");
+  auto* sub = bench.add_subcommand("ocr",
+                                   "One OCR read of the monitor overlay: a changed field, a changed frame, an "
+                                   "unchanged frame (frames resident)");
   sub->add_option("--runs", o->runs, "Frames read (each changed, then read again unchanged)")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000));

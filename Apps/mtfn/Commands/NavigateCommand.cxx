@@ -115,7 +115,8 @@ size_t writeRecording(Recorder& rec, const std::string& path) {
   if (w == 0) {
     writePlusSequence(seq, path);
   } else {
-    writePlusSequenceWithImages(seq, w, h, type, spacing, [&](int f) { return images[size_t(f)]; }, path, true);
+    writePlusSequenceWithImages(
+        seq, w, h, type, spacing, [&](int f) { return images[size_t(f)]; }, path, true);
   }
   return kept;
 }
@@ -124,7 +125,10 @@ struct Truth {
   Mat4 trackerToFG, patientToFG;
   Vec3 entry, target;
   double t0, start, end;
-  struct Shot { double timestamp; Mat4 FGToSource, patientToSource; };
+  struct Shot {
+    double timestamp;
+    Mat4 FGToSource, patientToSource;
+  };
   std::vector<Shot> shots;
   Vec3 tipAt(double timestamp) const {
     const double s = std::clamp((timestamp - t0 - start) / (end - start), 0.0, 1.0);
@@ -194,7 +198,8 @@ void run(const NavigateOptions& o) {
   auto store = std::make_shared<DeviceStore>();
   IgtlClient client(co, store);
   Recorder recorder;
-  if (!o.record.empty()) client.setObserver([&recorder](const std::shared_ptr<const DeviceSample>& s) { recorder.add(s); });
+  if (!o.record.empty())
+    client.setObserver([&recorder](const std::shared_ptr<const DeviceSample>& s) { recorder.add(s); });
   NavigationFeed feed(store, session, FeedNames{o.image, o.tool, o.reference});
 
   std::ofstream csv(fs::path(o.out) / "pose_log.csv");
@@ -226,23 +231,23 @@ void run(const NavigateOptions& o) {
         csv << fixed(st.eq1.tip.x(), 3) << "," << fixed(st.eq1.tip.y(), 3) << "," << fixed(st.eq2.tip.x(), 3) << ","
             << fixed(st.eq2.tip.y(), 3) << "," << fixed(st.eq2.tip.z(), 3) << ","
             << (st.eq2.targetDistanceMm ? fixed(*st.eq2.targetDistanceMm, 3) : "") << ",";
-      else
-        csv << ",,,,,,";
+      else csv << ",,,,,,";
       std::string flags;
       for (const auto& f : st.flags) flags += (flags.empty() ? "" : "|") + f;
       csv << fixed(ms, 4) << "," << busy << "," << flags;
       if (truth && st.haveCalibration) {
         const Vec3 tip = truth->tipAt(st.toolSenderTime);
         const Truth::Shot& shot = truth->shotAt(st.frameSenderTime);
-        const Vec2 uv = cam.project(shot.FGToSource, transformPoint(truth->trackerToFG * p.toolSample->toolToTracker, cfg.tipInTool));
+        const Vec2 uv = cam.project(shot.FGToSource,
+                                    transformPoint(truth->trackerToFG * p.toolSample->toolToTracker, cfg.tipInTool));
         const double e3 = (st.eq2.tip - tip).norm(), e2 = (st.eq1.tip - uv).norm();
         const bool settled = !st.hasFlag("registration_pending") && !st.hasFlag("no_shot");
         if (settled) {
           err3d.push_back(e3);
           err2dMm.push_back((st.eq1.tip - uv).cwiseProduct(cfg.carm.pixelSpacing).norm());
         }
-        csv << "," << fixed(tip.x(), 3) << "," << fixed(tip.y(), 3) << "," << fixed(tip.z(), 3) << "," << fixed(e3, 4) << ","
-            << fixed(uv.x(), 3) << "," << fixed(uv.y(), 3) << "," << fixed(e2, 4);
+        csv << "," << fixed(tip.x(), 3) << "," << fixed(tip.y(), 3) << "," << fixed(tip.z(), 3) << "," << fixed(e3, 4)
+            << "," << fixed(uv.x(), 3) << "," << fixed(uv.y(), 3) << "," << fixed(e2, 4);
       } else if (truth) {
         csv << ",,,,,,,";
       }
@@ -283,20 +288,33 @@ void run(const NavigateOptions& o) {
   nlohmann::json shots = nlohmann::json::array();
   std::vector<double> warmSeconds;
   for (const ShotReport& r : session.shotReports()) {
-    nlohmann::json j{{"index", r.index}, {"timestamp", r.senderTime}, {"pose_ok", r.poseOk}, {"fiducials", r.fiducials},
-                     {"pnp_rms_px", r.pnpRmsPx}, {"registered", r.registered}, {"warm_start", r.warmStart},
-                     {"cancelled", r.cancelled}, {"cost", r.cost}, {"evaluations", r.evaluations},
-                     {"pose_seconds", r.poseSeconds}, {"registration_seconds", r.seconds},
-                     {"shot_to_ready_seconds", r.shotToReadySeconds}, {"flags", r.flags}, {"notes", r.notes},
-                     {"FGToSource", toJson(r.FGToSource)}, {"PatientToSource", toJson(r.patientToSource)}};
+    nlohmann::json j{{"index", r.index},
+                     {"timestamp", r.senderTime},
+                     {"pose_ok", r.poseOk},
+                     {"fiducials", r.fiducials},
+                     {"pnp_rms_px", r.pnpRmsPx},
+                     {"registered", r.registered},
+                     {"warm_start", r.warmStart},
+                     {"cancelled", r.cancelled},
+                     {"cost", r.cost},
+                     {"evaluations", r.evaluations},
+                     {"pose_seconds", r.poseSeconds},
+                     {"registration_seconds", r.seconds},
+                     {"shot_to_ready_seconds", r.shotToReadySeconds},
+                     {"flags", r.flags},
+                     {"notes", r.notes},
+                     {"FGToSource", toJson(r.FGToSource)},
+                     {"PatientToSource", toJson(r.patientToSource)}};
     if (r.sidReadMm) j["sid_read_mm"] = *r.sidReadMm;
     if (truth && r.poseOk) {
       const Truth::Shot& ts = truth->shotAt(r.senderTime);
       const Mat4 d = r.patientToSource * invertRigid(ts.patientToSource);
       const Vec3 at = truth->target;
       j["truth"] = {{"registration_rotation_deg", rotationAngle(d.topLeftCorner<3, 3>()) * 180 / M_PI},
-                    {"registration_error_at_target_mm", (transformPoint(r.patientToSource, at) - transformPoint(ts.patientToSource, at)).norm()},
-                    {"pose_rotation_deg", rotationAngle((r.FGToSource * invertRigid(ts.FGToSource)).topLeftCorner<3, 3>()) * 180 / M_PI}};
+                    {"registration_error_at_target_mm",
+                     (transformPoint(r.patientToSource, at) - transformPoint(ts.patientToSource, at)).norm()},
+                    {"pose_rotation_deg",
+                     rotationAngle((r.FGToSource * invertRigid(ts.FGToSource)).topLeftCorner<3, 3>()) * 180 / M_PI}};
     }
     if (r.warmStart && r.registered) warmSeconds.push_back(r.shotToReadySeconds);
     shots.push_back(j);
@@ -315,8 +333,12 @@ void run(const NavigateOptions& o) {
       {"overlays", overlays},
       {"reslices", reslices}};
   if (truth) {
-    summary["tip_error_3d_mm"] = {{"p50", percentile(err3d, 0.5)}, {"max", err3d.empty() ? std::nan("") : *std::max_element(err3d.begin(), err3d.end())}, {"n", err3d.size()}};
-    summary["tip_error_2d_mm"] = {{"p50", percentile(err2dMm, 0.5)}, {"max", err2dMm.empty() ? std::nan("") : *std::max_element(err2dMm.begin(), err2dMm.end())}};
+    summary["tip_error_3d_mm"] = {{"p50", percentile(err3d, 0.5)},
+                                  {"max", err3d.empty() ? std::nan("") : *std::max_element(err3d.begin(), err3d.end())},
+                                  {"n", err3d.size()}};
+    summary["tip_error_2d_mm"] = {
+        {"p50", percentile(err2dMm, 0.5)},
+        {"max", err2dMm.empty() ? std::nan("") : *std::max_element(err2dMm.begin(), err2dMm.end())}};
   }
   if (!o.record.empty()) {
     ScopedTimer t("record " + o.record);
@@ -339,42 +361,53 @@ void run(const NavigateOptions& o) {
     }
     std::cout << "  latency read -> Eq. 1/Eq. 2 updated: p50 " << fixed(percentile(latency, 0.5), 3) << " ms, p99 "
               << fixed(percentile(latency, 0.99), 3) << " ms (" << latency.size() << "); during a registration p50 "
-              << fixed(percentile(latencyBusy, 0.5), 3) << " ms, p99 " << fixed(percentile(latencyBusy, 0.99), 3) << " ms ("
-              << latencyBusy.size() << ")\n";
+              << fixed(percentile(latencyBusy, 0.5), 3) << " ms, p99 " << fixed(percentile(latencyBusy, 0.99), 3)
+              << " ms (" << latencyBusy.size() << ")\n";
     if (truth)
       std::cout << "  tip error against the truth: 3D p50 " << fixed(percentile(err3d, 0.5), 3) << " mm, max "
                 << fixed(err3d.empty() ? NAN : *std::max_element(err3d.begin(), err3d.end()), 3) << " mm; 2D p50 "
                 << fixed(percentile(err2dMm, 0.5), 3) << " mm at the detector\n";
-    std::cout << "  wrote " << o.out << "/pose_log.csv, registration_report.json, overlays/ (" << overlays << "), reslices/ ("
-              << reslices.size() << ")" << (o.record.empty() ? "" : ", " + o.record) << "\n";
+    std::cout << "  wrote " << o.out << "/pose_log.csv, registration_report.json, overlays/ (" << overlays
+              << "), reslices/ (" << reslices.size() << ")" << (o.record.empty() ? "" : ", " + o.record) << "\n";
   }
-  if (toolUpdates == 0) throw ProcessingError("no " + o.tool + " transform arrived from " + o.host + ":" + std::to_string(o.port));
+  if (toolUpdates == 0)
+    throw ProcessingError("no " + o.tool + " transform arrived from " + o.host + ":" + std::to_string(o.port));
   if (!fin.flags.empty() && fin.flags != std::vector<std::string>{"stale_tool"}) setExitCode(Flagged);
 }
 
 void addNavigateCommand(CLI::App& app) {
   auto o = std::make_shared<NavigateOptions>();
-  auto* cmd = app.add_subcommand("navigate",
-                                 "Live navigation from an OpenIGTLink server: the needle on the last X-ray shot (Eq. 1) and in the "
-                                 "CT (Eq. 2), overlay and reslice PNGs, a pose log and a registration report (Docs/Navigation.md)");
+  auto* cmd = app.add_subcommand(
+      "navigate",
+      "Live navigation from an OpenIGTLink server: the needle on the last X-ray shot (Eq. 1) and in the "
+      "CT (Eq. 2), overlay and reslice PNGs, a pose log and a registration report (Docs/Navigation.md)");
   cmd->add_option("--host", o->host, "Server address")->capture_default_str();
   cmd->add_option("--port", o->port, "Server port")->capture_default_str();
-  cmd->add_option("--ct", o->ct, "Patient CT (HU); without it Eq. 2 uses --init as the patient pose")->check(CLI::ExistingFile);
-  cmd->add_option("--frame", o->frame, "Mounting-frame definition (frame.json)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--calibration", o->calibration, "Tracker calibration TrackerToFG.json")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--carm", o->carm, "C-arm geometry of the fluoro image (carm.json: image size, pixel spacing, SID)")
-      ->required()->check(CLI::ExistingFile);
-  cmd->add_option("--init", o->init, "The registration's first start T_Patient^FG (init.json)")->check(CLI::ExistingFile);
-  cmd->add_option("--tip-calibration", o->tipCalibration, "Needle tip calibration (default: the tip at the sensor origin, shaft along +z)")
+  cmd->add_option("--ct", o->ct, "Patient CT (HU); without it Eq. 2 uses --init as the patient pose")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--layout", o->layout, "Monitor layout: crop the fluoro region, read the SID")->check(CLI::ExistingFile);
+  cmd->add_option("--frame", o->frame, "Mounting-frame definition (frame.json)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--calibration", o->calibration, "Tracker calibration TrackerToFG.json")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--carm", o->carm, "C-arm geometry of the fluoro image (carm.json: image size, pixel spacing, SID)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--init", o->init, "The registration's first start T_Patient^FG (init.json)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--tip-calibration", o->tipCalibration,
+                  "Needle tip calibration (default: the tip at the sensor origin, shaft along +z)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--layout", o->layout, "Monitor layout: crop the fluoro region, read the SID")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--tool", o->tool, "Navigated tool's transform")->capture_default_str();
   cmd->add_option("--reference", o->reference, "Reference sensor on the frame")->capture_default_str();
   cmd->add_option("--image", o->image, "Image device")->capture_default_str();
   cmd->add_option("--target", o->target, "Planned target X Y Z (CT LPS mm)")->expected(3);
-  cmd->add_option("--monitor-gamma", o->gamma, "Monitor display gamma: line integral = -ln(v / i0) / gamma")->capture_default_str();
+  cmd->add_option("--monitor-gamma", o->gamma, "Monitor display gamma: line integral = -ln(v / i0) / gamma")
+      ->capture_default_str();
   cmd->add_option("--monitor-i0", o->i0, "Monitor grey of no attenuation")->capture_default_str();
-  cmd->add_option("--time-offset", o->timeOffset, "s added to tracker timestamps to match the image's")->capture_default_str();
+  cmd->add_option("--time-offset", o->timeOffset, "s added to tracker timestamps to match the image's")
+      ->capture_default_str();
   cmd->add_option("--record", o->record, "Save everything received as a Plus sequence (.igs.mha)");
   cmd->add_option("--truth", o->truth, "session.json of a simulated session: errors against its truth in the log");
   cmd->add_option("--duration", o->duration, "Seconds to navigate")->capture_default_str();

@@ -100,7 +100,8 @@ void runTorso(const PhantomOptions& o, const std::string& path) {
   save(std::move(v), path, o.asFloat, "torso CT");
   namespace fs = std::filesystem;
   const fs::path p(path);
-  const std::string stem = (p.parent_path() / p.filename().string().substr(0, p.filename().string().find('.'))).string();
+  const std::string stem =
+      (p.parent_path() / p.filename().string().substr(0, p.filename().string().find('.'))).string();
   writeTargets(info.stentCrossings, stem + ".stent_targets.csv");
   writeTargets(info.boneTargets, stem + ".bone_targets.csv");
   log("wrote " + std::to_string(info.stentCrossings.size()) + " stent-crossing targets to " + stem +
@@ -135,9 +136,10 @@ void addPhantomCommand(CLI::App& app) {
   pyr->add_option("--pyramid", opts->pyramidFile, "Pyramid definition (default: Resources/Phantoms/Pyramid13)");
   pyr->callback([opts] { runPyramid(*opts, opts->out); });
 
-  auto* torso = cmd->add_subcommand(
-      "torso", "Endoleak-like torso: spine, contrast aorta, aneurysm sac, wire stent (LPS); also writes "
-               "<name>.stent_targets.csv and <name>.bone_targets.csv");
+  auto* torso =
+      cmd->add_subcommand("torso",
+                          "Endoleak-like torso: spine, contrast aorta, aneurysm sac, wire stent (LPS); also writes "
+                          "<name>.stent_targets.csv and <name>.bone_targets.csv");
   addOptions(torso, *opts, true);
   torso->callback([opts] { runTorso(*opts, opts->out); });
 

@@ -10,13 +10,13 @@
 #include "IO/VolumeIO.h"
 #include "Phantom/PhantomGenerator.h"
 
+#include <unistd.h>
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
-#include <unistd.h>
 
 namespace mtfn::cli {
 namespace {
@@ -104,7 +104,8 @@ void run(RobustnessOptions o) {
     if (!layouts.count(id)) layouts[id] = poseRobustnessLayout(o.study, c.layout, c.sphereDiameter, like);
     const PoseRobustnessRow r = runPoseRobustnessCase(c, layouts[id], patient, o.study);
     log(r.key + ": " + r.status + ", " + std::to_string(r.matched) + " matched of " + std::to_string(r.inView) +
-        " in view, " + std::to_string(r.wrong) + " wrong" + (r.reason.empty() ? "" : " (" + r.reason.substr(0, 120) + ")"));
+        " in view, " + std::to_string(r.wrong) + " wrong" +
+        (r.reason.empty() ? "" : " (" + r.reason.substr(0, 120) + ")"));
     if (!o.csv.empty()) appendLine(o.csv, poseRobustnessCsvLine(r));
     rows.push_back(r);
   }
@@ -135,35 +136,41 @@ void run(RobustnessOptions o) {
     }
     secs.push_back(r.seconds);
   }
-  std::printf("pose-robustness: %zu views run (%zu in the design), %d layouts x %d views, patient %s, %g photons "
-              "nominal, variations %s\n",
-              rows.size(), cases.size(), o.study.layouts, o.study.viewsPerLayout, patientName.c_str(), o.study.photons,
-              o.study.variations ? "on" : "off");
+  std::printf(
+      "pose-robustness: %zu views run (%zu in the design), %d layouts x %d views, patient %s, %g photons "
+      "nominal, variations %s\n",
+      rows.size(), cases.size(), o.study.layouts, o.study.viewsPerLayout, patientName.c_str(), o.study.photons,
+      o.study.variations ? "on" : "off");
   std::printf("  posed %d of %zu unmirrored views (refused %d); with >= 8 in view: %d of %d posed\n", posed,
               rows.size() - mirrored, refused, eightPosed, eight);
   std::printf("  mirrored views reported as mirrored: %d of %d; wrong labels: %d\n", mirroredOk, mirrored, wrong);
   std::printf("  matched (right) vs in view over posed views: %d of %d (%.1f%%)\n", matched, inView,
               inView ? 100.0 * matched / inView : 0.0);
-  std::printf("  T_FG^Source error: rotation median %.3f, max %.3f deg; translation median %.3f, max %.3f mm; "
-              "within 0.5 deg and 1 mm: %d of %d\n",
-              quantile(rot, 0.5), quantile(rot, 1), quantile(trans, 0.5), quantile(trans, 1), within, posed);
+  std::printf(
+      "  T_FG^Source error: rotation median %.3f, max %.3f deg; translation median %.3f, max %.3f mm; "
+      "within 0.5 deg and 1 mm: %d of %d\n",
+      quantile(rot, 0.5), quantile(rot, 1), quantile(trans, 0.5), quantile(trans, 1), within, posed);
   std::printf("  time per view (detect + match + DLT + PnP): median %.1f ms, max %.1f ms\n", 1e3 * quantile(secs, 0.5),
               1e3 * quantile(secs, 1));
 }
 
 void addPoseRobustness(CLI::App& parent) {
   auto o = std::make_shared<RobustnessOptions>();
-  auto* sub = parent.add_subcommand("pose-robustness", "C-arm pose on random valid layouts, geometries and simulator "
-                                                       "variations (one CSV row per view; resumable)");
+  auto* sub = parent.add_subcommand("pose-robustness",
+                                    "C-arm pose on random valid layouts, geometries and simulator "
+                                    "variations (one CSV row per view; resumable)");
   sub->add_option("--layouts", o->study.layouts, "Random valid layouts (the study: 50)")->capture_default_str();
   sub->add_option("--views", o->study.viewsPerLayout, "Views per layout (the study: 20)")->capture_default_str();
   sub->add_option("--seed", o->study.seed, "Seed of the design and the noise")->capture_default_str();
-  sub->add_option("--photons", o->study.photons, "Nominal photons per pixel (before dose control)")->capture_default_str();
-  sub->add_option("--mirrored-every", o->study.mirroredEvery, "Every n-th view stored mirrored (0: none)")->capture_default_str();
+  sub->add_option("--photons", o->study.photons, "Nominal photons per pixel (before dose control)")
+      ->capture_default_str();
+  sub->add_option("--mirrored-every", o->study.mirroredEvery, "Every n-th view stored mirrored (0: none)")
+      ->capture_default_str();
   sub->add_option("--csv", o->csv, "CSV of rows; rows already in it are not run again");
   sub->add_option("--ct", o->ct, "Patient CT (HU); default air (the frame alone)")->check(CLI::ExistingFile);
   sub->add_flag("--torso", o->torso, "The digital torso phantom (183x140x200 at 1.6x1.6x2 mm) as the patient");
-  sub->add_flag("--no-variations", o->noVariations, "The default simulator (bundled coil loops, aluminium, no scatter/MTF)");
+  sub->add_flag("--no-variations", o->noVariations,
+                "The default simulator (bundled coil loops, aluminium, no scatter/MTF)");
   sub->add_option("--threads", o->study.threads, "Threads (0 = all cores)");
   sub->callback([o] { run(*o); });
 }

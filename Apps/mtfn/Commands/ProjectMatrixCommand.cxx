@@ -80,7 +80,8 @@ void run(const ProjectOptions& o) {
 
 void addProjectMatrixCommand(CLI::App& app) {
   auto o = std::make_shared<ProjectOptions>();
-  auto* sub = app.add_subcommand("project-matrix", "DLT projection matrix from 2D-3D pairs (CSV u,v,x,y,z), decomposed");
+  auto* sub =
+      app.add_subcommand("project-matrix", "DLT projection matrix from 2D-3D pairs (CSV u,v,x,y,z), decomposed");
   sub->add_option("--points", o->points, "pairs.csv with header u,v,x,y,z (px, mm)")->required();
   sub->add_option("--carm", o->carm, "carm.json: also solve PnP with its nominal intrinsics");
   sub->callback([o] { run(*o); });

@@ -27,9 +27,9 @@ nlohmann::json optionalJson(const std::optional<double>& v) { return v ? nlohman
 
 const char* shapeName(MonitorCrop::Shape s) {
   switch (s) {
-  case MonitorCrop::Shape::Rectangle: return "rectangle";
-  case MonitorCrop::Shape::Circle: return "circle";
-  case MonitorCrop::Shape::Irregular: return "irregular";
+    case MonitorCrop::Shape::Rectangle: return "rectangle";
+    case MonitorCrop::Shape::Circle: return "circle";
+    case MonitorCrop::Shape::Irregular: return "irregular";
   }
   return "irregular";
 }
@@ -57,7 +57,8 @@ void run(const ReadMonitorOptions& o) {
     for (const LayoutSearchLine& l : found.lines)
       search.push_back({{"box", rectJson(l.box)}, {"text", l.text}, {"kind", l.kind}});
     if (found.layout.fields.empty())
-      throw ProcessingError(o.frame + ": no known label (SID, LAO/RAO, CRA/CAU, KRA/KAU, zoom) found outside the "
+      throw ProcessingError(o.frame +
+                            ": no known label (SID, LAO/RAO, CRA/CAU, KRA/KAU, zoom) found outside the "
                             "fluoroscopic region; give a layout with --layout");
     layout = found.layout;
     log("layout found: " + std::to_string(layout.fields.size()) + " field(s)");
@@ -116,7 +117,8 @@ void run(const ReadMonitorOptions& o) {
   // Flagged when the SID or an angle of the layout was not read validly from this frame.
   for (const FieldReading& f : reading.fields)
     if ((f.kind == MonitorFieldKind::Sid || f.kind == MonitorFieldKind::Primary ||
-         f.kind == MonitorFieldKind::Secondary) && !f.valid)
+         f.kind == MonitorFieldKind::Secondary) &&
+        !f.valid)
       setExitCode(Flagged);
 }
 

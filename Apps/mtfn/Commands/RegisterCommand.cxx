@@ -19,16 +19,16 @@
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
 #include "IO/ImageIO.h"
-#include "IO/VolumeIO.h"
 #include "IO/JsonFields.h"
+#include "IO/VolumeIO.h"
 #include "Registration/CaseRegistration.h"
 
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 #include <memory>
 #include <sstream>
-#include <iostream>
 
 namespace mtfn::cli {
 namespace {
@@ -64,7 +64,8 @@ void reportCancelled(const std::string& method, const ScopedSignalCancellation& 
 }
 
 struct RegisterOptions {
-  std::string caseDir, out, method = "ours", correction, carmPose, maskOut, saveCorrection, maskParts = "fiducials,coils,plates";
+  std::string caseDir, out, method = "ours", correction, carmPose, maskOut, saveCorrection,
+                            maskParts = "fiducials,coils,plates";
   std::string weighting; ///< PGNCC patch weighting of both stages; empty = the default (signal)
   bool json = false, keepFrame = false, decompose = false;
   int threads = 0, population = 0;
@@ -86,7 +87,8 @@ void run(const RegisterOptions& o) {
   ro.intensity.threads = o.threads;
   if (o.population > 0) ro.intensity.populationSize = ro.naivePopulation = o.population;
   if (!o.searchMm.empty()) ro.intensity.searchHalfWidthMm = Vec2(o.searchMm[0], o.searchMm[1]);
-  if (!o.weighting.empty()) ro.intensity.coarseWeighting = ro.intensity.fineWeighting = parsePatchWeighting(o.weighting);
+  if (!o.weighting.empty())
+    ro.intensity.coarseWeighting = ro.intensity.fineWeighting = parsePatchWeighting(o.weighting);
   ro.maskFrame = !o.keepFrame && o.maskParts != "none";
   ro.mask.fiducials = o.maskParts.find("fiducials") != std::string::npos;
   ro.mask.coils = o.maskParts.find("coils") != std::string::npos;
@@ -118,9 +120,7 @@ void run(const RegisterOptions& o) {
       cv::Mat m;
       rep.intensity->mask.convertTo(m, CV_32F);
       writeImage(m, o.maskOut, ImageDepth::UInt8);
-    }
-    else
-      log("note: no similarity mask was used, " + o.maskOut + " not written");
+    } else log("note: no similarity mask was used, " + o.maskOut + " not written");
   }
   for (const auto& n : rep.notes) log("note: " + n);
   if (rep.intensity) {
@@ -137,8 +137,11 @@ void run(const RegisterOptions& o) {
   }
   if (!r.PatientToSource) throw ProcessingError("register (" + o.method + "): no pose, " + rep.notes.back());
   if (o.json) {
-    nlohmann::json j = {{"method", r.method}, {"status", r.status}, {"flags", r.flags},
-                        {"PatientToSource", jsonfields::toJson(*r.PatientToSource)}, {"result", out}};
+    nlohmann::json j = {{"method", r.method},
+                        {"status", r.status},
+                        {"flags", r.flags},
+                        {"PatientToSource", jsonfields::toJson(*r.PatientToSource)},
+                        {"result", out}};
     if (r.FGToSource) j["FGToSource"] = jsonfields::toJson(*r.FGToSource);
     if (r.similarityCost) j["similarity_cost"] = *r.similarityCost;
     if (r.evaluations) j["evaluations"] = *r.evaluations;

@@ -32,13 +32,13 @@ namespace {
 namespace fs = std::filesystem;
 
 struct ExperimentOptions {
-  std::vector<std::string> cts;        ///< "phantom" (generated in memory) or CT paths
-  std::vector<int> phantomSize;        ///< voxels; default the paper's 365 x 280 x 797
-  std::vector<double> phantomSpacing;  ///< mm; default 0.8 x 0.8 x 0.5
+  std::vector<std::string> cts;       ///< "phantom" (generated in memory) or CT paths
+  std::vector<int> phantomSize;       ///< voxels; default the paper's 365 x 280 x 797
+  std::vector<double> phantomSpacing; ///< mm; default 0.8 x 0.8 x 0.5
   bool full = false;
   std::string csv, keepCases, methods, targetsFile;
-  std::vector<double> range;           ///< angles (deg) or SID (mm): LO HI STEP
-  int seeds = 0;                       ///< cases per grid point (0: 1 quick, the experiment's full count)
+  std::vector<double> range; ///< angles (deg) or SID (mm): LO HI STEP
+  int seeds = 0;             ///< cases per grid point (0: 1 quick, the experiment's full count)
   std::uint64_t seed = 1;
   double initErrorMm = 5, initErrorDeg = 3;
   double photons = 2000;
@@ -52,23 +52,23 @@ struct ExperimentOptions {
   /// ours' CMA-ES spread per axis (deg, mm; depth twice the mm); 0 = the default (3 deg, 5 mm).
   /// Size it from the expected error: the box is +-4 of it.
   double coarseSigmaDeg = 0, coarseSigmaMm = 0;
-  int fineLevel = 0, fineRadius = 0; ///< stage 2's level and PGNCC patch radius (0: the defaults, 4 and 16)
-  double coarseTolX = 0;             ///< CMA-ES tolX in sigmas (0: the default)
-  double fineXtol = 0;               ///< BOBYQA xtol_rel (0: the default)
+  int fineLevel = 0, fineRadius = 0;    ///< stage 2's level and PGNCC patch radius (0: the defaults, 4 and 16)
+  double coarseTolX = 0;                ///< CMA-ES tolX in sigmas (0: the default)
+  double fineXtol = 0;                  ///< BOBYQA xtol_rel (0: the default)
   std::string weighting, fineWeighting; ///< PGNCC patch weighting, both stages / stage 2 ("": the default, signal)
   /// ours: stage 0's translation grid half-widths (Source x, y; mm). Empty: off, except for
   /// movement, where it covers the movement: half the extent plus the init error.
   std::vector<double> searchMm;
-  int count = 0;                       ///< movement / deepfluoro cases (0: the mode's default)
-  std::string axis = "both";           ///< angles: lao-rao | cra-cau | both
-  std::vector<double> extent{30, 50};  ///< movement: X (left-right) and Z (head-feet) extent, mm
+  int count = 0;                      ///< movement / deepfluoro cases (0: the mode's default)
+  std::string axis = "both";          ///< angles: lao-rao | cra-cau | both
+  std::vector<double> extent{30, 50}; ///< movement: X (left-right) and Z (head-feet) extent, mm
   double maxRotationDeg = 5;
-  std::string initFrom = "unmoved";    ///< movement: the start before or after the movement
-  std::vector<double> maxError{20, 10}; ///< capture range: largest init error, mm and deg
-  int levels = 0;                      ///< capture range: error levels from 0 to maxError
-  double angleRange = 25;              ///< deepfluoro: +- deg on both axes
+  std::string initFrom = "unmoved";        ///< movement: the start before or after the movement
+  std::vector<double> maxError{20, 10};    ///< capture range: largest init error, mm and deg
+  int levels = 0;                          ///< capture range: error levels from 0 to maxError
+  double angleRange = 25;                  ///< deepfluoro: +- deg on both axes
   std::vector<double> sidRange{900, 1250}; ///< deepfluoro: mm
-  bool withFrame = false;              ///< deepfluoro: render the frame and take the C-arm pose by PnP
+  bool withFrame = false;                  ///< deepfluoro: render the frame and take the C-arm pose by PnP
 };
 
 std::string fmt(double v, int digits = 4) {
@@ -84,7 +84,9 @@ std::string fmt(double v, int digits = 4) {
 std::string applyRegistrationOptions(const ExperimentOptions& o, CaseRegistrationOptions& r) {
   FluoroCTRegistrationOptions& in = r.intensity;
   std::string v;
-  auto add = [&](const std::string& name, const std::string& value) { v += (v.empty() ? "" : ";") + name + "=" + value; };
+  auto add = [&](const std::string& name, const std::string& value) {
+    v += (v.empty() ? "" : ";") + name + "=" + value;
+  };
   if (o.population > 0) {
     in.populationSize = r.naivePopulation = o.population;
     add("pop", std::to_string(o.population));
@@ -280,14 +282,24 @@ void keepCase(const SimulatedCase& sc, const LoadedCT& ct, const std::string& ro
   content.results.assign(sc.results.begin(), sc.results.end());
   writeCase(dir.string(), content);
   const auto& s = sc.c->scenario;
-  nlohmann::json j = {{"format", "mtfn-study-case/1"}, {"key", sc.c->key()}, {"experiment", sc.c->experiment},
-                      {"ct", ct.path.empty() ? ctFile.string() : ct.path}, {"primary_deg", s.primaryDeg},
-                      {"secondary_deg", s.secondaryDeg}, {"sid", sc.c->sid}, {"sod", s.sod},
-                      {"patient_shift", {s.patientShift.x(), s.patientShift.y(), s.patientShift.z()}},
-                      {"patient_rotation_deg", {s.patientRotationDeg.x(), s.patientRotationDeg.y(), s.patientRotationDeg.z()}},
-                      {"init_before_movement", sc.c->initBeforeMovement}, {"init_error_mm", s.initErrorMm},
-                      {"init_error_deg", s.initErrorDeg}, {"seed", s.seed}, {"photons", sc.c->photons},
-                      {"reference", sc.c->reference}, {"projector", "siddon"}};
+  nlohmann::json j = {
+      {"format", "mtfn-study-case/1"},
+      {"key", sc.c->key()},
+      {"experiment", sc.c->experiment},
+      {"ct", ct.path.empty() ? ctFile.string() : ct.path},
+      {"primary_deg", s.primaryDeg},
+      {"secondary_deg", s.secondaryDeg},
+      {"sid", sc.c->sid},
+      {"sod", s.sod},
+      {"patient_shift", {s.patientShift.x(), s.patientShift.y(), s.patientShift.z()}},
+      {"patient_rotation_deg", {s.patientRotationDeg.x(), s.patientRotationDeg.y(), s.patientRotationDeg.z()}},
+      {"init_before_movement", sc.c->initBeforeMovement},
+      {"init_error_mm", s.initErrorMm},
+      {"init_error_deg", s.initErrorDeg},
+      {"seed", s.seed},
+      {"photons", sc.c->photons},
+      {"reference", sc.c->reference},
+      {"projector", "siddon"}};
   writeTextAtomically((dir / "study.json").string(), j.dump(2) + "\n");
 }
 
@@ -394,9 +406,10 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
         if (c.reference) designated = c.key();
       referenceNotes.push_back(
           "pose-only (" + label + "): designated reference " + designated + "; correction T_Patient^FG " +
-          (correctionCase.empty() ? std::string("not available (no 'ours' result with a PnP pose)")
-                                  : "from the 'ours' result of " +
-                                        (correctionCase == designated ? std::string("the reference") : correctionCase)));
+          (correctionCase.empty()
+               ? std::string("not available (no 'ours' result with a PnP pose)")
+               : "from the 'ours' result of " +
+                     (correctionCase == designated ? std::string("the reference") : correctionCase)));
     }
     std::set<std::string> keys;
     for (const StudyCase& c : cases) keys.insert(c.key());
@@ -415,8 +428,12 @@ void addCommon(CLI::App* sub, ExperimentOptions& o) {
   sub->add_option("--ct", o.cts,
                   "CT(s) to simulate from (repeatable): a CT file/DICOM folder, or 'phantom' = the endoleak-like torso "
                   "generated in memory (default)");
-  sub->add_option("--phantom-size", o.phantomSize, "Phantom grid NX NY NZ (default 183 140 399; --full: the paper's 365 280 797)")->expected(3);
-  sub->add_option("--phantom-spacing", o.phantomSpacing, "Phantom spacing SX SY SZ, mm (default 1.6 1.6 1.0; --full: 0.8 0.8 0.5)")->expected(3);
+  sub->add_option("--phantom-size", o.phantomSize,
+                  "Phantom grid NX NY NZ (default 183 140 399; --full: the paper's 365 280 797)")
+      ->expected(3);
+  sub->add_option("--phantom-spacing", o.phantomSpacing,
+                  "Phantom spacing SX SY SZ, mm (default 1.6 1.6 1.0; --full: 0.8 0.8 0.5)")
+      ->expected(3);
   sub->add_flag("--full", o.full, "The paper-sized grid (long; resumable with --csv)");
   sub->add_option("--csv", o.csv, "CSV of rows (one per case and method); rows already in it are not run again");
   sub->add_option("--keep-cases", o.keepCases, "Write each case folder (fluoro, truth, result_<method>.json) here");
@@ -440,14 +457,16 @@ void addCommon(CLI::App* sub, ExperimentOptions& o) {
   sub->add_option("--coarse-sigma-mm", o.coarseSigmaMm,
                   "ours: CMA-ES spread per in-plane axis, mm, twice that in depth (default 5, 5, 5)")
       ->check(CLI::NonNegativeNumber);
-  sub->add_option("--coarse-tolx", o.coarseTolX, "ours: CMA-ES stops when every spread is below this many sigmas (default 0.15)")
+  sub->add_option("--coarse-tolx", o.coarseTolX,
+                  "ours: CMA-ES stops when every spread is below this many sigmas (default 0.15)")
       ->check(CLI::PositiveNumber);
   sub->add_option("--search-mm", o.searchMm,
                   "ours: translation grid before CMA-ES, half-widths Source x y, mm (0 0 = off; default off, "
                   "movement: half the extent plus the init error)")
       ->expected(2)
       ->check(CLI::NonNegativeNumber);
-  sub->add_option("--fine-xtol", o.fineXtol, "ours: BOBYQA's final trust radius relative to its initial step (default 0.02)")
+  sub->add_option("--fine-xtol", o.fineXtol,
+                  "ours: BOBYQA's final trust radius relative to its initial step (default 0.02)")
       ->check(CLI::PositiveNumber);
   sub->add_option("--fine-level", o.fineLevel, "Stage 2 (BOBYQA) level (default 4)")->check(CLI::Range(1, 16));
   sub->add_option("--fine-radius", o.fineRadius, "Stage 2 PGNCC patch radius, px at its level (default 16)")
@@ -483,7 +502,9 @@ void addMovement(CLI::App& parent) {
   auto* sub = parent.add_subcommand("movement", "Registration after patient movement on the table (paper Table III)");
   addCommon(sub, *o);
   sub->add_option("--count", o->count, "Movements (default 5; --full: 31)");
-  sub->add_option("--extent", o->extent, "Shift extent X (left-right) Z (head-feet), mm")->expected(2)->capture_default_str();
+  sub->add_option("--extent", o->extent, "Shift extent X (left-right) Z (head-feet), mm")
+      ->expected(2)
+      ->capture_default_str();
   sub->add_option("--max-rotation", o->maxRotationDeg, "Largest rotation, deg")->capture_default_str();
   sub->add_option("--init-from", o->initFrom,
                   "unmoved: start from the alignment before the movement (paper); moved: from the moved truth")

@@ -1,8 +1,8 @@
 // mtfn roadmap: the tracked tool drawn on a case's fluoroscopic frame (2D navigation).
 #include "CommandSupport.h"
 
-#include "IO/CalibrationFiles.h"
 #include "Core/Error.h"
+#include "IO/CalibrationFiles.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
 #include "IO/ImageIO.h"
@@ -56,10 +56,13 @@ void run(const RoadmapOptions& o) {
 void addRoadmapCommand(CLI::App& app) {
   auto o = std::make_shared<RoadmapOptions>();
   auto* sub = app.add_subcommand("roadmap", "Draw the tracked tool on a case's fluoroscopic frame (2D navigation)");
-  sub->add_option("case", o->caseDir, "Evaluation case folder (its fluoro image)")->required()->check(CLI::ExistingDirectory);
+  sub->add_option("case", o->caseDir, "Evaluation case folder (its fluoro image)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   sub->add_option("--pose", o->pose, "result.json of `mtfn pose` (its P)")->required();
   sub->add_option("--calibration", o->calibration, "TrackerToFG.json of `mtfn calibrate-tracker`")->required();
-  sub->add_option("--tool-pose", o->toolPose, "JSON with the tool's transform, e.g. {\"NeedleToTracker\": 4x4}")->required();
+  sub->add_option("--tool-pose", o->toolPose, "JSON with the tool's transform, e.g. {\"NeedleToTracker\": 4x4}")
+      ->required();
   sub->add_option("--tool", o->tool, "Name of that transform")->capture_default_str();
   sub->add_option("--tip", o->tip, "Tip calibration (mtfn calibrate-pivot output); default: tip at the sensor origin");
   sub->add_option("--shaft-mm", o->shaftMm, "Shaft point distance behind the tip, mm")->capture_default_str();

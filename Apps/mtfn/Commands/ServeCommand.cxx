@@ -49,8 +49,9 @@ void run(const ServeOptions& o) {
   std::string names;
   for (const auto& [name, track] : replay.sequence().transforms) names += (names.empty() ? "" : ", ") + name;
   const auto& im = replay.images();
-  log("serving " + o.recording + ": " + std::to_string(replay.sequence().frameCount) + " frames over " + fixed(replay.duration(), 2) +
-      " s; images: " + (im.hasImages() ? std::to_string(im.width) + "x" + std::to_string(im.height) + " as Image_Reference" : "none") +
+  log("serving " + o.recording + ": " + std::to_string(replay.sequence().frameCount) + " frames over " +
+      fixed(replay.duration(), 2) + " s; images: " +
+      (im.hasImages() ? std::to_string(im.width) + "x" + std::to_string(im.height) + " as Image_Reference" : "none") +
       "; transforms: " + (names.empty() ? "none" : names));
   log("listening on " + o.address + ":" + std::to_string(server.port()) + (o.loop ? " (looping; Ctrl-C stops)" : ""));
   g_stop = false;
@@ -61,7 +62,8 @@ void run(const ServeOptions& o) {
   if (o.duration > 0)
     timer = std::thread([&] {
       const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.duration);
-      while (!g_stop && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      while (!g_stop && std::chrono::steady_clock::now() < end)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
       g_stop = true;
     });
   if (o.waitForClient) log("waiting for a client");
@@ -80,16 +82,23 @@ void run(const ServeOptions& o) {
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   if (o.json) {
-    nlohmann::json j{{"recording", o.recording},   {"address", o.address},         {"port", server.port()},
-                     {"frames", rs.frames},        {"images", rs.images},          {"transforms", rs.transforms},
-                     {"invalid_transforms", rs.invalidTransforms}, {"loops", rs.loops}, {"seconds", rs.seconds},
-                     {"clients_accepted", ss.accepted}, {"dropped_messages", ss.dropped}};
+    nlohmann::json j{{"recording", o.recording},
+                     {"address", o.address},
+                     {"port", server.port()},
+                     {"frames", rs.frames},
+                     {"images", rs.images},
+                     {"transforms", rs.transforms},
+                     {"invalid_transforms", rs.invalidTransforms},
+                     {"loops", rs.loops},
+                     {"seconds", rs.seconds},
+                     {"clients_accepted", ss.accepted},
+                     {"dropped_messages", ss.dropped}};
     std::cout << j.dump() << std::endl;
   } else {
     std::cout << "sent " << rs.frames << " frames (" << rs.images << " images, " << rs.transforms << " transforms, "
-              << rs.invalidTransforms << " with a status other than OK, to version-2 clients only) in " << fixed(rs.seconds, 2)
-              << " s, " << rs.loops << " pass" << (rs.loops == 1 ? "" : "es") << "; " << ss.accepted << " clients, "
-              << ss.dropped << " messages dropped for slow clients\n";
+              << rs.invalidTransforms << " with a status other than OK, to version-2 clients only) in "
+              << fixed(rs.seconds, 2) << " s, " << rs.loops << " pass" << (rs.loops == 1 ? "" : "es") << "; "
+              << ss.accepted << " clients, " << ss.dropped << " messages dropped for slow clients\n";
   }
 }
 
@@ -103,10 +112,14 @@ void addServeCommand(CLI::App& app) {
   cmd->add_option("RECORDING", o->recording, "Plus sequence file (.igs.mha, .seq.mha; raw or zlib-compressed)")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--port", o->port, "TCP port (0: any free port, printed)")->capture_default_str()->check(CLI::Range(0, 65535));
+  cmd->add_option("--port", o->port, "TCP port (0: any free port, printed)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
   cmd->add_option("--address", o->address, "Address to listen on (0.0.0.0: every interface)")->capture_default_str();
   cmd->add_flag("--loop", o->loop, "Start again after the last frame, until stopped");
-  cmd->add_option("--speed", o->speed, "Playback rate relative to the recording")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--speed", o->speed, "Playback rate relative to the recording")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--duration", o->duration, "Stop after this many seconds (0: at the end of the recording)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);

@@ -28,7 +28,7 @@ namespace fs = std::filesystem;
 struct SessionOptions {
   std::string ct, out, frameFile;
   double duration = 8, trackerRate = 40, monitorFps = 10, sid = 1000, sod = 600, pixelSpacing = 0.58, photons = 2000;
-  double insertStart = 1, insertEnd = -1;  // -1: duration - 1
+  double insertStart = 1, insertEnd = -1; // -1: duration - 1
   int size = 512;
   std::vector<double> shots{0.0, 4.0}, shotPrimary, entry, target;
   double primary = 0, secondary = 0;
@@ -57,12 +57,17 @@ Mat3 needleOrientation(const Vec3& direction) {
 }
 
 void run(const SessionOptions& o) {
-  if (o.duration <= 0 || o.trackerRate <= 0 || o.monitorFps <= 0) throw InputError("duration and rates must be positive");
-  if (o.monitorFps > o.trackerRate) throw InputError("--monitor-fps must not exceed --tracker-rate (one image per tracker frame at most)");
+  if (o.duration <= 0 || o.trackerRate <= 0 || o.monitorFps <= 0)
+    throw InputError("duration and rates must be positive");
+  if (o.monitorFps > o.trackerRate)
+    throw InputError("--monitor-fps must not exceed --tracker-rate (one image per tracker frame at most)");
   if (o.shots.empty()) throw InputError("--shots: at least one X-ray shot");
   for (double t : o.shots)
-    if (t < 0 || t >= o.duration) throw InputError("--shots: " + std::to_string(t) + " s is outside the session's 0 .. " + std::to_string(o.duration) + " s");
-  if (!o.shotPrimary.empty() && o.shotPrimary.size() != o.shots.size()) throw InputError("--shot-primary needs one angle per shot");
+    if (t < 0 || t >= o.duration)
+      throw InputError("--shots: " + std::to_string(t) + " s is outside the session's 0 .. " +
+                       std::to_string(o.duration) + " s");
+  if (!o.shotPrimary.empty() && o.shotPrimary.size() != o.shots.size())
+    throw InputError("--shot-primary needs one angle per shot");
   const double insertEnd = o.insertEnd < 0 ? o.duration - 1 : o.insertEnd;
   if (!(insertEnd > o.insertStart)) throw InputError("--insert-end must come after --insert-start");
   fs::create_directories(o.out);
@@ -74,10 +79,17 @@ void run(const SessionOptions& o) {
   const Vec3 target = o.target.empty() ? ct.center() : Vec3(o.target[0], o.target[1], o.target[2]);
   const Vec3 entry = o.entry.empty() ? target + Vec3(30, -60, 20) : Vec3(o.entry[0], o.entry[1], o.entry[2]);
   if ((target - entry).norm() < 1) throw InputError("--entry and --target are the same point");
-  const FrameDefinition frame = readFrame(o.frameFile.empty() ? resourcesDir() + "/Frames/MountingFrame19.frame.json" : o.frameFile);
+  const FrameDefinition frame =
+      readFrame(o.frameFile.empty() ? resourcesDir() + "/Frames/MountingFrame19.frame.json" : o.frameFile);
 
   // The shots: one evaluation case folder each (C-arm pose, truth, fluoro counts).
-  struct Shot { double time; std::string dir; cv::Mat monitor; Mat4 FGToSource, patientToSource; double primary; };
+  struct Shot {
+    double time;
+    std::string dir;
+    cv::Mat monitor;
+    Mat4 FGToSource, patientToSource;
+    double primary;
+  };
   std::vector<Shot> shots;
   Mat4 patientToFG = Mat4::Identity();
   for (size_t k = 0; k < o.shots.size(); ++k) {
@@ -113,7 +125,7 @@ void run(const SessionOptions& o) {
   const Mat4 trackerToFG = simulatedTrackerToFG();
   const Mat4 fgToTracker = invertRigid(trackerToFG);
   const Mat3 R = needleOrientation(target - entry);
-  const Mat4 referenceToTracker = fgToTracker * makeTranslation(Vec3(0, 70, 12));  // a sensor on the frame
+  const Mat4 referenceToTracker = fgToTracker * makeTranslation(Vec3(0, 70, 12)); // a sensor on the frame
   const int n = int(std::floor(o.duration * o.trackerRate + 1e-9));
   const int every = std::max(1, int(std::lround(o.trackerRate / o.monitorFps)));
   PlusSequence seq;
@@ -125,7 +137,7 @@ void run(const SessionOptions& o) {
   needle.status.assign(size_t(n), "OK");
   reference.matrices.assign(size_t(n), referenceToTracker);
   reference.status.assign(size_t(n), "OK");
-  const double t0 = 100;  // recording clock, s
+  const double t0 = 100; // recording clock, s
   for (int f = 0; f < n; ++f) {
     const double t = f / o.trackerRate;
     seq.timestamps[size_t(f)] = t0 + t;
@@ -144,13 +156,17 @@ void run(const SessionOptions& o) {
   const std::string seqPath = (fs::path(o.out) / "session.igs.mha").string();
   {
     ScopedTimer t("wrote " + seqPath);
-    writePlusSequenceWithImages(seq, o.size, o.size, CV_8UC1, Vec3(o.pixelSpacing, o.pixelSpacing, 1), monitorAt, seqPath, true);
+    writePlusSequenceWithImages(seq, o.size, o.size, CV_8UC1, Vec3(o.pixelSpacing, o.pixelSpacing, 1), monitorAt,
+                                seqPath, true);
   }
 
   nlohmann::json shotsJson = nlohmann::json::array();
   for (const auto& s : shots)
-    shotsJson.push_back({{"time_s", s.time}, {"timestamp", t0 + s.time}, {"case", fs::path(s.dir).filename().string()},
-                         {"primary_deg", s.primary}, {"FGToSource", jsonfields::toJson(s.FGToSource)},
+    shotsJson.push_back({{"time_s", s.time},
+                         {"timestamp", t0 + s.time},
+                         {"case", fs::path(s.dir).filename().string()},
+                         {"primary_deg", s.primary},
+                         {"FGToSource", jsonfields::toJson(s.FGToSource)},
                          {"PatientToSource", jsonfields::toJson(s.patientToSource)}});
   const nlohmann::json session{
       {"format", "mtfn-session/1"},
@@ -160,25 +176,36 @@ void run(const SessionOptions& o) {
       {"tracker_rate_hz", o.trackerRate},
       {"monitor_fps", o.monitorFps},
       {"image_device", "Image_Reference"},
-      {"monitor", {{"image_size", {o.size, o.size}}, {"pixel_spacing", {o.pixelSpacing, o.pixelSpacing}}, {"i0", 255},
-                   {"gamma", kMonitorGamma}, {"polarity", "attenuating_dark"},
-                   {"line_integral", "-ln(v / i0) / gamma"}, {"fluoro_region", {0, 0, o.size, o.size}}}},
+      {"monitor",
+       {{"image_size", {o.size, o.size}},
+        {"pixel_spacing", {o.pixelSpacing, o.pixelSpacing}},
+        {"i0", 255},
+        {"gamma", kMonitorGamma},
+        {"polarity", "attenuating_dark"},
+        {"line_integral", "-ln(v / i0) / gamma"},
+        {"fluoro_region", {0, 0, o.size, o.size}}}},
       {"TrackerToFG", jsonfields::toJson(trackerToFG)},
       {"PatientToFG", jsonfields::toJson(patientToFG)},
       {"NeedleTipToNeedle", jsonfields::toJson(Mat4::Identity())},
-      {"needle", {{"tool", "NeedleToTracker"}, {"entry_ct_mm", {entry.x(), entry.y(), entry.z()}},
-                  {"target_ct_mm", {target.x(), target.y(), target.z()}}, {"insert_start_s", o.insertStart},
-                  {"insert_end_s", insertEnd},
-                  {"tip", "entry + clamp((t - insert_start_s) / (insert_end_s - insert_start_s), 0, 1) (target - entry), t = timestamp - first_timestamp"}}},
-      {"reference", {{"tool", "ReferenceToTracker"}, {"ReferenceToFG", jsonfields::toJson(makeTranslation(Vec3(0, 70, 12)))}}},
+      {"needle",
+       {{"tool", "NeedleToTracker"},
+        {"entry_ct_mm", {entry.x(), entry.y(), entry.z()}},
+        {"target_ct_mm", {target.x(), target.y(), target.z()}},
+        {"insert_start_s", o.insertStart},
+        {"insert_end_s", insertEnd},
+        {"tip",
+         "entry + clamp((t - insert_start_s) / (insert_end_s - insert_start_s), 0, 1) (target - entry), t = timestamp - first_timestamp"}}},
+      {"reference",
+       {{"tool", "ReferenceToTracker"}, {"ReferenceToFG", jsonfields::toJson(makeTranslation(Vec3(0, 70, 12)))}}},
       {"shots", shotsJson}};
   writeTextAtomically((fs::path(o.out) / "session.json").string(), session.dump(2) + "\n");
   if (o.json) {
-    std::cout << nlohmann::json{{"out", o.out}, {"recording", seqPath}, {"frames", n}, {"shots", shots.size()}}.dump() << std::endl;
+    std::cout << nlohmann::json{{"out", o.out}, {"recording", seqPath}, {"frames", n}, {"shots", shots.size()}}.dump()
+              << std::endl;
   } else {
-    std::cout << "session " << seqPath << ": " << n << " tracker frames at " << o.trackerRate << " Hz over " << o.duration
-              << " s, monitor at " << o.monitorFps << " fps showing " << shots.size() << " X-ray shot(s); truth in "
-              << (fs::path(o.out) / "session.json").string() << "\n";
+    std::cout << "session " << seqPath << ": " << n << " tracker frames at " << o.trackerRate << " Hz over "
+              << o.duration << " s, monitor at " << o.monitorFps << " fps showing " << shots.size()
+              << " X-ray shot(s); truth in " << (fs::path(o.out) / "session.json").string() << "\n";
   }
 }
 
@@ -199,15 +226,22 @@ void addSimulateSessionCommand(CLI::App& app) {
   cmd->add_option("--shot-primary", o->shotPrimary, "C-arm primary angle of each shot, deg (default: --primary)");
   cmd->add_option("--primary", o->primary, "C-arm primary angle, deg (LAO > 0)")->capture_default_str();
   cmd->add_option("--secondary", o->secondary, "C-arm secondary angle, deg (CRA > 0)")->capture_default_str();
-  cmd->add_option("--entry", o->entry, "Needle entry point X Y Z (CT LPS mm; default: target + (30, -60, 20))")->expected(3);
+  cmd->add_option("--entry", o->entry, "Needle entry point X Y Z (CT LPS mm; default: target + (30, -60, 20))")
+      ->expected(3);
   cmd->add_option("--target", o->target, "Needle target X Y Z (CT LPS mm; default: the CT centre)")->expected(3);
   cmd->add_option("--insert-start", o->insertStart, "When the needle leaves the entry point, s")->capture_default_str();
   cmd->add_option("--insert-end", o->insertEnd, "When it reaches the target, s (default: duration - 1)");
-  cmd->add_option("--size", o->size, "Monitor image width = height, px")->capture_default_str()->check(CLI::Range(16, 4096));
-  cmd->add_option("--pixel-spacing", o->pixelSpacing, "mm per pixel at the detector")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--size", o->size, "Monitor image width = height, px")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 4096));
+  cmd->add_option("--pixel-spacing", o->pixelSpacing, "mm per pixel at the detector")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--sid", o->sid, "Source-image distance, mm")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--sod", o->sod, "Source-isocentre distance, mm")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--photons", o->photons, "Photons per pixel without attenuation")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--photons", o->photons, "Photons per pixel without attenuation")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", o->seed, "Noise seed")->capture_default_str();
   cmd->add_flag("--json", o->json, "One JSON line on stdout");
   cmd->callback([o] { run(*o); });
