@@ -1,6 +1,8 @@
 #pragma once
 // Plain values of an evaluation case and of the project's JSON files (Docs/Formats.md).
 // Readers and writers live in IO/CaseIO.h; nothing here touches a file.
+#include "Case/RegistrationMethod.h"
+#include "Case/RegistrationStatus.h"
 #include "Geometry/CArmCamera.h"
 
 #include <algorithm>
@@ -95,8 +97,8 @@ struct CaseTruth {
 
 /// result.json (fields a command cannot produce are left empty and not written).
 struct RegistrationResult {
-  std::string method;        ///< "pose" | "ours" | "naive" | "pose-only"
-  std::string status = "ok"; ///< "ok" | "flagged" | "fallback_naive" | "failed"
+  RegistrationMethod method = RegistrationMethod::Ours;
+  RegistrationStatus status = RegistrationStatus::Ok; ///< never Cancelled in a file
   std::vector<std::string> flags;
   std::optional<Mat4> FGToSource;
   std::optional<Mat34> P;

@@ -62,11 +62,11 @@ CaseRegistrationReport registerCaseDecomposed(const CaseImage& image, const Leve
     r.reprojectionRmsPx = est->dlt ? est->dlt->rmsPx : est->pnpRmsPx;
     r.P = est->projection(cam);
     r.flags.insert(r.flags.begin(), est->flags.begin(), est->flags.end());
-    if (!est->flags.empty() && r.status == "ok") r.status = "flagged";
+    if (!est->flags.empty() && r.status == RegistrationStatus::Ok) r.status = RegistrationStatus::Flagged;
     if (*r.reprojectionRmsPx > options.suspectRmsPx &&
         std::find(r.flags.begin(), r.flags.end(), "registration_suspect") == r.flags.end()) {
       r.flags.push_back("registration_suspect");
-      if (r.status == "ok") r.status = "flagged";
+      if (r.status == RegistrationStatus::Ok) r.status = RegistrationStatus::Flagged;
       rep.notes.push_back("PnP reprojection RMS " + std::to_string(*r.reprojectionRmsPx) + " px above " +
                           std::to_string(options.suspectRmsPx) + " px");
     }

@@ -148,7 +148,7 @@ private:
   bool wants(RegistrationMethod m) const {
     return std::find(o_.methods.begin(), o_.methods.end(), m) != o_.methods.end();
   }
-  bool isDone(const StudyCase& c, RegistrationMethod m) const { return cb_.done && cb_.done(c, methodName(m)); }
+  bool isDone(const StudyCase& c, RegistrationMethod m) const { return cb_.done && cb_.done(c, m); }
   void say(const std::string& m) const {
     if (cb_.log) cb_.log(m);
   }
@@ -234,7 +234,7 @@ private:
     const StudyCase& c = *sc.c;
     StudyRow row;
     row.c = c;
-    row.method = methodName(m);
+    row.method = m;
     row.nTargets = static_cast<int>(sc.targets.size());
     CaseRegistrationOptions ro = o_.registration;
     ro.method = m;
@@ -244,7 +244,7 @@ private:
     }
     if (m == RegistrationMethod::PoseOnly) {
       if (!outcome_.correctionPatientToFG) {
-        row.status = statusName(RegistrationStatus::Failed);
+        row.status = RegistrationStatus::Failed;
         row.flags = {"no_correction"};
         say("  pose-only: no correction (" + correctionNote_ + ")");
         emit(row, report);
@@ -260,15 +260,15 @@ private:
     } catch (const InputError& e) {
       // E.g. a start pose whose DRR misses the CT: this method failed on this case, the
       // study goes on (the row says so).
-      row.status = statusName(RegistrationStatus::Failed);
+      row.status = RegistrationStatus::Failed;
       row.flags = {"input_error"};
-      say("  " + row.method + ": " + e.what());
+      say("  " + methodName(row.method) + ": " + e.what());
       row.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
       emit(row, report);
       return true;
     }
     const RegistrationResult& r = rep.result;
-    if (r.status == statusName(RegistrationStatus::Cancelled)) {
+    if (r.status == RegistrationStatus::Cancelled) {
       stopIfCancelled();
       return false;
     }
@@ -281,9 +281,10 @@ private:
     evaluateRow(row, sc, m, r);
     takeCorrection(row, c, r);
     std::string notes;
-    if (r.status != statusName(RegistrationStatus::Ok))
+    if (r.status != RegistrationStatus::Ok)
       for (const auto& n : rep.notes) notes += "; " + n;
-    say("  " + row.method + ": " + row.status + (row.mPD ? ", mPD " + num(*row.mPD, 3) + " mm" : std::string()) +
+    say("  " + methodName(row.method) + ": " + statusName(row.status) +
+        (row.mPD ? ", mPD " + num(*row.mPD, 3) + " mm" : std::string()) +
         (row.mTRE ? ", mTRE " + num(*row.mTRE, 3) + " mm" : std::string()) + ", " + num(row.seconds, 3) + " s" +
         (report ? "" : " (re-run for the pose-only correction, not reported again)") + notes);
     sc.results[row.method] = r;
@@ -296,8 +297,7 @@ private:
     const CArmCamera cam = sc.image.carm.camera();
     if (m == RegistrationMethod::PoseOnly) {
       if (r.PatientToSource) startError(row, sc.targets, cam, sc.poses.patientToSource, *r.PatientToSource);
-    } else if (m == RegistrationMethod::Ours && r.FGToSource &&
-               r.status != statusName(RegistrationStatus::FallbackNaive)) {
+    } else if (m == RegistrationMethod::Ours && r.FGToSource && r.status != RegistrationStatus::FallbackNaive) {
       startError(row, sc.targets, cam, sc.poses.patientToSource, *r.FGToSource * sc.image.initPatientToFG);
     } else {
       startError(row, sc.targets, cam, sc.poses.patientToSource, nominalPatientToSource(sc.image.carm, centre_));
@@ -320,13 +320,13 @@ private:
     // for the right reason).
     const bool samePatient = !reference_ || (c.scenario.patientShift == reference_->scenario.patientShift &&
                                              c.scenario.patientRotationDeg == reference_->scenario.patientRotationDeg);
-    if (row.method != methodName(RegistrationMethod::Ours) || !wants(RegistrationMethod::PoseOnly) ||
+    if (row.method != RegistrationMethod::Ours || !wants(RegistrationMethod::PoseOnly) ||
         outcome_.correctionPatientToFG || !samePatient)
       return;
     // Only a clean result: a flagged PnP (few fiducials, no DLT, an SID mismatch) or a
     // suspect registration would bias every pose-only row (seen: 4 fiducials matched at
     // LAO 30 gave a correction 20 mm off).
-    if (r.status != statusName(RegistrationStatus::Ok)) {
+    if (r.status != RegistrationStatus::Ok) {
       std::string flags;
       for (const auto& f : r.flags) flags += (flags.empty() ? "" : ", ") + f;
       correctionNote_ = "'ours' of " + c.key() + " has status " + r.status + " (" + flags + "), not trusted";
@@ -464,7 +464,7 @@ std::string studyCsvLine(const StudyRow& r) {
   const std::vector<std::string> f = {clean(r.c.experiment),
                                       clean(r.c.ct),
                                       clean(r.c.key()),
-                                      r.method,
+                                      methodName(r.method),
                                       r.c.reference ? "1" : "0",
                                       num(s.primaryDeg),
                                       num(s.secondaryDeg),
@@ -488,7 +488,7 @@ std::string studyCsvLine(const StudyRow& r) {
                                       std::to_string(r.c.detector.width),
                                       std::to_string(r.c.detector.height),
                                       num(r.c.detector.pixelSpacing),
-                                      clean(r.status),
+                                      statusName(r.status),
                                       flags,
                                       std::to_string(r.nTargets),
                                       std::to_string(r.fiducialsUsed),
@@ -535,9 +535,11 @@ std::optional<StudyRow> parseStudyCsvLine(const std::string& line) {
   StudyRow r;
   r.c.experiment = at("experiment");
   r.c.ct = at("ct");
-  r.method = at("method");
-  r.status = at("status");
-  if (r.c.experiment.empty() || at("key").empty() || r.method.empty() || r.status.empty()) return std::nullopt;
+  if (r.c.experiment.empty() || at("key").empty()) return std::nullopt;
+  try {
+    r.method = parseMethod(at("method"));
+    r.status = parseStatus(at("status"));
+  } catch (const InputError&) { return std::nullopt; }
   r.c.reference = flag("reference");
   auto& s = r.c.scenario;
   s.primaryDeg = req("primary_deg");

@@ -82,8 +82,8 @@ struct StudyOptions {
 /// One row: a case registered by one method and evaluated against its truth.
 struct StudyRow {
   StudyCase c;
-  std::string method; ///< "ours" | "naive" | "pose-only"
-  std::string status; ///< result status, or "failed" when the method could not run
+  RegistrationMethod method = RegistrationMethod::Ours;
+  RegistrationStatus status = RegistrationStatus::Ok; ///< the result's, or Failed when the method could not run
   std::vector<std::string> flags;
   int nTargets = 0, fiducialsUsed = 0;
   /// Error of the pose the method started from (ours: PnP x init.json, naive: the nominal
@@ -103,13 +103,13 @@ struct SimulatedCase {
   CaseImage image; ///< fluoro (line integral), carm, frame, init
   CasePoses poses; ///< truth
   std::vector<Vec3> targets;
-  std::map<std::string, RegistrationResult> results; ///< by method name, those run now
+  std::map<RegistrationMethod, RegistrationResult> results; ///< those run now
 };
 
 struct StudyCallbacks {
   /// True when the (case, method) row exists already: it is not run again. A case whose
   /// rows all exist is not rendered.
-  std::function<bool(const StudyCase&, const std::string& method)> done;
+  std::function<bool(const StudyCase&, RegistrationMethod method)> done;
   /// Called with each new row as soon as it exists (rows of one case in method order).
   std::function<void(const StudyRow&)> row;
   /// Called once per rendered case, after its rows.
@@ -157,7 +157,7 @@ std::optional<StudyRow> parseStudyCsvLine(const std::string& line);
 
 /// Summary of rows (one method): what the paper's tables report.
 struct StudySummary {
-  std::string method;
+  RegistrationMethod method = RegistrationMethod::Ours;
   int n = 0, successes = 0;
   /// Mean +- sd over the successful rows (as the paper's tables: a failure's mPD would
   /// swamp the mean; the success rate reports failures), mm.

@@ -252,11 +252,16 @@ Mat4 readFGToSource(const std::string& path) { return rigidField(readJsonFile(pa
 RegistrationResult readResult(const std::string& path) {
   const json j = readJsonFile(path);
   RegistrationResult r;
-  r.method = text(field(j, "method", path), "method", path);
-  r.status = text(field(j, "status", path), "status", path);
-  static const char* statuses[] = {"ok", "flagged", "fallback_naive", "failed"};
-  if (std::find(std::begin(statuses), std::end(statuses), r.status) == std::end(statuses))
-    fail(path, "field 'status' must be one of ok, flagged, fallback_naive, failed");
+  const std::string method = text(field(j, "method", path), "method", path);
+  const std::string status = text(field(j, "status", path), "status", path);
+  try {
+    r.method = parseMethod(method);
+  } catch (const InputError& e) { fail(path, std::string("field 'method': ") + e.what()); }
+  try {
+    r.status = parseStatus(status);
+  } catch (const InputError& e) { fail(path, std::string("field 'status': ") + e.what()); }
+  if (r.status == RegistrationStatus::Cancelled)
+    fail(path, "field 'status': a cancelled registration is never a result");
   if (j.contains("flags")) {
     if (!j["flags"].is_array()) fail(path, "field 'flags' must be an array of strings");
     for (const auto& f : j["flags"]) r.flags.push_back(text(f, "flags[]", path));
@@ -287,8 +292,10 @@ RegistrationResult readResult(const std::string& path) {
 
 void writeResult(const RegistrationResult& r, const std::string& path) {
   json j = withFormat("mtfn-result/1");
-  j["method"] = r.method;
-  j["status"] = r.status;
+  if (r.status == RegistrationStatus::Cancelled)
+    throw InputError(path + ": a cancelled registration is not a result and is not written");
+  j["method"] = methodName(r.method);
+  j["status"] = statusName(r.status);
   j["flags"] = r.flags;
   if (r.FGToSource) j["FGToSource"] = toJson(*r.FGToSource);
   if (r.P) j["P"] = toJson(*r.P);

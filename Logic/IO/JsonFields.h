@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <optional>
 #include <string>
 
 namespace mtfn::jsonfields {
@@ -71,5 +72,11 @@ json toJson(const M& m) {
 }
 inline json toJson(const Vec2& v) { return json::array({v.x(), v.y()}); }
 inline json toJson(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+inline json toJson(double v) { return json(v); }
+/// An optional value as itself, or JSON null when absent (a reading that may be missing).
+template <class T>
+json toJsonOrNull(const std::optional<T>& v) {
+  return v ? toJson(*v) : json();
+}
 
 } // namespace mtfn::jsonfields

@@ -17,7 +17,7 @@ namespace mtfn {
 namespace fs = std::filesystem;
 
 namespace {
-std::string rowKey(const StudyCase& c, const std::string& method) { return c.key() + "\n" + method; }
+std::string rowKey(const StudyCase& c, RegistrationMethod method) { return c.key() + "\n" + methodName(method); }
 } // namespace
 
 StudyCsv::StudyCsv(std::string path, std::string label, Log log)
@@ -78,13 +78,14 @@ StudyCsv::StudyCsv(std::string path, std::string label, Log log)
   if (log) log(label_ + ": " + std::to_string(rows_.size()) + " rows already done");
 }
 
-bool StudyCsv::done(const StudyCase& c, const std::string& method) const { return done_.count(rowKey(c, method)) > 0; }
+bool StudyCsv::done(const StudyCase& c, RegistrationMethod method) const { return done_.count(rowKey(c, method)) > 0; }
 
 std::optional<std::pair<Mat4, std::string>> StudyCsv::correction(const std::vector<StudyCase>& cases) const {
   std::set<std::string> keys;
   for (const StudyCase& c : cases) keys.insert(c.key());
   for (const StudyRow& r : rows_)
-    if (r.method == "ours" && r.correction && keys.count(r.c.key())) return std::make_pair(*r.correction, r.c.key());
+    if (r.method == RegistrationMethod::Ours && r.correction && keys.count(r.c.key()))
+      return std::make_pair(*r.correction, r.c.key());
   return std::nullopt;
 }
 

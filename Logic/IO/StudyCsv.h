@@ -25,7 +25,7 @@ public:
   explicit StudyCsv(std::string path, std::string label = {}, Log log = {});
 
   /// Whether the row of (case, method) is in the store.
-  bool done(const StudyCase& c, const std::string& method) const;
+  bool done(const StudyCase& c, RegistrationMethod method) const;
   /// Every row, those read back first, then those appended, in order.
   const std::vector<StudyRow>& rows() const { return rows_; }
 

@@ -12,24 +12,9 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 } // namespace
 
-std::string methodName(RegistrationMethod m) {
-  switch (m) {
-    case RegistrationMethod::Ours: return "ours";
-    case RegistrationMethod::Naive: return "naive";
-    case RegistrationMethod::PoseOnly: return "pose-only";
-  }
-  return "?";
-}
-
 double suspectCostThreshold(const CaseRegistrationOptions& o) {
   if (o.suspectCost) return *o.suspectCost;
   return o.intensity.fineWeighting == PatchGradNccOptions::PatchWeighting::MovingSignal ? 0.35 : 0.95;
-}
-
-RegistrationMethod parseMethod(const std::string& name) {
-  for (RegistrationMethod m : {RegistrationMethod::Ours, RegistrationMethod::Naive, RegistrationMethod::PoseOnly})
-    if (methodName(m) == name) return m;
-  throw InputError("registration method '" + name + "': must be ours, naive or pose-only");
 }
 
 double nominalSod(const CArmSpec& carm) { return carm.sod.value_or(0.6 * carm.sid); }
@@ -55,9 +40,10 @@ Mat4 nominalPatientToSource(const CArmSpec& carm, const Vec3& ctCentre, std::vec
 Mat4 correctionFromResult(const RegistrationResult& r) {
   if (!r.FGToSource || !r.PatientToSource)
     throw InputError("correction: the reference result needs both FGToSource (PnP) and PatientToSource");
-  const RegistrationStatus s = parseStatus(r.status);
+  const RegistrationStatus s = r.status;
   if (s == RegistrationStatus::FallbackNaive || s == RegistrationStatus::Failed || s == RegistrationStatus::Cancelled)
-    throw InputError("correction: the reference registration has status '" + r.status + "', not a PnP-based result");
+    throw InputError("correction: the reference registration has status '" + statusName(r.status) +
+                     "', not a PnP-based result");
   return invertRigid(*r.FGToSource) * *r.PatientToSource;
 }
 
@@ -69,9 +55,11 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
   const CArmCamera cam = image.carm.camera();
   CaseRegistrationReport rep;
   RegistrationResult& r = rep.result;
-  r.method = methodName(o.method);
+  if (o.method == RegistrationMethod::Pose)
+    throw InputError("registration: method 'pose' is the C-arm pose alone (mtfn pose), not a registration");
+  r.method = o.method;
   const auto cancelled = [&] { // no pose: nothing of a half-done registration is a result
-    r.status = statusName(RegistrationStatus::Cancelled);
+    r.status = RegistrationStatus::Cancelled;
     r.PatientToSource.reset();
     r.similarityCost.reset();
     r.evaluations.reset();
@@ -104,19 +92,19 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
         r.fiducialsUsed = est.fiducialIds;
         r.reprojectionRmsPx = est.dlt ? est.dlt->rmsPx : est.pnpRmsPx;
         r.flags = est.flags;
-        if (!est.flags.empty()) r.status = statusName(RegistrationStatus::Flagged);
+        if (!est.flags.empty()) r.status = RegistrationStatus::Flagged;
         rep.notes.insert(rep.notes.end(), est.notes.begin(), est.notes.end());
         rep.pose = std::move(est);
       } catch (const ProcessingError& e) {
         r.flags.push_back("pose_failed");
         if (o.method == RegistrationMethod::PoseOnly) {
-          r.status = statusName(RegistrationStatus::Failed);
+          r.status = RegistrationStatus::Failed;
           rep.notes.push_back(std::string("C-arm pose failed: ") + e.what());
           r.seconds["pose"] = r.seconds["total"] = since(t0);
           return rep;
         }
         rep.notes.push_back(std::string("C-arm pose failed, falling back to the naive start: ") + e.what());
-        r.status = statusName(RegistrationStatus::FallbackNaive);
+        r.status = RegistrationStatus::FallbackNaive;
         naive = true;
       }
     }
@@ -131,7 +119,7 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
     return rep;
   }
 
-  if (!volumes) throw InputError("registration: " + r.method + " needs the CT's level volumes");
+  if (!volumes) throw InputError("registration: " + methodName(r.method) + " needs the CT's level volumes");
   // 2. The intensity registration, the frame masked where the pose projects it.
   FluoroCTRegistrationOptions ro = o.intensity;
   if (naive) { // the nominal pose is far less certain than PnP + init.json
@@ -157,7 +145,7 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
   const bool rmsSuspect = r.reprojectionRmsPx && *r.reprojectionRmsPx > o.suspectRmsPx;
   if (costSuspect || rmsSuspect) {
     r.flags.push_back("registration_suspect");
-    if (r.status == statusName(RegistrationStatus::Ok)) r.status = statusName(RegistrationStatus::Flagged);
+    if (r.status == RegistrationStatus::Ok) r.status = RegistrationStatus::Flagged;
     if (costSuspect)
       rep.notes.push_back("final similarity cost " + std::to_string(res.cost) + " above " +
                           std::to_string(suspectCost) +

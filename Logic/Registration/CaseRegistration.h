@@ -8,6 +8,7 @@
 //             centre at the isocentre, then the intensity registration with a wider search.
 //   PoseOnly  the PnP pose composed with a fixed correction T_Patient^FG, no intensity step.
 #include "Case/CaseData.h"
+#include "Case/RegistrationMethod.h"
 #include "Case/RegistrationStatus.h"
 #include "Core/RunControl.h"
 #include "DRR/LevelVolumes.h"
@@ -20,10 +21,6 @@
 #include <vector>
 
 namespace mtfn {
-
-enum class RegistrationMethod { Ours, Naive, PoseOnly };
-std::string methodName(RegistrationMethod m);            ///< "ours" | "naive" | "pose-only"
-RegistrationMethod parseMethod(const std::string& name); ///< InputError for another name
 
 /// The image side of a case (the CT is passed apart: it is large and shared between cases).
 struct CaseImage {

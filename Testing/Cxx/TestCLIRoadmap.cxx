@@ -25,7 +25,7 @@ TEST(CLI, RoadmapDrawsTheToolAtItsProjection) {
       0);
   const EvaluationCase c = readCase(dir);
   RegistrationResult pose;
-  pose.method = "pose";
+  pose.method = RegistrationMethod::Pose;
   pose.P = c.carm.camera().projectionMatrix(c.truth->FGToSource);
   writeResult(pose, tmp.file("result.json"));
   TrackerCalibrationRecord cal;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
 #include <fstream>
 
 using namespace mtfn;
@@ -174,8 +175,8 @@ TEST(CaseIO, PyramidRoundTrip) {
 TEST(CaseIO, ResultRoundTripKeepsOnlyWhatWasProduced) {
   test::TempDir tmp;
   RegistrationResult r;
-  r.method = "pose";
-  r.status = "flagged";
+  r.method = RegistrationMethod::Pose;
+  r.status = RegistrationStatus::Flagged;
   r.flags = {"low_fiducial_count"};
   r.FGToSource = someRigid();
   Mat34 P = Mat34::Random();
@@ -189,8 +190,8 @@ TEST(CaseIO, ResultRoundTripKeepsOnlyWhatWasProduced) {
   EXPECT_FALSE(j.contains("PatientToSource"));
   EXPECT_FALSE(j.contains("similarity_cost"));
   const RegistrationResult s = readResult(tmp.file("result.json"));
-  EXPECT_EQ(s.method, "pose");
-  EXPECT_EQ(s.status, "flagged");
+  EXPECT_EQ(s.method, RegistrationMethod::Pose);
+  EXPECT_EQ(s.status, RegistrationStatus::Flagged);
   EXPECT_EQ(s.flags, r.flags);
   EXPECT_EQ(*s.FGToSource, *r.FGToSource);
   EXPECT_EQ(*s.P, P);
@@ -199,7 +200,15 @@ TEST(CaseIO, ResultRoundTripKeepsOnlyWhatWasProduced) {
   EXPECT_FALSE(s.PatientToSource);
   EXPECT_EQ(s.seconds.at("total"), 0.012);
   writeText(tmp.file("bad.json"), R"({"method":"ours","status":"great"})");
-  expectInputError([&] { readResult(tmp.file("bad.json")); }, {"status"});
+  expectInputError([&] { readResult(tmp.file("bad.json")); }, {"status", "great"});
+  writeText(tmp.file("bad.json"), R"({"method":"best","status":"ok"})");
+  expectInputError([&] { readResult(tmp.file("bad.json")); }, {"method", "best"});
+  writeText(tmp.file("bad.json"), R"({"method":"ours","status":"cancelled"})");
+  expectInputError([&] { readResult(tmp.file("bad.json")); }, {"status", "cancelled"});
+  // A cancelled registration is no result: refused, and nothing is written.
+  r.status = RegistrationStatus::Cancelled;
+  expectInputError([&] { writeResult(r, tmp.file("cancelled.json")); }, {"cancelled"});
+  EXPECT_FALSE(std::filesystem::exists(tmp.file("cancelled.json")));
 }
 
 TEST(CaseIO, TargetsRoundTripAndErrors) {

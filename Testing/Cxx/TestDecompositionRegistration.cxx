@@ -45,11 +45,11 @@ TEST(DecompositionRegistration, ArtifactFreeImageRegistersAtLeastAsWell) {
     const double mpdDec = meanProjectionDistance(targets, v.poses.patientToSource, *decd.result.PatientToSource, v.cam);
     std::cout << "view " << vw.primary << "/" << vw.secondary << ": mPD raw (frame masked) " << mpdRaw
               << " mm, artifact-free " << mpdDec << " mm; " << dec.fiducials.size() << " fiducials, "
-              << dec.coilTraces.size() << " coil stretches removed; status " << decd.result.status << "\n";
+              << dec.coilTraces.size() << " coil stretches removed; status " << statusName(decd.result.status) << "\n";
     // The pose's fields are reported as registerCase reports them.
     EXPECT_EQ(decd.result.fiducialsUsed, raw.result.fiducialsUsed);
     EXPECT_TRUE(decd.result.seconds.count("decompose"));
-    EXPECT_NE(decd.result.status, "fallback_naive");
+    EXPECT_NE(decd.result.status, RegistrationStatus::FallbackNaive);
     EXPECT_LT(mpdDec, kSuccessMpdMm);
     sumRaw += mpdRaw;
     sumDec += mpdDec;

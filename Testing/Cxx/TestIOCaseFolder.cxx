@@ -32,7 +32,7 @@ CaseFolderContent someCase(const std::string& ctPath) {
   c.truth = CaseTruth{makeRigid(Mat3::Identity(), Vec3(0, 0, 700)), makeRigid(Mat3::Identity(), Vec3(5, 0, 600))};
   c.targets = {Vec3(1.5, -2.25, 3), Vec3(4, 5, 6)};
   RegistrationResult r;
-  r.method = "ours";
+  r.method = RegistrationMethod::Ours;
   r.PatientToSource = c.truth->PatientToSource;
   c.results = {{"ours", r}};
   return c;

@@ -28,8 +28,8 @@ StudyRow row(double primaryDeg, const std::string& method) {
   r.c.ct = "phantom";
   r.c.scenario.primaryDeg = primaryDeg;
   r.c.scenario.seed = 3;
-  r.method = method;
-  r.status = "ok";
+  r.method = parseMethod(method);
+  r.status = RegistrationStatus::Ok;
   r.mPD = 0.25 + primaryDeg;
   r.success = true;
   r.seconds = 1.5;
@@ -46,18 +46,18 @@ TEST(IOStudyCsv, AppendedRowsComeBackOnReopening) {
     EXPECT_EQ(slurp(path), studyCsvHeader() + "\n") << "a new store is its header";
     csv.append(row(0, "ours"));
     csv.append(row(15, "naive"));
-    EXPECT_TRUE(csv.done(row(15, "naive").c, "naive"));
+    EXPECT_TRUE(csv.done(row(15, "naive").c, RegistrationMethod::Naive));
   }
   EXPECT_EQ(slurp(path),
             studyCsvHeader() + "\n" + studyCsvLine(row(0, "ours")) + "\n" + studyCsvLine(row(15, "naive")) + "\n");
   std::vector<std::string> notes;
   const StudyCsv again(path, "--csv " + path, [&](const std::string& m) { notes.push_back(m); });
   ASSERT_EQ(again.rows().size(), 2u);
-  EXPECT_EQ(again.rows()[1].method, "naive");
+  EXPECT_EQ(again.rows()[1].method, RegistrationMethod::Naive);
   EXPECT_DOUBLE_EQ(*again.rows()[1].mPD, 15.25);
-  EXPECT_TRUE(again.done(row(0, "ours").c, "ours"));
-  EXPECT_FALSE(again.done(row(0, "ours").c, "naive")) << "the method is part of the key";
-  EXPECT_FALSE(again.done(row(30, "ours").c, "ours"));
+  EXPECT_TRUE(again.done(row(0, "ours").c, RegistrationMethod::Ours));
+  EXPECT_FALSE(again.done(row(0, "ours").c, RegistrationMethod::Naive)) << "the method is part of the key";
+  EXPECT_FALSE(again.done(row(30, "ours").c, RegistrationMethod::Ours));
   ASSERT_EQ(notes.size(), 1u);
   EXPECT_EQ(notes[0], "--csv " + path + ": 2 rows already done");
 }
@@ -71,7 +71,7 @@ TEST(IOStudyCsv, TornLastLineIsSetAsideAndItsRowRedone) {
   std::vector<std::string> notes;
   StudyCsv csv(path, "", [&](const std::string& m) { notes.push_back(m); });
   ASSERT_EQ(csv.rows().size(), 1u);
-  EXPECT_FALSE(csv.done(row(15, "ours").c, "ours"));
+  EXPECT_FALSE(csv.done(row(15, "ours").c, RegistrationMethod::Ours));
   EXPECT_EQ(slurp(path), studyCsvHeader() + "\n" + first + "\n") << "the file is one row per line again";
   EXPECT_EQ(slurp(path + ".unparsed"), torn + "\n") << "the torn line is kept, not lost";
   ASSERT_FALSE(notes.empty());

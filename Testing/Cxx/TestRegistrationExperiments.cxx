@@ -43,7 +43,7 @@ std::map<std::string, StudyRow> rowsOf(const std::string& csv) {
   for (size_t i = 1; i < ls.size(); ++i) {
     const auto r = parseStudyCsvLine(ls[i]);
     EXPECT_TRUE(r) << "line " << i + 1 << " does not parse: " << ls[i];
-    if (r) m[r->c.key() + "\n" + r->method] = *r;
+    if (r) m[r->c.key() + "\n" + methodName(r->method)] = *r;
   }
   return m;
 }
@@ -60,8 +60,8 @@ TEST(RegistrationExperiments, CsvLineRoundTripsAndRejectsACutLine) {
   r.c.initBeforeMovement = true;
   r.c.reference = true;
   r.c.variant = "search=20x35;w=signal"; // has no column: it comes back from the key
-  r.method = "ours";
-  r.status = "flagged";
+  r.method = RegistrationMethod::Ours;
+  r.status = RegistrationStatus::Flagged;
   r.flags = {"registration_suspect", "few_fiducials"};
   r.nTargets = 21;
   r.fiducialsUsed = 17;
@@ -97,7 +97,7 @@ TEST(RegistrationExperiments, CsvLineRoundTripsAndRejectsACutLine) {
 
 TEST(RegistrationExperiments, SummaryCountsFailuresAndAveragesSuccesses) {
   std::vector<StudyRow> rows(3);
-  for (auto& r : rows) r.method = "ours";
+  for (auto& r : rows) r.method = RegistrationMethod::Ours;
   rows[0].mPD = 0.5, rows[0].success = true, rows[0].mTRE = 1;
   rows[1].mPD = 1.5, rows[1].success = true, rows[1].mTRE = 3;
   rows[2].mPD = 9.0, rows[2].success = false; // a failure: in the rate and the median only
@@ -141,7 +141,7 @@ TEST_F(RegistrationExperimentsCli, RowsMatchEvaluateAndResumeSkipsOrRedoes) {
       const auto it = rows.find(study.at("key").get<std::string>() + "\n" + method);
       ASSERT_NE(it, rows.end()) << study.at("key");
       const std::string result = (dir.path().parent_path() / ("result_" + method + ".json")).string();
-      if (method == std::string("pose-only") && it->second.status == "failed") {
+      if (method == std::string("pose-only") && it->second.status == RegistrationStatus::Failed) {
         // No clean 'ours' result to take the correction from (the small phantom's PnP is
         // often flagged): the row says so and there is nothing to evaluate.
         EXPECT_EQ(it->second.flags, std::vector<std::string>{"no_correction"});
@@ -170,7 +170,9 @@ TEST_F(RegistrationExperimentsCli, RowsMatchEvaluateAndResumeSkipsOrRedoes) {
   for (const auto& [k, row] : rows) withCorrection += row.correction ? 1 : 0;
   EXPECT_LE(withCorrection, 1);
   for (const auto& [k, row] : rows)
-    if (row.method == "pose-only" && row.status != "failed") { EXPECT_EQ(withCorrection, 1); }
+    if (row.method == RegistrationMethod::PoseOnly && row.status != RegistrationStatus::Failed) {
+      EXPECT_EQ(withCorrection, 1);
+    }
 
   // A second run registers nothing and leaves the CSV as it was.
   const std::string before = slurp(csv());

@@ -109,7 +109,7 @@ TEST(RegistrationMetrics, EvaluateCommand) {
   ASSERT_GT(nTargets, 0u);
 
   RegistrationResult r;
-  r.method = "ours";
+  r.method = RegistrationMethod::Ours;
   r.PatientToSource = truth.PatientToSource;
   r.FGToSource = truth.FGToSource;
   writeResult(r, tmp.file("exact.json"));

@@ -12,6 +12,7 @@
 #include "Registration/Metrics.h"
 #include "Similarity/ImageSimilarity.h"
 #include "Simulation/FluoroSimulator.h"
+#include "TestRegistrationSupport.h"
 #include "TestSupport.h"
 
 #include <nlohmann/json.hpp>
@@ -278,7 +279,7 @@ TEST(RegistrationPipeline, OursFallsBackToNaiveWhenPoseFails) {
   EXPECT_EQ(j.at("status"), "fallback_naive");
   EXPECT_EQ(j.at("flags"), nlohmann::json::array({"pose_failed"}));
   const RegistrationResult res = readResult(tmp.file("r.json"));
-  EXPECT_EQ(res.status, "fallback_naive");
+  EXPECT_EQ(res.status, RegistrationStatus::FallbackNaive);
   ASSERT_TRUE(res.PatientToSource && res.evaluations);
   EXPECT_FALSE(res.FGToSource);
   const auto e = runCli("evaluate " + dir + " " + tmp.file("r.json"));
@@ -339,29 +340,6 @@ TEST(RegistrationPipeline, Oracle12cLevelHandoff) {
 namespace mtfn {
 namespace {
 
-/// The small torso of the tests below, AP at SOD 600: 256^2 px of 1.16 mm, a 3.2 mm CT, so
-/// a registration takes a fraction of a second. Fixed images: the simulator's Siddon
-/// projection with Poisson noise at N0 = 2000, no frame, no focal spot (a stricter fixed
-/// image than the ray caster's own DRR).
-struct SmallTorsoAP {
-  VolumeF ct = generateTorsoPhantom([] {
-    PhantomGrid g;
-    g.size = {92, 70, 100};
-    g.spacing = Vec3(3.2, 3.2, 4);
-    return g;
-  }());
-  CArmCamera cam{256, 256, 1000, Vec2(1.16, 1.16)};
-  Mat4 G = invertRigid(sourceToLPSFromAngles(0, 0, 600, ct.center())); ///< the true T_Patient^Source
-  LevelVolumes vols{ct, cam, 600, {8, 4}};
-  cv::Mat fixed(std::uint64_t seed) const {
-    SimulationOptions so;
-    so.includeFrame = false;
-    so.focalSpot = 0;
-    so.seed = seed;
-    so.threads = 1;
-    return simulateFluoro(ct, FrameDefinition{}, cam, G, Mat4::Identity(), so).lineIntegral;
-  }
-};
 
 // Oracle 12.a: self-registration over 100 trials. Start = G moved by a uniform random
 // rotation of up to 10 deg and translation of up to 20 mm (each direction uniform on the
@@ -376,7 +354,7 @@ struct SmallTorsoAP {
 // stage only: 97, 0.78 mm). These noise-only self-registrations end far below the 0.35 of the
 // case pipeline's registration_suspect, which is calibrated on images with the frame and blur.
 TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheStartError) {
-  const SmallTorsoAP v;
+  const test::SmallTorso v;
   std::vector<Vec3> targets; // a box 80 x 120 mm about the CT centre, and the centre
   for (int dx : {-40, 40})
     for (int dz : {-60, 60}) targets.push_back(v.ct.center() + Vec3(dx, 0, dz));
@@ -424,7 +402,7 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheSta
 // start 28 mm off along the spine and 10 mm across, beyond CMA-ES's box (+-4 sigma = +-20
 // mm), is recovered with the grid and not without it; bad grid options are refused.
 TEST(RegistrationPipeline, TranslationSearchRecoversAStartBeyondTheCmaEsBox) {
-  const SmallTorsoAP v;
+  const test::SmallTorso v;
   const cv::Mat fixed = v.fixed(5);
   const std::vector<Vec3> targets{v.ct.center(), v.ct.center() + Vec3(0, 0, -60), v.ct.center() + Vec3(0, 0, 60)};
   Vec6 d;

@@ -235,13 +235,13 @@ TEST(RegistrationProgress, CancelledCaseRegistrationHasNoResult) {
   co.maskFrame = false;
   const CaseRegistrationReport done = registerCase(image, &v.vols, v.ct.center(), co);
   ASSERT_TRUE(done.result.PatientToSource);
-  EXPECT_NE(done.result.status, "cancelled");
+  EXPECT_NE(done.result.status, RegistrationStatus::Cancelled);
 
   const CaseRegistrationReport a = registerCase(image, &v.vols, v.ct.center(), co, before);
   HandshakeCancel h([](const ProgressUpdate& u) { return u.stage == stage_names::coarse && u.evaluations >= 28; });
   const CaseRegistrationReport b = registerCase(image, &v.vols, v.ct.center(), co, h.control);
   for (const CaseRegistrationReport* rep : {&a, &b}) {
-    EXPECT_EQ(rep->result.status, statusName(RegistrationStatus::Cancelled));
+    EXPECT_EQ(rep->result.status, RegistrationStatus::Cancelled);
     EXPECT_FALSE(rep->result.PatientToSource);
     EXPECT_FALSE(rep->result.similarityCost);
     EXPECT_FALSE(rep->result.evaluations);

@@ -160,7 +160,7 @@ RegisterRuns timeRegistrations(RegisterBench& b, int runs) {
     out.total.push_back(msSince(t));
     out.cpu.push_back(processCpuMs() - cpu0);
     const RegistrationResult& r = rep.result;
-    out.status = r.status;
+    out.status = statusName(r.status);
     out.pose.push_back(1e3 * r.seconds.at("pose"));
     if (rep.intensity) {
       out.coarse.push_back(1e3 * rep.intensity->coarseSeconds);
@@ -183,8 +183,9 @@ RegisterRuns timeRegistrations(RegisterBench& b, int runs) {
       log("  fine-level cost: result " + std::to_string(rep.intensity->cost) + ", truth " + std::to_string(*truthCost));
     }
     log("run " + std::to_string(run) + ": " + std::to_string(out.total.back()) + " ms (CPU " +
-        std::to_string(out.cpu.back()) + " ms), status " + r.status + ", mPD " + std::to_string(out.mpd.back()) +
-        " mm" + (rep.intensity ? ", " + std::to_string(rep.intensity->evaluations()) + " evaluations" : std::string()));
+        std::to_string(out.cpu.back()) + " ms), status " + statusName(r.status) + ", mPD " +
+        std::to_string(out.mpd.back()) + " mm" +
+        (rep.intensity ? ", " + std::to_string(rep.intensity->evaluations()) + " evaluations" : std::string()));
   }
   return out;
 }

@@ -6,6 +6,7 @@
 #include "IO/CaseIO.h"
 #include "IO/FileName.h"
 #include "IO/ImageIO.h"
+#include "IO/JsonFields.h"
 #include "IO/XRayDicom.h"
 
 #include <nlohmann/json.hpp>
@@ -16,6 +17,8 @@
 namespace mtfn::cli {
 namespace {
 
+using jsonfields::toJsonOrNull;
+
 struct CarmFromDicomOptions {
   std::string file, out, image;
   int frame = 0;
@@ -23,10 +26,6 @@ struct CarmFromDicomOptions {
   bool json = false;
 };
 
-nlohmann::json optionalJson(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
-nlohmann::json optionalJson(const std::optional<Vec2>& v) {
-  return v ? nlohmann::json::array({v->x(), v->y()}) : nlohmann::json();
-}
 
 void run(const CarmFromDicomOptions& o) {
   const XRayDicomFrame f = readXRayDicom(o.file, o.frame);
@@ -57,14 +56,14 @@ void run(const CarmFromDicomOptions& o) {
                       {"modality", g.modality},
                       {"photometric", g.photometric},
                       {"transfer_syntax", g.transferSyntax},
-                      {"sid_mm", optionalJson(g.sid)},
-                      {"sod_mm", optionalJson(g.sod)},
-                      {"imager_pixel_spacing_mm", optionalJson(g.imagerPixelSpacing)},
-                      {"pixel_spacing_mm", optionalJson(g.pixelSpacing)},
-                      {"primary_deg", optionalJson(g.primaryDeg)},
-                      {"secondary_deg", optionalJson(g.secondaryDeg)},
-                      {"intensifier_size_mm", optionalJson(g.intensifierSize)},
-                      {"magnification", optionalJson(g.magnification)},
+                      {"sid_mm", toJsonOrNull(g.sid)},
+                      {"sod_mm", toJsonOrNull(g.sod)},
+                      {"imager_pixel_spacing_mm", toJsonOrNull(g.imagerPixelSpacing)},
+                      {"pixel_spacing_mm", toJsonOrNull(g.pixelSpacing)},
+                      {"primary_deg", toJsonOrNull(g.primaryDeg)},
+                      {"secondary_deg", toJsonOrNull(g.secondaryDeg)},
+                      {"intensifier_size_mm", toJsonOrNull(g.intensifierSize)},
+                      {"magnification", toJsonOrNull(g.magnification)},
                       {"carm", o.out},
                       {"notes", notes}};
   if (!o.image.empty()) j["image"] = o.image;

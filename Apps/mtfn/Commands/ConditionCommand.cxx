@@ -11,6 +11,7 @@
 #include "IO/AtomicFile.h"
 #include "IO/CaseIO.h"
 #include "IO/ImageIO.h"
+#include "IO/JsonFields.h"
 #include "IO/MonitorLayoutIO.h"
 #include "Monitor/MonitorCrop.h"
 #include "Monitor/OverlayReader.h"
@@ -26,12 +27,13 @@
 namespace mtfn::cli {
 namespace {
 
+using jsonfields::toJsonOrNull;
+
 struct ConditionOptions {
   std::string frame, layout, carm, fiducialFrame, out, tessdata, language = "eng";
   bool json = false;
 };
 
-nlohmann::json optionalJson(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
 
 void run(const ConditionOptions& o) {
   using Clock = std::chrono::steady_clock;
@@ -157,15 +159,15 @@ void run(const ConditionOptions& o) {
   for (const FieldReading& f : reading.fields)
     fields.push_back({{"name", f.name},
                       {"raw_text", f.rawText},
-                      {"value", optionalJson(f.value)},
+                      {"value", toJsonOrNull(f.value)},
                       {"valid", f.valid},
                       {"held", f.held},
                       {"flags", f.flags}});
   nlohmann::json j = {{"format", "mtfn-condition/1"},
                       {"crop", {crop.rect.x, crop.rect.y, crop.rect.width, crop.rect.height}},
-                      {"sid_mm", optionalJson(reading.sidMm)},
-                      {"primary_deg", optionalJson(reading.primaryDeg)},
-                      {"secondary_deg", optionalJson(reading.secondaryDeg)},
+                      {"sid_mm", toJsonOrNull(reading.sidMm)},
+                      {"primary_deg", toJsonOrNull(reading.primaryDeg)},
+                      {"secondary_deg", toJsonOrNull(reading.secondaryDeg)},
                       {"fields", fields},
                       {"fiducials_detected", found.size()},
                       {"fiducials_modelled", d.fiducials.size()},

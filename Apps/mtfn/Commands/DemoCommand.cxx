@@ -124,8 +124,8 @@ void run(const DemoOptions& o) {
   writeResult(res, (fs::path(r.outDir) / "result.json").string());
   const RegistrationMetrics m = evaluateRegistration(c.targets, cam, c.truth->PatientToSource, c.truth->FGToSource,
                                                      res.PatientToSource, res.FGToSource);
-  std::cout << "   status " << res.status << ", " << (res.evaluations ? *res.evaluations : 0) << " evaluations in "
-            << res.seconds.at("total") << " s; mPD ";
+  std::cout << "   status " << statusName(res.status) << ", " << (res.evaluations ? *res.evaluations : 0)
+            << " evaluations in " << res.seconds.at("total") << " s; mPD ";
   if (res.FGToSource) // the start: PnP pose x init.json
     std::cout << meanProjectionDistance(c.targets, c.truth->PatientToSource, *res.FGToSource * c.initPatientToFG, cam)
               << " mm at the start -> ";

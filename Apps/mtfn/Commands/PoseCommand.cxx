@@ -28,19 +28,19 @@ void run(const PoseOptions& o) {
     opts.priorFGToSource = *prior.FGToSource;
   }
   RegistrationResult r;
-  r.method = "pose";
+  r.method = RegistrationMethod::Pose;
   ScopedTimer timer("C-arm pose");
   CArmPoseEstimate est;
   try {
     est = estimateCArmPose(c.fluoroLineIntegral, cam, c.frame, opts);
   } catch (const ProcessingError& e) {
-    r.status = "failed";
+    r.status = RegistrationStatus::Failed;
     r.flags = {"no_pose"};
     r.seconds["total"] = timer.seconds();
     writeResult(r, o.out.empty() ? o.caseDir + "/result.json" : o.out);
     throw;
   }
-  r.status = est.flags.empty() ? "ok" : "flagged";
+  r.status = est.flags.empty() ? RegistrationStatus::Ok : RegistrationStatus::Flagged;
   r.flags = est.flags;
   r.FGToSource = est.FGToSource;
   r.P = est.projection(cam);
@@ -53,7 +53,7 @@ void run(const PoseOptions& o) {
   if (o.json) {
     nlohmann::json uvs = nlohmann::json::array(); // detected centres of the matched fiducials, in fiducials_used order
     for (const Vec2& p : est.uv) uvs.push_back({p.x(), p.y()});
-    nlohmann::json j = {{"status", r.status},
+    nlohmann::json j = {{"status", statusName(r.status)},
                         {"flags", r.flags},
                         {"fiducials_detected", est.detections.size()},
                         {"fiducials_used", r.fiducialsUsed},
@@ -71,9 +71,9 @@ void run(const PoseOptions& o) {
     std::cout << "pose: " << est.fiducialIds.size() << " of " << c.frame.fiducials.size() << " fiducials matched ("
               << est.detections.size() << " blobs), PnP RMS " << est.pnpRmsPx << " px";
     if (est.dlt) std::cout << ", DLT RMS " << est.dlt->rmsPx << " px, DLT SID " << est.dltSid << " mm";
-    std::cout << "\nstatus " << r.status << ", written to " << out << "\n";
+    std::cout << "\nstatus " << statusName(r.status) << ", written to " << out << "\n";
   }
-  if (r.status == "flagged") setExitCode(Flagged);
+  if (r.status == RegistrationStatus::Flagged) setExitCode(Flagged);
 }
 
 void addPoseCommand(CLI::App& app) {

@@ -3,6 +3,7 @@
 #include "CommandSupport.h"
 
 #include "Core/Error.h"
+#include "IO/JsonFields.h"
 #include "IO/MonitorLayoutIO.h"
 #include "Monitor/LayoutDiscovery.h"
 #include "Monitor/MonitorCrop.h"
@@ -17,13 +18,14 @@
 namespace mtfn::cli {
 namespace {
 
+using jsonfields::toJsonOrNull;
+
 struct ReadMonitorOptions {
   std::string frame, layout, writeLayout, tessdata, language = "eng";
   bool json = false;
 };
 
 nlohmann::json rectJson(const cv::Rect& r) { return {r.x, r.y, r.width, r.height}; }
-nlohmann::json optionalJson(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
 
 const char* shapeName(MonitorCrop::Shape s) {
   switch (s) {
@@ -71,17 +73,17 @@ void run(const ReadMonitorOptions& o) {
     fields.push_back({{"name", f.name},
                       {"kind", monitorFieldKindName(f.kind)},
                       {"raw_text", f.rawText},
-                      {"value", optionalJson(f.value)},
+                      {"value", toJsonOrNull(f.value)},
                       {"valid", f.valid},
                       {"held", f.held},
                       {"region", rectJson(f.region)},
                       {"confidence", f.confidence},
                       {"min_symbol_confidence", f.minSymbolConfidence},
                       {"flags", f.flags}});
-  nlohmann::json j = {{"sid_mm", optionalJson(reading.sidMm)},
-                      {"primary_deg", optionalJson(reading.primaryDeg)},
-                      {"secondary_deg", optionalJson(reading.secondaryDeg)},
-                      {"zoom_mm", optionalJson(reading.zoomMm)},
+  nlohmann::json j = {{"sid_mm", toJsonOrNull(reading.sidMm)},
+                      {"primary_deg", toJsonOrNull(reading.primaryDeg)},
+                      {"secondary_deg", toJsonOrNull(reading.secondaryDeg)},
+                      {"zoom_mm", toJsonOrNull(reading.zoomMm)},
                       {"fields", fields},
                       {"flags", reading.flags},
                       {"layout", layout.name.empty() ? o.layout : layout.name}};

@@ -113,8 +113,7 @@ void run(const RegisterOptions& o) {
   }
   RegistrationResult& r = rep.result;
   // Also when the interrupt came after the registration: the user asked for no result.
-  if (r.status == statusName(RegistrationStatus::Cancelled) || control.cancelled())
-    return reportCancelled(o.method, ctrlC);
+  if (r.status == RegistrationStatus::Cancelled || control.cancelled()) return reportCancelled(o.method, ctrlC);
   if (!o.maskOut.empty()) {
     if (rep.intensity && !rep.intensity->mask.empty()) {
       cv::Mat m;
@@ -137,8 +136,8 @@ void run(const RegisterOptions& o) {
   }
   if (!r.PatientToSource) throw ProcessingError("register (" + o.method + "): no pose, " + rep.notes.back());
   if (o.json) {
-    nlohmann::json j = {{"method", r.method},
-                        {"status", r.status},
+    nlohmann::json j = {{"method", methodName(r.method)},
+                        {"status", statusName(r.status)},
                         {"flags", r.flags},
                         {"PatientToSource", jsonfields::toJson(*r.PatientToSource)},
                         {"result", out}};
@@ -148,11 +147,11 @@ void run(const RegisterOptions& o) {
     j["seconds"] = r.seconds;
     std::cout << j.dump() << "\n";
   } else {
-    std::cout << "register (" << r.method << "): status " << r.status;
+    std::cout << "register (" << methodName(r.method) << "): status " << statusName(r.status);
     if (r.similarityCost) std::cout << ", cost " << *r.similarityCost << ", " << *r.evaluations << " evaluations";
     std::cout << ", " << r.seconds["total"] << " s, written to " << out << "\n";
   }
-  if (r.status != "ok") setExitCode(Flagged);
+  if (r.status != RegistrationStatus::Ok) setExitCode(Flagged);
 }
 
 void addRegisterCommand(CLI::App& app) {

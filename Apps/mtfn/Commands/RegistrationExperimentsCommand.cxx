@@ -279,7 +279,7 @@ void keepCase(const SimulatedCase& sc, const LoadedCT& ct, const std::string& ro
   content.initPatientToFG = sc.image.initPatientToFG;
   content.truth = CaseTruth{sc.poses.FGToSource, sc.poses.patientToSource};
   content.targets = sc.targets;
-  content.results.assign(sc.results.begin(), sc.results.end());
+  for (const auto& [m, r] : sc.results) content.results.emplace_back(methodName(m), r);
   writeCase(dir.string(), content);
   const auto& s = sc.c->scenario;
   nlohmann::json j = {
@@ -320,8 +320,8 @@ void printTables(const std::vector<StudyRow>& rows, const std::vector<std::strin
                 "mPD median", "mRPD mm", "mTRE mm", "s/case", "evals");
     for (const StudySummary& s : summarizeStudy(sel))
       std::printf("%-10s %4d %8.1f%% %11.3f +- %5.3f %11.3f %9.3f +- %5.3f %9.3f +- %5.3f %8.2f %8.0f\n",
-                  s.method.c_str(), s.n, 100 * s.successRate(), s.mpdMean, s.mpdSd, s.mpdMedianAll, s.mrpdMean,
-                  s.mrpdSd, s.mtreMean, s.mtreSd, s.secondsMean, s.evaluationsMean);
+                  methodName(s.method).c_str(), s.n, 100 * s.successRate(), s.mpdMean, s.mpdSd, s.mpdMedianAll,
+                  s.mrpdMean, s.mrpdSd, s.mtreMean, s.mtreSd, s.secondsMean, s.evaluationsMean);
   }
   for (const std::string& n : referenceNotes) std::printf("%s\n", n.c_str());
 }
@@ -368,7 +368,7 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
     const std::vector<StudyCase> cases = make(designOf(o, label));
     bool allDone = true;
     for (const StudyCase& c : cases)
-      for (RegistrationMethod m : methods) allDone = allDone && csv.done(c, methodName(m));
+      for (RegistrationMethod m : methods) allDone = allDone && csv.done(c, m);
 
     StudyOptions so;
     so.methods = methods;
@@ -390,7 +390,7 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
       LoadedCT ct = loadCT(spec, o);
       so.targets = fixedTargets.empty() ? ct.targets : fixedTargets;
       StudyCallbacks cb;
-      cb.done = [&](const StudyCase& c, const std::string& m) { return csv.done(c, m); };
+      cb.done = [&](const StudyCase& c, RegistrationMethod m) { return csv.done(c, m); };
       cb.row = [&](const StudyRow& r) { csv.append(r); };
       cb.log = [](const std::string& m) { log(m); };
       if (!o.keepCases.empty()) cb.simulated = [&](const SimulatedCase& sc) { keepCase(sc, ct, o.keepCases); };
@@ -415,7 +415,7 @@ void runExperiment(const ExperimentOptions& o, CaseMaker make, const std::string
     for (const StudyCase& c : cases) keys.insert(c.key());
     for (const StudyRow& r : csv.rows())
       if (keys.count(r.c.key()) &&
-          std::any_of(methods.begin(), methods.end(), [&](RegistrationMethod m) { return methodName(m) == r.method; }))
+          std::any_of(methods.begin(), methods.end(), [&](RegistrationMethod m) { return m == r.method; }))
         runRows.push_back(r);
   }
   // Print in the case order (the CSV holds the reference first and rows of earlier runs).
