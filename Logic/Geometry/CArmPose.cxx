@@ -1,5 +1,8 @@
 #include "Geometry/CArmPose.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace mtfn {
 
 Mat4 sourceToLPSFromAngles(double primary, double secondary, double sod, const Vec3& isocentre) {
@@ -17,6 +20,16 @@ Mat4 sourceToLPSFromAngles(double primary, double secondary, double sod, const V
       ap;
   const Vec3 source = isocentre - sod * R.col(2);
   return makeRigid(R, source);
+}
+
+GantryAngles anglesFromSourceToLPS(const Mat3& R) {
+  // The principal ray z_Source = Rz(p) Rx(-s) e_AP, with e_AP = (0, -1, 0) (anterior):
+  // Rx(-s) e_AP = (0, -cos s, sin s), then Rz(p): (sin p cos s, -cos p cos s, sin s).
+  const Vec3 z = R.col(2);
+  GantryAngles a;
+  a.secondary = std::asin(std::clamp(z.z(), -1.0, 1.0));
+  a.primary = std::atan2(z.x(), -z.y());
+  return a;
 }
 
 Mat4 fgToLPSNominal(const Vec3& originLPS) {

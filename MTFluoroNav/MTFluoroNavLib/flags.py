@@ -31,6 +31,8 @@ FLAGS = {
            'Check the monitor crop (or configure the fluoro rectangle in the monitor layout) before navigating.'),
     "held_last_good": ('A value shown on the C-arm monitor could not be read; the last good reading is used.',
            "Check the SID and angles on the C-arm's display; if they changed, read them off and enter them."),
+    "disagrees_with_pose": ('A C-arm angle read from the monitor disagrees with the angle the frame fiducials show; the reading is not used.',
+           "Check the angles on the C-arm's display; if the field generator is mounted turned on the table, configure its mounting."),
     # Decomposition (artefact removal)
     "fiducial_inpainted": ('A frame fiducial could not be modelled and was filled in from its surroundings.',
            'No action needed; if it happens on many shots, check that the frame file matches the mounted frame.'),

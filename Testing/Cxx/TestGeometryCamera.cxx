@@ -123,6 +123,19 @@ TEST(CArmPose, LAOMovesDetectorLeftAndCRAMovesItToTheHead) {
   EXPECT_LT(both.col(2).z(), 0); // CAU: detector toward the feet
 }
 
+// Round trip over the gantry's range (primary +-180, secondary +-89 deg): the angles of the
+// rotation sourceToLPSFromAngles builds are the angles it was built from.
+TEST(CArmPose, AnglesFromTheSourceRotationInvertTheAngles) {
+  const double deg = M_PI / 180;
+  for (double p : {-179.0, -120.0, -30.0, 0.0, 6.0, 17.8, 90.0, 178.0})
+    for (double s : {-89.0, -40.0, 0.0, 15.0, 45.0, 89.0}) {
+      const Mat3 R = sourceToLPSFromAngles(p * deg, s * deg, 600, Vec3(1, 2, 3)).topLeftCorner<3, 3>();
+      const GantryAngles a = anglesFromSourceToLPS(R);
+      EXPECT_NEAR(a.primary / deg, p, 1e-9) << p << "/" << s;
+      EXPECT_NEAR(a.secondary / deg, s, 1e-9) << p << "/" << s;
+    }
+}
+
 TEST(CArmPose, NominalFGFrameIsRightHandedAndPointsAsDesigned) {
   const Mat4 F = fgToLPSNominal(Vec3(1, 2, 3));
   EXPECT_TRUE(isRigid(F));

@@ -14,6 +14,7 @@
 #include "IO/MonitorLayoutIO.h"
 #include "Monitor/MonitorCrop.h"
 #include "Monitor/OverlayReader.h"
+#include "Monitor/ReadingCrossCheck.h"
 #include "Pose/CArmPoseEstimator.h"
 
 #include <nlohmann/json.hpp>
@@ -63,13 +64,10 @@ void run(const ConditionOptions& o) {
   ro.tessdataDir = o.tessdata;
   ro.language = o.language;
   OverlayReader reader(ro);
-  const MonitorReading reading = reader.read(monitor, layout);
+  MonitorReading reading = reader.read(monitor, layout);
   timing["ocr"] = ms(t);
-  flags.insert(flags.end(), reading.flags.begin(), reading.flags.end());
   if (reading.sidMm) carm.sid = *reading.sidMm;
   else notes.push_back("no SID read: carm.json's " + std::to_string(carm.sid) + " mm kept");
-  if (reading.primaryDeg && reading.secondaryDeg)
-    carm.angles = CArmSpec::Angles{*reading.primaryDeg, *reading.secondaryDeg};
   if (carm.width != grey.cols || carm.height != grey.rows) {
     notes.push_back("carm.json's image_size " + std::to_string(carm.width) + "x" + std::to_string(carm.height) +
                     " replaced by the crop's " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows));
@@ -102,6 +100,21 @@ void run(const ConditionOptions& o) {
   try {
     pose = estimateCArmPose(L, cam, frame);
   } catch (const ProcessingError& e) { notes.push_back(std::string("no C-arm pose on the raw crop: ") + e.what()); }
+  // The angles read are kept only where the pose agrees (a glyph misread alike in every
+  // rendering is caught here); without a pose they stay unchecked.
+  if (pose) {
+    const ReadingCrossCheck cc = crossCheckAngles(reading, pose->FGToSource);
+    for (const AngleCrossCheck* a : {&cc.primary, &cc.secondary})
+      if (a->disagrees)
+        notes.push_back(std::string(a == &cc.primary ? "primary" : "secondary") + " angle read " +
+                        std::to_string(*a->readDeg) + " deg, the C-arm pose implies " + std::to_string(a->poseDeg) +
+                        " deg: the reading is refused");
+  } else if (reading.primaryDeg || reading.secondaryDeg) {
+    notes.push_back("the angles read are not checked against a pose (no C-arm pose)");
+  }
+  flags.insert(flags.end(), reading.flags.begin(), reading.flags.end());
+  if (reading.primaryDeg && reading.secondaryDeg)
+    carm.angles = CArmSpec::Angles{*reading.primaryDeg, *reading.secondaryDeg};
   DecompositionOptions dopt =
       decompositionOptionsFor(cam, frame, pose ? std::optional<Mat4>(pose->FGToSource) : std::nullopt);
   FluoroDecomposition d;
