@@ -8,6 +8,7 @@ set(MODULE_PYTHON_SCRIPTS
   MTFluoroNavLib/devices.py
   MTFluoroNavLib/flags.py
   MTFluoroNavLib/frames.py
+  MTFluoroNavLib/navigation.py
   MTFluoroNavLib/workflow.py
   )
 set(MODULE_PYTHON_RESOURCES

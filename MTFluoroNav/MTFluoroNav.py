@@ -4,6 +4,7 @@ fluoroscopy-guided navigation. The panel is thin: computations run in the engine
 MTFluoroNavLib package, which is tested without Slicer (Testing/Python/TestModuleLogic.py).
 Research software, not a medical device."""
 import os
+import time
 
 import numpy as np
 import qt
@@ -13,9 +14,11 @@ from slicer.ScriptedLoadableModule import (ScriptedLoadableModule, ScriptedLoada
                                            ScriptedLoadableModuleTest, ScriptedLoadableModuleWidget)
 from slicer.util import VTKObservationMixin
 
-from MTFluoroNavLib import calibration, devices, flags, frames, workflow
+from MTFluoroNavLib import calibration, devices, flags, frames, navigation, workflow
 
 CONNECTOR_NAME = "PlusServerConnector"
+REFERENCE_NAME = "ReferenceToTracker"
+REFRESH_MS = 100  # the panel reads the navigation state ten times a second
 
 
 def array_from_matrix(m):
@@ -54,6 +57,7 @@ class MTFluoroNavWidget(ScriptedLoadableModuleWidget, VTKObservationMixin):
         self.logic = None
         self.state = workflow.WorkflowState()
         self.session = None
+        self.timer = None
 
     def setup(self):
         ScriptedLoadableModuleWidget.setup(self)
@@ -75,6 +79,10 @@ class MTFluoroNavWidget(ScriptedLoadableModuleWidget, VTKObservationMixin):
         self.update_status()
 
     def cleanup(self):
+        if self.timer is not None:
+            self.timer.stop()
+        if self.logic is not None:
+            self.logic.stop_navigation()
         self.removeObservers()
 
     def update_status(self):
@@ -154,13 +162,37 @@ class MTFluoroNavWidget(ScriptedLoadableModuleWidget, VTKObservationMixin):
         slicer.app.processEvents()
 
     def on_navigate(self):
+        if self.logic.navigating():
+            self.timer.stop()
+            self.logic.stop_navigation()
+            self.ui.navigateButton.text = "Start navigation"
+            self.ui.navigationStatusLabel.text = "Navigation stopped."
+            return
         needle = self.ui.needleNodeComboBox.currentNode()
         if needle is None:
             return self.show_error("Navigation", "choose the needle transform (NeedleToTracker)")
-        if self.ui.navigation3DRadioButton.checked:
-            self.logic.start_3d_navigation(needle)
-        else:
-            self.logic.start_2d_navigation(needle, self.ui.fluoroNodeComboBox.currentNode())
+        try:
+            self.logic.start_navigation(needle, self.ui.fluoroNodeComboBox.currentNode(),
+                                        self.ui.ctNodeComboBox.currentNode(),
+                                        follow_tip=self.ui.navigation3DRadioButton.checked)
+        except (RuntimeError, navigation.NavigationError) as e:
+            return self.show_error("Navigation", e)
+        self.ui.navigateButton.text = "Stop navigation"
+        if self.timer is None:
+            self.timer = qt.QTimer()
+            self.timer.setInterval(REFRESH_MS)
+            self.timer.timeout.connect(self.on_navigation_tick)
+        self.timer.start()
+
+    def on_navigation_tick(self):
+        """Read the session's state (never waits on the engine) and show it."""
+        try:
+            view = self.logic.refresh_navigation()
+        except navigation.NavigationError as e:
+            self.ui.navigationStatusLabel.text = str(e)
+            return
+        self.ui.navigationStatusLabel.text = view.status_text()
+        self.ui.flagsLabel.text = "\n".join(self.state.status_lines() + view.flag_lines())
 
 
 class MTFluoroNavLogic(ScriptedLoadableModuleLogic):
@@ -174,6 +206,7 @@ class MTFluoroNavLogic(ScriptedLoadableModuleLogic):
         self.registration = None
         self.tracker_to_fg = None
         self.patient_to_source = None
+        self.nav = None  # the live navigation: session, feeder, observed nodes, views to drive
 
     # ---- nodes
     def default_frame_path(self):
@@ -330,53 +363,102 @@ class MTFluoroNavLogic(ScriptedLoadableModuleLogic):
         tracker_to_fg.SetAndObserveTransformNodeID(fg_to_patient.GetID())
         return tracker_to_fg
 
-    def start_3d_navigation(self, needle_node):
-        tracker_to_fg = self.update_hierarchy()
-        if tracker_to_fg is None:
-            raise RuntimeError("calibrate the tracker, estimate the pose and register first")
+    def tip_in_needle(self):
+        tip = slicer.mrmlScene.GetFirstNodeByName("NeedleTipToNeedle")
+        return array_from_matrix(self.matrix_to_parent(tip))[:3, 3] if tip else np.zeros(3)
+
+    def initial_patient_to_fg(self):
+        """T_Patient^FG to navigate from: the last registration's, else the PatientToFG node."""
+        if self.patient_to_source is not None and self.pose is not None:
+            return frames.invert_rigid(array_from_matrix(self.pose.GetFGToSource())) @ self.patient_to_source
+        init = slicer.mrmlScene.GetFirstNodeByName("PatientToFG")
+        if init is None:
+            raise RuntimeError("register first, or give a PatientToFG transform (the patient's pose on the frame)")
+        return array_from_matrix(self.matrix_to_parent(init))
+
+    def start_navigation(self, needle_node, fluoro_node, ct_node=None, follow_tip=True, monitor_gamma=1.0):
+        """The engine's live session (slicer.vtkMTFNNavigationSession) fed from the nodes that
+        OpenIGTLinkIF updates: the needle's and the reference's ToolToTracker, the monitor
+        image. Each new shot gets its pose (and, with a CT, its registration) on the engine's
+        worker; refresh_navigation() shows the latest state. The needle model moves with the
+        hierarchy Tool -> Tracker -> FG -> Patient, whose top the session's shots update."""
+        if self.tracker_to_fg is None or self.frame is None:
+            raise RuntimeError("calibrate the tracker and estimate a pose first (the frame and camera are needed)")
+        if fluoro_node is None:
+            raise RuntimeError("choose the fluoro image (Image_Reference)")
+        self.stop_navigation()
+        ct_image, ijk_to_lps = None, None
+        if ct_node is not None:
+            ijk_to_ras = vtk.vtkMatrix4x4()
+            ct_node.GetIJKToRASMatrix(ijk_to_ras)
+            ct_image, ijk_to_lps = ct_node.GetImageData(), frames.ijk_to_lps(array_from_matrix(ijk_to_ras))
+        session = navigation.configure(slicer.vtkMTFNNavigationSession(), self.camera, self.frame, self.tracker_to_fg,
+                                       self.initial_patient_to_fg(), tip_in_tool=self.tip_in_needle(),
+                                       ct_image=ct_image, ijk_to_lps=ijk_to_lps, monitor_gamma=monitor_gamma)
+        feeder = navigation.SessionFeeder(session)
+        # One local monotonic clock for all inputs: OpenIGTLinkIF's nodes do not carry the
+        # sender's timestamps, and the session compares the inputs' times only with each other.
+        reference = slicer.mrmlScene.GetFirstNodeByName(REFERENCE_NAME)
+        observed = [(needle_node, slicer.vtkMRMLTransformNode.TransformModifiedEvent,
+                     lambda caller, event: feeder.tool(array_from_matrix(self.matrix_to_parent(caller)), time.monotonic())),
+                    (fluoro_node, slicer.vtkMRMLVolumeNode.ImageDataModifiedEvent,
+                     lambda caller, event: feeder.frame(caller.GetImageData(), time.monotonic()))]
+        if reference is not None:
+            observed.append((reference, slicer.vtkMRMLTransformNode.TransformModifiedEvent,
+                             lambda caller, event: feeder.reference(array_from_matrix(self.matrix_to_parent(caller)),
+                                                                    time.monotonic())))
+        tags = [(node, node.AddObserver(event, callback)) for node, event, callback in observed]
+        tracker_to_fg = self.node("vtkMRMLLinearTransformNode", "TrackerToFG")
+        tracker_to_fg.SetMatrixTransformToParent(matrix_from_array(self.tracker_to_fg))
+        fg_to_patient = self.node("vtkMRMLLinearTransformNode", "FGToPatient")
+        tracker_to_fg.SetAndObserveTransformNodeID(fg_to_patient.GetID())
         needle_node.SetAndObserveTransformNodeID(tracker_to_fg.GetID())
-        tip = slicer.mrmlScene.GetFirstNodeByName("NeedleTipToNeedle")
-        driver = tip if tip is not None else needle_node
-        if tip is not None:
-            tip.SetAndObserveTransformNodeID(needle_node.GetID())
-        try:  # Volume Reslice Driver (SlicerIGT): the slices follow the tip
-            reslice = slicer.modules.volumereslicedriver.logic()
-            for name, mode in (("Red", reslice.MODE_INPLANE), ("Yellow", reslice.MODE_INPLANE90)):
-                slice_node = slicer.app.layoutManager().sliceWidget(name).mrmlSliceNode()
-                reslice.SetDriverForSlice(driver.GetID(), slice_node)
-                reslice.SetModeForSlice(mode, slice_node)
-        except AttributeError:
-            pass  # SlicerIGT absent: the needle moves, the slices stay
+        self.nav = {"session": session, "feeder": feeder, "tags": tags, "fluoro": fluoro_node,
+                    "fg_to_patient": fg_to_patient, "follow_tip": follow_tip, "shot": None}
+        feeder.frame(fluoro_node.GetImageData(), time.monotonic())  # the image already shown may be a shot
+        return session
 
-    def start_2d_navigation(self, needle_node, fluoro_node):
-        """The needle over the fluoro image: its tip and a point 50 mm up the shaft projected
-        with the shot's P by the engine (vtkMTFNToolProjection), drawn as a line in RAS."""
-        if self.pose is None or self.tracker_to_fg is None:
-            raise RuntimeError("calibrate the tracker and estimate the pose first")
-        line = self.node("vtkMRMLMarkupsLineNode", "Needle2D")
-        tip = slicer.mrmlScene.GetFirstNodeByName("NeedleTipToNeedle")
-        tip_in_tool = array_from_matrix(self.matrix_to_parent(tip))[:3, 3] if tip else np.array([0.0, 0.0, 0.0])
-        axis = tip_in_tool / np.linalg.norm(tip_in_tool) if np.linalg.norm(tip_in_tool) > 0 else np.array([0, 0, 1.0])
-        projection = slicer.vtkMTFNToolProjection()
-        projection.SetProjectionMatrix(self.pose.GetProjectionMatrix())
-        projection.SetTrackerToFG(matrix_from_array(self.tracker_to_fg))
-        projection.SetTipInTool(*tip_in_tool)
-        projection.SetShaftInTool(*(tip_in_tool - 50.0 * axis))
-        ijk_to_ras = vtk.vtkMatrix4x4()
-        fluoro_node.GetIJKToRASMatrix(ijk_to_ras)
+    def navigating(self):
+        return self.nav is not None
 
-        def update(caller=None, event=None):
-            projection.SetToolToTracker(self.matrix_to_parent(needle_node))
-            if not projection.Project() or not projection.GetInFront():
-                return
-            ras = frames.pixels_to_ras(array_from_matrix(ijk_to_ras), [projection.GetTip(), projection.GetShaft()])
+    def stop_navigation(self):
+        if self.nav is None:
+            return
+        for node, tag in self.nav["tags"]:
+            node.RemoveObserver(tag)
+        self.nav["session"].Stop()
+        self.nav = None
+
+    def refresh_navigation(self):
+        """The session's state as of now, shown: FG -> Patient of the shot in use (the needle
+        model follows through the hierarchy), the needle over the fluoro image, and the slice
+        views through the tip."""
+        if self.nav is None:
+            raise navigation.NavigationError("navigation is not running")
+        view = self.nav["feeder"].update()
+        if not view.have_calibration:
+            return view
+        if view.fg_to_patient_ras is not None and view.shot != self.nav["shot"]:
+            self.nav["fg_to_patient"].SetMatrixTransformToParent(matrix_from_array(view.fg_to_patient_ras))
+            self.nav["shot"] = view.shot
+        if view.overlay_in_front:
+            ijk_to_ras = vtk.vtkMatrix4x4()
+            self.nav["fluoro"].GetIJKToRASMatrix(ijk_to_ras)
+            line = self.node("vtkMRMLMarkupsLineNode", "Needle2D")
+            ras = frames.pixels_to_ras(array_from_matrix(ijk_to_ras), [view.overlay_tip_px, view.overlay_shaft_px])
             line.RemoveAllControlPoints()
             for p in ras:
                 line.AddControlPoint(vtk.vtkVector3d(*p))
-
-        needle_node.AddObserver(slicer.vtkMRMLTransformNode.TransformModifiedEvent, update)
-        update()
-        return line
+        if self.nav["follow_tip"]:
+            layout = slicer.app.layoutManager()
+            for plane, name in navigation.SLICE_VIEWS.items():
+                widget = layout.sliceWidget(name) if layout else None
+                if widget is None or plane not in view.slice_to_ras:
+                    continue
+                slice_node = widget.mrmlSliceNode()
+                slice_node.GetSliceToRAS().DeepCopy(matrix_from_array(view.slice_to_ras[plane]))
+                slice_node.UpdateMatrices()
+        return view
 
 
 class MTFluoroNavTest(ScriptedLoadableModuleTest):
@@ -448,4 +530,25 @@ class MTFluoroNavTest(ScriptedLoadableModuleTest):
         fre, _ = logic.calibrate_tracker(session)
         self.assertLess(fre, 0.01)
         self.assertIsNotNone(logic.update_hierarchy())
+        # Live navigation on the shot, fed without a network: the monitor shows the shot
+        # (8 bits, I0 = the brightest pixel), the needle's transform node moves.
+        from vtk.util import numpy_support
+        w, h, _ = counts.GetDimensions()
+        c = numpy_support.vtk_to_numpy(counts.GetPointData().GetScalars()).reshape(h, w).astype(float)
+        monitor = slicer.mrmlScene.AddNewNodeByClass("vtkMRMLScalarVolumeNode", "Monitor")
+        slicer.util.updateVolumeFromArray(monitor, np.round(255 * c / c.max()).astype(np.uint8)[np.newaxis])
+        needle = slicer.mrmlScene.AddNewNodeByClass("vtkMRMLLinearTransformNode", "NeedleToTracker")
+        logic.patient_to_source = truth_patient
+        logic.pose = pose
+        session = logic.start_navigation(needle, monitor, follow_tip=False)
+        self.assertTrue(session.WaitIdle(60))
+        tool_to_tracker = np.eye(4)
+        tool_to_tracker[:3, 3] = [5.0, -3.0, 40.0]
+        needle.SetMatrixTransformToParent(matrix_from_array(tool_to_tracker))
+        view = logic.refresh_navigation()
+        self.assertTrue(view.have_calibration)
+        patient_to_fg = np.linalg.inv(array_from_matrix(pose.GetFGToSource())) @ truth_patient
+        expected = np.linalg.inv(patient_to_fg) @ logic.tracker_to_fg @ tool_to_tracker @ [0, 0, 0, 1.0]
+        np.testing.assert_allclose(view.tip_lps, expected[:3], atol=1e-3)
+        logic.stop_navigation()
         self.delayDisplay("Workflow passed")

@@ -6,6 +6,9 @@ set(${KIT}_EXPORT_DIRECTIVE "VTK_SLICER_${MODULE_NAME_UPPER}_MODULE_LOGIC_EXPORT
 
 set(_vtk_dir ${PROJECT_SOURCE_DIR}/VTK)
 file(GLOB _vtk_classes RELATIVE ${_vtk_dir} ${_vtk_dir}/vtkMTFN*.cxx)
+# The standalone OpenIGTLink feed: in Slicer, SlicerOpenIGTLink owns the connection and the
+# scripted module feeds vtkMTFNNavigationSession from the OpenIGTLinkIF nodes.
+list(REMOVE_ITEM _vtk_classes vtkMTFNOpenIGTLinkFeed.cxx)
 set(_vtk_srcs)
 foreach(f ${_vtk_classes})
   list(APPEND _vtk_srcs ${_vtk_dir}/${f})

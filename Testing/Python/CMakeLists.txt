@@ -22,6 +22,8 @@ set_property(TEST Python.Install APPEND PROPERTY ENVIRONMENT
 mtfn_add_python_test(Python.Registration TestRegistration.py)
 mtfn_add_python_test(Python.Guide TestPythonGuide.py)
 mtfn_add_python_test(Python.ModuleLogic TestModuleLogic.py)
+# A session fed by `mtfn serve` over loopback (the feed is the standalone OpenIGTLink client's).
+mtfn_add_python_test(Python.NavigationSession TestNavigationSession.py)
 
 # The scripted module's .ui parses for Qt's uic (qtbase5-dev-tools); ../shared/tools/slicer-syntax
 # compiles the generated header against Slicer's and CTK's headers (Docs/Slicer.md).
@@ -33,3 +35,4 @@ else()
   add_test(NAME Slicer.UiFile COMMAND ${CMAKE_COMMAND} -E echo "skipped: uic not found (Debian: qtbase5-dev-tools)")
   set_tests_properties(Slicer.UiFile PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
 endif()
+
