@@ -23,12 +23,28 @@ if(Slicer_DIR)
   set(EXTENSION_ICONURL "")
   set(EXTENSION_SCREENSHOTURLS "")
   set(EXTENSION_DEPENDS "SlicerIGT SlicerOpenIGTLink")
+  set(EXTENSION_BUILD_SUBDIRECTORY inner-build)
+  set(SUPERBUILD_TOPLEVEL_PROJECT inner)
   find_package(Slicer REQUIRED)
   include(${Slicer_USE_FILE})
-  # The engine is built inside the extension; Slicer provides VTK and ITK, its superbuild
-  # (or SlicerOpenCV) the other libraries found by MTFNDependencies.
+  mark_as_superbuild(Slicer_DIR)
+  foreach(dep ${EXTENSION_DEPENDS} SlicerOpenCV)
+    if(DEFINED ${dep}_DIR)
+      mark_as_superbuild(${dep}_DIR)
+    endif()
+  endforeach()
+  # The superbuild (SuperBuild.cmake) builds what Slicer does not bring (NLopt, Tesseract,
+  # OpenCV unless SlicerOpenCV has it, Eigen, nlohmann/json), then configures this same
+  # tree again as the inner build, with MTFluoroNav_SUPERBUILD off.
+  option(${EXTENSION_NAME}_SUPERBUILD "Build ${EXTENSION_NAME} and the projects it depends on." ON)
+  mark_as_advanced(${EXTENSION_NAME}_SUPERBUILD)
+  if(${EXTENSION_NAME}_SUPERBUILD)
+    include("${CMAKE_CURRENT_SOURCE_DIR}/SuperBuild.cmake")
+    return()
+  endif()
+  # The inner build: the engine with Slicer's VTK and ITK and the superbuild's libraries
+  # (MTFNDependencies); OpenIGTLink only through SlicerOpenIGTLink, at run time.
   set(MTFN_SLICER_MODE ON)
-  list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/CMake)
   include(GNUInstallDirs)
   include(MTFNDependencies)
   add_subdirectory(Logic)

@@ -1,5 +1,32 @@
-# Every external package of the standalone build, found in one place.
-# Debian 12 package names are listed in Utilities/debian-packages.txt.
+# Every external package, found in one place.
+#
+# Slicer mode (the extension's inner build): VTK, ITK and zlib are Slicer's; the rest comes
+# from the superbuild (SuperBuild.cmake passes each <Name>_DIR), built static and linked
+# into the engine's shared library, which keeps their symbols to itself.
+if(MTFN_SLICER_MODE)
+  find_package(Threads REQUIRED)
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+  find_package(nlohmann_json 3 REQUIRED NO_MODULE)
+  find_package(OpenCV 4 REQUIRED NO_MODULE COMPONENTS core imgproc imgcodecs calib3d photo dnn freetype)
+  find_package(ITK REQUIRED COMPONENTS
+    ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKIOPNG ITKIOTIFF ITKZLIB)
+  find_package(NLopt 2.7 REQUIRED NO_MODULE)
+  find_package(ZLIB REQUIRED)
+  find_package(Tesseract REQUIRED NO_MODULE)
+  # Logic/ links Tesseract by the name pkg-config gives it in the standalone build.
+  if(NOT TARGET PkgConfig::TESSERACT)
+    add_library(PkgConfig::TESSERACT INTERFACE IMPORTED)
+    set_target_properties(PkgConfig::TESSERACT PROPERTIES INTERFACE_LINK_LIBRARIES Tesseract::libtesseract)
+  endif()
+  if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+    # The static libraries' symbols stay inside libmtfn (no clash with another OpenCV, e.g.
+    # SlicerOpenCV's, in Slicer's process).
+    add_link_options(LINKER:--exclude-libs,ALL)
+  endif()
+  return()
+endif()
+
+# Standalone mode. Debian 12 package names are listed in Utilities/debian-packages.txt.
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)

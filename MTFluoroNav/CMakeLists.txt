@@ -28,3 +28,11 @@ foreach(f Frames/MountingFrame19.frame.json Phantoms/Pyramid13.pyramid.json)
   install(FILES ${PROJECT_SOURCE_DIR}/Resources/${f}
           DESTINATION ${Slicer_INSTALL_QTSCRIPTEDMODULES_LIB_DIR}/Resources/${d} COMPONENT Runtime)
 endforeach()
+# Tesseract's English model from the superbuild (External_tessdata.cmake): the panel points
+# TESSDATA_PREFIX at Resources/tessdata for the monitor's OCR.
+if(MTFN_TESSDATA_DIR AND EXISTS ${MTFN_TESSDATA_DIR}/eng.traineddata)
+  file(COPY ${MTFN_TESSDATA_DIR}/eng.traineddata
+       DESTINATION ${CMAKE_BINARY_DIR}/${Slicer_QTSCRIPTEDMODULES_LIB_DIR}/Resources/tessdata)
+  install(FILES ${MTFN_TESSDATA_DIR}/eng.traineddata
+          DESTINATION ${Slicer_INSTALL_QTSCRIPTEDMODULES_LIB_DIR}/Resources/tessdata COMPONENT Runtime)
+endif()

@@ -207,6 +207,11 @@ class MTFluoroNavLogic(ScriptedLoadableModuleLogic):
         self.tracker_to_fg = None
         self.patient_to_source = None
         self.nav = None  # the live navigation: session, feeder, observed nodes, views to drive
+        # The monitor's OCR reads Tesseract's model from the extension's resources (the
+        # superbuild installs it there) unless TESSDATA_PREFIX says otherwise.
+        tessdata = os.path.join(os.path.dirname(os.path.abspath(__file__)), "Resources", "tessdata")
+        if "TESSDATA_PREFIX" not in os.environ and os.path.isdir(tessdata):
+            os.environ["TESSDATA_PREFIX"] = tessdata
 
     # ---- nodes
     def default_frame_path(self):

@@ -36,3 +36,22 @@ else()
   set_tests_properties(Slicer.UiFile PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
 endif()
 
+# The extension's superbuild configured (never built) with Slicer 5.2.2's own superbuild
+# machinery (SuperBuild/Check/check.cmake): alone, with a SlicerOpenCV that has every module
+# (this build's OpenCV stands in) and with one that lacks freetype. Slicer's CMake/ folder
+# comes with MRMLCoreStandalone's sources.
+set(_slicer_cmake "")
+if(MRMLCoreStandalone_FOUND AND MRMLCoreStandalone_TESTING_MACROS_DIR)
+  get_filename_component(_slicer_cmake "${MRMLCoreStandalone_TESTING_MACROS_DIR}/../../../CMake" ABSOLUTE)
+endif()
+if(EXISTS "${_slicer_cmake}/ExternalProjectDependency.cmake")
+  add_test(NAME Slicer.SuperBuildConfigure COMMAND ${CMAKE_COMMAND}
+    -DSLICER_CMAKE_DIR=${_slicer_cmake} -DMTFN_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/superbuild-check -DOPENCV_CONFIG_DIR=${OpenCV_DIR}
+    -P ${PROJECT_SOURCE_DIR}/SuperBuild/Check/check.cmake)
+  set_tests_properties(Slicer.SuperBuildConfigure PROPERTIES TIMEOUT 300)
+else()
+  add_test(NAME Slicer.SuperBuildConfigure COMMAND ${CMAKE_COMMAND} -E echo
+    "skipped: no Slicer 5.2.2 CMake folder (it comes with MRMLCoreStandalone's sources: Utilities/MRMLCoreStandalone/build.sh)")
+  set_tests_properties(Slicer.SuperBuildConfigure PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
+endif()
