@@ -329,7 +329,8 @@ private:
     if (r.status != RegistrationStatus::Ok) {
       std::string flags;
       for (const auto& f : r.flags) flags += (flags.empty() ? "" : ", ") + f;
-      correctionNote_ = "'ours' of " + c.key() + " has status " + r.status + " (" + flags + "), not trusted";
+      correctionNote_ =
+          "'ours' of " + c.key() + " has status " + statusName(r.status) + " (" + flags + "), not trusted";
       return;
     }
     try {
