@@ -4,6 +4,7 @@
 #include "IO/AtomicFile.h"
 #include "IO/JsonFields.h"
 
+#include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -20,6 +21,9 @@ using namespace jsonfields;
 namespace {
 
 
+// No detector or monitor comes near; a larger claim is a corrupt file, not an image to allocate.
+constexpr long kMaxImageSide = 65536;
+
 json withFormat(const std::string& format) { return json{{"format", format}}; }
 
 std::string layerName(Fiducial::Layer l) { return l == Fiducial::Layer::Top ? "top" : "bottom"; }
@@ -33,8 +37,10 @@ CArmSpec readCArm(const std::string& path) {
   CArmSpec c;
   const json& size = field(j, "image_size", path);
   if (!size.is_array() || size.size() != 2 || !size[0].is_number_integer() || !size[1].is_number_integer() ||
-      size[0].get<long>() <= 0 || size[1].get<long>() <= 0)
-    fail(path, "field 'image_size' must be [W, H] with positive integers (px)");
+      size[0].get<long>() <= 0 || size[1].get<long>() <= 0 || size[0].get<long>() > kMaxImageSide ||
+      size[1].get<long>() > kMaxImageSide)
+    fail(path,
+         "field 'image_size' must be [W, H] with positive integers (px) of at most " + std::to_string(kMaxImageSide));
   c.width = size[0].get<int>();
   c.height = size[1].get<int>();
   c.pixelSpacing = vec<2>(field(j, "pixel_spacing", path), "pixel_spacing", path);
@@ -263,7 +269,14 @@ RegistrationResult readResult(const std::string& path) {
   }
   if (j.contains("FGToSource")) r.FGToSource = rigidField(j, "FGToSource", path);
   if (j.contains("PatientToSource")) r.PatientToSource = rigidField(j, "PatientToSource", path);
-  if (j.contains("P")) r.P = matrix<3, 4>(j["P"], "P", path);
+  if (j.contains("P")) {
+    r.P = matrix<3, 4>(j["P"], "P", path);
+    // A camera's P = K [R | t] has an invertible left 3x3; a singular one projects every
+    // point onto a line (or nowhere) and would draw a wrong roadmap without complaint.
+    const Eigen::JacobiSVD<Mat3> svd(r.P->leftCols<3>());
+    const Vec3 sv = svd.singularValues();
+    if (!(sv[2] > 1e-12 * sv[0])) fail(path, "field 'P' is singular (its left 3x3 has no inverse): not a camera");
+  }
   if (j.contains("fiducials_used")) {
     if (!j["fiducials_used"].is_array()) fail(path, "field 'fiducials_used' must be an array of ids");
     for (const auto& v : j["fiducials_used"]) {

@@ -3,18 +3,35 @@
 #include "Core/Error.h"
 #include "IO/AtomicFile.h"
 
+#include <algorithm>
 #include <fstream>
+#include <sstream>
 
 namespace mtfn::jsonfields {
 
 void fail(const std::string& file, const std::string& what) { throw InputError(file + ": " + what); }
 
 json readJsonFile(const std::string& path) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, "cannot open the file (missing or unreadable)");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string s = text.str();
   try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) { fail(path, std::string("not valid JSON (") + e.what() + ")"); }
+    return json::parse(s);
+  } catch (const json::parse_error& e) {
+    fail(path, std::string("not valid JSON (") + e.what() + ")");
+  } catch (const json::exception& e) {
+    // A number beyond double range (1e999) is an out_of_range error without a position:
+    // find the token it quotes so that the message says where it is.
+    const std::string what = e.what();
+    const auto q = what.find('\'');
+    const auto q2 = q == std::string::npos ? q : what.find('\'', q + 1);
+    const auto at = q2 == std::string::npos ? q2 : s.find(what.substr(q + 1, q2 - q - 1));
+    const std::string line =
+        at == std::string::npos ? "" : "line " + std::to_string(1 + std::count(s.begin(), s.begin() + at, '\n')) + ": ";
+    fail(path, line + "not valid JSON (" + what + ")");
+  }
 }
 
 void writeJsonFile(const json& j, const std::string& path) { writeTextAtomically(path, j.dump(2) + "\n"); }

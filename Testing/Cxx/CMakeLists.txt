@@ -1,6 +1,6 @@
 # One test executable per engine area; a file Test<Area>*.cxx joins the executable of its area.
 file(GLOB _all CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/Test*.cxx)
-set(_areas Geometry Volume IO Case Phantom DRR Simulation Detection Decomposition Pose Calibration Navigation Similarity Optimization Registration Evaluation Monitor CLI IGTL)
+set(_areas Geometry Volume IO Case Phantom DRR Simulation Detection Decomposition Pose Calibration Navigation Similarity Optimization Registration Evaluation Monitor CLI IGTL Failure)
 foreach(_area ${_areas})
   set(_srcs ${_all})
   list(FILTER _srcs INCLUDE REGEX "/Test${_area}[^/]*\\.cxx$")
@@ -8,6 +8,16 @@ foreach(_area ${_areas})
     mtfn_add_gtest(mtfnTest${_area} ${_srcs} ${CMAKE_CURRENT_SOURCE_DIR}/TestSupport.cxx)
   endif()
 endforeach()
+
+# Failure injection (Docs/BadInput.md): files, JSON, outputs, the network and cancellation;
+# the network tests share the IGTL tests' scripted peers and run the CLI.
+if(TARGET mtfnTestFailure)
+  target_sources(mtfnTestFailure PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/TestIGTLSupport.cxx)
+  add_dependencies(mtfnTestFailure mtfn_cli)
+  if(TARGET mtfn_igtl)
+    target_link_libraries(mtfnTestFailure PRIVATE mtfn_igtl)
+  endif()
+endif()
 
 # Oracle 1.d's independent reference (ITK's landmark initializer) is compiled apart with
 # ITK's include paths, which must not reach Eigen-using test code (Docs/Dependencies.md); it
