@@ -91,19 +91,31 @@ void IgtlClient::session(TcpSocket& socket) {
   }
   uint8_t headerBytes[kHeaderSize];
   std::vector<uint8_t> body; // reused: grows to the largest body seen (<= maxBodyBytes)
+  const int stall = options_.stallTimeoutMs;
+  const std::string stalled = "no data for " + std::to_string(stall) + " ms: reconnecting";
   auto lost = [&](IoResult r, size_t got, const char* where) {
     if (r == IoResult::Stopped) return;
     update([&](ClientStats& s) {
       if (got > 0 || std::string(where) == "body") s.truncated += 1;
+      if (r == IoResult::TimedOut) {
+        s.stalls += 1;
+        s.lastError = stalled + " (inside a " + where + ")";
+        return;
+      }
       s.lastError =
           std::string("connection ") + (r == IoResult::Closed ? "closed" : "failed") + " while reading a " + where;
     });
   };
   while (!stop_) {
     size_t got = 0;
-    IoResult r = socket.readExact(headerBytes, kHeaderSize, stop_, &got);
+    IoResult r = socket.readExact(headerBytes, kHeaderSize, stop_, &got, 100, stall);
     if (r != IoResult::Ok) {
       if (got > 0) lost(r, got, "header");
+      else if (r == IoResult::TimedOut)
+        update([&](ClientStats& s) {
+          s.stalls += 1;
+          s.lastError = stalled;
+        });
       else if (r != IoResult::Stopped)
         update([&](ClientStats& s) {
           s.lastError = r == IoResult::Closed ? "server closed the connection" : "read failed";
@@ -134,7 +146,7 @@ void IgtlClient::session(TcpSocket& socket) {
       size_t left = size;
       while (left > 0) {
         const size_t n = std::min(left, kSkipChunk);
-        r = socket.readExact(chunk, n, stop_, &got);
+        r = socket.readExact(chunk, n, stop_, &got, 100, stall);
         if (r != IoResult::Ok) return lost(r, got, "body");
         left -= n;
       }
@@ -143,7 +155,7 @@ void IgtlClient::session(TcpSocket& socket) {
       continue;
     }
     if (body.size() < size) body.resize(size);
-    r = socket.readExact(body.data(), size, stop_, &got);
+    r = socket.readExact(body.data(), size, stop_, &got, 100, stall);
     if (r != IoResult::Ok) return lost(r, got, "body");
     const SteadyClock::time_point received = SteadyClock::now();
     if (crc64(body.data(), size) != h.crc) {

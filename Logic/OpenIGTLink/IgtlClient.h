@@ -5,7 +5,8 @@
 // never loses sync: a type it does not decode (or a header version above 2) is skipped by
 // its body size, a bad CRC drops that message only, and a header that cannot start a
 // message, a body larger than maxBodyBytes or a stream cut inside a message drop the
-// connection (the next connection starts in sync).
+// connection (the next connection starts in sync). A server that stops sending is dropped
+// after stallTimeoutMs and reconnected; stop() returns promptly whatever the server does.
 #include "OpenIGTLink/DeviceStore.h"
 #include "OpenIGTLink/MessageFraming.h"
 
@@ -25,6 +26,12 @@ struct ClientOptions {
   int connectTimeoutMs = 1000;
   int initialBackoffMs = 50; ///< first wait after a failed connect or a drop; doubles
   int maxBackoffMs = 1000;   ///< ... up to this
+  /// A connection that delivers no byte for this long is taken as dead and reconnected: a
+  /// server that stalls (hung, or a cable pulled, which TCP alone notices only after
+  /// minutes) must not leave the navigation on its last sample. PlusServer streams its
+  /// transforms at the tracker's rate, so a few seconds of silence is a failure. 0: wait
+  /// for ever.
+  int stallTimeoutMs = 3000;
   /// Largest body accepted (bytes); a 4K RGB frame is 25 MB. Bigger claims are taken for
   /// corruption: the connection is dropped rather than gigabytes read or skipped.
   uint64_t maxBodyBytes = 256ull << 20;
@@ -45,6 +52,7 @@ struct ClientStats {
   uint64_t outOfSync = 0;           ///< headers that could not start a message (connection dropped)
   uint64_t oversized = 0;           ///< bodies above maxBodyBytes (connection dropped)
   uint64_t truncated = 0;           ///< connections cut inside a message
+  uint64_t stalls = 0;              ///< connections dropped after stallTimeoutMs without a byte
   double lastReconnectSeconds = -1; ///< from the last drop to the next connection (-1: none yet)
   std::string lastError;
 };

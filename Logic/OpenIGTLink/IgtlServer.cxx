@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <deque>
 #include <list>
 
@@ -33,6 +34,8 @@ struct IgtlServer::Impl {
     size_t bodyGot = 0;
     bool inBody = false;
     bool closing = false;
+    /// When the client last took a byte, or its queue last became non-empty.
+    std::chrono::steady_clock::time_point lastProgress = std::chrono::steady_clock::now();
   };
 
   ServerOptions options;
@@ -67,6 +70,7 @@ struct IgtlServer::Impl {
       totals.dropped += 1;
       return;
     }
+    if (c.queue.empty()) c.lastProgress = std::chrono::steady_clock::now(); // its wait starts now
     c.queue.push_back(bytes);
     c.stats.queuedBytes += bytes->size();
   }
@@ -133,6 +137,7 @@ struct IgtlServer::Impl {
       const ssize_t n = ::send(c.socket.fd(), front.data() + c.frontOffset, front.size() - c.frontOffset,
                                MSG_NOSIGNAL | MSG_DONTWAIT);
       if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR;
+      if (n > 0) c.lastProgress = std::chrono::steady_clock::now();
       c.frontOffset += size_t(n);
       if (c.frontOffset < front.size()) return true;
       c.stats.queuedBytes -= front.size();
@@ -160,7 +165,7 @@ struct IgtlServer::Impl {
       }
       const int rc = ::poll(fds.data(), fds.size(), 100);
       if (rc < 0 && errno != EINTR) break;
-      if (rc <= 0) continue;
+      if (rc < 0) continue; // EINTR; a timeout still checks for stalled clients below
       std::lock_guard<std::mutex> lock(mutex);
       if (fds[1].revents & POLLIN) {
         uint64_t v;
@@ -173,6 +178,16 @@ struct IgtlServer::Impl {
         if (ev & (POLLIN | POLLHUP | POLLERR)) keep = readFrom(c);
         if (keep && !c.queue.empty()) keep = writeTo(c);
         if (!keep) c.closing = true;
+      }
+      if (options.maxClientStallMs > 0) {
+        const auto now = std::chrono::steady_clock::now();
+        for (Client& c : clients) {
+          if (c.closing || c.queue.empty() ||
+              now - c.lastProgress < std::chrono::milliseconds(options.maxClientStallMs))
+            continue;
+          c.closing = true;
+          totals.stalledClients += 1;
+        }
       }
       for (auto it = clients.begin(); it != clients.end();) {
         if (it->closing) {

@@ -6,7 +6,8 @@
 // clients the extended header and metadata. It answers GET_STATUS with STATUS OK and
 // STT_TDATA / STP_TDATA with RTS_TDATA (TDATA then flows to that client only).
 // Each client's queue is bounded: when it is full the oldest unsent messages are dropped
-// (and counted), so memory stays flat whatever a client does.
+// (and counted), so memory stays flat whatever a client does; a client that takes no byte
+// for maxClientStallMs while messages wait for it is disconnected (and counted).
 #include "OpenIGTLink/MessageFraming.h"
 
 #include <atomic>
@@ -26,6 +27,10 @@ struct ServerOptions {
   int maxClients = 32;
   uint16_t maxHeaderVersion = 2;
   size_t maxClientBodyBytes = 1u << 20; ///< clients only send small requests
+  /// A client that has taken no byte for this long while messages wait for it (hung, or
+  /// gone without a FIN) is disconnected; a live client that reconnects starts afresh.
+  /// 0: never (its queue stays bounded and drops).
+  int maxClientStallMs = 10000;
 };
 
 /// Who receives a broadcast message.
@@ -47,6 +52,7 @@ struct ServerClientStats {
 
 struct ServerStats {
   uint64_t accepted = 0, disconnected = 0, refused = 0;
+  uint64_t stalledClients = 0; ///< disconnected after maxClientStallMs without taking a byte
   uint64_t broadcasts = 0, dropped = 0;
   std::vector<ServerClientStats> clients;
 };

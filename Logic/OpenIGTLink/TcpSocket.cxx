@@ -76,12 +76,14 @@ TcpSocket TcpSocket::connectTo(const std::string& host, int port, int timeoutMs,
   return {};
 }
 
-IoResult TcpSocket::readExact(uint8_t* buffer, size_t n, const std::atomic<bool>& stop, size_t* got, int sliceMs) {
+IoResult TcpSocket::readExact(uint8_t* buffer, size_t n, const std::atomic<bool>& stop, size_t* got, int sliceMs,
+                              int idleTimeoutMs) {
   size_t off = 0;
   auto done = [&](IoResult r) {
     if (got) *got = off;
     return r;
   };
+  auto lastByte = std::chrono::steady_clock::now();
   while (off < n) {
     if (stop.load(std::memory_order_relaxed)) return done(IoResult::Stopped);
     pollfd p{fd_, POLLIN, 0};
@@ -90,7 +92,11 @@ IoResult TcpSocket::readExact(uint8_t* buffer, size_t n, const std::atomic<bool>
       if (errno == EINTR) continue;
       return done(IoResult::Error);
     }
-    if (rc == 0) continue;
+    if (rc == 0) {
+      if (idleTimeoutMs > 0 && std::chrono::steady_clock::now() - lastByte >= std::chrono::milliseconds(idleTimeoutMs))
+        return done(IoResult::TimedOut);
+      continue;
+    }
     const ssize_t r = ::recv(fd_, buffer + off, n - off, 0);
     if (r == 0) return done(IoResult::Closed);
     if (r < 0) {
@@ -98,6 +104,7 @@ IoResult TcpSocket::readExact(uint8_t* buffer, size_t n, const std::atomic<bool>
       return done(errno == ECONNRESET ? IoResult::Closed : IoResult::Error);
     }
     off += size_t(r);
+    lastByte = std::chrono::steady_clock::now();
   }
   return done(IoResult::Ok);
 }

@@ -8,7 +8,7 @@
 
 namespace mtfn::igtlink {
 
-enum class IoResult { Ok, Closed, Stopped, Error };
+enum class IoResult { Ok, Closed, Stopped, TimedOut, Error };
 
 class TcpSocket {
 public:
@@ -28,9 +28,10 @@ public:
   static TcpSocket connectTo(const std::string& host, int port, int timeoutMs, std::string* error);
 
   /// Read exactly n bytes; waits in slices of sliceMs and returns Stopped once `stop` is
-  /// set. `got` receives the bytes read (less than n unless Ok).
-  IoResult readExact(uint8_t* buffer, size_t n, const std::atomic<bool>& stop, size_t* got = nullptr,
-                     int sliceMs = 100);
+  /// set, TimedOut when no byte has arrived for idleTimeoutMs (0: no limit). `got` receives
+  /// the bytes read (less than n unless Ok).
+  IoResult readExact(uint8_t* buffer, size_t n, const std::atomic<bool>& stop, size_t* got = nullptr, int sliceMs = 100,
+                     int idleTimeoutMs = 0);
   /// Write all bytes (blocking socket), giving up after timeoutMs without progress.
   IoResult writeAll(const uint8_t* data, size_t n, int timeoutMs);
 
