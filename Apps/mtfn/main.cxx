@@ -5,6 +5,7 @@
 
 #include "Core/Error.h"
 
+#include <filesystem>
 #include <iostream>
 
 int main(int argc, char** argv) {
@@ -22,6 +23,10 @@ int main(int argc, char** argv) {
     return rc == 0 ? Ok : Usage;
   } catch (const mtfn::InputError& e) {
     std::cerr << "mtfn: error: " << e.what() << std::endl;
+    return InvalidInput;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A folder that cannot be made or a file that cannot be moved: the path given is at fault.
+    std::cerr << "mtfn: error: " << e.path1().string() << ": " << e.code().message() << std::endl;
     return InvalidInput;
   } catch (const mtfn::ProcessingError& e) {
     std::cerr << "mtfn: failed: " << e.what() << std::endl;

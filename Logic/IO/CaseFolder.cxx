@@ -3,6 +3,7 @@
 #include "Case/DisplayWindow.h"
 #include "Case/FluoroDomain.h"
 #include "Core/Error.h"
+#include "IO/AtomicFile.h"
 #include "IO/CaseIO.h"
 #include "IO/FileName.h"
 #include "IO/ImageIO.h"
@@ -61,7 +62,9 @@ void linkCaseCT(const std::string& ctPath, const std::string& folder) {
   fs::create_symlink(fs::relative(ct, fs::absolute(dir)), dir / name);
 }
 
-void writeCase(const std::string& folder, const CaseFolderContent& c) {
+namespace {
+
+void writeCaseFiles(const std::string& folder, const CaseFolderContent& c) {
   const fs::path dir(folder);
   fs::create_directories(dir);
   linkCaseCT(c.ctPath, folder);
@@ -82,6 +85,34 @@ void writeCase(const std::string& folder, const CaseFolderContent& c) {
   if (c.truth) writeTruth(*c.truth, (dir / "truth.json").string());
   writeTargets(c.targets, (dir / "targets.csv").string());
   for (const auto& [name, r] : c.results) writeResult(r, (dir / ("result_" + name + ".json")).string());
+}
+
+} // namespace
+
+void writeCase(const std::string& folder, const CaseFolderContent& c) {
+  std::string target = folder;
+  while (target.size() > 1 && target.back() == '/') target.pop_back();
+  std::error_code ec;
+  const bool fresh = !fs::exists(target, ec) || (fs::is_directory(target, ec) && fs::is_empty(target, ec));
+  if (!fresh) return writeCaseFiles(target, c); // a case rewritten in place: file by file
+  // A new case appears whole or not at all: a folder cut short by a full disk would read as
+  // a case without its truth or targets (both optional).
+  const fs::path parent = fs::path(target).parent_path();
+  if (!parent.empty()) fs::create_directories(parent);
+  const std::string scratch = temporarySibling(target);
+  try {
+    writeCaseFiles(scratch, c);
+    fs::rename(scratch, target); // atomic; replaces an empty folder
+  } catch (const fs::filesystem_error& e) {
+    fs::remove_all(scratch, ec);
+    throw InputError("cannot write case " + target + ": " + e.code().message());
+  } catch (const InputError& e) {
+    fs::remove_all(scratch, ec);
+    throw InputError("cannot write case " + target + ": " + e.what());
+  } catch (...) {
+    fs::remove_all(scratch, ec);
+    throw;
+  }
 }
 
 } // namespace mtfn

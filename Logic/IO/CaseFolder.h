@@ -51,7 +51,9 @@ struct CaseFolderContent {
 /// Write a case folder (created if missing) that readCase reads back: the ct link,
 /// fluoro.png or fluoro.mha (the other one removed, so the folder holds one fluoro),
 /// carm.json, frame.json, init.json, truth.json, targets.csv, the results and the preview.
-/// Each file atomically. Provenance (simulation.json, study.json) is the caller's.
+/// A new (or empty) folder is written as a temporary sibling and renamed into place, so it
+/// appears whole or not at all; an existing case is rewritten file by file, each atomically.
+/// Provenance (simulation.json, study.json) is the caller's.
 void writeCase(const std::string& folder, const CaseFolderContent& content);
 
 /// ct.<ext> (or ct/ for a DICOM folder) in the case folder `dir`: a relative symbolic link to

@@ -9,6 +9,7 @@
 #include "Core/Error.h"
 #include "IO/ITKBridge.h"
 
+#include <gdcm-3.0/gdcmReader.h> // GDCM through ITK: its include folder is not on our path
 #include <itkGDCMImageIO.h>
 #include <itkGDCMSeriesFileNames.h>
 #include <itkImage.h>
@@ -19,6 +20,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <new>
 #include <random>
@@ -66,6 +68,24 @@ void checkSlicePositions(const SeriesImage& image, const std::vector<std::string
   }
 }
 
+/// Why a slice's Pixel Data is shorter than its length field says, or "": GDCM reads a cut
+/// slice with a console warning only, padding the pixels (a silently wrong CT). Reading the
+/// Pixel Data element without its value leaves the stream where the value would end.
+/// Encapsulated (compressed) pixel data has no such length and is left to the decoder.
+std::string truncatedSlice(const std::string& file) {
+  gdcm::Reader r;
+  r.SetFileName(file.c_str());
+  if (!r.ReadSelectedTags({gdcm::Tag(0x7fe0, 0x0010)}, false)) return ""; // unreadable: ITK's error follows
+  const double need = static_cast<double>(r.GetStreamCurrentPosition());
+  std::error_code ec;
+  const double have = static_cast<double>(std::filesystem::file_size(file, ec));
+  if (ec || have >= need) return "";
+  std::ostringstream s;
+  s.precision(15);
+  s << "the slice " << file << " is cut short: its pixel data ends at byte " << need << ", the file holds " << have;
+  return s.str();
+}
+
 } // namespace
 
 RawImage readDicomSeries(const std::string& folder) {
@@ -89,6 +109,11 @@ RawImage readDicomSeries(const std::string& folder) {
                        " components per pixel (colour); one scalar per pixel is needed");
     if (files.size() > 1 && io->GetNumberOfDimensions() > 2 && io->GetDimensions(2) > 1)
       throw InputError("it is a series of multi-frame files; one slice per file is needed");
+
+    for (const std::string& f : files) {
+      const std::string problem = truncatedSlice(f);
+      if (!problem.empty()) throw InputError(problem);
+    }
 
     auto reader = itk::ImageSeriesReader<SeriesImage>::New();
     reader->SetImageIO(io);

@@ -14,7 +14,7 @@ namespace mtfn::itkbridge {
 /// as every CT value is).
 struct FloatSamples {
   std::vector<float> values;
-  /// The last sample still holds the fill pattern: the reader may have stopped short.
+  /// The buffer's last byte still holds the fill pattern: the reader may have stopped short.
   bool tailUntouched = false;
 };
 
@@ -25,10 +25,24 @@ struct FloatSamples {
 /// from a value that happens to equal the pattern.
 FloatSamples readScalarsAsFloat(itk::ImageIOBase& io, size_t count, unsigned char fill);
 
-/// Why the voxel data of a NIfTI-1/2 file (.nii, or .nii.gz) is shorter than its header
-/// declares (vox_offset + voxels x bitpix), or "" when complete or not a NIfTI header.
-/// NIfTI's reader fills a short read with zeros without any error, hence this check.
+/// Why a NIfTI-1/2 file (.nii, or .nii.gz) cannot be read right, or "" when it looks sane or
+/// is not a NIfTI header: a pixdim that is not a positive number (nifti1_io takes it for
+/// 1 mm), a non-finite or singular sform or qform (ITK aborts on it), voxel data shorter than
+/// the header declares (vox_offset + voxels x bitpix: the reader zero-fills without an error).
+/// Called before ITK opens the file.
 std::string niftiDataProblem(const std::string& path);
+
+/// Why a MetaImage file (.mha, or .mhd with its data file) cannot be right, or "" when its
+/// header looks sane: NDims outside 1..16 (MetaIO loops for ever on a negative one), a
+/// negative DimSize, or less data than the header declares (voxels x channels x element size,
+/// or CompressedDataSize), or a zlib stream that does not inflate to the voxels. MetaIO reports
+/// these only on the console and may hand back a buffer partly filled with garbage, hence
+/// this check.
+std::string metaImageProblem(const std::string& path);
+
+/// Why a NRRD header cannot describe a volume, or "": a "none" among its space directions
+/// (ITK would take that axis for 1 mm along an invented direction).
+std::string nrrdProblem(const std::string& path);
 
 /// ITK's exception description on one line, without the "ITK ERROR: Class(0x...):" prefix.
 std::string describe(const itk::ExceptionObject& e);

@@ -17,8 +17,10 @@ FloatSamples readAs(itk::ImageIOBase& io, size_t count, unsigned char fill) {
   io.Read(buffer.get());
   FloatSamples out;
   out.values.assign(buffer.get(), buffer.get() + count);
-  const auto* last = reinterpret_cast<const unsigned char*>(buffer.get() + count - 1);
-  out.tailUntouched = std::all_of(last, last + sizeof(T), [fill](unsigned char b) { return b == fill; });
+  // The buffer's last byte: a read short by even one byte leaves it (a multi-byte sample
+  // may be half written, so the whole last sample is not the test).
+  const auto* end = reinterpret_cast<const unsigned char*>(buffer.get() + count);
+  out.tailUntouched = *(end - 1) == fill;
   return out;
 }
 

@@ -75,6 +75,12 @@ void checkHeader(const itk::ImageIOBase& io) {
 
 RawImage readImageFile(const std::string& path, FileFormat format) {
   try {
+    // Header checks of our own first: each format's reader takes some corrupt headers
+    // silently (ITKSupport.h).
+    const std::string problem = format == FileFormat::MetaImage ? metaImageProblem(path)
+                                : format == FileFormat::Nifti   ? niftiDataProblem(path)
+                                                                : nrrdProblem(path);
+    if (!problem.empty()) throw InputError(problem);
     itk::ImageIOBase::Pointer io = makeImageIO(format);
     if (!io->CanReadFile(path.c_str()))
       throw InputError(std::string("it is not a readable ") + formatName(format) +
@@ -108,10 +114,6 @@ RawImage readImageFile(const std::string& path, FileFormat format) {
       region.SetSize(d, io->GetDimensions(d));
     }
     io->SetIORegion(region);
-    if (format == FileFormat::Nifti) {
-      const std::string problem = niftiDataProblem(path);
-      if (!problem.empty()) throw InputError(problem);
-    }
     const size_t count = static_cast<size_t>(raw.size[0]) * raw.size[1] * raw.size[2];
     FloatSamples samples = readScalarsAsFloat(*io, count, 0xA5);
     if (samples.tailUntouched) {

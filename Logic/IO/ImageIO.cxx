@@ -129,7 +129,7 @@ void writeWithOpenCV(const cv::Mat& values, const std::string& file, ImageFormat
   std::vector<int> params;
   if (format == ImageFormat::Tiff) params = {cv::IMWRITE_TIFF_COMPRESSION, 1}; // none: any reader copes
   try {
-    if (!cv::imwrite(file, stored, params)) throw InputError("the encoder failed (is the folder writable?)");
+    if (!cv::imwrite(file, stored, params)) throw InputError("the encoder failed (folder not writable, or disk full?)");
   } catch (const cv::Exception& e) { throw InputError(std::string("the encoder failed (") + e.what() + ")"); }
 }
 
@@ -142,6 +142,15 @@ void writeWithITK(const cv::Mat& values, const std::string& file, ImageDepth dep
     std::memcpy(raw.values.data() + static_cast<size_t>(v) * values.cols, values.ptr<float>(v),
                 values.cols * sizeof(float));
   itkbridge::writeImageFile(raw, file, itkbridge::FileFormat::MetaImage, diskScalar(depth), false);
+}
+
+/// Whether two CV_32F images hold the same bytes (NaN included), row by row (either may be
+/// a region of a larger matrix).
+bool sameFloats(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  for (int v = 0; v < a.rows; ++v)
+    if (std::memcmp(a.ptr<float>(v), b.ptr<float>(v), a.cols * sizeof(float)) != 0) return false;
+  return true;
 }
 
 } // namespace
@@ -186,6 +195,16 @@ void writeImage(const cv::Mat& image, const std::string& path, ImageDepth depth)
         writeWithITK(values, file, depth);
       }
     } catch (const InputError& e) { throw InputError(what + e.what()); }
+    // libpng, libtiff and MetaIO may meet a full disk without reporting it: read the file
+    // back before it is renamed into place as if complete.
+    cv::Mat back;
+    try {
+      back = readImage(file);
+    } catch (const InputError& e) {
+      throw InputError(what + "the written file does not read back (disk full?): " + e.what());
+    }
+    if (!sameFloats(back, values))
+      throw InputError(what + "the written file reads back with other values (disk full?)");
   };
   if (format == ImageFormat::MetaImageDetached) {
     writeDetachedAtomically(path, write);
@@ -209,8 +228,11 @@ void writeColorImage(const cv::Mat& bgr, const std::string& path) {
   if (!parent.empty() && !fs::is_directory(parent, ec)) throw InputError(what + "its folder does not exist");
   writeAtomically(path, [&](const std::string& file) {
     try {
-      if (!cv::imwrite(file, bgr)) throw InputError(what + "the encoder failed (is the folder writable?)");
+      if (!cv::imwrite(file, bgr)) throw InputError(what + "the encoder failed (folder not writable, or disk full?)");
     } catch (const cv::Exception& e) { throw InputError(what + "the encoder failed (" + e.what() + ")"); }
+    const cv::Mat back = cv::imread(file, cv::IMREAD_UNCHANGED); // a full disk may go unreported
+    if (back.size() != bgr.size() || back.type() != bgr.type() || cv::norm(back, bgr, cv::NORM_INF) != 0)
+      throw InputError(what + "the written file does not read back (disk full?)");
   });
 }
 

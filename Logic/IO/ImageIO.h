@@ -19,7 +19,7 @@ enum class ImageDepth { UInt8, UInt16, Float32 };
 /// Write a CV_32F image. MHA: float32 as is (or the requested depth). PNG/TIFF: UInt8 or
 /// UInt16 with values rounded; values outside the depth's range are an InputError.
 /// TIFF also stores Float32 as is; PNG with Float32 is an InputError.
-/// Written to a temporary name, then renamed.
+/// Written to a temporary name, read back (the encoders do not report a full disk), then renamed.
 void writeImage(const cv::Mat& image, const std::string& path, ImageDepth depth = ImageDepth::Float32);
 
 /// Write an 8-bit BGR picture (an overlay for people, not data) as PNG, atomically.

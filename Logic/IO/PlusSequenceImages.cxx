@@ -286,7 +286,8 @@ void writePlusSequenceWithImages(const PlusSequence& seq, int width, int height,
     std::ofstream o(tmp, std::ios::binary);
     o.write(header.data(), std::streamsize(header.size()));
     o.write(reinterpret_cast<const char*>(data.data()), std::streamsize(data.size()));
-    if (!o) throw ProcessingError("cannot write " + path);
+    o.close(); // the buffered tail is written here: a full disk shows only after it
+    if (!o) throw InputError("cannot write " + path + ": write failed (disk full?)");
   });
 }
 

@@ -109,6 +109,23 @@ VolumeF reverseSlices(const VolumeF& v) {
   return out;
 }
 
+bool sameBytes(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+/// ITK's writers (teem for NRRD, MetaIO, nifti1_io) meet a short write - a full disk, a
+/// quota - with a console message at most and return normally, which would rename a cut
+/// file into place as if complete. So every written file is read back, before the rename.
+void verifyWritten(const std::string& file, const VolumeF& expected, const std::string& what) {
+  try {
+    const VolumeF back = readVolume(file);
+    if (back.size != expected.size || !sameBytes(back.voxels, expected.voxels))
+      throw InputError("it reads back with other values");
+  } catch (const InputError& e) {
+    throw InputError(what + "the written file does not read back (disk full?): " + e.what());
+  }
+}
+
 } // namespace
 
 VolumeF readVolume(const std::string& path) {
@@ -154,6 +171,7 @@ void writeVolume(const VolumeF& volume, const std::string& path, VoxelType onDis
     try {
       itkbridge::writeImageFile(raw, file, kind->format, disk, compress);
     } catch (const InputError& e) { throw InputError(what + e.what()); }
+    verifyWritten(file, volume, what);
   };
   if (kind->detached) {
     writeDetachedAtomically(path, write);
@@ -177,6 +195,14 @@ void writeDicomSeries(const VolumeF& volume, const std::string& folderPath) {
   try {
     fs::create_directory(scratch);
     itkbridge::writeDicomSeries(raw, scratch);
+    // GDCM, like ITK's other writers, may meet a full disk without an error: read it back.
+    try {
+      const VolumeF back = readVolume(scratch);
+      if (back.size != raw.size || !sameBytes(back.voxels, raw.values))
+        throw InputError("it reads back with other values");
+    } catch (const InputError& e) {
+      throw InputError(std::string("the written series does not read back (disk full?): ") + e.what());
+    }
     fs::rename(scratch, folder); // atomic; replaces an empty folder
   } catch (const InputError& e) {
     fs::remove_all(scratch, ec);

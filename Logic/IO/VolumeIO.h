@@ -18,7 +18,8 @@ VolumeF readVolume(const std::string& path);
 
 /// Write a volume; the format follows the extension. Int16 requires integral values within
 /// [-32768, 32767] (InputError otherwise, never a silent clamp). Written to a temporary
-/// name in the same folder, then renamed (.mhd/.nhdr: data file first, header last).
+/// name in the same folder, read back (ITK's writers do not report a full disk), then renamed
+/// (.mhd/.nhdr: data file first, header last).
 /// `compress` (lossless) applies to NRRD and MetaImage; NIfTI follows the name
 /// (.nii.gz compressed, .nii not). Geometry is validated with volumeProblem first.
 void writeVolume(const VolumeF& volume, const std::string& path, VoxelType onDisk = VoxelType::Float32,
