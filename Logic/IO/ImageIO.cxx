@@ -144,12 +144,15 @@ void writeWithITK(const cv::Mat& values, const std::string& file, ImageDepth dep
   itkbridge::writeImageFile(raw, file, itkbridge::FileFormat::MetaImage, diskScalar(depth), false);
 }
 
-/// Whether two CV_32F images hold the same bytes (NaN included), row by row (either may be
-/// a region of a larger matrix).
+/// Whether two CV_32F images hold the same values, NaN equal to NaN and -0 to +0 (an
+/// integer file stores no sign of zero), row by row (either may be a region of a larger matrix).
 bool sameFloats(const cv::Mat& a, const cv::Mat& b) {
   if (a.size() != b.size() || a.type() != b.type()) return false;
-  for (int v = 0; v < a.rows; ++v)
-    if (std::memcmp(a.ptr<float>(v), b.ptr<float>(v), a.cols * sizeof(float)) != 0) return false;
+  for (int v = 0; v < a.rows; ++v) {
+    const float *x = a.ptr<float>(v), *y = b.ptr<float>(v);
+    for (int u = 0; u < a.cols; ++u)
+      if (!(x[u] == y[u] || (std::isnan(x[u]) && std::isnan(y[u])))) return false;
+  }
   return true;
 }
 

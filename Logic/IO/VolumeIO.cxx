@@ -109,8 +109,12 @@ VolumeF reverseSlices(const VolumeF& v) {
   return out;
 }
 
-bool sameBytes(const std::vector<float>& a, const std::vector<float>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+/// The same values, NaN equal to NaN and -0 to +0 (an integer file stores no sign of zero).
+bool sameValues(const std::vector<float>& a, const std::vector<float>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (!(a[i] == b[i] || (std::isnan(a[i]) && std::isnan(b[i])))) return false;
+  return true;
 }
 
 /// ITK's writers (teem for NRRD, MetaIO, nifti1_io) meet a short write - a full disk, a
@@ -119,7 +123,7 @@ bool sameBytes(const std::vector<float>& a, const std::vector<float>& b) {
 void verifyWritten(const std::string& file, const VolumeF& expected, const std::string& what) {
   try {
     const VolumeF back = readVolume(file);
-    if (back.size != expected.size || !sameBytes(back.voxels, expected.voxels))
+    if (back.size != expected.size || !sameValues(back.voxels, expected.voxels))
       throw InputError("it reads back with other values");
   } catch (const InputError& e) {
     throw InputError(what + "the written file does not read back (disk full?): " + e.what());
@@ -198,7 +202,7 @@ void writeDicomSeries(const VolumeF& volume, const std::string& folderPath) {
     // GDCM, like ITK's other writers, may meet a full disk without an error: read it back.
     try {
       const VolumeF back = readVolume(scratch);
-      if (back.size != raw.size || !sameBytes(back.voxels, raw.values))
+      if (back.size != raw.size || !sameValues(back.voxels, raw.values))
         throw InputError("it reads back with other values");
     } catch (const InputError& e) {
       throw InputError(std::string("the written series does not read back (disk full?): ") + e.what());
