@@ -109,6 +109,27 @@ VolumeF reverseSlices(const VolumeF& v) {
   return out;
 }
 
+/// The same values, NaN equal to NaN and -0 to +0 (an integer file stores no sign of zero).
+bool sameValues(const std::vector<float>& a, const std::vector<float>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (!(a[i] == b[i] || (std::isnan(a[i]) && std::isnan(b[i])))) return false;
+  return true;
+}
+
+/// ITK's writers (teem for NRRD, MetaIO, nifti1_io) meet a short write - a full disk, a
+/// quota - with a console message at most and return normally, which would rename a cut
+/// file into place as if complete. So every written file is read back, before the rename.
+void verifyWritten(const std::string& file, const VolumeF& expected, const std::string& what) {
+  try {
+    const VolumeF back = readVolume(file);
+    if (back.size != expected.size || !sameValues(back.voxels, expected.voxels))
+      throw InputError("it reads back with other values");
+  } catch (const InputError& e) {
+    throw InputError(what + "the written file does not read back (disk full?): " + e.what());
+  }
+}
+
 } // namespace
 
 VolumeF readVolume(const std::string& path) {
@@ -154,6 +175,7 @@ void writeVolume(const VolumeF& volume, const std::string& path, VoxelType onDis
     try {
       itkbridge::writeImageFile(raw, file, kind->format, disk, compress);
     } catch (const InputError& e) { throw InputError(what + e.what()); }
+    verifyWritten(file, volume, what);
   };
   if (kind->detached) {
     writeDetachedAtomically(path, write);
@@ -177,6 +199,14 @@ void writeDicomSeries(const VolumeF& volume, const std::string& folderPath) {
   try {
     fs::create_directory(scratch);
     itkbridge::writeDicomSeries(raw, scratch);
+    // GDCM, like ITK's other writers, may meet a full disk without an error: read it back.
+    try {
+      const VolumeF back = readVolume(scratch);
+      if (back.size != raw.size || !sameValues(back.voxels, raw.values))
+        throw InputError("it reads back with other values");
+    } catch (const InputError& e) {
+      throw InputError(std::string("the written series does not read back (disk full?): ") + e.what());
+    }
     fs::rename(scratch, folder); // atomic; replaces an empty folder
   } catch (const InputError& e) {
     fs::remove_all(scratch, ec);
