@@ -56,6 +56,9 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 set(CMAKE_BUILD_RPATH_USE_ORIGIN ON)
 
 include(MTFNDependencies)
+# -DMTFN_SANITIZE=address,undefined | thread, -DMTFN_FUZZ=ON (Docs/Reliability.md): before
+# the first target, so that every compile and link gets the flags.
+include(MTFNSanitizers)
 
 add_subdirectory(Logic)
 add_subdirectory(Apps/mtfn)
@@ -73,7 +76,17 @@ if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python for the bindings and their tests")
 endif()
 find_package(VTK 9 QUIET COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonMath Python WrappingPythonCore)
-option(MTFN_WRAP_PYTHON "Build the Python bindings (package mtfluoronav)" ${VTK_FOUND})
+# Off by default in a sanitizer build: /usr/bin/python3 is not instrumented, so an ASan or
+# TSan module cannot be loaded into it (without preloading the runtime).
+if(VTK_FOUND AND NOT MTFN_SANITIZE)
+  set(_mtfn_wrap_default ON)
+else()
+  set(_mtfn_wrap_default OFF)
+endif()
+option(MTFN_WRAP_PYTHON "Build the Python bindings (package mtfluoronav)" ${_mtfn_wrap_default})
+if(MTFN_WRAP_PYTHON AND MTFN_SANITIZE)
+  message(FATAL_ERROR "MTFN_SANITIZE: configure with -DMTFN_WRAP_PYTHON=OFF (the Python interpreter is not instrumented)")
+endif()
 if(MTFN_WRAP_PYTHON)
   if(NOT VTK_FOUND)
     message(FATAL_ERROR "MTFN_WRAP_PYTHON needs VTK 9 with Python wrapping (Debian: libvtk9-dev python3-vtk9): ${VTK_NOT_FOUND_MESSAGE}")
@@ -94,5 +107,8 @@ endif()
 # The MRML nodes (after enable_testing: their tests are ctest's; skipped, with the reason,
 # without MRMLCoreStandalone).
 add_subdirectory(MRML)
+
+# A clang build (fuzzing, Docs/Reliability.md) compiles the ITK units with a shim.
+mtfn_itk_clang_compat(mtfn_itk_io mtfnTestITKReference)
 
 install(DIRECTORY Resources/Frames Resources/Phantoms Resources/MonitorLayouts Resources/Plus DESTINATION ${CMAKE_INSTALL_DATADIR}/mtfluoronav)
