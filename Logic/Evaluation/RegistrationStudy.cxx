@@ -5,9 +5,11 @@
 #include "Simulation/TargetSampler.h"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -528,6 +530,14 @@ std::optional<StudyRow> parseStudyCsvLine(const std::string& line) {
     ok = ok && toDouble(at(name), v);
     out = v;
   };
+  // An integer column: a finite whole number within int (a damaged digit can make it
+  // anything; casting an out-of-range double to int is undefined).
+  auto reqInt = [&](const char* name) {
+    const double v = req(name);
+    const bool fits = std::isfinite(v) && v == std::floor(v) && std::abs(v) <= std::numeric_limits<int>::max();
+    ok = ok && fits;
+    return fits ? static_cast<int>(v) : 0;
+  };
   auto flag = [&](const char* name) {
     ok = ok && (at(name) == "0" || at(name) == "1");
     return at(name) == "1";
@@ -554,15 +564,17 @@ std::optional<StudyRow> parseStudyCsvLine(const std::string& line) {
   {
     const std::string& seed = at("seed");
     ok = ok && !seed.empty() && seed.find_first_not_of("0123456789") == std::string::npos;
-    if (ok) s.seed = static_cast<std::uint64_t>(std::stoull(seed));
+    std::uint64_t value = 0; // from_chars: a seed beyond 64 bits is a bad line, not an exception
+    if (ok) ok = std::from_chars(seed.data(), seed.data() + seed.size(), value).ec == std::errc();
+    if (ok) s.seed = value;
   }
   r.c.photons = req("photons");
-  r.c.detector.width = static_cast<int>(req("width_px"));
-  r.c.detector.height = static_cast<int>(req("height_px"));
+  r.c.detector.width = reqInt("width_px");
+  r.c.detector.height = reqInt("height_px");
   r.c.detector.pixelSpacing = req("pixel_spacing_mm");
   if (!at("flags").empty()) r.flags = split(at("flags"), ';');
-  r.nTargets = static_cast<int>(req("n_targets"));
-  r.fiducialsUsed = static_cast<int>(req("fiducials_used"));
+  r.nTargets = reqInt("n_targets");
+  r.fiducialsUsed = reqInt("fiducials_used");
   optional("start_mTRE_mm", r.startMtre);
   optional("start_mPD_mm", r.startMpd);
   optional("mTRE_mm", r.mTRE);
@@ -572,7 +584,7 @@ std::optional<StudyRow> parseStudyCsvLine(const std::string& line) {
   optional("carm_translation_error_mm", r.carmTranslationErrorMm);
   optional("similarity_cost", r.similarityCost);
   if (!at("success").empty()) r.success = flag("success");
-  if (!at("evaluations").empty()) r.evaluations = static_cast<int>(req("evaluations"));
+  if (!at("evaluations").empty()) r.evaluations = reqInt("evaluations");
   r.seconds = req("seconds");
   if (!at("correction_PatientToFG").empty()) {
     const std::vector<std::string> c = split(at("correction_PatientToFG"), ' ');

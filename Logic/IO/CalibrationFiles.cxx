@@ -80,7 +80,12 @@ void writeTrackerCalibration(const TrackerCalibrationRecord& r, const std::strin
 }
 
 TrackerCalibrationRecord readTrackerCalibration(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readTrackerCalibration(in, path);
+}
+
+TrackerCalibrationRecord readTrackerCalibration(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   checkFormat(j, "mtfn-calibration/1", path);
   TrackerCalibrationRecord r;
   r.trackerToFG = rigid(field(j, "TrackerToFG", path), "TrackerToFG", path);
@@ -143,7 +148,12 @@ void writeToolCalibration(const ToolCalibrationRecord& r, const std::string& pat
 }
 
 ToolCalibrationRecord readToolCalibration(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readToolCalibration(in, path);
+}
+
+ToolCalibrationRecord readToolCalibration(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   checkFormat(j, "mtfn-tool-calibration/1", path);
   ToolCalibrationRecord r;
   r.name = text(field(j, "name", path), "name", path);

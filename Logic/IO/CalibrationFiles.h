@@ -5,6 +5,7 @@
 //   mtfn-tool-calibration/1  <Tool>TipTo<Tool> (for example StylusTipToStylus) from pivoting
 #include "Geometry/RigidTransform.h"
 
+#include <istream>
 #include <map>
 #include <optional>
 #include <string>
@@ -34,6 +35,8 @@ struct TrackerCalibrationRecord {
 void writeTrackerCalibration(const TrackerCalibrationRecord& record, const std::string& path);
 /// Validates format, a rigid TrackerToFG and the statistics; InputError naming file and field.
 TrackerCalibrationRecord readTrackerCalibration(const std::string& path);
+/// The same from the file's content (`name` stands for the file in messages).
+TrackerCalibrationRecord readTrackerCalibration(std::istream& in, const std::string& name);
 
 struct ToolCalibrationRecord {
   std::string name = "StylusTipToStylus"; ///< the transform's name, also its JSON key
@@ -55,5 +58,7 @@ void writeToolCalibration(const ToolCalibrationRecord& record, const std::string
 /// Reads an mtfn-tool-calibration/1 file; the tip transform is the field named by
 /// "name". InputError naming the file and the field.
 ToolCalibrationRecord readToolCalibration(const std::string& path);
+/// The same from the file's content (`name` stands for the file in messages).
+ToolCalibrationRecord readToolCalibration(std::istream& in, const std::string& name);
 
 } // namespace mtfn

@@ -29,7 +29,12 @@ std::string layerName(Fiducial::Layer l) { return l == Fiducial::Layer::Top ? "t
 // ---------------------------------------------------------------- carm.json
 
 CArmSpec readCArm(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readCArm(in, path);
+}
+
+CArmSpec readCArm(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   CArmSpec c;
   const json& size = field(j, "image_size", path);
   if (!size.is_array() || size.size() != 2 || !size[0].is_number_integer() || !size[1].is_number_integer() ||
@@ -103,7 +108,12 @@ void writeCArm(const CArmSpec& c, const std::string& path) {
 // ---------------------------------------------------------------- frame.json
 
 FrameDefinition readFrame(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readFrame(in, path);
+}
+
+FrameDefinition readFrame(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   FrameDefinition f;
   if (j.contains("name")) f.name = text(j["name"], "name", path);
   const json& fids = field(j, "fiducials", path);
@@ -167,7 +177,12 @@ void writeFrame(const FrameDefinition& f, const std::string& path) {
 // ---------------------------------------------------------------- pyramid.json
 
 PyramidDefinition readPyramid(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readPyramid(in, path);
+}
+
+PyramidDefinition readPyramid(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   PyramidDefinition p;
   if (j.contains("name")) p.name = text(j["name"], "name", path);
   p.sphereHU = number(field(j, "sphere_hu", path), "sphere_hu", path);
@@ -218,6 +233,9 @@ void writePyramid(const PyramidDefinition& p, const std::string& path) {
 // ---------------------------------------------------------------- init, truth, pose
 
 Mat4 readInitPose(const std::string& path) { return rigidField(readJsonFile(path), "PatientToFG", path); }
+Mat4 readInitPose(std::istream& in, const std::string& name) {
+  return rigidField(readJson(in, name), "PatientToFG", name);
+}
 
 void writeInitPose(const Mat4& T, const std::string& path) {
   json j = withFormat("mtfn-init/1");
@@ -233,7 +251,12 @@ void writeCorrection(const Mat4& T, const std::string& reference, const std::str
 }
 
 CaseTruth readTruth(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readTruth(in, path);
+}
+
+CaseTruth readTruth(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   return {rigidField(j, "FGToSource", path), rigidField(j, "PatientToSource", path)};
 }
 
@@ -246,11 +269,22 @@ void writeTruth(const CaseTruth& t, const std::string& path) {
 
 Mat4 readPatientToSource(const std::string& path) { return rigidField(readJsonFile(path), "PatientToSource", path); }
 Mat4 readFGToSource(const std::string& path) { return rigidField(readJsonFile(path), "FGToSource", path); }
+Mat4 readPatientToSource(std::istream& in, const std::string& name) {
+  return rigidField(readJson(in, name), "PatientToSource", name);
+}
+Mat4 readFGToSource(std::istream& in, const std::string& name) {
+  return rigidField(readJson(in, name), "FGToSource", name);
+}
 
 // ---------------------------------------------------------------- result.json
 
 RegistrationResult readResult(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readResult(in, path);
+}
+
+RegistrationResult readResult(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   RegistrationResult r;
   r.method = text(field(j, "method", path), "method", path);
   r.status = text(field(j, "status", path), "status", path);
@@ -304,8 +338,11 @@ void writeResult(const RegistrationResult& r, const std::string& path) {
 // ---------------------------------------------------------------- targets.csv
 
 std::vector<Vec3> readTargets(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) fail(path, "cannot open the file (missing or unreadable)");
+  std::ifstream in = openInputFile(path);
+  return readTargets(in, path);
+}
+
+std::vector<Vec3> readTargets(std::istream& in, const std::string& path) {
   std::string line;
   if (!std::getline(in, line)) fail(path, "empty file: expected the header \"x,y,z\"");
   if (!line.empty() && line.back() == '\r') line.pop_back();

@@ -9,12 +9,24 @@ namespace mtfn::jsonfields {
 
 void fail(const std::string& file, const std::string& what) { throw InputError(file + ": " + what); }
 
-json readJsonFile(const std::string& path) {
-  std::ifstream in(path);
+std::ifstream openInputFile(const std::string& path, std::ios::openmode mode) {
+  std::ifstream in(path, mode);
   if (!in) fail(path, "cannot open the file (missing or unreadable)");
+  return in;
+}
+
+json readJsonFile(const std::string& path) {
+  std::ifstream in = openInputFile(path);
+  return readJson(in, path);
+}
+
+json readJson(std::istream& in, const std::string& file) {
   try {
     return json::parse(in);
-  } catch (const json::parse_error& e) { fail(path, std::string("not valid JSON (") + e.what() + ")"); }
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double's range ("1e400").
+    fail(file, std::string("not valid JSON (") + e.what() + ")");
+  }
 }
 
 void writeJsonFile(const json& j, const std::string& path) { writeTextAtomically(path, j.dump(2) + "\n"); }

@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <fstream>
+#include <istream>
 #include <string>
 
 namespace mtfn::jsonfields {
@@ -17,6 +19,10 @@ using nlohmann::json;
 
 /// Parse a whole file; a missing file or invalid JSON is an InputError naming it.
 json readJsonFile(const std::string& path);
+/// Parse a whole stream (the in-memory form of every reader; `file` names it in messages).
+json readJson(std::istream& in, const std::string& file);
+/// Open a file for reading; a missing or unreadable file is an InputError naming it.
+std::ifstream openInputFile(const std::string& path, std::ios::openmode mode = std::ios::in);
 /// Pretty-printed, atomically (temporary sibling, then rename).
 void writeJsonFile(const json& j, const std::string& path);
 

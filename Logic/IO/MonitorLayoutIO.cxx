@@ -30,7 +30,12 @@ json rectJson(const NormalizedRect& r) { return json::array({r.x, r.y, r.width, 
 } // namespace
 
 MonitorLayout readMonitorLayout(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readMonitorLayout(in, path);
+}
+
+MonitorLayout readMonitorLayout(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   if (!j.is_object()) fail(path, "expected a JSON object");
   if (j.contains("format")) {
     const std::string f = text(j["format"], "format", path);

@@ -5,12 +5,15 @@
 
 #include <opencv2/core.hpp>
 
+#include <istream>
 #include <string>
 
 namespace mtfn {
 
 /// Read and validate a layout; any problem is an InputError naming the file and the field.
 MonitorLayout readMonitorLayout(const std::string& path);
+/// The same from the file's content (`name` stands for the file in messages).
+MonitorLayout readMonitorLayout(std::istream& in, const std::string& name);
 /// Write a layout (validated first), atomically.
 void writeMonitorLayout(const MonitorLayout& layout, const std::string& path);
 

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <sstream>
 
@@ -91,6 +92,10 @@ std::vector<Mat4> PlusSequence::validPoses(const std::string& name, std::vector<
 PlusSequence readPlusSequence(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the file (missing or unreadable)");
+  return readPlusSequence(in, path);
+}
+
+PlusSequence readPlusSequence(std::istream& in, const std::string& path) {
   PlusSequence seq;
   seq.path = path;
   std::optional<int> frameCount;
@@ -118,6 +123,8 @@ PlusSequence readPlusSequence(const std::string& path) {
         const auto x = toNumber(tok);
         if (!x || *x < 0 || *x != std::floor(*x))
           fail(path, lineNo, "field 'DimSize': \"" + tok + "\" is not a non-negative integer");
+        // Frames are counted in int; beyond that the cast would be undefined.
+        if (*x > std::numeric_limits<int>::max()) fail(path, lineNo, "field 'DimSize': \"" + tok + "\" is too large");
         dims.push_back(static_cast<long>(*x));
       }
       if (dims.empty()) fail(path, lineNo, "field 'DimSize' is empty");
@@ -129,7 +136,11 @@ PlusSequence readPlusSequence(const std::string& path) {
     while (p < key.size() && std::isdigit(static_cast<unsigned char>(key[p]))) ++p;
     if (p == kPrefix.size() || p >= key.size() || key[p] != '_')
       fail(path, lineNo, "field '" + key + "': expected Seq_Frame<number>_<name>");
-    const int frame = std::atoi(key.substr(kPrefix.size(), p - kPrefix.size()).c_str());
+    // At most 9 digits: the index fits an int (atoi of more would be undefined).
+    const std::string digits = key.substr(kPrefix.size(), p - kPrefix.size());
+    if (digits.find_first_not_of('0') != std::string::npos && digits.size() - digits.find_first_not_of('0') > 9)
+      fail(path, lineNo, "field '" + key + "': the frame number is too large");
+    const int frame = std::atoi(digits.c_str());
     const std::string field = key.substr(p + 1);
     FrameFields& ff = frames[frame];
     ff.any = true;
@@ -174,6 +185,19 @@ PlusSequence readPlusSequence(const std::string& path) {
       throw InputError(path + ": line " + std::to_string(line) + ": frame " + std::to_string(f) +
                        " is beyond DimSize's " + std::to_string(seq.frameCount) + " frames");
     }
+  // Every frame must have fields; checked before the per-frame arrays are allocated, so that
+  // a DimSize far beyond the frames present is this error rather than a huge allocation.
+  if (frames.size() < static_cast<size_t>(seq.frameCount)) {
+    int missing = 0;
+    for (const auto& entry : frames) {
+      if (entry.first != missing) break;
+      ++missing;
+    }
+    char label[32];
+    std::snprintf(label, sizeof label, "Seq_Frame%04d", missing);
+    throw InputError(path + ": frame " + std::to_string(missing) + " is missing (no " + label +
+                     "_ fields) although DimSize says " + std::to_string(seq.frameCount) + " frames");
+  }
   std::vector<std::string> names;
   for (const auto& [f, ff] : frames) {
     for (const auto& [n, m] : ff.matrices) names.push_back(n);

@@ -8,6 +8,7 @@
 // ElementDataFile line: the image data (raw or zlib) that follows is never loaded.
 #include "Geometry/RigidTransform.h"
 
+#include <istream>
 #include <map>
 #include <string>
 #include <vector>
@@ -42,6 +43,8 @@ struct PlusSequence {
 /// status-OK matrix that is not rigid (1e-3), a frame index outside DimSize, a frame
 /// with no fields or no Timestamp, a duplicated field.
 PlusSequence readPlusSequence(const std::string& path);
+/// The same from the file's content (`name` stands for the file: messages, PlusSequence::path).
+PlusSequence readPlusSequence(std::istream& in, const std::string& name);
 
 /// Write a tracker-only sequence (no image data) in the same layout, for tests and for
 /// exporting recordings; atomically.

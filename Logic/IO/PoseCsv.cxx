@@ -31,6 +31,10 @@ std::string trim(const std::string& s) {
 PoseTable readPoseCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open the file (missing or unreadable)");
+  return readPoseCsv(in, path);
+}
+
+PoseTable readPoseCsv(std::istream& in, const std::string& path) {
   const std::string plain = matrixHeader(), timed = "timestamp," + plain;
   std::string line;
   if (!std::getline(in, line)) throw InputError(path + ": empty file: expected the header \"" + plain + "\"");

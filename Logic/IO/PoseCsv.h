@@ -7,6 +7,7 @@
 // tracker frames are simply left out of such a file.
 #include "Geometry/RigidTransform.h"
 
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,8 @@ struct PoseTable {
 /// InputError naming the file and line for: a wrong header, a row without 16 (or 17)
 /// numbers, a non-numeric or non-finite entry, a non-rigid matrix.
 PoseTable readPoseCsv(const std::string& path);
+/// The same from the file's content (`name` stands for the file in messages).
+PoseTable readPoseCsv(std::istream& in, const std::string& name);
 
 /// Writes the timestamp column when `timestamps` is not empty (then one per pose); atomically.
 void writePoseCsv(const PoseTable& table, const std::string& path);

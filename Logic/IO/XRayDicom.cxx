@@ -44,19 +44,20 @@ std::vector<double> numbers(const std::string& value, const std::string& tagName
   return out;
 }
 
-std::optional<double> scalarTag(const itkbridge::XRayDicomRaw& raw, const char* key, const std::string& tagName,
+using Tags = std::map<std::string, std::string>;
+
+std::optional<double> scalarTag(const Tags& tags, const char* key, const std::string& tagName,
                                 const std::string& path) {
-  const auto it = raw.tags.find(key);
-  if (it == raw.tags.end() || it->second.empty()) return std::nullopt;
+  const auto it = tags.find(key);
+  if (it == tags.end() || it->second.empty()) return std::nullopt;
   const std::vector<double> v = numbers(it->second, tagName, path);
   if (v.empty()) return std::nullopt;
   return v.front();
 }
 
-std::optional<Vec2> spacingTag(const itkbridge::XRayDicomRaw& raw, const char* key, const std::string& tagName,
-                               const std::string& path) {
-  const auto it = raw.tags.find(key);
-  if (it == raw.tags.end() || it->second.empty()) return std::nullopt;
+std::optional<Vec2> spacingTag(const Tags& tags, const char* key, const std::string& tagName, const std::string& path) {
+  const auto it = tags.find(key);
+  if (it == tags.end() || it->second.empty()) return std::nullopt;
   const std::vector<double> v = numbers(it->second, tagName, path);
   if (v.size() != 2 || !(v[0] > 0) || !(v[1] > 0))
     throw InputError(path + ": " + tagName + " must hold two positive numbers (row \\ column spacing, mm), got \"" +
@@ -64,12 +65,33 @@ std::optional<Vec2> spacingTag(const itkbridge::XRayDicomRaw& raw, const char* k
   return Vec2(v[1], v[0]); // stored row spacing (s_v) first
 }
 
-std::string textTag(const itkbridge::XRayDicomRaw& raw, const char* key) {
-  const auto it = raw.tags.find(key);
-  return it == raw.tags.end() ? "" : it->second;
+std::string textTag(const Tags& tags, const char* key) {
+  const auto it = tags.find(key);
+  return it == tags.end() ? "" : it->second;
 }
 
 } // namespace
+
+XRayDicomGeometry xrayGeometryFromTags(int columns, int rows, int frames,
+                                       const std::map<std::string, std::string>& tags, const std::string& path) {
+  XRayDicomGeometry g;
+  g.width = columns;
+  g.height = rows;
+  g.frames = frames;
+  g.modality = textTag(tags, kModality);
+  g.photometric = textTag(tags, kPhotometric);
+  g.transferSyntax = textTag(tags, kTransferSyntax);
+  g.sid = scalarTag(tags, kSid, "DistanceSourceToDetector (0018,1110)", path);
+  g.sod = scalarTag(tags, kSod, "DistanceSourceToPatient (0018,1111)", path);
+  g.imagerPixelSpacing = spacingTag(tags, kImagerSpacing, "ImagerPixelSpacing (0018,1164)", path);
+  g.pixelSpacing = spacingTag(tags, kPixelSpacing, "PixelSpacing (0028,0030)", path);
+  g.primaryDeg = scalarTag(tags, kPrimary, "PositionerPrimaryAngle (0018,1510)", path);
+  g.secondaryDeg = scalarTag(tags, kSecondary, "PositionerSecondaryAngle (0018,1511)", path);
+  g.intensifierSize = scalarTag(tags, kIntensifier, "IntensifierSize (0018,1162)", path);
+  g.magnification = scalarTag(tags, kMagnification, "EstimatedRadiographicMagnificationFactor (0018,1114)", path);
+  g.perFrameAngles = tags.count(kPrimaryIncrement) || tags.count(kSecondaryIncrement);
+  return g;
+}
 
 XRayDicomFrame readXRayDicom(const std::string& path, int frame) {
   itkbridge::XRayDicomRaw raw;
@@ -80,22 +102,7 @@ XRayDicomFrame readXRayDicom(const std::string& path, int frame) {
          kPrimaryIncrement, kSecondaryIncrement, kModality, kPhotometric, kTransferSyntax});
   } catch (const InputError& e) { throw InputError(path + ": " + e.what()); }
   XRayDicomFrame f;
-  XRayDicomGeometry& g = f.geometry;
-  g.width = raw.columns;
-  g.height = raw.rows;
-  g.frames = raw.frames;
-  g.modality = textTag(raw, kModality);
-  g.photometric = textTag(raw, kPhotometric);
-  g.transferSyntax = textTag(raw, kTransferSyntax);
-  g.sid = scalarTag(raw, kSid, "DistanceSourceToDetector (0018,1110)", path);
-  g.sod = scalarTag(raw, kSod, "DistanceSourceToPatient (0018,1111)", path);
-  g.imagerPixelSpacing = spacingTag(raw, kImagerSpacing, "ImagerPixelSpacing (0018,1164)", path);
-  g.pixelSpacing = spacingTag(raw, kPixelSpacing, "PixelSpacing (0028,0030)", path);
-  g.primaryDeg = scalarTag(raw, kPrimary, "PositionerPrimaryAngle (0018,1510)", path);
-  g.secondaryDeg = scalarTag(raw, kSecondary, "PositionerSecondaryAngle (0018,1511)", path);
-  g.intensifierSize = scalarTag(raw, kIntensifier, "IntensifierSize (0018,1162)", path);
-  g.magnification = scalarTag(raw, kMagnification, "EstimatedRadiographicMagnificationFactor (0018,1114)", path);
-  g.perFrameAngles = raw.tags.count(kPrimaryIncrement) || raw.tags.count(kSecondaryIncrement);
+  f.geometry = xrayGeometryFromTags(raw.columns, raw.rows, raw.frames, raw.tags, path);
   f.image = cv::Mat(raw.rows, raw.columns, CV_32F);
   std::copy(raw.pixels.begin(), raw.pixels.end(), f.image.ptr<float>());
   return f;
@@ -124,6 +131,9 @@ CArmSpec carmFromDicom(const XRayDicomGeometry& g, const CArmFromDicomOptions& o
     throw InputError("--pixel-spacing must be a positive number of mm");
   if (o.sid && !(*o.sid > 0 && std::isfinite(*o.sid))) throw InputError("--sid must be a positive number of mm");
 
+  if (g.width <= 0 || g.height <= 0)
+    throw InputError(path + ": the image has " + std::to_string(g.width) + " columns and " + std::to_string(g.height) +
+                     " rows (Columns (0028,0011), Rows (0028,0010)): no detector size");
   CArmSpec c;
   c.width = g.width;
   c.height = g.height;

@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -32,6 +33,12 @@ struct XRayDicomFrame {
   XRayDicomGeometry geometry;
   cv::Mat image; ///< CV_32F, the stored values of the frame (rescale applied), row 0 first
 };
+
+/// The geometry from the header tags as GDCM names them ("0018|1110" -> the value as stored,
+/// trimmed; only those present) and the image size: the part of readXRayDicom after the file
+/// is decoded. InputError naming `path` and the tag for a malformed value.
+XRayDicomGeometry xrayGeometryFromTags(int columns, int rows, int frames,
+                                       const std::map<std::string, std::string>& tags, const std::string& path);
 
 /// Read frame `frame` (0-based) and the geometry tags. Errors: InputError naming the path
 /// (not DICOM, colour, frame out of range, a malformed geometry tag naming the tag).

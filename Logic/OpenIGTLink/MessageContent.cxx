@@ -149,7 +149,11 @@ std::vector<TrackingElement> decodeTrackingData(const uint8_t* content, size_t s
   for (size_t i = 0; i < n; ++i) {
     out[i].name = fixedString(raw[i].name, IGTL_TDATA_LEN_NAME);
     out[i].type = raw[i].type;
-    out[i].matrix = fromIgtl12(raw[i].transform, "TDATA element");
+    // The element is packed (70 bytes): its floats are not 4-byte aligned, so they are
+    // copied out before being read as floats (UBSan: misaligned load).
+    igtl_float32 t[12];
+    std::memcpy(t, raw[i].transform, sizeof t);
+    out[i].matrix = fromIgtl12(t, "TDATA element");
   }
   return out;
 }
@@ -162,7 +166,9 @@ std::vector<uint8_t> encodeTrackingData(const std::vector<TrackingElement>& elem
     std::memset(&raw[i], 0, sizeof raw[i]);
     std::memcpy(raw[i].name, elements[i].name.data(), elements[i].name.size());
     raw[i].type = elements[i].type;
-    toIgtl12(elements[i].matrix, raw[i].transform);
+    igtl_float32 t[12]; // aligned; the packed element's are not (see decodeTrackingData)
+    toIgtl12(elements[i].matrix, t);
+    std::memcpy(raw[i].transform, t, sizeof t);
   }
   igtl_tdata_convert_byte_order(raw.data(), static_cast<int>(raw.size()));
   std::vector<uint8_t> out(raw.size() * IGTL_TDATA_ELEMENT_SIZE);
