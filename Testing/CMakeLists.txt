@@ -14,10 +14,12 @@ function(mtfn_add_gtest name)
     MTFN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MTFN_CLI="$<TARGET_FILE:mtfn_cli>")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  mtfn_sanitizer_environment_discovered(${name})  # -DMTFN_SANITIZE's runtime options
 endfunction()
 
 add_subdirectory(Cxx)
 add_subdirectory(Layering)
+add_subdirectory(Fuzz)  # the parsers' fuzz targets; smoke tests in every build
 if(MTFN_BUILD_BENCHMARKS)
   add_subdirectory(Benchmarks)
 endif()
