@@ -32,7 +32,7 @@ double numberOrNaN(const json& v, const std::string& name, const std::string& fi
 }
 
 int integer(const json& v, const std::string& name, const std::string& file) {
-  if (!v.is_number_integer() || v.get<long>() < 0) fail(file, "field '" + name + "' must be a non-negative integer");
+  if (!isInt(v) || v.get<long>() < 0) fail(file, "field '" + name + "' must be a non-negative integer");
   return v.get<int>();
 }
 
@@ -108,7 +108,7 @@ TrackerCalibrationRecord readTrackerCalibration(std::istream& in, const std::str
     const std::string at = "points[" + std::to_string(k) + "].";
     const json& p = pts[k];
     TrackerCalibrationRecord::Point q;
-    if (!field(p, "id", path).is_number_integer()) fail(path, "field '" + at + "id' must be an integer");
+    if (!isInt(field(p, "id", path))) fail(path, "field '" + at + "id' must be an integer");
     q.id = p["id"].get<int>();
     q.trackerMm = vec<3>(field(p, "tracker_mm", path), at + "tracker_mm", path);
     q.fgMm = vec<3>(field(p, "fg_mm", path), at + "fg_mm", path);

@@ -37,8 +37,8 @@ CArmSpec readCArm(std::istream& in, const std::string& path) {
   const json j = readJson(in, path);
   CArmSpec c;
   const json& size = field(j, "image_size", path);
-  if (!size.is_array() || size.size() != 2 || !size[0].is_number_integer() || !size[1].is_number_integer() ||
-      size[0].get<long>() <= 0 || size[1].get<long>() <= 0)
+  if (!size.is_array() || size.size() != 2 || !isInt(size[0]) || !isInt(size[1]) || size[0].get<long>() <= 0 ||
+      size[1].get<long>() <= 0)
     fail(path, "field 'image_size' must be [W, H] with positive integers (px)");
   c.width = size[0].get<int>();
   c.height = size[1].get<int>();
@@ -123,7 +123,7 @@ FrameDefinition readFrame(std::istream& in, const std::string& path) {
     const std::string at = "fiducials[" + std::to_string(i) + "]";
     Fiducial d;
     const json& id = field(fids[i], "id", path);
-    if (!id.is_number_integer()) fail(path, "field '" + at + ".id' must be an integer");
+    if (!isInt(id)) fail(path, "field '" + at + ".id' must be an integer");
     d.id = id.get<int>();
     for (int other : ids)
       if (other == d.id) fail(path, "field '" + at + ".id': id " + std::to_string(d.id) + " appears twice");
@@ -194,8 +194,7 @@ PyramidDefinition readPyramid(std::istream& in, const std::string& path) {
     PyramidDefinition::Sphere s;
     const json& id = field(ss[i], "id", path);
     const json& tier = field(ss[i], "tier", path);
-    if (!id.is_number_integer() || !tier.is_number_integer())
-      fail(path, "fields '" + at + ".id' and '.tier' must be integers");
+    if (!isInt(id) || !isInt(tier)) fail(path, "fields '" + at + ".id' and '.tier' must be integers");
     s.id = id.get<int>();
     s.tier = tier.get<int>();
     s.center = vec<3>(field(ss[i], "center", path), at + ".center", path);
@@ -301,7 +300,7 @@ RegistrationResult readResult(std::istream& in, const std::string& path) {
   if (j.contains("fiducials_used")) {
     if (!j["fiducials_used"].is_array()) fail(path, "field 'fiducials_used' must be an array of ids");
     for (const auto& v : j["fiducials_used"]) {
-      if (!v.is_number_integer()) fail(path, "field 'fiducials_used' must hold integer ids");
+      if (!isInt(v)) fail(path, "field 'fiducials_used' must hold integer ids");
       r.fiducialsUsed.push_back(v.get<int>());
     }
   }
@@ -309,7 +308,7 @@ RegistrationResult readResult(std::istream& in, const std::string& path) {
     r.reprojectionRmsPx = number(j["reprojection_rms_px"], "reprojection_rms_px", path);
   if (j.contains("similarity_cost")) r.similarityCost = number(j["similarity_cost"], "similarity_cost", path);
   if (j.contains("evaluations")) {
-    if (!j["evaluations"].is_number_integer()) fail(path, "field 'evaluations' must be an integer");
+    if (!isInt(j["evaluations"])) fail(path, "field 'evaluations' must be an integer");
     r.evaluations = j["evaluations"].get<int>();
   }
   if (j.contains("seconds")) {

@@ -7,8 +7,10 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <istream>
+#include <limits>
 #include <string>
 
 namespace mtfn::jsonfields {
@@ -30,6 +32,16 @@ const json& field(const json& object, const std::string& name, const std::string
 double number(const json& v, const std::string& name, const std::string& file);   ///< finite
 double positive(const json& v, const std::string& name, const std::string& file); ///< finite, > 0
 std::string text(const json& v, const std::string& name, const std::string& file);
+
+/// Whether v is an integer that an int holds: get<int>() of a larger one would wrap (a frame
+/// id of 4294967297 read as 1) rather than fail.
+inline bool isInt(const json& v) {
+  if (v.is_number_unsigned())
+    return v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<int>::max());
+  if (!v.is_number_integer()) return false;
+  const std::int64_t x = v.get<std::int64_t>();
+  return x >= std::numeric_limits<int>::min() && x <= std::numeric_limits<int>::max();
+}
 
 template <int N>
 Eigen::Matrix<double, N, 1> vec(const json& v, const std::string& name, const std::string& file) {

@@ -98,3 +98,20 @@ TEST(IOFuzzFindings, StudyCsvLineWithOutOfRangeIntegersOrSeedDoesNotParse) {
   EXPECT_FALSE(parseStudyCsvLine(studyLineWith(24, "nan")));         // width_px
   EXPECT_FALSE(parseStudyCsvLine(studyLineWith(22, "123456789012345678901234567890"))); // seed: std::stoull threw
 }
+
+TEST(IOFuzzFindings, JsonIntegersBeyondIntAreRefusedNotWrapped) {
+  // Found while writing the CArm target's checks: get<int>() wrapped 3000000000 to a negative
+  // width, and an id of 4294967297 became 1.
+  std::istringstream carm(R"({"image_size": [3000000000, 10], "pixel_spacing": [0.3, 0.3], "sid": 1000,
+                             "intensity": "line_integral"})");
+  EXPECT_NE(inputError([&] { readCArm(carm, "carm.json"); }).find("image_size"), std::string::npos);
+  std::istringstream frame(
+      R"({"fiducials": [{"id": 4294967297, "layer": "top", "center": [0, 0, 0], "diameter": 4}]})");
+  EXPECT_NE(inputError([&] { readFrame(frame, "frame.json"); }).find("fiducials[0].id"), std::string::npos);
+  std::istringstream result(R"({"method": "ours", "status": "ok", "evaluations": -3000000000})");
+  EXPECT_NE(inputError([&] { readResult(result, "result.json"); }).find("evaluations"), std::string::npos);
+  // The largest int still reads.
+  std::istringstream big(R"({"image_size": [2147483647, 1], "pixel_spacing": [0.3, 0.3], "sid": 1000,
+                            "intensity": "line_integral"})");
+  EXPECT_EQ(readCArm(big, "carm.json").width, 2147483647);
+}
