@@ -32,7 +32,7 @@ double numberOrNaN(const json& v, const std::string& name, const std::string& fi
 }
 
 int integer(const json& v, const std::string& name, const std::string& file) {
-  if (!v.is_number_integer() || v.get<long>() < 0) fail(file, "field '" + name + "' must be a non-negative integer");
+  if (!isInt(v) || v.get<long>() < 0) fail(file, "field '" + name + "' must be a non-negative integer");
   return v.get<int>();
 }
 
@@ -80,7 +80,12 @@ void writeTrackerCalibration(const TrackerCalibrationRecord& r, const std::strin
 }
 
 TrackerCalibrationRecord readTrackerCalibration(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readTrackerCalibration(in, path);
+}
+
+TrackerCalibrationRecord readTrackerCalibration(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   checkFormat(j, "mtfn-calibration/1", path);
   TrackerCalibrationRecord r;
   r.trackerToFG = rigid(field(j, "TrackerToFG", path), "TrackerToFG", path);
@@ -103,7 +108,7 @@ TrackerCalibrationRecord readTrackerCalibration(const std::string& path) {
     const std::string at = "points[" + std::to_string(k) + "].";
     const json& p = pts[k];
     TrackerCalibrationRecord::Point q;
-    if (!field(p, "id", path).is_number_integer()) fail(path, "field '" + at + "id' must be an integer");
+    if (!isInt(field(p, "id", path))) fail(path, "field '" + at + "id' must be an integer");
     q.id = p["id"].get<int>();
     q.trackerMm = vec<3>(field(p, "tracker_mm", path), at + "tracker_mm", path);
     q.fgMm = vec<3>(field(p, "fg_mm", path), at + "fg_mm", path);
@@ -143,7 +148,12 @@ void writeToolCalibration(const ToolCalibrationRecord& r, const std::string& pat
 }
 
 ToolCalibrationRecord readToolCalibration(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readToolCalibration(in, path);
+}
+
+ToolCalibrationRecord readToolCalibration(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   checkFormat(j, "mtfn-tool-calibration/1", path);
   ToolCalibrationRecord r;
   r.name = text(field(j, "name", path), "name", path);

@@ -33,12 +33,16 @@ std::string layerName(Fiducial::Layer l) { return l == Fiducial::Layer::Top ? "t
 // ---------------------------------------------------------------- carm.json
 
 CArmSpec readCArm(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readCArm(in, path);
+}
+
+CArmSpec readCArm(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   CArmSpec c;
   const json& size = field(j, "image_size", path);
-  if (!size.is_array() || size.size() != 2 || !size[0].is_number_integer() || !size[1].is_number_integer() ||
-      size[0].get<long>() <= 0 || size[1].get<long>() <= 0 || size[0].get<long>() > kMaxImageSide ||
-      size[1].get<long>() > kMaxImageSide)
+  if (!size.is_array() || size.size() != 2 || !isInt(size[0]) || !isInt(size[1]) || size[0].get<long>() <= 0 ||
+      size[1].get<long>() <= 0 || size[0].get<long>() > kMaxImageSide || size[1].get<long>() > kMaxImageSide)
     fail(path,
          "field 'image_size' must be [W, H] with positive integers (px) of at most " + std::to_string(kMaxImageSide));
   c.width = size[0].get<int>();
@@ -109,7 +113,12 @@ void writeCArm(const CArmSpec& c, const std::string& path) {
 // ---------------------------------------------------------------- frame.json
 
 FrameDefinition readFrame(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readFrame(in, path);
+}
+
+FrameDefinition readFrame(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   FrameDefinition f;
   if (j.contains("name")) f.name = text(j["name"], "name", path);
   const json& fids = field(j, "fiducials", path);
@@ -119,7 +128,7 @@ FrameDefinition readFrame(const std::string& path) {
     const std::string at = "fiducials[" + std::to_string(i) + "]";
     Fiducial d;
     const json& id = field(fids[i], "id", path);
-    if (!id.is_number_integer()) fail(path, "field '" + at + ".id' must be an integer");
+    if (!isInt(id)) fail(path, "field '" + at + ".id' must be an integer");
     d.id = id.get<int>();
     for (int other : ids)
       if (other == d.id) fail(path, "field '" + at + ".id': id " + std::to_string(d.id) + " appears twice");
@@ -173,7 +182,12 @@ void writeFrame(const FrameDefinition& f, const std::string& path) {
 // ---------------------------------------------------------------- pyramid.json
 
 PyramidDefinition readPyramid(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readPyramid(in, path);
+}
+
+PyramidDefinition readPyramid(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   PyramidDefinition p;
   if (j.contains("name")) p.name = text(j["name"], "name", path);
   p.sphereHU = number(field(j, "sphere_hu", path), "sphere_hu", path);
@@ -185,8 +199,7 @@ PyramidDefinition readPyramid(const std::string& path) {
     PyramidDefinition::Sphere s;
     const json& id = field(ss[i], "id", path);
     const json& tier = field(ss[i], "tier", path);
-    if (!id.is_number_integer() || !tier.is_number_integer())
-      fail(path, "fields '" + at + ".id' and '.tier' must be integers");
+    if (!isInt(id) || !isInt(tier)) fail(path, "fields '" + at + ".id' and '.tier' must be integers");
     s.id = id.get<int>();
     s.tier = tier.get<int>();
     s.center = vec<3>(field(ss[i], "center", path), at + ".center", path);
@@ -224,6 +237,9 @@ void writePyramid(const PyramidDefinition& p, const std::string& path) {
 // ---------------------------------------------------------------- init, truth, pose
 
 Mat4 readInitPose(const std::string& path) { return rigidField(readJsonFile(path), "PatientToFG", path); }
+Mat4 readInitPose(std::istream& in, const std::string& name) {
+  return rigidField(readJson(in, name), "PatientToFG", name);
+}
 
 void writeInitPose(const Mat4& T, const std::string& path) {
   json j = withFormat("mtfn-init/1");
@@ -239,7 +255,12 @@ void writeCorrection(const Mat4& T, const std::string& reference, const std::str
 }
 
 CaseTruth readTruth(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readTruth(in, path);
+}
+
+CaseTruth readTruth(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   return {rigidField(j, "FGToSource", path), rigidField(j, "PatientToSource", path)};
 }
 
@@ -252,11 +273,22 @@ void writeTruth(const CaseTruth& t, const std::string& path) {
 
 Mat4 readPatientToSource(const std::string& path) { return rigidField(readJsonFile(path), "PatientToSource", path); }
 Mat4 readFGToSource(const std::string& path) { return rigidField(readJsonFile(path), "FGToSource", path); }
+Mat4 readPatientToSource(std::istream& in, const std::string& name) {
+  return rigidField(readJson(in, name), "PatientToSource", name);
+}
+Mat4 readFGToSource(std::istream& in, const std::string& name) {
+  return rigidField(readJson(in, name), "FGToSource", name);
+}
 
 // ---------------------------------------------------------------- result.json
 
 RegistrationResult readResult(const std::string& path) {
-  const json j = readJsonFile(path);
+  std::ifstream in = openInputFile(path);
+  return readResult(in, path);
+}
+
+RegistrationResult readResult(std::istream& in, const std::string& path) {
+  const json j = readJson(in, path);
   RegistrationResult r;
   const std::string method = text(field(j, "method", path), "method", path);
   const std::string status = text(field(j, "status", path), "status", path);
@@ -285,7 +317,7 @@ RegistrationResult readResult(const std::string& path) {
   if (j.contains("fiducials_used")) {
     if (!j["fiducials_used"].is_array()) fail(path, "field 'fiducials_used' must be an array of ids");
     for (const auto& v : j["fiducials_used"]) {
-      if (!v.is_number_integer()) fail(path, "field 'fiducials_used' must hold integer ids");
+      if (!isInt(v)) fail(path, "field 'fiducials_used' must hold integer ids");
       r.fiducialsUsed.push_back(v.get<int>());
     }
   }
@@ -293,7 +325,7 @@ RegistrationResult readResult(const std::string& path) {
     r.reprojectionRmsPx = number(j["reprojection_rms_px"], "reprojection_rms_px", path);
   if (j.contains("similarity_cost")) r.similarityCost = number(j["similarity_cost"], "similarity_cost", path);
   if (j.contains("evaluations")) {
-    if (!j["evaluations"].is_number_integer()) fail(path, "field 'evaluations' must be an integer");
+    if (!isInt(j["evaluations"])) fail(path, "field 'evaluations' must be an integer");
     r.evaluations = j["evaluations"].get<int>();
   }
   if (j.contains("seconds")) {
@@ -324,8 +356,11 @@ void writeResult(const RegistrationResult& r, const std::string& path) {
 // ---------------------------------------------------------------- targets.csv
 
 std::vector<Vec3> readTargets(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) fail(path, "cannot open the file (missing or unreadable)");
+  std::ifstream in = openInputFile(path);
+  return readTargets(in, path);
+}
+
+std::vector<Vec3> readTargets(std::istream& in, const std::string& path) {
   std::string line;
   if (!std::getline(in, line)) fail(path, "empty file: expected the header \"x,y,z\"");
   if (!line.empty() && line.back() == '\r') line.pop_back();

@@ -11,16 +11,25 @@ namespace mtfn::jsonfields {
 
 void fail(const std::string& file, const std::string& what) { throw InputError(file + ": " + what); }
 
-json readJsonFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+std::ifstream openInputFile(const std::string& path, std::ios::openmode mode) {
+  std::ifstream in(path, mode);
   if (!in) fail(path, "cannot open the file (missing or unreadable)");
+  return in;
+}
+
+json readJsonFile(const std::string& path) {
+  std::ifstream in = openInputFile(path);
+  return readJson(in, path);
+}
+
+json readJson(std::istream& in, const std::string& file) {
   std::stringstream text;
   text << in.rdbuf();
   const std::string s = text.str();
   try {
     return json::parse(s);
   } catch (const json::parse_error& e) {
-    fail(path, std::string("not valid JSON (") + e.what() + ")");
+    fail(file, std::string("not valid JSON (") + e.what() + ")");
   } catch (const json::exception& e) {
     // A number beyond double range (1e999) is an out_of_range error without a position:
     // find the token it quotes so that the message says where it is.
@@ -30,7 +39,7 @@ json readJsonFile(const std::string& path) {
     const auto at = q2 == std::string::npos ? q2 : s.find(what.substr(q + 1, q2 - q - 1));
     const std::string line =
         at == std::string::npos ? "" : "line " + std::to_string(1 + std::count(s.begin(), s.begin() + at, '\n')) + ": ";
-    fail(path, line + "not valid JSON (" + what + ")");
+    fail(file, line + "not valid JSON (" + what + ")");
   }
 }
 
