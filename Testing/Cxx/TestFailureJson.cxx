@@ -130,7 +130,7 @@ std::vector<JsonInput> everyJsonInput() {
   inputs.push_back({"result.json",
                     [](const std::string& p) {
                       RegistrationResult r;
-                      r.method = "ours";
+                      r.method = RegistrationMethod::Ours;
                       r.FGToSource = somePose();
                       r.PatientToSource = somePose();
                       r.P = Mat34::Identity();
@@ -146,7 +146,7 @@ std::vector<JsonInput> everyJsonInput() {
   inputs.push_back({"result.json (FGToSource of a pose)",
                     [](const std::string& p) {
                       RegistrationResult r;
-                      r.method = "pose";
+                      r.method = RegistrationMethod::Pose;
                       r.FGToSource = somePose();
                       writeResult(r, p);
                     },
@@ -318,7 +318,7 @@ TEST(FailureJson, SingularProjectionMatrixIsRefused) {
   mtfn::test::TempDir tmp;
   const std::string p = tmp.file("result.json");
   RegistrationResult r;
-  r.method = "pose";
+  r.method = RegistrationMethod::Pose;
   r.FGToSource = somePose();
   r.P = Mat34::Identity();
   writeResult(r, p);
@@ -391,7 +391,7 @@ TEST(FailureJson, CommandJsonInputsGiveExitCode2NamingFileAndField) {
   ASSERT_EQ(sim.exitCode, 0) << sim.err;
   const std::string pose = tmp.file("pose.json"), cal = tmp.file("TrackerToFG.json");
   RegistrationResult r;
-  r.method = "pose";
+  r.method = RegistrationMethod::Pose;
   r.FGToSource = somePose();
   writeResult(r, pose);
   TrackerCalibrationRecord c;

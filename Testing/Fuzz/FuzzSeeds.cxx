@@ -127,8 +127,8 @@ void caseFiles(const fs::path& out) {
   writeTruth({pose(0.5, 0, 0, 800), pose(-0.3, 20, 10, 700)}, (d / "truth.json").string());
 
   RegistrationResult r;
-  r.method = "ours";
-  r.status = "flagged";
+  r.method = RegistrationMethod::Ours;
+  r.status = RegistrationStatus::Flagged;
   r.flags = {"few_fiducials"};
   r.FGToSource = pose(0.5, 0, 0, 800);
   r.PatientToSource = pose(-0.3, 20, 10, 700);
@@ -205,8 +205,8 @@ void trackerFiles(const fs::path& out) {
   StudyRow row;
   row.c.experiment = "angles";
   row.c.ct = "torso";
-  row.method = "ours";
-  row.status = "ok";
+  row.method = RegistrationMethod::Ours;
+  row.status = RegistrationStatus::Ok;
   row.flags = {"a", "b"};
   row.mTRE = 0.25;
   row.success = true;
