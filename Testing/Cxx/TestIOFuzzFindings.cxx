@@ -34,8 +34,8 @@ std::string studyLineWith(size_t column, const std::string& value) {
   StudyRow r;
   r.c.experiment = "angles";
   r.c.ct = "torso";
-  r.method = "ours";
-  r.status = "ok";
+  r.method = RegistrationMethod::Ours;
+  r.status = RegistrationStatus::Ok;
   std::vector<std::string> fields;
   std::stringstream s(studyCsvLine(r));
   for (std::string f; std::getline(s, f, ',');) fields.push_back(f);
