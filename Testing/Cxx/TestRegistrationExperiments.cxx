@@ -202,7 +202,7 @@ TEST_F(RegistrationExperimentsCli, RowsMatchEvaluateAndResumeSkipsOrRedoes) {
   EXPECT_EQ(lines(slurp(csv())).size(), 5u);
   const auto last = parseStudyCsvLine(lastKept);
   ASSERT_TRUE(last);
-  const StudyRow& redone = after.at(last->c.key() + "\n" + last->method);
+  const StudyRow& redone = after.at(last->c.key() + "\n" + methodName(last->method));
   ASSERT_EQ(bool(redone.mPD), bool(last->mPD));
   if (last->mPD) { EXPECT_NEAR(*redone.mPD, *last->mPD, 1e-9); }
   EXPECT_EQ(redone.status, last->status);
