@@ -10,7 +10,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     try {
       const auto row = mtfn::parseStudyCsvLine(line);
       if (row)
-        mtfn::fuzz::require(!row->method.empty() && !row->status.empty(), "parseStudyCsvLine", "method and status");
+        mtfn::fuzz::require(mtfn::methodName(row->method) != "?" && mtfn::statusName(row->status) != "?",
+                            "parseStudyCsvLine", "a known method and status");
     } catch (const std::exception& e) {
       mtfn::fuzz::finding(std::string("parseStudyCsvLine threw ") + typeid(e).name() + ": " + e.what());
     }
