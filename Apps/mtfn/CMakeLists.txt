@@ -1,6 +1,6 @@
 # mtfn: the command-line tool. One file per subcommand in Commands/.
 file(GLOB _cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/Commands/*.cxx)
-add_executable(mtfn_cli main.cxx CommandSupport.cxx BenchSupport.cxx CaseSimulation.cxx ${_cmd_sources})
+add_executable(mtfn_cli main.cxx CommandSupport.cxx BenchSupport.cxx CaseSimulation.cxx SessionSimulation.cxx LiveNavigation.cxx TipPathPlot.cxx BackgroundReplay.cxx ${_cmd_sources})
 set_target_properties(mtfn_cli PROPERTIES OUTPUT_NAME mtfn)
 target_include_directories(mtfn_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mtfn_cli PRIVATE mtfn CLI11::CLI11 nlohmann_json::nlohmann_json)

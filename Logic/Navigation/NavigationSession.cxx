@@ -155,7 +155,11 @@ bool NavigationSession::onFrame(const MonitorFrame& frame) {
                      std::abs(best->senderTime + config_.trackerTimeOffset - frame.senderTime))
       best = &r;
   if (best) job->reference = best->toolToTracker;
-  if (runningCancel_) runningCancel_->cancel(); // a newer shot makes the running one moot
+  // A newer shot makes a running warm registration moot. A cold one (no good registration
+  // yet) is left to finish: the newer shot then starts warm from its result, where cancelling
+  // it would start cold from init.json again, and shots closer than a cold registration's
+  // time would never be registered.
+  if (runningCancel_ && lastGoodPatientToFG_) runningCancel_->cancel();
   pending_ = std::move(job);
   cv_.notify_all();
   return true;
@@ -370,7 +374,7 @@ void NavigationSession::processShot(Job& job) {
   rep.pnpRmsPx = pose->pnpRmsPx;
   for (const auto& f : pose->flags)
     if (f == "low_fiducial_count") addFlag(rep.flags, "missing_fiducials");
-  rep.P = pose->projection(camera);
+  rep.P = config_.pnpProjection ? camera.projectionMatrix(pose->FGToSource) : pose->projection(camera);
   rep.FGToSource = pose->FGToSource;
   cal->P = rep.P;
   cal->FGToSource = rep.FGToSource;

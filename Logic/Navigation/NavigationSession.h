@@ -8,7 +8,9 @@
 //
 // Threads: the caller's loop calls onFrame, onToolSample, onReferenceSample and state();
 // one background worker estimates the C-arm pose of each new shot and registers it to the
-// CT (one core), so the loop never waits for either. A newer shot cancels the running one.
+// CT (one core), so the loop never waits for either. A newer shot cancels a running warm
+// registration; the first (cold) one is left to finish and the newer shot, queued, then
+// starts warm from it.
 #include "Case/CaseData.h"
 #include "Core/Cancellation.h"
 #include "Monitor/MonitorLayout.h"
@@ -60,6 +62,10 @@ struct NavigationConfig {
   /// Monitor grey v -> line integral: L = -ln(v / i0) / gamma (gamma 1: a linear display).
   double monitorI0 = 255, monitorGamma = 1;
   std::optional<MonitorLayout> layout; ///< crop the fluoro region and read the SID by OCR
+  /// Eq. 1 through K [R|t] of the PnP pose instead of the DLT's P: less error for a tip far
+  /// above the frame when the SID is trusted; the DLT absorbs a misread SID
+  /// (Docs/Experiments-Pose.md "Virtual augmentation").
+  bool pnpProjection = false;
   /// A frame is a new shot when more than newShotFraction of its 64 x 64 thumbnail's pixels
   /// differ from the last shot's by more than newShotGreyLevels (a grabber's noise stays below;
   /// a new exposure, even of a thin object, moves edges).

@@ -43,13 +43,13 @@ NavigationFeed::Poll NavigationFeed::poll() {
     session_.onReferenceSample(trackerSampleOf(*ref));
     r.reference = true;
   }
-  if (auto img = store_->latestIfNewer(names_.image, "IMAGE", seenImage_); img && img->image) {
-    r.frame = true;
-    r.newShot = session_.onFrame(monitorFrameOf(*img));
-  }
   if (auto tool = store_->latestIfNewer(names_.tool, "TRANSFORM", seenTool_); tool && tool->transform) {
     r.toolSample = trackerSampleOf(*tool);
     r.tool = session_.onToolSample(*r.toolSample);
+  }
+  if (auto img = store_->latestIfNewer(names_.image, "IMAGE", seenImage_); img && img->image) {
+    r.frame = true;
+    r.newShot = session_.onFrame(monitorFrameOf(*img));
   }
   return r;
 }

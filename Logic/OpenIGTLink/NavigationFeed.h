@@ -31,7 +31,9 @@ public:
     std::optional<NavigationState> tool; ///< set when a new tool sample was navigated
     std::optional<TrackerSample> toolSample;
   };
-  /// Whatever arrived since the last call, handed over in order: reference, image, tool.
+  /// Whatever arrived since the last call, handed over in order: reference, tool, image (the
+  /// tool's update never waits for a frame's thumbnail; a new shot is calibrated in the
+  /// background anyway, so the order does not change what the tool sample is navigated on).
   Poll poll();
 
 private:

@@ -1,8 +1,14 @@
 // mtfn demo: the main job on built-in data. Generates the digital phantoms, simulates an
 // evaluation case of the endoleak-like torso seen through the mounting frame, estimates the
-// C-arm pose from the fiducials and registers the image to the CT ('ours').
+// C-arm pose from the fiducials and registers the image to the CT ('ours'); then the whole
+// mission live: a simulated navigation session (tracker calibration on the pyramid, a needle
+// along a planned path, two X-ray shots) replayed by the PlusServer-like server and navigated
+// through the OpenIGTLink client, with its errors against the truth (Docs/Navigation.md).
+#include "BackgroundReplay.h"
 #include "CaseSimulation.h"
 #include "CommandSupport.h"
+#include "LiveNavigation.h"
+#include "SessionSimulation.h"
 
 #include "Core/Error.h"
 #include "IO/CaseFolder.h"
@@ -14,6 +20,7 @@
 #include "Registration/Metrics.h"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 
@@ -28,6 +35,105 @@ struct DemoOptions {
 
 void roundHU(VolumeF& v) {
   for (float& x : v.voxels) x = std::nearbyint(x);
+}
+
+std::string f(double x, int digits) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, x);
+  return b;
+}
+
+/// Step 5: the live mission on the torso, its pyramid CT for the tracker calibration.
+void liveNavigation(const std::filesystem::path& out, const std::string& torsoPath, const VolumeF& torso,
+                    const std::string& pyramidPath, const FrameDefinition& frame, const PyramidDefinition& pyramid,
+                    int threads) {
+  namespace fs = std::filesystem;
+  SessionRequest r;
+  r.ctPath = torsoPath;
+  r.outDir = (out / "session").string();
+  r.frame = frame;
+  r.framePath = resourcesDir() + "/Frames/MountingFrame19.frame.json";
+  r.pyramid = pyramid;
+  r.pyramidCtPath = pyramidPath;
+  r.duration = 6;
+  r.shots = {0.0, 3.0};
+  r.shotPrimary = {0.0, 8.0};                   // AP, then the C-arm moved 8 degrees with the patient still
+  r.firstShotCase = (out / "case_ap").string(); // step 2's AP image: the same view, not rendered twice
+  r.insertStart = 0.5;
+  r.insertEnd = 5.5;
+  r.threads = threads;
+  std::cout << "\n5. Live navigation over OpenIGTLink (Docs/Navigation.md)\n";
+  const SessionSummary ss = simulateSession(r, torso);
+  const auto& cal = ss.calibrationFit;
+  std::cout << "   calibration       session/TrackerToFG.json: stylus (0.25 mm noise) on the " << cal.ids.size()
+            << " pyramid spheres located in pyramid_ct.nrrd, FRE " << f(cal.fit.freMm, 2) << " mm, leave-one-out TRE "
+            << f(cal.fit.treLeaveOneOutRmsMm, 2) << " mm; " << f(ss.calibrationErrorAtTargetMm, 2)
+            << " mm off the true TrackerToFG at the target\n"
+            << "   session           session/session.igs.mha: " << ss.frames << " tracker frames (40 Hz, "
+            << f(r.duration, 0) << " s), " << ss.images << " monitor frames (10 fps, " << r.size << "x" << r.size
+            << " px) showing shots at 0 s (AP) and 3 s (LAO 8); needle from entry to target in 5 s; truth "
+               "session/session.json\n";
+
+  // Looping, as a PlusServer keeps streaming: the run ends once 240 tool updates (6 s at
+  // 40 Hz, the needle's whole path) were navigated on a registered shot, however long the
+  // first (cold) registration takes on this machine.
+  igtlink::ReplayOptions ro;
+  ro.waitForClient = true;
+  ro.loop = true;
+  BackgroundReplay server(ss.recording, ro);
+  LiveNavigationRequest q;
+  q.port = server.port();
+  q.out = (out / "navigation").string();
+  q.record = (out / "navigation" / "received.igs.mha").string();
+  q.duration = 300;
+  q.stopAfterSettled = 240;
+  q.overlayEvery = 1.0;
+  NavigationConfig& c = q.config;
+  c.carm = readCArm(ss.carm);
+  c.frame = readFrame(ss.frame);
+  c.trackerToFG = cal.trackerToFG;
+  c.initialPatientToFG = readInitPose(ss.init);
+  c.target = ss.target;
+  c.monitorGamma = ss.monitorGamma;
+  c.pnpProjection = true; // the simulated SID is exact (Docs/Experiments-Pose.md)
+  q.truth = readSessionTruth(ss.truth);
+  q.ct = std::shared_ptr<const VolumeF>(&torso, [](const VolumeF*) {}); // the demo owns it
+  std::cout << "   mtfn serve's server on 127.0.0.1:" << q.port
+            << " replays it; the navigation reads it through the OpenIGTLink client\n";
+  const LiveNavigationSummary s = navigateLive(q);
+  const igtlink::ReplayStats sent = server.stop();
+  for (const ShotReport& sh : s.shots) {
+    std::cout << "   shot " << sh.index << "            " << sh.fiducials << " of " << frame.fiducials.size()
+              << " fiducials, PnP " << f(sh.pnpRmsPx, 2) << " px";
+    if (sh.registered)
+      std::cout << "; registration " << (sh.warmStart ? "warm" : "cold") << " in " << f(sh.seconds, 2)
+                << " s (shot on the monitor -> in use " << f(sh.shotToReadySeconds, 2) << " s)";
+    for (const auto& fl : sh.flags) std::cout << " [" << fl << "]";
+    std::cout << "\n";
+  }
+  // The registration's error in what Eq. 2 uses: T_Patient^FG at the target.
+  for (const ShotReport& sh : s.shots)
+    if (sh.registered) {
+      const Mat4 p2fg = invertRigid(sh.FGToSource) * sh.patientToSource;
+      const double start =
+          (transformPoint(c.initialPatientToFG, ss.target) - transformPoint(q.truth->patientToFG, ss.target)).norm();
+      const double end = (transformPoint(p2fg, ss.target) - transformPoint(q.truth->patientToFG, ss.target)).norm();
+      std::cout << "   registration " << sh.index << "    patient pose in the frame at the target: " << f(start, 2)
+                << " mm at the start (init.json) -> " << f(end, 2) << " mm against the truth\n";
+    }
+  std::cout << "   tip along the path Eq. 2 (3D, CT mm) error p50 " << f(s.tipError3dMm.p50, 2) << " mm, max "
+            << f(s.tipError3dMm.max, 2) << " mm over " << s.tipError3dMm.n << " updates; Eq. 1 (2D) p50 "
+            << f(s.tipError2dPx.p50, 2) << " px (" << f(s.tipError2dMm.p50, 2) << " mm at the detector), max "
+            << f(s.tipError2dPx.max, 2) << " px\n"
+            << "   latency           socket read -> Eq. 1/Eq. 2 updated: p50 " << f(s.latencyMs.p50, 2) << " ms, p99 "
+            << f(s.latencyMs.p99, 2) << " ms (" << s.latencyMs.n << "); during a registration p50 "
+            << f(s.latencyBusyMs.p50, 2) << " ms, p99 " << f(s.latencyBusyMs.p99, 2) << " ms (" << s.latencyBusyMs.n
+            << ")\n"
+            << "   received          " << s.messages << " messages (" << sent.transforms << " transforms and "
+            << sent.images << " images sent), " << s.badCrc << " bad CRC; all saved in navigation/received.igs.mha ("
+            << s.recordedMessages << ")\n"
+            << "   navigation/       pose_log.csv, registration_report.json, tip_path.png, overlays/ (" << s.overlays
+            << " PNGs), reslices/ (" << s.reslices.size() << ": axial, sagittal, coronal, needle)\n";
 }
 
 void run(const DemoOptions& o) {
@@ -51,10 +157,11 @@ void run(const DemoOptions& o) {
               << " Al fiducials, 260x260x120 @ 0.5 mm\n";
   }
   g.size = {260, 260, 220};
+  const std::string pyramidPath = (out / "phantoms/pyramid_ct.nrrd").string();
   {
     VolumeF v = generatePyramidPhantom(pyramid, &frame, g);
     roundHU(v);
-    writeVolume(v, (out / "phantoms/pyramid_ct.nrrd").string(), VoxelType::Int16);
+    writeVolume(v, pyramidPath, VoxelType::Int16);
     std::cout << "   pyramid_ct.nrrd   pyramid with " << pyramid.spheres.size() << " acetal spheres on the frame\n";
   }
   // The paper's torso grid is 365 x 280 x 797 at 0.8 x 0.8 x 0.5 mm; the demo halves it
@@ -132,12 +239,16 @@ void run(const DemoOptions& o) {
   std::cout << m.mPD.value_or(-1) << " mm, mTRE " << m.mTRE.value_or(-1)
             << " mm over the stent crossings (case_ap/result.json; `mtfn evaluate` gives the same)\n";
   for (const auto& n : rep.notes) std::cout << "   note: " << n << "\n";
+
+  liveNavigation(out, torsoPath, torso, pyramidPath, frame, pyramid, o.threads);
 }
 
 void addDemoCommand(CLI::App& app) {
   auto o = std::make_shared<DemoOptions>();
   auto* sub = app.add_subcommand(
-      "demo", "Run the demo on built-in data: phantoms, a simulated case, its C-arm pose and registration");
+      "demo",
+      "Run the demo on built-in data: phantoms, a simulated case, its C-arm pose and registration, then live "
+      "navigation of a simulated session through the replay server and the OpenIGTLink client");
   sub->add_option("-o,--out", o->out, "Output folder")->capture_default_str();
   sub->add_flag("--full", o->full, "Torso at the paper's full size (365x280x797)");
   sub->add_option("--threads", o->threads, "Threads (0 = all cores)");

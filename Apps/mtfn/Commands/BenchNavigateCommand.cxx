@@ -1,0 +1,240 @@
+// mtfn bench navigate: the live navigation's figures on a simulated session replayed over
+// loopback (Docs/Navigation.md): the latency from a transform's last byte read to Eq. 1 and
+// Eq. 2 updated, idle and while a registration runs; the warm re-registration after a C-arm
+// move with the patient still (shot on the monitor -> its registration in use); and the
+// client's reconnection after a server restart. Figures only, never pass/fail.
+#include "BackgroundReplay.h"
+#include "BenchSupport.h"
+#include "CommandSupport.h"
+#include "LiveNavigation.h"
+#include "SessionSimulation.h"
+
+#include "Core/Error.h"
+#include "IO/CalibrationFiles.h"
+#include "IO/CaseIO.h"
+#include "IO/VolumeIO.h"
+#include "OpenIGTLink/IgtlClient.h"
+#include "OpenIGTLink/IgtlServer.h"
+#include "OpenIGTLink/MessageContent.h"
+#include "OpenIGTLink/MessageHeader.h"
+#include "Phantom/PhantomGenerator.h"
+
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <thread>
+
+namespace mtfn::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace mtfn::igtlink;
+using Clock = std::chrono::steady_clock;
+
+struct BenchNavigateOptions {
+  std::string out;
+  int shots = 5, restarts = 5;
+  double moveDeg = 8, shotEvery = 2;
+  bool json = false;
+};
+
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+/// The server restarted `restarts` times on the same port under a client receiving 100 Hz
+/// transforms: from the new server listening to the client connected, and to its first new
+/// message in the store (s).
+std::pair<Tail, Tail> reconnection(int restarts) {
+  int port = 0;
+  {
+    IgtlServer probe(ServerOptions{"127.0.0.1", 0});
+    port = probe.port();
+  }
+  auto store = std::make_shared<DeviceStore>();
+  ClientOptions co;
+  co.port = port;
+  IgtlClient client(co, store);
+  std::vector<double> toConnect, toMessage;
+  auto serveUntil = [&](IgtlServer& server, const std::function<bool()>& done, double seconds) {
+    const auto t0 = Clock::now();
+    for (int k = 0; !done() && since(t0) < seconds; ++k) {
+      server.broadcast({"TRANSFORM",
+                        "NeedleToTracker",
+                        timestampFromSeconds(k * 0.01),
+                        encodeTransform(makeTranslation(Vec3(k, 0, 0))),
+                        {{"TransformStatus", {3, "OK"}}},
+                        0});
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  };
+  {
+    IgtlServer server(ServerOptions{"127.0.0.1", port});
+    server.start();
+    client.start();
+    serveUntil(
+        server, [&] { return store->latest("NeedleToTracker").has_value(); }, 10);
+    server.stop();
+  }
+  for (int r = 0; r < restarts; ++r) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300)); // the server is down meanwhile
+    const uint64_t connects = client.stats().connects;
+    const uint64_t seen = store->latest("NeedleToTracker") ? store->latest("NeedleToTracker")->sequence : 0;
+    IgtlServer server(ServerOptions{"127.0.0.1", port});
+    const auto listening = Clock::now();
+    server.start();
+    double connected = NAN;
+    serveUntil(
+        server,
+        [&] {
+          if (std::isnan(connected) && client.stats().connects > connects) connected = since(listening);
+          const auto s = store->latest("NeedleToTracker");
+          return s && s->sequence > seen;
+        },
+        10);
+    toConnect.push_back(connected);
+    toMessage.push_back(since(listening));
+    server.stop();
+  }
+  client.stop();
+  return {tailOf(toConnect), tailOf(toMessage)};
+}
+
+void run(const BenchNavigateOptions& o) {
+  if (o.shots < 2) throw InputError("--shots: at least 2 (the first registration is cold)");
+  const fs::path out = o.out.empty() ? fs::temp_directory_path() / ("mtfn_bench_navigate_" + std::to_string(::getpid()))
+                                     : fs::path(o.out);
+  fs::create_directories(out);
+  const double cpu0 = processCpuMs();
+
+  // The session: the demo's torso, shots every shotEvery s alternating AP and LAO moveDeg.
+  SessionRequest r;
+  r.outDir = (out / "session").string();
+  r.framePath = resourcesDir() + "/Frames/MountingFrame19.frame.json";
+  r.frame = readFrame(r.framePath);
+  r.pyramid = readPyramid(resourcesDir() + "/Phantoms/Pyramid13.pyramid.json");
+  r.duration = o.shots * o.shotEvery + 1;
+  r.shots.clear();
+  r.shotPrimary.clear();
+  for (int k = 0; k < o.shots; ++k) {
+    r.shots.push_back(k * o.shotEvery);
+    r.shotPrimary.push_back(k % 2 ? o.moveDeg : 0.0);
+  }
+  r.insertStart = 0.5;
+  r.insertEnd = r.duration - 0.5;
+  VolumeF ct;
+  {
+    ScopedTimer t("torso phantom");
+    PhantomGrid g;
+    g.size = {183, 140, 399};
+    g.spacing = Vec3(1.6, 1.6, 1.0);
+    ct = generateTorsoPhantom(g);
+    for (float& x : ct.voxels) x = std::nearbyint(x);
+    r.ctPath = (out / "torso_ct.nrrd").string();
+    writeVolume(ct, r.ctPath, VoxelType::Int16);
+  }
+  const SessionSummary ss = simulateSession(r, ct);
+
+  ReplayOptions ro;
+  ro.waitForClient = true;
+  BackgroundReplay server(ss.recording, ro);
+  LiveNavigationRequest q;
+  q.port = server.port();
+  q.out = (out / "navigation").string();
+  q.duration = r.duration + 60;
+  q.idleStop = 1.0;
+  q.overlayEvery = 1e9; // one overlay: the PNGs are not what is measured
+  NavigationConfig& c = q.config;
+  c.carm = readCArm(ss.carm);
+  c.frame = r.frame;
+  c.trackerToFG = ss.calibrationFit.trackerToFG;
+  c.initialPatientToFG = readInitPose(ss.init);
+  c.target = ss.target;
+  c.monitorGamma = ss.monitorGamma;
+  c.pnpProjection = true; // the simulated SID is exact (Docs/Experiments-Pose.md)
+  q.truth = readSessionTruth(ss.truth);
+  q.ct = std::shared_ptr<const VolumeF>(&ct, [](const VolumeF*) {});
+  const auto t0 = Clock::now();
+  const LiveNavigationSummary s = navigateLive(q);
+  const double wall = since(t0);
+  server.finish();
+  std::vector<double> warmReady, warmRegistration, coldReady;
+  for (const ShotReport& sh : s.shots) {
+    if (!sh.registered) continue;
+    (sh.warmStart ? warmReady : coldReady).push_back(sh.shotToReadySeconds);
+    if (sh.warmStart) warmRegistration.push_back(sh.seconds);
+  }
+  const Tail wr = tailOf(warmReady), wreg = tailOf(warmRegistration), cr = tailOf(coldReady);
+  const auto [connect, message] = reconnection(o.restarts);
+  const double cpu = processCpuMs() - cpu0;
+
+  auto j = [](const Tail& t) {
+    auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+    return nlohmann::json{{"p50", num(t.p50)}, {"p99", num(t.p99)}, {"max", num(t.max)}, {"n", t.n}};
+  };
+  if (o.json) {
+    std::cout << nlohmann::json{{"name", "navigate"},
+                                {"latency_ms", j(s.latencyMs)},
+                                {"latency_during_registration_ms", j(s.latencyBusyMs)},
+                                {"warm_shot_to_ready_s", j(wr)},
+                                {"warm_registration_s", j(wreg)},
+                                {"cold_shot_to_ready_s", j(cr)},
+                                {"reconnect_connected_s", j(connect)},
+                                {"reconnect_first_message_s", j(message)},
+                                {"tip_error_3d_mm", j(s.tipError3dMm)},
+                                {"tip_error_2d_px", j(s.tipError2dPx)},
+                                {"move_deg", o.moveDeg},
+                                {"shots", o.shots},
+                                {"wall_s", wall},
+                                {"cpu_ms", cpu},
+                                {"out", out.string()}}
+                     .dump()
+              << std::endl;
+    return;
+  }
+  std::printf(
+      "navigation over loopback, %d shots alternating AP / LAO %.0f (patient still), %.1f s of session, "
+      "%.1f s wall; %s\n",
+      o.shots, o.moveDeg, r.duration, wall, out.string().c_str());
+  std::printf(
+      "  latency read complete -> Eq. 1 + Eq. 2 updated: idle p50 %.3f p99 %.3f max %.3f ms (%zu); during a "
+      "registration p50 %.3f p99 %.3f max %.3f ms (%zu)  [goal p99 <= 5 ms]\n",
+      s.latencyMs.p50, s.latencyMs.p99, s.latencyMs.max, s.latencyMs.n, s.latencyBusyMs.p50, s.latencyBusyMs.p99,
+      s.latencyBusyMs.max, s.latencyBusyMs.n);
+  std::printf(
+      "  warm re-registration after a %.0f deg C-arm move: shot on the monitor -> in use p50 %.3f max %.3f s, "
+      "the registration alone p50 %.3f max %.3f s (%zu)  [goal <= 0.3 s]; cold first shot %.2f s\n",
+      o.moveDeg, wr.p50, wr.max, wreg.p50, wreg.max, wr.n, cr.p50);
+  std::printf(
+      "  reconnection after a server restart: listening -> connected p50 %.3f max %.3f s, -> first message "
+      "p50 %.3f max %.3f s (%zu restarts)  [goal <= 1 s]\n",
+      connect.p50, connect.max, message.p50, message.max, message.n);
+  std::printf("  tip error against the truth: 3D p50 %.3f max %.3f mm; 2D p50 %.2f max %.2f px\n", s.tipError3dMm.p50,
+              s.tipError3dMm.max, s.tipError2dPx.p50, s.tipError2dPx.max);
+  std::printf("  CPU %.0f ms in all\n", cpu);
+}
+
+void addBenchNavigate(CLI::App& bench) {
+  auto o = std::make_shared<BenchNavigateOptions>();
+  auto* sub = bench.add_subcommand(
+      "navigate",
+      "Live navigation over loopback on a simulated session: latency read -> Eq. 1/Eq. 2 updated (idle and during a "
+      "registration), warm re-registration after a C-arm move, reconnection after a server restart");
+  sub->add_option("--out", o->out, "Working folder (default: a temporary one)");
+  sub->add_option("--shots", o->shots, "X-ray shots (alternating AP and LAO --move)")->capture_default_str();
+  sub->add_option("--move", o->moveDeg, "C-arm move between shots, deg")->capture_default_str();
+  sub->add_option("--shot-every", o->shotEvery, "s between shots")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--restarts", o->restarts, "Server restarts for the reconnection figure")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  sub->add_flag("--json", o->json, "One JSON line on stdout; logs on stderr");
+  sub->callback([o] { run(*o); });
+}
+
+const SubcommandRegistration reg{"bench", "navigate", &addBenchNavigate};
+} // namespace
+} // namespace mtfn::cli

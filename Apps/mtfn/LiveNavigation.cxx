@@ -1,0 +1,434 @@
+#include "LiveNavigation.h"
+
+#include "CommandSupport.h"
+#include "TipPathPlot.h"
+
+#include "Core/Error.h"
+#include "IO/AtomicFile.h"
+#include "IO/ImageIO.h"
+#include "IO/JsonFields.h"
+#include "IO/PlusSequenceImages.h"
+#include "OpenIGTLink/IgtlClient.h"
+#include "OpenIGTLink/NavigationFeed.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+namespace mtfn::cli {
+
+namespace fs = std::filesystem;
+using namespace mtfn::igtlink;
+
+double SessionTruth::sessionTime(double timestamp) const {
+  const double t = timestamp - t0;
+  if (!(loopPeriod > 0) || t < loopPeriod - 1e-6) return t;
+  return t - std::floor((t + 1e-6) / loopPeriod) * loopPeriod;
+}
+
+Vec3 SessionTruth::tipAt(double timestamp) const {
+  const double s = std::clamp((sessionTime(timestamp) - start) / (end - start), 0.0, 1.0);
+  return entry + s * (target - entry);
+}
+
+const SessionTruth::Shot& SessionTruth::shotAt(double timestamp) const {
+  const double t = sessionTime(timestamp);
+  const Shot* last = &shots.front();
+  for (const auto& s : shots)
+    if (s.timestamp - t0 <= t + 1e-6) last = &s;
+  return *last;
+}
+
+SessionTruth readSessionTruth(const std::string& path) {
+  using namespace jsonfields;
+  const json j = readJsonFile(path);
+  if (text(field(j, "format", path), "format", path) != "mtfn-session/1") fail(path, "format is not mtfn-session/1");
+  SessionTruth t;
+  t.trackerToFG = rigidField(j, "TrackerToFG", path);
+  t.patientToFG = rigidField(j, "PatientToFG", path);
+  const json& n = field(j, "needle", path);
+  t.entry = vec<3>(field(n, "entry_ct_mm", path), "needle.entry_ct_mm", path);
+  t.target = vec<3>(field(n, "target_ct_mm", path), "needle.target_ct_mm", path);
+  t.start = number(field(n, "insert_start_s", path), "needle.insert_start_s", path);
+  t.end = number(field(n, "insert_end_s", path), "needle.insert_end_s", path);
+  if (!(t.end > t.start)) fail(path, "needle.insert_end_s must come after needle.insert_start_s");
+  t.t0 = number(field(j, "first_timestamp", path), "first_timestamp", path);
+  if (j.contains("loop_period_s")) t.loopPeriod = number(j["loop_period_s"], "loop_period_s", path);
+  for (const json& s : field(j, "shots", path))
+    t.shots.push_back({number(field(s, "timestamp", path), "shots.timestamp", path), rigidField(s, "FGToSource", path),
+                       rigidField(s, "PatientToSource", path)});
+  if (t.shots.empty()) fail(path, "no shots");
+  std::sort(t.shots.begin(), t.shots.end(), [](const auto& a, const auto& b) { return a.timestamp < b.timestamp; });
+  return t;
+}
+
+Tail tailOf(std::vector<double> v) {
+  Tail t;
+  t.n = v.size();
+  if (v.empty()) return t;
+  std::sort(v.begin(), v.end());
+  // Nearest rank: the smallest value with at least q of the sample at or below it.
+  auto rank = [&](double q) { return v[std::min(v.size() - 1, size_t(std::max(1.0, std::ceil(q * v.size()))) - 1)]; };
+  t.p50 = rank(0.5);
+  t.p99 = rank(0.99);
+  t.max = v.back();
+  double sum = 0;
+  for (double x : v) sum += x;
+  t.mean = sum / double(v.size());
+  return t;
+}
+
+namespace {
+
+std::string fixed(double x, int digits) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, x);
+  return b;
+}
+
+nlohmann::json tailJson(const Tail& t) {
+  auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+  return {{"p50", num(t.p50)}, {"p99", num(t.p99)}, {"max", num(t.max)}, {"mean", num(t.mean)}, {"n", t.n}};
+}
+
+/// Everything received, kept for --record (images shared, not copied).
+struct Recorder {
+  std::mutex mutex;
+  std::vector<std::shared_ptr<const DeviceSample>> samples;
+  void add(const std::shared_ptr<const DeviceSample>& s) {
+    std::lock_guard<std::mutex> lock(mutex);
+    samples.push_back(s);
+  }
+};
+
+/// One frame per distinct sender timestamp (Plus sends a tracked frame's transforms and image
+/// with one timestamp); a device without a message at a frame is written with status INVALID.
+size_t writeRecording(Recorder& rec, const std::string& path) {
+  std::lock_guard<std::mutex> lock(rec.mutex);
+  std::vector<double> times;
+  for (const auto& s : rec.samples)
+    if (s->transform || s->image) times.push_back(s->senderTime);
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  PlusSequence seq;
+  seq.frameCount = int(times.size());
+  seq.timestamps = times;
+  std::vector<cv::Mat> images(times.size());
+  int w = 0, h = 0, type = CV_8UC1;
+  Vec3 spacing(1, 1, 1);
+  auto frameOf = [&](double t) { return size_t(std::lower_bound(times.begin(), times.end(), t) - times.begin()); };
+  size_t kept = 0;
+  for (const auto& s : rec.samples) {
+    const size_t f = frameOf(s->senderTime);
+    if (s->transform) {
+      auto& track = seq.transforms[s->deviceName];
+      if (track.matrices.empty()) {
+        track.matrices.assign(times.size(), Mat4::Identity());
+        track.status.assign(times.size(), "INVALID");
+      }
+      track.matrices[f] = *s->transform;
+      track.status[f] = s->toolStatus.empty() || s->toolStatus == "OK" ? "OK" : s->toolStatus;
+      ++kept;
+    } else if (s->image && !s->image->pixels.empty()) {
+      const cv::Mat& p = s->image->pixels;
+      if (w == 0) {
+        w = p.cols, h = p.rows, type = p.type();
+        spacing = s->image->spacing;
+      }
+      if (p.cols != w || p.rows != h || p.type() != type) {
+        log("record: an image of another size or type left out of " + path);
+        continue;
+      }
+      images[f] = p;
+      ++kept;
+    }
+  }
+  // A status INVALID matrix must still be rigid for the reader: carry the last valid one.
+  for (auto& [name, track] : seq.transforms)
+    for (size_t f = 1; f < times.size(); ++f)
+      if (track.status[f] == "INVALID") track.matrices[f] = track.matrices[f - 1];
+  if (w == 0) {
+    writePlusSequence(seq, path);
+  } else {
+    writePlusSequenceWithImages(
+        seq, w, h, type, spacing, [&](int f) { return images[size_t(f)]; }, path, true);
+  }
+  return kept;
+}
+
+/// Overlay PNGs drawn and written on a thread of their own: a PNG costs tens of ms, which
+/// the navigation loop must not wait for. At most a few wait; more are left out (counted).
+class OverlayWriter {
+public:
+  explicit OverlayWriter(std::string dir) : dir_(std::move(dir)), thread_([this] { run(); }) {}
+  ~OverlayWriter() { finish(); }
+  void add(const cv::Mat& image, const ProjectedTool& tool) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (queue_.size() >= 4) {
+      ++skipped_;
+      return;
+    }
+    queue_.push_back({image, tool, next_++});
+    cv_.notify_one();
+  }
+  int finish() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_one();
+    if (thread_.joinable()) thread_.join();
+    return written_;
+  }
+
+private:
+  struct Item {
+    cv::Mat image;
+    ProjectedTool tool;
+    int index;
+  };
+  void run() {
+    for (;;) {
+      Item item;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        cv_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+        if (queue_.empty()) return;
+        item = queue_.front();
+        queue_.pop_front();
+      }
+      char name[64];
+      std::snprintf(name, sizeof name, "overlay_%04d.png", item.index);
+      try {
+        writeColorImage(drawRoadmap(item.image, item.tool), (fs::path(dir_) / name).string());
+        ++written_;
+      } catch (const std::exception& e) { log(std::string("overlay: ") + e.what()); }
+    }
+  }
+  std::string dir_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<Item> queue_;
+  bool stop_ = false;
+  int next_ = 0, written_ = 0, skipped_ = 0;
+  std::thread thread_;
+};
+
+} // namespace
+
+LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
+  if (!(o.duration > 0)) throw InputError("--duration must be positive");
+  const fs::path out(o.out);
+  fs::create_directories(out / "overlays");
+  fs::create_directories(out / "reslices");
+  const NavigationConfig& cfg = o.config;
+  NavigationSession session(cfg, o.ct);
+  ClientOptions co;
+  co.host = o.host;
+  co.port = o.port;
+  auto store = std::make_shared<DeviceStore>();
+  IgtlClient client(co, store);
+  Recorder recorder;
+  if (!o.record.empty())
+    client.setObserver([&recorder](const std::shared_ptr<const DeviceSample>& s) { recorder.add(s); });
+  NavigationFeed feed(store, session, FeedNames{o.image, o.tool, o.reference});
+  const std::optional<SessionTruth>& truth = o.truth;
+
+  LiveNavigationSummary sum;
+  sum.poseLog = (out / "pose_log.csv").string();
+  std::ofstream csv(sum.poseLog);
+  if (!csv) throw InputError("cannot write " + sum.poseLog);
+  csv << "tool_timestamp,frame_timestamp,received_s,shot,eq1_u_px,eq1_v_px,tip_x_mm,tip_y_mm,tip_z_mm,target_mm,latency_ms,"
+         "registration_running,flags";
+  if (truth) csv << ",true_tip_x_mm,true_tip_y_mm,true_tip_z_mm,tip_error_3d_mm,true_u_px,true_v_px,tip_error_2d_px";
+  csv << "\n";
+  log("navigating from " + o.host + ":" + std::to_string(o.port) + " for at most " + fixed(o.duration, 1) + " s -> " +
+      o.out);
+  OverlayWriter overlays((out / "overlays").string());
+  const auto start = NavClock::now();
+  client.start();
+  std::vector<double> latency, latencyBusy, err3d, err2dPx, err2dMm;
+  std::vector<TipPathSample> path;
+  std::optional<NavigationState> lastState;
+  double nextOverlay = 0;
+  const CArmCamera cam = cfg.carm.camera();
+  auto lastArrival = NavClock::now();
+  bool anything = false;
+  uint64_t generation = store->generation();
+  while (NavClock::now() - start < std::chrono::duration<double>(o.duration) && !(o.stop && *o.stop)) {
+    const bool busy = session.busy();
+    const NavigationFeed::Poll p = feed.poll();
+    sum.framesPolled += p.frame;
+    const auto now = NavClock::now();
+    if (store->generation() != generation) {
+      generation = store->generation();
+      lastArrival = now;
+      anything = true;
+    } else if (o.idleStop > 0 && anything && std::chrono::duration<double>(now - lastArrival).count() > o.idleStop) {
+      break;
+    }
+    if (p.tool) {
+      const double ms = std::chrono::duration<double, std::milli>(now - p.toolSample->received).count();
+      (busy ? latencyBusy : latency).push_back(ms);
+      const NavigationState& st = *p.tool;
+      ++sum.toolUpdates;
+      lastState = st;
+      const double t = std::chrono::duration<double>(p.toolSample->received - start).count();
+      csv << fixed(st.toolSenderTime, 4) << "," << fixed(st.frameSenderTime, 4) << "," << fixed(t, 4) << "," << st.shot
+          << ",";
+      if (st.haveCalibration)
+        csv << fixed(st.eq1.tip.x(), 3) << "," << fixed(st.eq1.tip.y(), 3) << "," << fixed(st.eq2.tip.x(), 3) << ","
+            << fixed(st.eq2.tip.y(), 3) << "," << fixed(st.eq2.tip.z(), 3) << ","
+            << (st.eq2.targetDistanceMm ? fixed(*st.eq2.targetDistanceMm, 3) : "") << ",";
+      else csv << ",,,,,,";
+      std::string flags;
+      for (const auto& f : st.flags) flags += (flags.empty() ? "" : "|") + f;
+      csv << fixed(ms, 4) << "," << busy << "," << flags;
+      TipPathSample ps;
+      ps.t = t;
+      ps.tip = st.eq2.tip;
+      if (truth && st.haveCalibration) {
+        const Vec3 tip = truth->tipAt(st.toolSenderTime);
+        const SessionTruth::Shot& shot = truth->shotAt(st.frameSenderTime);
+        // The true tip in FG through the true camera of the shot on the monitor.
+        const Vec2 uv = cam.project(shot.FGToSource, transformPoint(truth->patientToFG, tip));
+        const double e3 = (st.eq2.tip - tip).norm(), e2 = (st.eq1.tip - uv).norm();
+        const double e2mm = (st.eq1.tip - uv).cwiseProduct(cfg.carm.pixelSpacing).norm();
+        ps.truth = tip;
+        // 2D: the shot's P is in use as soon as its pose is; 3D also needs its registration.
+        err2dPx.push_back(e2);
+        err2dMm.push_back(e2mm);
+        ps.error2dMm = e2mm;
+        if (!st.hasFlag("registration_pending")) {
+          err3d.push_back(e3);
+          ps.error3dMm = e3;
+        }
+        csv << "," << fixed(tip.x(), 3) << "," << fixed(tip.y(), 3) << "," << fixed(tip.z(), 3) << "," << fixed(e3, 4)
+            << "," << fixed(uv.x(), 3) << "," << fixed(uv.y(), 3) << "," << fixed(e2, 4);
+      } else if (truth) {
+        csv << ",,,,,,,";
+      }
+      csv << "\n";
+      if (st.haveCalibration) path.push_back(ps);
+      if (st.haveCalibration && !st.hasFlag("registration_pending")) ++sum.settledUpdates;
+      if (o.stopAfterSettled > 0 && sum.settledUpdates >= o.stopAfterSettled) break;
+      if (st.haveCalibration && t >= nextOverlay) {
+        const cv::Mat img = session.shotImage();
+        if (!img.empty()) overlays.add(img, st.eq1);
+        nextOverlay = t + o.overlayEvery;
+      }
+    }
+    if (!p.frame && !p.tool) std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  client.stop();
+  sum.overlays = overlays.finish();
+  if (!session.waitIdle(60)) log("the registration worker was still busy 60 s after the stream ended");
+  csv.close();
+  const ClientStats stats = client.stats();
+  sum.connects = stats.connects;
+  sum.badCrc = stats.badCrc;
+  sum.malformed = stats.malformed;
+  sum.messages = stats.messages;
+  sum.latencyMs = tailOf(latency);
+  sum.latencyBusyMs = tailOf(latencyBusy);
+  sum.tipError3dMm = tailOf(err3d);
+  sum.tipError2dPx = tailOf(err2dPx);
+  sum.tipError2dMm = tailOf(err2dMm);
+  sum.shots = session.shotReports();
+  sum.finalFlags = session.state().flags;
+
+  // The slices through the last tip.
+  if (o.ct && lastState && lastState->haveCalibration) {
+    const NavigationState& st = *lastState;
+    const Vec3 shaft = transformPoint(st.eq2.toolToPatient, cfg.shaftInTool);
+    for (const auto& plane : st.planes) {
+      const cv::Mat s = reslice(*o.ct, plane, 256, 256, 0.75);
+      const std::string p = (out / "reslices" / (plane.name + ".png")).string();
+      writeColorImage(drawReslice(s, plane, 0.75, st.eq2.tip, shaft, cfg.target), p);
+      sum.reslices.push_back(p);
+    }
+  }
+  sum.plot = (out / "tip_path.png").string();
+  writeColorImage(drawTipPath(path), sum.plot);
+
+  // The registration report.
+  nlohmann::json shots = nlohmann::json::array();
+  for (const ShotReport& r : sum.shots) {
+    nlohmann::json j{{"index", r.index},
+                     {"timestamp", r.senderTime},
+                     {"pose_ok", r.poseOk},
+                     {"fiducials", r.fiducials},
+                     {"pnp_rms_px", r.pnpRmsPx},
+                     {"registered", r.registered},
+                     {"warm_start", r.warmStart},
+                     {"cancelled", r.cancelled},
+                     {"cost", r.cost},
+                     {"evaluations", r.evaluations},
+                     {"pose_seconds", r.poseSeconds},
+                     {"registration_seconds", r.seconds},
+                     {"shot_to_ready_seconds", r.shotToReadySeconds},
+                     {"flags", r.flags},
+                     {"notes", r.notes},
+                     {"P", jsonfields::toJson(r.P)},
+                     {"FGToSource", jsonfields::toJson(r.FGToSource)},
+                     {"PatientToSource", jsonfields::toJson(r.patientToSource)}};
+    if (r.sidReadMm) j["sid_read_mm"] = *r.sidReadMm;
+    if (truth && r.poseOk && !r.cancelled) {
+      const SessionTruth::Shot& ts = truth->shotAt(r.senderTime);
+      const Vec3 at = truth->target;
+      // What Eq. 2 inherits: the patient pose in the frame, (T_FG^Source)^-1 T_Patient^Source.
+      const Mat4 p2fg = invertRigid(r.FGToSource) * r.patientToSource;
+      j["truth"] = {{"patient_to_fg_rotation_deg",
+                     rotationAngle((p2fg * invertRigid(truth->patientToFG)).topLeftCorner<3, 3>()) * 180 / M_PI},
+                    {"patient_to_fg_error_at_target_mm",
+                     (transformPoint(p2fg, at) - transformPoint(truth->patientToFG, at)).norm()},
+                    {"start_error_at_target_mm",
+                     (transformPoint(cfg.initialPatientToFG, at) - transformPoint(truth->patientToFG, at)).norm()},
+                    {"pose_rotation_deg",
+                     rotationAngle((r.FGToSource * invertRigid(ts.FGToSource)).topLeftCorner<3, 3>()) * 180 / M_PI},
+                    {"target_projection_error_px",
+                     (cam.project(r.patientToSource, at) - cam.project(ts.patientToSource, at)).norm()}};
+    }
+    shots.push_back(j);
+  }
+  nlohmann::json summary{{"format", "mtfn-navigation/1"},
+                         {"duration_s", o.duration},
+                         {"frames_polled", sum.framesPolled},
+                         {"tool_updates", sum.toolUpdates},
+                         {"settled_updates", sum.settledUpdates},
+                         {"latency_ms", tailJson(sum.latencyMs)},
+                         {"latency_during_registration_ms", tailJson(sum.latencyBusyMs)},
+                         {"client",
+                          {{"connects", stats.connects},
+                           {"messages", stats.messages},
+                           {"bad_crc", stats.badCrc},
+                           {"malformed", stats.malformed}}},
+                         {"final_flags", sum.finalFlags},
+                         {"shots", shots},
+                         {"overlays", sum.overlays},
+                         {"reslices", sum.reslices},
+                         {"plot", sum.plot}};
+  if (truth) {
+    summary["tip_error_3d_mm"] = tailJson(sum.tipError3dMm);
+    summary["tip_error_2d_px"] = tailJson(sum.tipError2dPx);
+    summary["tip_error_2d_mm"] = tailJson(sum.tipError2dMm);
+  }
+  if (!o.record.empty()) {
+    ScopedTimer t("record " + o.record);
+    sum.recordedMessages = writeRecording(recorder, o.record);
+    summary["recorded_messages"] = sum.recordedMessages;
+  }
+  sum.report = (out / "registration_report.json").string();
+  writeTextAtomically(sum.report, summary.dump(2) + "\n");
+  return sum;
+}
+
+} // namespace mtfn::cli
