@@ -325,11 +325,11 @@ SessionSummary simulateSession(const SessionRequest& o, const VolumeF& ct) {
 
   char tx[3][32];
   for (int i = 0; i < 3; ++i) std::snprintf(tx[i], sizeof tx[i], "%.3f", target[i]);
-  sum.navigateArguments = {"--ct",    sum.ct,    "--frame",         sum.frame,
-                           "--carm",  sum.carm,  "--calibration",   sum.calibration,
-                           "--init",  sum.init,  "--target",        tx[0],
-                           tx[1],     tx[2],     "--monitor-gamma", std::to_string(kSessionMonitorGamma),
-                           "--truth", sum.truth, "--projection",    "pnp"}; // the simulated SID is exact
+  sum.navigateArguments = {"--ct",    sum.ct,   "--frame",         sum.frame,
+                           "--carm",  sum.carm, "--calibration",   sum.calibration,
+                           "--init",  sum.init, "--target",        tx[0],
+                           tx[1],     tx[2],    "--monitor-gamma", std::to_string(kSessionMonitorGamma),
+                           "--truth", sum.truth};
   return sum;
 }
 

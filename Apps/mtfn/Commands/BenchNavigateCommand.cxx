@@ -155,7 +155,6 @@ void run(const BenchNavigateOptions& o) {
   c.initialPatientToFG = readInitPose(ss.init);
   c.target = ss.target;
   c.monitorGamma = ss.monitorGamma;
-  c.pnpProjection = true; // the simulated SID is exact (Docs/Experiments-Pose.md)
   q.truth = readSessionTruth(ss.truth);
   q.ct = std::shared_ptr<const VolumeF>(&ct, [](const VolumeF*) {});
   const auto t0 = Clock::now();

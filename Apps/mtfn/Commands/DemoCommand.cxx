@@ -95,7 +95,6 @@ void liveNavigation(const std::filesystem::path& out, const std::string& torsoPa
   c.initialPatientToFG = readInitPose(ss.init);
   c.target = ss.target;
   c.monitorGamma = ss.monitorGamma;
-  c.pnpProjection = true; // the simulated SID is exact (Docs/Experiments-Pose.md)
   q.truth = readSessionTruth(ss.truth);
   q.ct = std::shared_ptr<const VolumeF>(&torso, [](const VolumeF*) {}); // the demo owns it
   std::cout << "   mtfn serve's server on 127.0.0.1:" << q.port
