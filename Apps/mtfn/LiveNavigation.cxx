@@ -375,6 +375,7 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
                      {"pose_seconds", r.poseSeconds},
                      {"registration_seconds", r.seconds},
                      {"shot_to_ready_seconds", r.shotToReadySeconds},
+                     {"worker_cpu_seconds", r.cpuSeconds},
                      {"flags", r.flags},
                      {"notes", r.notes},
                      {"P", jsonfields::toJson(r.P)},

@@ -11,12 +11,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 
 namespace mtfn {
 
 namespace {
 
 double seconds(NavClock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+/// CPU time of the calling thread, s.
+double threadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -271,7 +279,7 @@ void NavigationSession::work() {
 }
 
 void NavigationSession::processShot(Job& job) {
-  const auto t0 = NavClock::now();
+  const double cpu0 = threadCpuSeconds();
   ShotReport rep;
   rep.index = job.index;
   rep.senderTime = job.frame.senderTime;
@@ -319,6 +327,7 @@ void NavigationSession::processShot(Job& job) {
   };
   auto finish = [&] {
     rep.shotToReadySeconds = seconds(NavClock::now() - job.frame.received);
+    rep.cpuSeconds = threadCpuSeconds() - cpu0;
     std::lock_guard<std::mutex> lock(mutex_);
     reports_.push_back(rep);
   };

@@ -107,7 +107,10 @@ struct ShotReport {
   Mat4 patientToSource = Mat4::Identity(); ///< the registration's, or FGToSource x last good PatientToFG
   double cost = 0, seconds = 0, poseSeconds = 0;
   long evaluations = 0;
-  double shotToReadySeconds = 0;          ///< shot frame received -> calibration in use
+  double shotToReadySeconds = 0; ///< shot frame received -> calibration in use
+  /// CPU time the worker thread spent on this shot (pose + registration), s: on a loaded
+  /// machine the wall times above include waiting for a core, this does not.
+  double cpuSeconds = 0;
   std::optional<Mat4> referenceToTracker; ///< matched by timestamp
   std::vector<std::string> flags, notes;
 };

@@ -39,8 +39,8 @@ using Clock = std::chrono::steady_clock;
 
 struct BenchNavigateOptions {
   std::string out;
-  int shots = 5, restarts = 5;
-  double moveDeg = 8, shotEvery = 2;
+  int settled = 800, restarts = 5;
+  double moveDeg = 8;
   bool json = false;
 };
 
@@ -105,27 +105,24 @@ std::pair<Tail, Tail> reconnection(int restarts) {
 }
 
 void run(const BenchNavigateOptions& o) {
-  if (o.shots < 2) throw InputError("--shots: at least 2 (the first registration is cold)");
   const fs::path out = o.out.empty() ? fs::temp_directory_path() / ("mtfn_bench_navigate_" + std::to_string(::getpid()))
                                      : fs::path(o.out);
   fs::create_directories(out);
   const double cpu0 = processCpuMs();
 
-  // The session: the demo's torso, shots every shotEvery s alternating AP and LAO moveDeg.
+  // The session: the demo's torso, an AP shot at 0 s and one after a C-arm move at 3 s,
+  // replayed in a loop (so the C-arm goes back and forth) until `settled` tool updates were
+  // navigated on registered shots: every shot after the first is a warm re-registration.
   SessionRequest r;
   r.outDir = (out / "session").string();
   r.framePath = resourcesDir() + "/Frames/MountingFrame19.frame.json";
   r.frame = readFrame(r.framePath);
   r.pyramid = readPyramid(resourcesDir() + "/Phantoms/Pyramid13.pyramid.json");
-  r.duration = o.shots * o.shotEvery + 1;
-  r.shots.clear();
-  r.shotPrimary.clear();
-  for (int k = 0; k < o.shots; ++k) {
-    r.shots.push_back(k * o.shotEvery);
-    r.shotPrimary.push_back(k % 2 ? o.moveDeg : 0.0);
-  }
+  r.duration = 6;
+  r.shots = {0.0, 3.0};
+  r.shotPrimary = {0.0, o.moveDeg};
   r.insertStart = 0.5;
-  r.insertEnd = r.duration - 0.5;
+  r.insertEnd = 5.5;
   VolumeF ct;
   {
     ScopedTimer t("torso phantom");
@@ -141,12 +138,13 @@ void run(const BenchNavigateOptions& o) {
 
   ReplayOptions ro;
   ro.waitForClient = true;
+  ro.loop = true;
   BackgroundReplay server(ss.recording, ro);
   LiveNavigationRequest q;
   q.port = server.port();
   q.out = (out / "navigation").string();
-  q.duration = r.duration + 60;
-  q.idleStop = 1.0;
+  q.duration = 600;
+  q.stopAfterSettled = o.settled;
   q.overlayEvery = 1e9; // one overlay: the PNGs are not what is measured
   NavigationConfig& c = q.config;
   c.carm = readCArm(ss.carm);
@@ -160,14 +158,15 @@ void run(const BenchNavigateOptions& o) {
   const auto t0 = Clock::now();
   const LiveNavigationSummary s = navigateLive(q);
   const double wall = since(t0);
-  server.finish();
-  std::vector<double> warmReady, warmRegistration, coldReady;
+  server.stop();
+  std::vector<double> warmReady, warmRegistration, coldReady, warmCpu;
   for (const ShotReport& sh : s.shots) {
     if (!sh.registered) continue;
     (sh.warmStart ? warmReady : coldReady).push_back(sh.shotToReadySeconds);
     if (sh.warmStart) warmRegistration.push_back(sh.seconds);
+    if (sh.warmStart) warmCpu.push_back(sh.cpuSeconds);
   }
-  const Tail wr = tailOf(warmReady), wreg = tailOf(warmRegistration), cr = tailOf(coldReady);
+  const Tail wr = tailOf(warmReady), wreg = tailOf(warmRegistration), cr = tailOf(coldReady), wcpu = tailOf(warmCpu);
   const auto [connect, message] = reconnection(o.restarts);
   const double cpu = processCpuMs() - cpu0;
 
@@ -181,13 +180,15 @@ void run(const BenchNavigateOptions& o) {
                                 {"latency_during_registration_ms", j(s.latencyBusyMs)},
                                 {"warm_shot_to_ready_s", j(wr)},
                                 {"warm_registration_s", j(wreg)},
+                                {"warm_worker_cpu_s", j(wcpu)},
                                 {"cold_shot_to_ready_s", j(cr)},
                                 {"reconnect_connected_s", j(connect)},
                                 {"reconnect_first_message_s", j(message)},
                                 {"tip_error_3d_mm", j(s.tipError3dMm)},
                                 {"tip_error_2d_px", j(s.tipError2dPx)},
                                 {"move_deg", o.moveDeg},
-                                {"shots", o.shots},
+                                {"shots", s.shots.size()},
+                                {"settled_updates", s.settledUpdates},
                                 {"wall_s", wall},
                                 {"cpu_ms", cpu},
                                 {"out", out.string()}}
@@ -196,9 +197,9 @@ void run(const BenchNavigateOptions& o) {
     return;
   }
   std::printf(
-      "navigation over loopback, %d shots alternating AP / LAO %.0f (patient still), %.1f s of session, "
-      "%.1f s wall; %s\n",
-      o.shots, o.moveDeg, r.duration, wall, out.string().c_str());
+      "navigation over loopback: a %.0f s session looped, AP / LAO %.0f shots (patient still), %zu shots "
+      "processed, %d updates on registered shots, %.1f s wall; %s\n",
+      r.duration, o.moveDeg, s.shots.size(), s.settledUpdates, wall, out.string().c_str());
   std::printf(
       "  latency read complete -> Eq. 1 + Eq. 2 updated: idle p50 %.3f p99 %.3f max %.3f ms (%zu); during a "
       "registration p50 %.3f p99 %.3f max %.3f ms (%zu)  [goal p99 <= 5 ms]\n",
@@ -206,8 +207,9 @@ void run(const BenchNavigateOptions& o) {
       s.latencyBusyMs.max, s.latencyBusyMs.n);
   std::printf(
       "  warm re-registration after a %.0f deg C-arm move: shot on the monitor -> in use p50 %.3f max %.3f s, "
-      "the registration alone p50 %.3f max %.3f s (%zu)  [goal <= 0.3 s]; cold first shot %.2f s\n",
-      o.moveDeg, wr.p50, wr.max, wreg.p50, wreg.max, wr.n, cr.p50);
+      "the registration alone p50 %.3f max %.3f s, the worker's CPU time (pose + registration) p50 %.3f max %.3f s "
+      "(%zu)  [goal <= 0.3 s]; cold first shot %.2f s\n",
+      o.moveDeg, wr.p50, wr.max, wreg.p50, wreg.max, wcpu.p50, wcpu.max, wr.n, cr.p50);
   std::printf(
       "  reconnection after a server restart: listening -> connected p50 %.3f max %.3f s, -> first message "
       "p50 %.3f max %.3f s (%zu restarts)  [goal <= 1 s]\n",
@@ -224,12 +226,10 @@ void addBenchNavigate(CLI::App& bench) {
       "Live navigation over loopback on a simulated session: latency read -> Eq. 1/Eq. 2 updated (idle and during a "
       "registration), warm re-registration after a C-arm move, reconnection after a server restart");
   sub->add_option("--out", o->out, "Working folder (default: a temporary one)");
-  sub->add_option("--shots", o->shots, "X-ray shots (alternating AP and LAO --move)")->capture_default_str();
-  sub->add_option("--move", o->moveDeg, "C-arm move between shots, deg")->capture_default_str();
-  sub->add_option("--shot-every", o->shotEvery, "s between shots")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--restarts", o->restarts, "Server restarts for the reconnection figure")
+  sub->add_option("--settled", o->settled, "Stop after this many tool updates on registered shots")
       ->capture_default_str()
-      ->check(CLI::Range(1, 100));
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--move", o->moveDeg, "C-arm move between shots, deg")->capture_default_str();
   sub->add_flag("--json", o->json, "One JSON line on stdout; logs on stderr");
   sub->callback([o] { run(*o); });
 }

@@ -84,7 +84,6 @@ void liveNavigation(const std::filesystem::path& out, const std::string& torsoPa
   LiveNavigationRequest q;
   q.port = server.port();
   q.out = (out / "navigation").string();
-  q.record = (out / "navigation" / "received.igs.mha").string();
   q.duration = 300;
   q.stopAfterSettled = 240;
   q.overlayEvery = 1.0;
@@ -100,26 +99,36 @@ void liveNavigation(const std::filesystem::path& out, const std::string& torsoPa
   std::cout << "   mtfn serve's server on 127.0.0.1:" << q.port
             << " replays it; the navigation reads it through the OpenIGTLink client\n";
   const LiveNavigationSummary s = navigateLive(q);
-  const igtlink::ReplayStats sent = server.stop();
+  server.stop();
+  // Each shot's registration against the truth in what Eq. 2 uses, T_Patient^FG, at the
+  // target; shots that came while the cold registration ran were superseded by the newest.
+  int expected = 0;
   for (const ShotReport& sh : s.shots) {
-    std::cout << "   shot " << sh.index << "            " << sh.fiducials << " of " << frame.fiducials.size()
-              << " fiducials, PnP " << f(sh.pnpRmsPx, 2) << " px";
-    if (sh.registered)
-      std::cout << "; registration " << (sh.warmStart ? "warm" : "cold") << " in " << f(sh.seconds, 2)
-                << " s (shot on the monitor -> in use " << f(sh.shotToReadySeconds, 2) << " s)";
+    if (sh.index > expected)
+      std::cout << "   shots " << expected << (sh.index - 1 > expected ? "-" + std::to_string(sh.index - 1) : "")
+                << "         superseded by newer shots while the worker was busy\n";
+    expected = sh.index + 1;
+    std::cout << "   shot " << sh.index << (sh.index < 10 ? "            " : "           ") << sh.fiducials << " of "
+              << frame.fiducials.size() << " fiducials, PnP " << f(sh.pnpRmsPx, 2) << " px";
+    if (sh.registered) {
+      const Mat4 p2fg = invertRigid(sh.FGToSource) * sh.patientToSource;
+      const Vec3 at = ss.target;
+      const double err = (transformPoint(p2fg, at) - transformPoint(q.truth->patientToFG, at)).norm();
+      std::cout
+          << "; registration " << (sh.warmStart ? "warm" : "cold") << " in " << f(sh.seconds, 2)
+          << " s (shot on the monitor -> in use " << f(sh.shotToReadySeconds, 2) << " s), "
+          << (sh.warmStart
+                  ? ""
+                  : "from " +
+                        f((transformPoint(c.initialPatientToFG, at) - transformPoint(q.truth->patientToFG, at)).norm(),
+                          2) +
+                        " mm (init.json) ")
+          << "to " << f(err, 2) << " mm off the truth at the target";
+    }
+    if (sh.cancelled) std::cout << "; cancelled by a newer shot";
     for (const auto& fl : sh.flags) std::cout << " [" << fl << "]";
     std::cout << "\n";
   }
-  // The registration's error in what Eq. 2 uses: T_Patient^FG at the target.
-  for (const ShotReport& sh : s.shots)
-    if (sh.registered) {
-      const Mat4 p2fg = invertRigid(sh.FGToSource) * sh.patientToSource;
-      const double start =
-          (transformPoint(c.initialPatientToFG, ss.target) - transformPoint(q.truth->patientToFG, ss.target)).norm();
-      const double end = (transformPoint(p2fg, ss.target) - transformPoint(q.truth->patientToFG, ss.target)).norm();
-      std::cout << "   registration " << sh.index << "    patient pose in the frame at the target: " << f(start, 2)
-                << " mm at the start (init.json) -> " << f(end, 2) << " mm against the truth\n";
-    }
   std::cout << "   tip along the path Eq. 2 (3D, CT mm) error p50 " << f(s.tipError3dMm.p50, 2) << " mm, max "
             << f(s.tipError3dMm.max, 2) << " mm over " << s.tipError3dMm.n << " updates; Eq. 1 (2D) p50 "
             << f(s.tipError2dPx.p50, 2) << " px (" << f(s.tipError2dMm.p50, 2) << " mm at the detector), max "
@@ -128,9 +137,8 @@ void liveNavigation(const std::filesystem::path& out, const std::string& torsoPa
             << f(s.latencyMs.p99, 2) << " ms (" << s.latencyMs.n << "); during a registration p50 "
             << f(s.latencyBusyMs.p50, 2) << " ms, p99 " << f(s.latencyBusyMs.p99, 2) << " ms (" << s.latencyBusyMs.n
             << ")\n"
-            << "   received          " << s.messages << " messages (" << sent.transforms << " transforms and "
-            << sent.images << " images sent), " << s.badCrc << " bad CRC; all saved in navigation/received.igs.mha ("
-            << s.recordedMessages << ")\n"
+            << "   received          " << s.messages << " messages, " << s.badCrc << " bad CRC, " << s.malformed
+            << " malformed, " << s.connects << " connection\n"
             << "   navigation/       pose_log.csv, registration_report.json, tip_path.png, overlays/ (" << s.overlays
             << " PNGs), reslices/ (" << s.reslices.size() << ": axial, sagittal, coronal, needle)\n";
 }
