@@ -56,7 +56,7 @@ void chart(cv::Mat& img, const cv::Rect& area, const std::string& title, const s
     cv::putText(img, number(y), {area.x + 8, py.y + 4}, font, 0.4, ink, 1, cv::LINE_AA);
   }
   cv::rectangle(img, plot, ink);
-  cv::putText(img, title, {area.x + 60, area.y + 20}, font, 0.5, ink, 1, cv::LINE_AA);
+  cv::putText(img, title, {area.x + 120, area.y + 20}, font, 0.5, ink, 1, cv::LINE_AA);
   cv::putText(img, "time (s)", {plot.x + plot.width / 2 - 30, area.y + area.height - 12}, font, 0.4, ink, 1,
               cv::LINE_AA);
   cv::putText(img, yLabel, {area.x + 8, area.y + 20}, font, 0.4, ink, 1, cv::LINE_AA);

@@ -104,9 +104,12 @@ void liveNavigation(const std::filesystem::path& out, const std::string& torsoPa
   // target; shots that came while the cold registration ran were superseded by the newest.
   int expected = 0;
   for (const ShotReport& sh : s.shots) {
-    if (sh.index > expected)
-      std::cout << "   shots " << expected << (sh.index - 1 > expected ? "-" + std::to_string(sh.index - 1) : "")
-                << "         superseded by newer shots while the worker was busy\n";
+    if (sh.index > expected) {
+      const std::string which =
+          std::to_string(expected) + (sh.index - 1 > expected ? "-" + std::to_string(sh.index - 1) : std::string());
+      std::cout << "   shot " << which << std::string(std::max<size_t>(1, 13 - which.size()), ' ')
+                << "superseded by a newer shot while the worker was busy\n";
+    }
     expected = sh.index + 1;
     std::cout << "   shot " << sh.index << (sh.index < 10 ? "            " : "           ") << sh.fiducials << " of "
               << frame.fiducials.size() << " fiducials, PnP " << f(sh.pnpRmsPx, 2) << " px";
