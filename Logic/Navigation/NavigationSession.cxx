@@ -11,12 +11,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 
 namespace mtfn {
 
 namespace {
 
 double seconds(NavClock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+/// CPU time of the calling thread, s.
+double threadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -155,7 +163,11 @@ bool NavigationSession::onFrame(const MonitorFrame& frame) {
                      std::abs(best->senderTime + config_.trackerTimeOffset - frame.senderTime))
       best = &r;
   if (best) job->reference = best->toolToTracker;
-  if (runningCancel_) runningCancel_->cancel(); // a newer shot makes the running one moot
+  // A newer shot makes a running warm registration moot. A cold one (no good registration
+  // yet) is left to finish: the newer shot then starts warm from its result, where cancelling
+  // it would start cold from init.json again, and shots closer than a cold registration's
+  // time would never be registered.
+  if (runningCancel_ && lastGoodPatientToFG_) runningCancel_->cancel();
   pending_ = std::move(job);
   cv_.notify_all();
   return true;
@@ -267,7 +279,7 @@ void NavigationSession::work() {
 }
 
 void NavigationSession::processShot(Job& job) {
-  const auto t0 = NavClock::now();
+  const double cpu0 = threadCpuSeconds();
   ShotReport rep;
   rep.index = job.index;
   rep.senderTime = job.frame.senderTime;
@@ -315,6 +327,7 @@ void NavigationSession::processShot(Job& job) {
   };
   auto finish = [&] {
     rep.shotToReadySeconds = seconds(NavClock::now() - job.frame.received);
+    rep.cpuSeconds = threadCpuSeconds() - cpu0;
     std::lock_guard<std::mutex> lock(mutex_);
     reports_.push_back(rep);
   };
@@ -370,7 +383,7 @@ void NavigationSession::processShot(Job& job) {
   rep.pnpRmsPx = pose->pnpRmsPx;
   for (const auto& f : pose->flags)
     if (f == "low_fiducial_count") addFlag(rep.flags, "missing_fiducials");
-  rep.P = pose->projection(camera);
+  rep.P = config_.pnpProjection ? camera.projectionMatrix(pose->FGToSource) : pose->projection(camera);
   rep.FGToSource = pose->FGToSource;
   cal->P = rep.P;
   cal->FGToSource = rep.FGToSource;
