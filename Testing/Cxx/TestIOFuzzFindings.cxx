@@ -110,8 +110,12 @@ TEST(IOFuzzFindings, JsonIntegersBeyondIntAreRefusedNotWrapped) {
   EXPECT_NE(inputError([&] { readFrame(frame, "frame.json"); }).find("fiducials[0].id"), std::string::npos);
   std::istringstream result(R"({"method": "ours", "status": "ok", "evaluations": -3000000000})");
   EXPECT_NE(inputError([&] { readResult(result, "result.json"); }).find("evaluations"), std::string::npos);
-  // The largest int still reads.
-  std::istringstream big(R"({"image_size": [2147483647, 1], "pixel_spacing": [0.3, 0.3], "sid": 1000,
+  // The largest int is within int but no detector (the side is bounded at 65536 px, which
+  // still reads).
+  std::istringstream intMax(R"({"image_size": [2147483647, 1], "pixel_spacing": [0.3, 0.3], "sid": 1000,
+                               "intensity": "line_integral"})");
+  EXPECT_NE(inputError([&] { readCArm(intMax, "carm.json"); }).find("image_size"), std::string::npos);
+  std::istringstream big(R"({"image_size": [65536, 1], "pixel_spacing": [0.3, 0.3], "sid": 1000,
                             "intensity": "line_integral"})");
-  EXPECT_EQ(readCArm(big, "carm.json").width, 2147483647);
+  EXPECT_EQ(readCArm(big, "carm.json").width, 65536);
 }
