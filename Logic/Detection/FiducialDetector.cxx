@@ -4,6 +4,7 @@
 #include "Core/Parallel.h"
 #include "Detection/FloatLanes.h"
 #include "Detection/SphereFitKernels.h"
+#include "Detection/TracePattern.h"
 #include "Geometry/ImageLevels.h"
 
 #include <opencv2/imgproc.hpp>
@@ -140,8 +141,8 @@ struct FitPixels {
 /// (sigma 4%: the two layers differ by ~10%), so that a band beside the sphere cannot be
 /// explained by a larger sphere. Returns false
 /// when the fit leaves the window or the blob vanishes.
-bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vector<double>& bgV, Vec2 c, double R,
-               double noise, double priorR, FiducialDetection& out) {
+bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vector<double>& bgV, const cv::Mat& traceBg,
+               Vec2 c, double R, double noise, double priorR, FiducialDetection& out) {
   constexpr double e = 0.2;
   const Vec2 ref = c;
   const int reach = int(std::ceil(R + 6));
@@ -168,10 +169,11 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
   for (int y = y0; y <= y1; ++y) {
     const float* row = W.ptr<float>(y);
     const double dv = y - ref.y(), hv = bgV[y];
+    const double* tb = traceBg.empty() ? nullptr : traceBg.ptr<double>(y);
     for (int x = x0; x <= x1; ++x) {
       const double du = x - ref.x(), r2 = du * du + dv * dv;
       if (r2 > r2max) continue;
-      const double v = double(row[x]) - (bgU[x] + hv);
+      const double v = double(row[x]) - (bgU[x] + hv) - (tb ? tb[x] : 0.0);
       px.u[np] = float(du);
       px.v[np] = float(dv);
       px.val[np++] = float(v);
@@ -324,17 +326,180 @@ void separableBackground(const cv::Mat& W, const Vec2& c, double r, const std::v
   }
 }
 
+/// The background under a disc where traces cross the window (Detection/TracePattern.h):
+/// f(u) + h(v) as separableBackground, plus one profile t_k(s_k) across each trace direction
+/// theta_k (s_k: the signed distance across it, in half-pixel bins), fitted together by
+/// backfitting (alternating means) to the window's pixels outside the disc and the `others`
+/// discs. A straight trace is constant along itself, so its profile under the sphere is the
+/// one measured beside the sphere on either side; crossings add. With `refine`, each
+/// direction (the orientation of the line openings that found it, 15 deg apart) is refined
+/// to the angle whose profile (whole-pixel bins) explains most of the pixels' variance,
+/// within +-9 deg, and after a first fit once more within +-3 deg on the data less the
+/// other components (crossing traces blur each other's profiles); `directions` receives
+/// the refined angles. `traceBg` receives sum_k t_k(s_k(x, y)) (CV_64F, the window's size).
+void traceBackground(const cv::Mat& W, const Vec2& c, double r, const std::vector<std::pair<Vec2, double>>& others,
+                     std::vector<double>& directions, bool refine, std::vector<double>& f, std::vector<double>& h,
+                     cv::Mat& traceBg) {
+  cv::Mat use(W.size(), CV_8U, cv::Scalar(1));
+  auto carve = [&](const Vec2& p, double radius) {
+    cv::circle(use, cv::Point(int(std::lround(p.x())), int(std::lround(p.y()))), int(std::ceil(radius)), cv::Scalar(0),
+               cv::FILLED);
+  };
+  for (const auto& [p, radius] : others) carve(p, radius);
+  carve(c, r);
+  const int nx = W.cols, ny = W.rows;
+  // The used pixels: within 11 px beyond the carved disc (the fit reaches 6 px beyond the
+  // sphere; the profiles need room on both sides of it), outside the discs.
+  std::vector<int> px, py;
+  std::vector<double> value;
+  const double reach2 = (r + 11) * (r + 11);
+  for (int y = 0; y < ny; ++y) {
+    const float* row = W.ptr<float>(y);
+    const uchar* m = use.ptr<uchar>(y);
+    for (int x = 0; x < nx; ++x)
+      if (m[x] && (x - c.x()) * (x - c.x()) + (y - c.y()) * (y - c.y()) <= reach2)
+        px.push_back(x), py.push_back(y), value.push_back(row[x]);
+  }
+  const size_t n = value.size();
+  constexpr double binPx = 0.25;
+  const double half = 0.5 * std::hypot(nx, ny) + 1;
+  const int nBins = int(std::ceil(2 * half / binPx)) + 1;
+
+  auto binOf = [&](double s) { return std::clamp(int((s + half) / binPx), 0, nBins - 1); };
+  // How much of the pixels' variance one profile across angle a explains (sum of the bins'
+  // squared sums over their counts, the between-bin sum of squares up to a constant).
+  std::vector<double> sum(nBins);
+  std::vector<int> cnt(nBins);
+  // In whole-pixel bins: finer ones fit the noise and the other traces about as well at
+  // any angle.
+  std::vector<double> data = value; // what the profile explains: the pixels, later less the other components
+  auto explained = [&](double a) {
+    std::fill(sum.begin(), sum.end(), 0.0);
+    std::fill(cnt.begin(), cnt.end(), 0);
+    const double cs = std::cos(a), sn = std::sin(a);
+    for (size_t i = 0; i < n; ++i) {
+      const int b = binOf(std::floor(-sn * (px[i] - 0.5 * nx) + cs * (py[i] - 0.5 * ny)));
+      sum[b] += data[i];
+      ++cnt[b];
+    }
+    double score = 0;
+    for (int b = 0; b < nBins; ++b)
+      if (cnt[b]) score += sum[b] * sum[b] / cnt[b];
+    return score;
+  };
+  // Each direction refined: the best of 1.5 deg steps within +-9 deg, then the vertex of
+  // the parabola through it and its neighbours.
+  std::vector<double> dirs;
+  for (double theta : directions) {
+    if (!refine) {
+      dirs.push_back(theta);
+      continue;
+    }
+    constexpr double step = 1.5 * M_PI / 180;
+    std::vector<double> sc;
+    for (int j = -6; j <= 6; ++j) sc.push_back(explained(theta + j * step));
+    const int j = int(std::max_element(sc.begin(), sc.end()) - sc.begin());
+    double a = theta + (j - 6) * step;
+    if (j > 0 && j + 1 < int(sc.size())) {
+      const double den = sc[j - 1] - 2 * sc[j] + sc[j + 1];
+      if (den < 0) a += 0.5 * step * (sc[j - 1] - sc[j + 1]) / den;
+    }
+    dirs.push_back(a);
+  }
+  directions = dirs;
+  const int K = int(dirs.size());
+  // Backfitting on the model's residual: each component in turn is the mean, per index, of
+  // the data less the other components.
+  std::vector<std::vector<int>> bin(K, std::vector<int>(n));
+  for (int k = 0; k < K; ++k) {
+    const double cs = std::cos(dirs[k]), sn = std::sin(dirs[k]);
+    for (size_t i = 0; i < n; ++i) bin[k][i] = binOf(-sn * (px[i] - 0.5 * nx) + cs * (py[i] - 0.5 * ny));
+  }
+  f.assign(nx, 0.0);
+  h.assign(ny, 0.0);
+  std::vector<std::vector<double>> t(K, std::vector<double>(nBins, 0.0));
+  std::vector<double> model(n, 0.0);
+  double change = 0; // the largest change of a component this iteration
+  auto update = [&](std::vector<double>& comp, const std::vector<int>& index) {
+    const int size = int(comp.size());
+    std::vector<double> s(size, 0.0);
+    std::vector<int> c(size, 0);
+    for (size_t i = 0; i < n; ++i) {
+      s[index[i]] += value[i] - model[i] + comp[index[i]];
+      ++c[index[i]];
+    }
+    std::vector<double> next(size);
+    // Empty rows, columns or bins take their neighbour's value, as separableBackground does.
+    for (int j = 0; j < size; ++j) next[j] = c[j] ? s[j] / c[j] : (j > 0 ? next[j - 1] : 0.0);
+    for (size_t i = 0; i < n; ++i) model[i] += next[index[i]] - comp[index[i]];
+    for (int j = 0; j < size; ++j)
+      if (c[j]) change = std::max(change, std::abs(next[j] - comp[j]));
+    comp = next;
+  };
+  // Until no component moves by more than a thousandth of the data's spread (or 16 rounds).
+  double lo = 1e300, hi = -1e300;
+  for (double v : value) lo = std::min(lo, v), hi = std::max(hi, v);
+  auto backfit = [&] {
+    for (int it = 0; it < 16; ++it) {
+      change = 0;
+      update(f, px);
+      update(h, py);
+      for (int k = 0; k < K; ++k) update(t[k], bin[k]);
+      if (it > 0 && change < 1e-3 * (hi - lo)) break;
+    }
+  };
+  backfit();
+  if (refine && K > 0) {
+    // Each angle once more, on the data less the other components (crossing traces blur
+    // each other's profiles), in 0.5 deg steps within +-3 deg; then the fit again.
+    for (int k = 0; k < K; ++k) {
+      for (size_t i = 0; i < n; ++i) data[i] = value[i] - model[i] + t[k][bin[k][i]];
+      constexpr double step = 0.5 * M_PI / 180;
+      std::vector<double> sc;
+      for (int j = -6; j <= 6; ++j) sc.push_back(explained(dirs[k] + j * step));
+      const int j = int(std::max_element(sc.begin(), sc.end()) - sc.begin());
+      double a = dirs[k] + (j - 6) * step;
+      if (j > 0 && j + 1 < int(sc.size())) {
+        const double den = sc[j - 1] - 2 * sc[j] + sc[j + 1];
+        if (den < 0) a += 0.5 * step * (sc[j - 1] - sc[j + 1]) / den;
+      }
+      dirs[k] = a;
+      const double cs = std::cos(a), sn = std::sin(a);
+      for (size_t i = 0; i < n; ++i) bin[k][i] = binOf(-sn * (px[i] - 0.5 * nx) + cs * (py[i] - 0.5 * ny));
+      std::fill(t[k].begin(), t[k].end(), 0.0);
+    }
+    directions = dirs;
+    std::fill(model.begin(), model.end(), 0.0);
+    std::fill(f.begin(), f.end(), 0.0);
+    std::fill(h.begin(), h.end(), 0.0);
+    backfit();
+  }
+  traceBg = cv::Mat(W.size(), CV_64F, cv::Scalar(0));
+  for (int k = 0; k < K; ++k) {
+    const double cs = std::cos(dirs[k]), sn = std::sin(dirs[k]);
+    for (int y = 0; y < ny; ++y) {
+      double* row = traceBg.ptr<double>(y);
+      for (int x = 0; x < nx; ++x) row[x] += t[k][binOf(-sn * (x - 0.5 * nx) + cs * (y - 0.5 * ny))];
+    }
+  }
+}
+
 /// A candidate's full-resolution window, lightly smoothed (a symmetric kernel moves no
 /// centre) so that noise neither jitters the fit nor biases the size. The smoothing reads
 /// the image beyond the window where there is one, so a window's pixels do not depend on
 /// its size.
 struct BlobWindow {
   cv::Mat smooth, raw;
+  cv::Mat forCentroid;                 ///< smooth less the coarse trace pattern (smooth itself without traces)
+  std::vector<double> traceDirections; ///< radians, in the image (x right, y down): traces crossing the window
   Vec2 offset;
   int reach = 0;
 };
 
-BlobWindow makeWindow(const cv::Mat& image, const Vec2& c, int reach) {
+float traceAt(const cv::Mat& traces, int k, double x, double y);
+
+BlobWindow makeWindow(const cv::Mat& image, const Vec2& c, int reach, const cv::Mat& traces = cv::Mat(),
+                      const cv::Mat& orientations = cv::Mat(), int k = 1) {
   constexpr double sigma = 1.5;
   constexpr int pad = 6; // OpenCV's kernel radius for sigma 1.5 (13 taps)
   const cv::Rect all(0, 0, image.cols, image.rows);
@@ -344,6 +509,39 @@ BlobWindow makeWindow(const cv::Mat& image, const Vec2& c, int reach) {
   cv::GaussianBlur(image(padded), blurred, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
   BlobWindow w;
   w.smooth = blurred(cv::Rect(roi.x - padded.x, roi.y - padded.y, roi.width, roi.height));
+  // The traces found at the level kt: the centroid reads the window without them (their
+  // coarse estimate is enough for a start); the fit models them at full resolution along
+  // their directions (traceBackground), taken from the orientations of the openings that
+  // found them: the strongest, and a second one (a grid's, a loop's corner) holding at
+  // least a quarter of the traces' weight, adjacent orientations merged.
+  w.forCentroid = w.smooth;
+  if (!traces.empty()) {
+    const int n =
+        orientations.empty() ? 0 : 1 + *std::max_element(orientations.begin<uchar>(), orientations.end<uchar>());
+    std::vector<double> weight(std::max(n, 1), 0.0);
+    double total = 0;
+    const cv::Rect lv = cv::Rect(roi.x / k, roi.y / k, roi.width / k + 1, roi.height / k + 1) &
+                        cv::Rect(0, 0, traces.cols, traces.rows);
+    for (int y = lv.y; y < lv.y + lv.height; ++y)
+      for (int x = lv.x; x < lv.x + lv.width; ++x) {
+        const float t = traces.at<float>(y, x);
+        if (t > 0) weight[orientations.at<uchar>(y, x)] += t, total += t;
+      }
+    if (total > 0) {
+      w.forCentroid = w.smooth.clone();
+      for (int y = 0; y < w.smooth.rows; ++y) {
+        float* row = w.forCentroid.ptr<float>(y);
+        for (int x = 0; x < w.smooth.cols; ++x) row[x] -= traceAt(traces, k, roi.x + x, roi.y + y);
+      }
+      for (int pass = 0; pass < 2 && n > 0; ++pass) {
+        const int b = int(std::max_element(weight.begin(), weight.end()) - weight.begin());
+        double mass = weight[b] + weight[(b + 1) % n] + weight[(b + n - 1) % n];
+        if (pass == 1 && mass < 0.25 * total) break;
+        w.traceDirections.push_back(M_PI * b / n);
+        weight[b] = weight[(b + 1) % n] = weight[(b + n - 1) % n] = 0;
+      }
+    }
+  }
   w.raw = image(roi);
   w.offset = Vec2(roi.x, roi.y);
   w.reach = reach;
@@ -389,10 +587,13 @@ bool fitCandidate(const BlobWindow& win, const Vec2& c, double diameter, const F
   const double circ = out.circularity;
   Vec2 centre = start.uv;
   std::vector<double> bgU, bgV;
+  cv::Mat traceBg;
+  std::vector<double> directions = win.traceDirections; // refined by the first background
   // The start may be off by a few pixels: carve generously first, then about the fit.
   for (double margin : {5.0, 3.0}) {
-    separableBackground(win.smooth, centre, R + margin, near, bgU, bgV);
-    if (!fitSphere(win.smooth, bgU, bgV, centre, R, noise, 0.5 * priorDiameter, out)) return false;
+    if (directions.empty()) separableBackground(win.smooth, centre, R + margin, near, bgU, bgV);
+    else traceBackground(win.smooth, centre, R + margin, near, directions, margin == 5.0, bgU, bgV, traceBg);
+    if (!fitSphere(win.smooth, bgU, bgV, traceBg, centre, R, noise, 0.5 * priorDiameter, out)) return false;
     centre = out.uv;
     R = 0.5 * out.diameterPx;
   }
@@ -455,22 +656,103 @@ int detectionLevel(const FiducialDetectionOptions& o) {
   return k0;
 }
 
-/// Feature image at level k0: the spheres above a background that keeps the anatomy's step
-/// edges. A grey opening with a square wider than any sphere's blob can hold (side 0.8
-/// d_max: a disc of diameter d holds no square wider than d / sqrt 2) removes the spheres
-/// and keeps every broader structure, steps included: the top-hat leaves the spheres, thin
-/// ridges and noise. A box mean instead leaves a vertebra's edge as a band of the sphere's
-/// contrast. A light smoothing first keeps the opening (a min then max filter) from
-/// following the noise. The residual image has no background to remove.
-cv::Mat featureImage(const cv::Mat& source, bool isResidual, const FiducialDetectionOptions& o, int k0, int threads) {
-  if (isResidual) return downsampleLevel(source, k0);
+/// Robust noise sigma of a level image, from its second differences along rows (a step or a
+/// blob's rim touches few of them; the median ignores those): var(d2) = 6 sigma^2 for white
+/// noise.
+double levelNoise(const cv::Mat& level) {
+  std::vector<float> d2;
+  d2.reserve(size_t(level.rows / 3 + 1) * size_t(level.cols / 3 + 1));
+  for (int y = 0; y < level.rows; y += 3) {
+    const float* r = level.ptr<float>(y);
+    for (int x = 1; x + 1 < level.cols; x += 3) d2.push_back(std::abs(r[x - 1] - 2 * r[x] + r[x + 1]));
+  }
+  if (d2.empty()) return 0;
+  std::nth_element(d2.begin(), d2.begin() + d2.size() / 2, d2.end());
+  return 1.4826 * d2[d2.size() / 2] / std::sqrt(6.0);
+}
+
+/// The trace pattern at level k (full-resolution pixel coordinates (x, y), bilinear between
+/// the level's pixel centres: level pixel i covers full-resolution pixels k i .. k i + k - 1).
+float traceAt(const cv::Mat& traces, int k, double x, double y) {
+  const double cx = std::clamp((x - 0.5 * (k - 1)) / k, 0.0, traces.cols - 1.0);
+  const double cy = std::clamp((y - 0.5 * (k - 1)) / k, 0.0, traces.rows - 1.0);
+  const int x0 = std::min(int(cx), std::max(0, traces.cols - 2));
+  const int y0 = std::min(int(cy), std::max(0, traces.rows - 2));
+  const int x1 = std::min(x0 + 1, traces.cols - 1), y1 = std::min(y0 + 1, traces.rows - 1);
+  const double fx = cx - x0, fy = cy - y0;
+  const float* r0 = traces.ptr<float>(y0);
+  const float* r1 = traces.ptr<float>(y1);
+  return float((1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x1]));
+}
+
+/// The feature image at level k0 and, for the raw image, the trace pattern found.
+struct Feature {
   cv::Mat feature;
+  /// Long thin structures (the FG's coil traces, wires) above the square opening's
+  /// background, at level kt (empty: none, or a residual image): removed from the feature
+  /// and from the candidates' full-resolution windows.
+  cv::Mat traces;
+  cv::Mat orientations; ///< CV_8U at level kt: the index of the opening that found each trace pixel
+  int k0 = 1, kt = 1;
+};
+
+/// The trace pattern of `source` (Detection/TracePattern.h) at level kt, the level above
+/// the detection's when its segments stay >= 8 px long there (the openings cost 8 times
+/// less, and the traces, several pixels wide at the detection level, survive): the
+/// line pattern (linePatternAbove: openings by segments of 1.3 d_max, longer than any
+/// sphere's blob, above the square opening) of the level smoothed as the detection level
+/// is (sigma 1 there, 0.5 on the level above: the two then subtract cleanly), where it
+/// exceeds 4 of its noise sigmas, so that an image without traces keeps its background alone.
+cv::Mat tracePattern(const cv::Mat& source, const FiducialDetectionOptions& o, int k0, int& kt, cv::Mat& orientations) {
+  kt = o.traceLengthDiameters * o.maxDiameterPx / (2 * k0) >= 8 ? 2 * k0 : k0;
+  const cv::Mat level = downsampleLevel(source, kt);
+  constexpr double sigma = 0.5;
+  cv::Mat smooth;
+  cv::GaussianBlur(level, smooth, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+  // The smoothing's noise gain: the root sum of squares of its 2D kernel (sum of the 1D
+  // kernel's squares).
+  const cv::Mat g = cv::getGaussianKernel(2 * int(std::ceil(4 * sigma)) + 1, sigma, CV_64F);
+  const double gain = g.dot(g);
+  const double tau = 4 * levelNoise(level) * gain;
+  TracePatternOptions tp;
+  tp.lengthPx = std::max(5.0, o.traceLengthDiameters * o.maxDiameterPx / kt);
+  // Above the square opening at the same level (the spheres' own background, anatomy,
+  // steps): what only a line explains; additive where traces cross.
+  const int side = int(std::ceil(0.8 * o.maxDiameterPx / kt)) | 1;
+  cv::Mat open;
+  cv::morphologyEx(smooth, open, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)),
+                   cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  return linePatternAbove(smooth, open, tau, tp, &orientations);
+}
+
+/// Feature image at level k0: the spheres above a background that keeps the anatomy's step
+/// edges and the FG's traces. A grey opening with a square wider than any sphere's blob can
+/// hold (side 0.8 d_max: a disc of diameter d holds no square wider than d / sqrt 2) removes
+/// the spheres and keeps every broader structure, steps included: its top-hat leaves the
+/// spheres, thin ridges and noise. A box mean instead leaves a vertebra's edge as a band of
+/// the sphere's contrast. The thin ridges, the coil traces first, are the trace pattern
+/// (tracePattern): where it is found it is background too, so a grid's crossings and a
+/// trace through a sphere leave no blob. A light smoothing first keeps the openings (min
+/// then max filters) from following the noise. The residual image has no background to
+/// remove.
+Feature featureImage(const cv::Mat& source, bool isResidual, const FiducialDetectionOptions& o, int k0, int threads) {
+  Feature out;
+  out.k0 = out.kt = k0;
+  if (isResidual) {
+    out.feature = downsampleLevel(source, k0);
+    return out;
+  }
+  const cv::Mat coarse = downsampleLevel(source, k0);
+  if (o.traceLengthDiameters > 0) {
+    out.traces = tracePattern(source, o, k0, out.kt, out.orientations);
+    if (cv::countNonZero(out.traces) == 0) out.traces.release(); // nothing line-like: the windows stay as they are
+  }
   const int side = int(std::ceil(0.8 * o.maxDiameterPx / k0)) | 1;
   // In horizontal bands on the available cores. Each band is computed with a halo of
   // rows covering the smoothing's reach (4 rows: 9 taps at sigma 1) and the opening's two
   // passes' (side / 2 each), so its own rows are exactly the whole image's.
-  const int rows = source.rows / k0, cols = source.cols / k0, halo = 4 + 2 * (side / 2) + 2;
-  feature.create(rows, cols, CV_32F);
+  const int rows = coarse.rows, cols = coarse.cols, halo = 4 + 2 * (side / 2) + 2;
+  out.feature.create(rows, cols, CV_32F);
   const int bands = std::max(1, std::min(threads, rows / (4 * halo)));
   parallelFor(
       bands, bands,
@@ -478,17 +760,24 @@ cv::Mat featureImage(const cv::Mat& source, bool isResidual, const FiducialDetec
         for (long b = b0; b < b1; ++b) {
           const int r0 = int(rows * b / bands), r1 = int(rows * (b + 1) / bands);
           const int h0 = std::max(0, r0 - halo), h1 = std::min(rows, r1 + halo);
-          const cv::Mat coarse = downsampleLevel(source(cv::Rect(0, h0 * k0, cols * k0, (h1 - h0) * k0)), k0);
           cv::Mat smooth, top;
-          cv::GaussianBlur(coarse, smooth, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REPLICATE);
+          cv::GaussianBlur(coarse.rowRange(h0, h1), smooth, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REPLICATE);
           cv::morphologyEx(smooth, top, cv::MORPH_TOPHAT,
                            cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side)), cv::Point(-1, -1), 1,
                            cv::BORDER_REPLICATE);
-          top.rowRange(r0 - h0, r1 - h0).copyTo(feature.rowRange(r0, r1));
+          cv::Mat own = top.rowRange(r0 - h0, r1 - h0);
+          if (!out.traces.empty())
+            for (int y = 0; y < own.rows; ++y) {
+              float* row = own.ptr<float>(y);
+              const double fy = k0 * (r0 + y) + 0.5 * (k0 - 1);
+              for (int x = 0; x < cols; ++x)
+                row[x] = std::max(0.0f, row[x] - traceAt(out.traces, out.kt, k0 * x + 0.5 * (k0 - 1), fy));
+            }
+          own.copyTo(out.feature.rowRange(r0, r1));
         }
       },
       1);
-  return feature;
+  return out;
 }
 
 /// One scale of the blob measure.
@@ -637,7 +926,7 @@ std::vector<Candidate> blobCandidates(const std::vector<Scale>& scales, const Fi
 /// ~10%: the fits tie their radius to the median of the candidates' (a sphere beside a
 /// bright band otherwise grows into the band and moves by pixels). Returns the fitted
 /// detections that pass the circularity, size and elongation gates, one per blob.
-std::vector<FiducialDetection> refineCandidates(const cv::Mat& source, bool isResidual,
+std::vector<FiducialDetection> refineCandidates(const cv::Mat& source, bool isResidual, const Feature& feature,
                                                 const std::vector<Candidate>& kept, const std::vector<Scale>& scales,
                                                 const FiducialDetectionOptions& o, int threads) {
   std::vector<std::pair<Vec2, double>> others; // every candidate, to be left out of its neighbours' backgrounds
@@ -667,8 +956,8 @@ std::vector<FiducialDetection> refineCandidates(const cv::Mat& source, bool isRe
     for (long i = b; i < e; ++i) {
       const Candidate& c = *round[i];
       Work& w = work[i];
-      w.win = makeWindow(source, c.uv, windowReach(c.diameter, 0.0));
-      w.started = refineBlob(w.win.smooth, c.uv - w.win.offset, c.diameter, w.start);
+      w.win = makeWindow(source, c.uv, windowReach(c.diameter, 0.0), feature.traces, feature.orientations, feature.kt);
+      w.started = refineBlob(w.win.forCentroid, c.uv - w.win.offset, c.diameter, w.start);
     }
   });
   // The prior diameter for the fits: the median of the candidates' centroid sizes (the
@@ -705,9 +994,9 @@ std::vector<FiducialDetection> refineCandidates(const cv::Mat& source, bool isRe
         // The fit's window is sized from the prior diameter; the centroid's pixels are the
         // same in either window (the smoothing reads beyond it).
         const Vec2 old = w.win.offset;
-        w.win = makeWindow(source, c.uv, reach);
+        w.win = makeWindow(source, c.uv, reach, feature.traces, feature.orientations, feature.kt);
         if (w.started) w.start.uv += old - w.win.offset;
-        else w.started = refineBlob(w.win.smooth, c.uv - w.win.offset, c.diameter, w.start);
+        else w.started = refineBlob(w.win.forCentroid, c.uv - w.win.offset, c.diameter, w.start);
       }
       if (w.started) w.fitted = fitCandidate(w.win, c.uv, c.diameter, w.start, priorDiameter, others, w.det);
     }
@@ -727,20 +1016,22 @@ std::vector<FiducialDetection> refineCandidates(const cv::Mat& source, bool isRe
   return out;
 }
 
-/// Every sphere is the same 4 mm of aluminium: in the line-integral domain, where the
-/// anatomy only adds, its peak contrast is the same for all, whatever lies behind it.
-/// Anatomy and noise that pass the shape gates are fainter: keep the detections whose
-/// fitted peak (strength / d^2) reaches 55% of the reference, the 80th percentile (the
-/// spheres are most of the strongest detections even when spurious blobs outnumber them).
-/// Fewer than 5 detections are kept as they are.
-std::vector<FiducialDetection> keepStrongPeaks(const std::vector<FiducialDetection>& out) {
+/// A sphere's peak contrast in the line-integral domain, where the anatomy only adds, is
+/// its material's mu times its diameter, whatever lies behind it: the same for all the
+/// spheres of one material and size. Anatomy and noise that pass the shape gates are
+/// fainter: keep the detections whose fitted peak (strength / d^2) reaches 55% of the
+/// reference, the 80th percentile (the spheres are most of the strongest detections even
+/// when spurious blobs outnumber them), divided by the frame's spread of expected peaks
+/// (options.peakSpread: mixed materials or sizes). Fewer than 5 detections are kept as
+/// they are.
+std::vector<FiducialDetection> keepStrongPeaks(const std::vector<FiducialDetection>& out, double spread) {
   if (out.size() < 5) return out;
   std::vector<double> peak;
   for (const auto& e : out) peak.push_back(e.strength / (e.diameterPx * e.diameterPx));
   std::vector<double> sorted = peak;
   const size_t q = std::min(sorted.size() - 1, size_t(0.8 * sorted.size()));
   std::nth_element(sorted.begin(), sorted.begin() + q, sorted.end());
-  const double ref = sorted[q];
+  const double ref = sorted[q] / std::max(1.0, spread);
   std::vector<FiducialDetection> strong;
   for (size_t i = 0; i < out.size(); ++i)
     if (peak[i] >= 0.55 * ref) strong.push_back(out[i]);
@@ -775,11 +1066,11 @@ std::vector<FiducialDetection> detectFiducials(const cv::Mat& L, const FiducialD
   const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
   const int k0 = detectionLevel(o);
 
-  const cv::Mat feature = featureImage(source, isResidual, o, k0, threads);
-  const std::vector<Scale> scales = blobScales(feature, o, k0, threads);
+  const Feature feature = featureImage(source, isResidual, o, k0, threads);
+  const std::vector<Scale> scales = blobScales(feature.feature, o, k0, threads);
   const std::vector<Candidate> candidates = blobCandidates(scales, o);
-  std::vector<FiducialDetection> out = refineCandidates(source, isResidual, candidates, scales, o, threads);
-  if (!isResidual) out = keepStrongPeaks(out);
+  std::vector<FiducialDetection> out = refineCandidates(source, isResidual, feature, candidates, scales, o, threads);
+  if (!isResidual) out = keepStrongPeaks(out, o.peakSpread);
   return dropOverlappingPairs(out);
 }
 

@@ -37,9 +37,21 @@ struct FiducialDetectionOptions {
   /// out when the anatomy is busy (19 fiducials plus spurious blobs).
   int maxCandidates = 60;
   double maxElongation = 1.3; ///< refined-blob gate: two merged spheres are elongated
+  /// The frame's brightest expected sphere peak over its faintest (mu x diameter of each
+  /// sphere's material and size, Case/SphereMaterial.h): 1 when all are alike. The peak
+  /// gate (55% of the strongest blobs') is lowered by it.
+  double peakSpread = 1;
   /// Detection level: 0 = automatic (the largest k in {1, 2, 4, 8} keeping the smallest
   /// expected blob >= 5 px across), else the factor k.
   int level = 0;
+  /// Trace removal (Detection/TracePattern.h): line openings of this many maxDiameterPx
+  /// (longer than any sphere's blob; 1.3 works) find the FG's coil traces and other long
+  /// thin structures, which are then removed from the candidates' feature and modelled in
+  /// the fits' windows; 0 (the default) turns it off. Off, the detection is exactly the
+  /// previous one; on, anatomy at low dose can lose spheres (the raw-torso test at 2000
+  /// photons), so the pose estimator turns it on only for a view that matched poorly
+  /// without it (CArmPoseOptions::traceRetry).
+  double traceLengthDiameters = 0;
   /// Threads for the per-candidate refinement (0 = all cores). The result does not depend on it.
   int threads = 0;
 };

@@ -40,7 +40,17 @@ std::vector<PoseRobustnessCase> poseRobustnessDesign(const PoseRobustnessOptions
       const int n = l * o.viewsPerLayout + v;
       c.mirrored = o.mirroredEvery > 0 && n % o.mirroredEvery == o.mirroredEvery - 1;
       c.distractorBeads = int(std::floor((o.maxDistractorBeads + 1) * U(rng)));
-      if (o.variations) c.variations = randomImagingVariations(rng);
+      if (o.variations) {
+        c.variations = randomImagingVariations(rng);
+        // Needles, ECG electrodes and stent wires in the image (the beads above are 3D).
+        const int others = int(std::floor((o.maxOtherDistractors + 1) * U(rng)));
+        const CArmCamera cam =
+            c.detector ? CArmCamera(1240, 960, c.sid, Vec2(0.2, 0.2)) : CArmCamera(1017, 1017, c.sid, Vec2(0.29, 0.29));
+        for (int k = 0; k < others; ++k) {
+          const auto kind = static_cast<Distractor::Kind>(std::min(2, int(3 * U(rng))));
+          for (const Distractor& d : randomDistractors(rng, kind, 1, cam)) c.variations.distractors.push_back(d);
+        }
+      }
       c.seed = o.seed * 1000003ull + std::uint64_t(n);
       cases.push_back(c);
     }
@@ -116,9 +126,15 @@ PoseRobustnessRow runPoseRobustnessCase(const PoseRobustnessCase& c, const Frame
   po.threads = o.threads;
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    const CArmPoseEstimate e = estimateCArmPose(L, cam, frame, po);
+    const CArmPoseEstimate e = tryEstimateCArmPose(L, cam, frame, po);
     row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     row.detected = int(e.detections.size());
+    row.report = e.report;
+    if (!e.posed()) {
+      row.status = e.mirrored ? "mirrored" : "refused";
+      row.reason = e.refusal;
+      return row;
+    }
     row.matched = int(e.fiducialIds.size());
     for (size_t n = 0; n < e.fiducialIds.size(); ++n) {
       size_t k = 0;
@@ -138,9 +154,8 @@ PoseRobustnessRow runPoseRobustnessCase(const PoseRobustnessCase& c, const Frame
     for (const auto& n : e.notes) row.reason += (row.reason.empty() ? "" : "; ") + n;
   } catch (const ProcessingError& err) {
     row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const std::string what = err.what();
-    row.status = what.find("mirrored") != std::string::npos ? "mirrored" : "refused";
-    row.reason = what;
+    row.status = "failed";
+    row.reason = err.what();
   }
   return row;
 }
@@ -148,7 +163,9 @@ PoseRobustnessRow runPoseRobustnessCase(const PoseRobustnessCase& c, const Frame
 std::string poseRobustnessCsvHeader() {
   return "key,layout,view,primary_deg,secondary_deg,sid_mm,sod_mm,fg_depth_mm,pp_du_px,pp_dv_px,detector,"
          "sphere_mm,material,coil_family,coil_width_mm,coil_line_integral,coil_z_mm,scatter,mtf_px,mirrored,beads,"
-         "status,in_view,detected,matched,correct,wrong,rotation_deg,translation_mm,seconds,reason";
+         "others,"
+         "status,in_view,detected,matched,correct,wrong,rotation_deg,translation_mm,seconds,expected_in_view,"
+         "rejected_gate,rejected_size,rejected_reprojection,rejected_taken,reason";
 }
 
 std::string poseRobustnessCsvLine(const PoseRobustnessRow& r) {
@@ -163,9 +180,13 @@ std::string poseRobustnessCsvLine(const PoseRobustnessRow& r) {
     << (c.variations.coils ? c.variations.coils->traceWidthMm : 0) << ','
     << (c.variations.coils ? c.variations.coils->lineIntegral : 0) << ','
     << (c.variations.coils ? c.variations.coils->planeZ : 0) << ',' << c.variations.scatterFraction << ','
-    << c.variations.mtfSigmaPx << ',' << c.mirrored << ',' << c.distractorBeads << ',' << r.status << ',' << r.inView
-    << ',' << r.detected << ',' << r.matched << ',' << r.correct << ',' << r.wrong << ',' << r.rotationErrorDeg << ','
-    << r.translationErrorMm << ',' << r.seconds << ",\"";
+    << c.variations.mtfSigmaPx << ',' << c.mirrored << ',' << c.distractorBeads << ','
+    << c.variations.distractors.size() << ',' << r.status << ',' << r.inView << ',' << r.detected << ',' << r.matched
+    << ',' << r.correct << ',' << r.wrong << ',' << r.rotationErrorDeg << ',' << r.translationErrorMm << ','
+    << r.seconds << ',' << r.report.expectedInView << ',' << r.report.count(FiducialMatchReport::Rejection::Gate) << ','
+    << r.report.count(FiducialMatchReport::Rejection::Size) << ','
+    << r.report.count(FiducialMatchReport::Rejection::Reprojection) << ','
+    << r.report.count(FiducialMatchReport::Rejection::Taken) << ",\"";
   for (char ch : r.reason) s << (ch == '"' ? '\'' : ch == '\n' ? ' ' : ch);
   s << '"';
   return s.str();

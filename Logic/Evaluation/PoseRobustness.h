@@ -7,6 +7,7 @@
 // the time. Deterministic for a seed; each case is independent, so a run can resume.
 // Units: mm, degrees, px; errors in the Source frame at the frame's centre.
 #include "Case/CaseData.h"
+#include "Pose/MatchReport.h"
 #include "Simulation/ImagingVariations.h"
 #include "Volume/Volume.h"
 
@@ -24,6 +25,9 @@ struct PoseRobustnessOptions {
   bool variations = true;     ///< draw coil pattern, material, scatter, MTF (else the default simulator's)
   int mirroredEvery = 10;     ///< every n-th view is stored mirrored (0: none); it must be reported, not posed
   int maxDistractorBeads = 4; ///< each view draws 0..this many distractor beads
+  /// ...and, with the variations, 0..this many needles, ECG electrodes or stent wires
+  /// (Simulation/Distractors.h, in ImagingVariations::distractors).
+  int maxOtherDistractors = 3;
   int threads = 0;
 };
 
@@ -46,12 +50,13 @@ struct PoseRobustnessCase {
 struct PoseRobustnessRow {
   std::string key;
   PoseRobustnessCase c;
-  std::string status; ///< ok | flagged | refused | mirrored | failed
+  std::string status; ///< ok | flagged | refused | mirrored | failed (an error other than a refusal)
   std::string reason; ///< the refusal or error
   int inView = 0;     ///< spheres whose blob is wholly inside the image and touches no other (truth)
   int detected = 0, matched = 0, correct = 0, wrong = 0;
   double rotationErrorDeg = -1, translationErrorMm = -1; ///< -1: no pose
   double seconds = 0;                                    ///< detect + match + DLT + PnP
+  FiducialMatchReport report; ///< the estimator's account of the view (expected under its pose, rejections)
 };
 
 /// The study's design: views drawn from the ranges (LAO/RAO and CRA/CAU +-30 deg,

@@ -93,22 +93,22 @@ bool boxMissesPattern(const FiducialMatch& m, const CArmCamera& cam, const Frame
 /// A weak match may be a mirrored image: if the detections flipped in u are explained
 /// clearly better, stop and say so rather than return a pose of the mirror image.
 /// With a prior that the match agrees with, the previous frame was not mirrored either.
-void rejectMirrored(const std::vector<FiducialDetection>& detections, const FiducialMatch& m, const CArmCamera& cam,
-                    const FrameDefinition& frame, const CArmPoseOptions& o, const FiducialMatchOptions& matching) {
+std::string mirroredReason(const std::vector<FiducialDetection>& detections, const FiducialMatch& m,
+                           const CArmCamera& cam, const FrameDefinition& frame, const CArmPoseOptions& o,
+                           const FiducialMatchOptions& matching) {
   const bool priorAgrees = o.priorFGToSource && m.size() >= 6 && m.rmsPx < 1.5;
   // "Weak": fewer than 12 pairs or more than 1.5 px RMS (raw-image detections with anatomy
   // scatter by about a pixel; a good match is not weak).
-  if (!(o.matching.searchMirrored && !priorAgrees && (m.size() < 12 || m.rmsPx > 1.5))) return;
+  if (!(o.matching.searchMirrored && !priorAgrees && (m.size() < 12 || m.rmsPx > 1.5))) return {};
   std::vector<FiducialDetection> flipped = detections;
   for (auto& d : flipped) d.uv.x() = cam.width() - 1 - d.uv.x();
   FiducialMatchOptions noMirror = matching;
   noMirror.searchMirrored = false;
   const FiducialMatch f = matchFiducialsWithoutPrior(flipped, frame, cam, noMirror);
   if (f.size() >= 6 && f.size() >= m.size() + 3 && f.rmsPx < std::max(1.0, m.rmsPx))
-    throw ProcessingError("C-arm pose: the fiducial pattern matches far better mirrored (" + std::to_string(f.size()) +
-                          " vs " + std::to_string(m.size()) +
-                          " fiducials): the image looks stored mirrored; set "
-                          "\"flip\" in carm.json");
+    return "the fiducial pattern matches far better mirrored (" + std::to_string(f.size()) + " vs " +
+           std::to_string(m.size()) + " fiducials): the image looks stored mirrored; set \"flip\" in carm.json";
+  return {};
 }
 
 /// Detection and matching: with a prior, in its search box first (the whole image when the
@@ -127,28 +127,59 @@ FiducialMatch detectAndMatch(const cv::Mat& L, const CArmCamera& cam, const Fram
     est.detections = detectIn(L, residual, det, full);
     m = matchFiducials(est.detections, frame, cam, *o.priorFGToSource, matching);
   }
-  if (m.size() < std::min<size_t>(6, frame.fiducials.size())) {
+  auto priorFree = [&](const std::vector<FiducialDetection>& dets, FiducialMatch& best) {
+    if (best.size() >= std::min<size_t>(6, frame.fiducials.size())) return;
     FiducialMatchOptions noMirror = matching;
     noMirror.searchMirrored = false;
-    const FiducialMatch free = matchFiducialsWithoutPrior(est.detections, frame, cam, noMirror);
-    if (free.size() > m.size() || (free.size() == m.size() && free.rmsPx < m.rmsPx)) m = free;
+    const FiducialMatch free = matchFiducialsWithoutPrior(dets, frame, cam, noMirror);
+    if (free.size() > best.size() || (free.size() == best.size() && free.rmsPx < best.rmsPx)) best = free;
+  };
+  priorFree(est.detections, m);
+  // Incomplete: fewer than lowFiducialCount pairs, or more than one (and 10 %) of the
+  // spheres the pose expects in view missed.
+  const auto incomplete = [&](const FiducialMatch& x) {
+    if (static_cast<int>(x.size()) < o.lowFiducialCount) return true;
+    const FiducialMatchReport r = reportMatch(est.detections, frame, cam, x, matching);
+    return int(r.missedIds.size()) > std::max(1, r.expectedInView / 10);
+  };
+  if (o.traceRetry > 0 && incomplete(m)) {
+    // A poor match: the FG's coil traces may hide or bias the spheres. Detect again with
+    // the traces removed (the whole image) and keep the better match.
+    FiducialDetectionOptions traced = det;
+    traced.traceLengthDiameters = o.traceRetry;
+    std::vector<FiducialDetection> dets = detectIn(L, residual, traced, full);
+    FiducialMatch t;
+    if (o.priorFGToSource) t = matchFiducials(dets, frame, cam, *o.priorFGToSource, matching);
+    priorFree(dets, t);
+    if (t.size() > m.size() || (t.size() == m.size() && t.size() > 0 && t.rmsPx < m.rmsPx)) {
+      m = t;
+      est.detections = std::move(dets);
+      est.tracesRemoved = true;
+    }
   }
-  rejectMirrored(est.detections, m, cam, frame, o, matching);
+  const std::string mirrored = mirroredReason(est.detections, m, cam, frame, o, matching);
+  if (!mirrored.empty()) {
+    est.refusal = mirrored;
+    est.mirrored = true;
+  }
+  est.report = reportMatch(est.detections, frame, cam, m, matching);
+  if (est.mirrored) est.report.mirrored = true;
   return m;
 }
 
-/// ProcessingError when the pairs cannot give a pose to trust.
-void requireEnoughPairs(const FiducialMatch& m, const FrameDefinition& frame, size_t detections) {
+/// Why the pairs cannot give a pose to trust (empty: they can): the matcher's refusal
+/// (fewer than 6 consistent, flat, ambiguous), or too few pairs.
+std::string pairsRefusal(const FiducialMatch& m, const FrameDefinition& frame, size_t detections) {
+  if (!m.refusal.empty()) return m.refusal;
   if (m.size() < 4)
-    throw ProcessingError("C-arm pose: only " + std::to_string(m.size()) + " of " +
-                          std::to_string(frame.fiducials.size()) + " fiducials matched (" + std::to_string(detections) +
-                          " blobs detected); PnP needs 4");
+    return "only " + std::to_string(m.size()) + " of " + std::to_string(frame.fiducials.size()) +
+           " fiducials matched (" + std::to_string(detections) + " blobs detected); PnP needs 4";
   // Four or five pairs fit some wrong pose too; below six, only a near-exact fit is
   // believed (Docs/Algorithms.md 3.3: do not navigate on a bad match).
   if (m.size() < 6 && m.rmsPx > 1.0)
-    throw ProcessingError("C-arm pose: only " + std::to_string(m.size()) + " fiducials matched, at " +
-                          std::to_string(m.rmsPx) + " px RMS: not trustworthy (" + std::to_string(detections) +
-                          " blobs detected)");
+    return "only " + std::to_string(m.size()) + " fiducials matched, at " + std::to_string(m.rmsPx) +
+           " px RMS: not trustworthy (" + std::to_string(detections) + " blobs detected)";
+  return {};
 }
 
 /// The DLT of the pairs, its camera, and its SID against the nominal one: dlt_unavailable
@@ -159,10 +190,11 @@ void checkDltIntrinsics(CArmPoseEstimate& est, const std::vector<Vec3>& X, const
   try {
     est.dlt = estimateProjectionDlt(est.uv, X);
     est.dltCamera = decomposeProjection(est.dlt->P, X.front());
-    if (est.dltCamera->mirrored)
-      throw ProcessingError(
-          "C-arm pose: the DLT camera is left-handed: the image looks stored mirrored; set "
-          "\"flip\" in carm.json");
+    if (est.dltCamera->mirrored) {
+      est.refusal = "the DLT camera is left-handed: the image looks stored mirrored; set \"flip\" in carm.json";
+      est.mirrored = true;
+      return;
+    }
     const Mat3& K = est.dltCamera->K;
     est.dltSid = 0.5 * (K(0, 0) * cam.pixelSpacing().x() + K(1, 1) * cam.pixelSpacing().y());
     // A mismatch is a disagreement beyond the tolerance AND beyond what the detections'
@@ -195,7 +227,6 @@ void checkDltIntrinsics(CArmPoseEstimate& est, const std::vector<Vec3>& X, const
       est.notes.push_back(s.str());
     }
   } catch (const ProcessingError& e) {
-    if (std::string(e.what()).find("mirrored") != std::string::npos) throw;
     est.dlt.reset();
     est.dltCamera.reset();
     est.flags.push_back("dlt_unavailable");
@@ -209,10 +240,23 @@ CArmPoseEstimate cancelledEstimate() {
   return est;
 }
 
+/// A refused estimate keeps the detections, the report and the reason; the pose and the
+/// pairs are cleared so that nothing downstream can use them.
+CArmPoseEstimate refused(CArmPoseEstimate& est, std::string reason) {
+  CArmPoseEstimate r;
+  r.detections = std::move(est.detections);
+  r.report = std::move(est.report);
+  r.mirrored = est.mirrored;
+  r.tracesRemoved = est.tracesRemoved;
+  r.refusal = std::move(reason);
+  if (r.report.refusal.empty()) r.report.refusal = r.refusal;
+  return r;
+}
+
 } // namespace
 
-CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const FrameDefinition& frame,
-                                  const CArmPoseOptions& o, const cv::Mat& residual, const RunControl& control) {
+CArmPoseEstimate tryEstimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const FrameDefinition& frame,
+                                     const CArmPoseOptions& o, const cv::Mat& residual, const RunControl& control) {
   if (frame.fiducials.empty()) throw InputError("C-arm pose: the frame definition has no fiducials");
   if (L.cols != cam.width() || L.rows != cam.height())
     throw InputError("C-arm pose: image " + std::to_string(L.cols) + "x" + std::to_string(L.rows) +
@@ -230,7 +274,8 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
   det.threads = o.threads;
   const cv::Rect roi = priorSearchBox(cam, frame, o, dMax, cv::Rect(0, 0, L.cols, L.rows));
   const FiducialMatch m = detectAndMatch(L, cam, frame, o, residual, det, roi, dMax, est, control);
-  requireEnoughPairs(m, frame, est.detections.size());
+  if (!est.refusal.empty()) return refused(est, est.refusal);
+  if (const std::string why = pairsRefusal(m, frame, est.detections.size()); !why.empty()) return refused(est, why);
   if (control.cancelled()) return cancelledEstimate();
   control.report({poseStage, 0, std::numeric_limits<double>::quiet_NaN(), 0.9});
 
@@ -248,7 +293,16 @@ CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const
                         std::to_string(o.lowFiducialCount) + ")");
   }
   checkDltIntrinsics(est, X, cam, o);
+  if (!est.refusal.empty()) return refused(est, est.refusal);
   control.report({poseStage, 0, est.pnpRmsPx, 1});
+  return est;
+}
+
+CArmPoseEstimate estimateCArmPose(const cv::Mat& L, const CArmCamera& cam, const FrameDefinition& frame,
+                                  const CArmPoseOptions& o, const cv::Mat& residual, const RunControl& control) {
+  CArmPoseEstimate est = tryEstimateCArmPose(L, cam, frame, o, residual, control);
+  if (!est.refusal.empty())
+    throw ProcessingError("C-arm pose refused: " + est.refusal + " [" + est.report.summary() + "]");
   return est;
 }
 

@@ -7,6 +7,7 @@
 #include "Core/RunControl.h"
 #include "Detection/FiducialDetector.h"
 #include "Pose/FiducialMatcher.h"
+#include "Pose/MatchReport.h"
 #include "Pose/ProjectionDlt.h"
 
 #include <limits>
@@ -31,6 +32,11 @@ struct CArmPoseOptions {
   /// by this many of the largest expected diameters (the whole image when that finds no
   /// match); 0 searches the whole image.
   double priorSearchDiameters = 6;
+  /// A view that matches fewer than lowFiducialCount fiducials, or misses more than one (and
+  /// 10 %) of those its pose expects in view, is detected again
+  /// with the FG's coil traces removed (FiducialDetectionOptions::traceLengthDiameters =
+  /// this, Docs/Pose.md "Detection"), and the better match kept; 0: never.
+  double traceRetry = 1.3;
 };
 
 struct CArmPoseEstimate {
@@ -48,12 +54,31 @@ struct CArmPoseEstimate {
   std::vector<std::string> flags; ///< low_fiducial_count, dlt_unavailable, sid_mismatch
   std::vector<std::string> notes; ///< human-readable: the flags' reasons, and "SID not verified" (no flag)
   bool cancelled = false;         ///< the call was cancelled (RunControl): nothing else holds
+  /// Why no pose was given (tryEstimateCArmPose only; estimateCArmPose throws it): fewer
+  /// than 6 consistent fiducials, a flat set, an ambiguous labelling, a mirrored image.
+  /// Empty when posed; then nothing below `report` but the detections holds.
+  std::string refusal;
+  bool mirrored = false;      ///< the refusal is a mirrored image (set carm.json "flip")
+  bool tracesRemoved = false; ///< the detections are the trace-removing retry's (CArmPoseOptions::traceRetry)
+  /// The view's account (Pose/MatchReport.h): spheres expected in view under the pose,
+  /// detected, matched, each other blob rejected and why (size, reprojection, gate), the
+  /// missed ids; for a refusal, the matcher's reason.
+  FiducialMatchReport report;
+  bool posed() const { return refusal.empty() && !cancelled; }
   /// P for navigation: the DLT's when available, else K [R|t] of the PnP pose.
   Mat34 projection(const CArmCamera& camera) const { return dlt ? dlt->P : camera.projectionMatrix(FGToSource); }
 };
 
+/// The same as estimateCArmPose, but a view that gives no pose is returned refused (with
+/// `refusal`, `mirrored`, `report` and the detections) instead of thrown: for callers that
+/// report every view (`mtfn pose`, the pose study). Bad input still throws InputError.
+CArmPoseEstimate tryEstimateCArmPose(const cv::Mat& lineIntegral, const CArmCamera& camera,
+                                     const FrameDefinition& frame, const CArmPoseOptions& options = {},
+                                     const cv::Mat& residual = cv::Mat(), const RunControl& control = {});
+
 /// Throws ProcessingError when no pose can be given: fewer than 4 fiducials matched, or
-/// an image that is stored mirrored (with the reason, so the user can set carm.json flip).
+/// an image that is stored mirrored (with the reason, so the user can set carm.json flip);
+/// the message carries the refusal and the view's report (tryEstimateCArmPose).
 /// `control`: progress (stage "pose": detection, matching, DLT) and cancellation, polled
 /// between those steps; a cancelled call returns an estimate with only `cancelled` set.
 CArmPoseEstimate estimateCArmPose(const cv::Mat& lineIntegral, const CArmCamera& camera, const FrameDefinition& frame,

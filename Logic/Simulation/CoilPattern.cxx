@@ -18,11 +18,29 @@ double toRectangle(const Vec2& q, double a, double b) {
 
 } // namespace
 
-double distanceToTrace(const CoilPattern& p, const Vec2& xy) {
+namespace {
+
+/// FG (x, y) in the pattern's axes (about its centre, rotated by -rotationDeg); false
+/// outside its extent.
+bool patternAxes(const CoilPattern& p, const Vec2& xy, Vec2& q) {
   const double c = std::cos(p.rotationDeg * M_PI / 180), s = std::sin(p.rotationDeg * M_PI / 180);
   const Vec2 d = xy - p.centre;
-  const Vec2 q(c * d.x() + s * d.y(), -s * d.x() + c * d.y()); // pattern axes
-  if (std::abs(q.x()) > p.halfExtent + p.traceWidthMm || std::abs(q.y()) > p.halfExtent + p.traceWidthMm) return 1e300;
+  q = Vec2(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
+  return std::abs(q.x()) <= p.halfExtent + p.traceWidthMm && std::abs(q.y()) <= p.halfExtent + p.traceWidthMm;
+}
+
+/// A grid's distance to the nearest line of each family (lines at multiples of the pitch,
+/// offset by half a pitch from the centre).
+Vec2 gridDistances(const CoilPattern& p, const Vec2& q) {
+  auto toLines = [&](double x) { return std::abs(x - p.pitch * (std::floor(x / p.pitch) + 0.5)); };
+  return Vec2(toLines(q.x()), toLines(q.y()));
+}
+
+} // namespace
+
+double distanceToTrace(const CoilPattern& p, const Vec2& xy) {
+  Vec2 q;
+  if (!patternAxes(p, xy, q)) return 1e300;
   switch (p.family) {
     case CoilPattern::Family::RectangularLoops: {
       double best = 1e300;
@@ -33,11 +51,7 @@ double distanceToTrace(const CoilPattern& p, const Vec2& xy) {
       }
       return best;
     }
-    case CoilPattern::Family::Grid: {
-      // Lines at multiples of the pitch (offset by half a pitch from the centre) in both axes.
-      auto toLines = [&](double x) { return std::abs(x - p.pitch * (std::floor(x / p.pitch) + 0.5)); };
-      return std::min(toLines(q.x()), toLines(q.y()));
-    }
+    case CoilPattern::Family::Grid: return gridDistances(p, q).minCoeff();
     case CoilPattern::Family::Spiral: {
       // Archimedean r = r0 + pitch * theta / 2pi over `turns` turns: the radial distance to the
       // nearest winding (exact enough when the pitch is small against the radius).
@@ -69,10 +83,21 @@ cv::Mat coilLineIntegral(const CoilPattern& p, const CArmCamera& cam, const Mat4
       const double t = (p.planeZ - focal.z()) / d.z();
       if (t <= 0 || t >= 1) continue;
       const Vec3 x = focal + t * d;
+      const double cosTheta = std::abs(d.normalized().z());
+      auto chord = [&](double dist) { return dist < radius ? 2 * std::sqrt(radius * radius - dist * dist) : 0.0; };
+      if (p.family == CoilPattern::Family::Grid) {
+        // The two line families lie on two layers of the winding board: where they cross,
+        // both traces are in the ray's way and their line integrals add.
+        Vec2 q;
+        if (!patternAxes(p, x.head<2>(), q)) continue;
+        const Vec2 dd = gridDistances(p, q);
+        const double L = chord(dd.x()) + chord(dd.y());
+        if (L > 0) row[u] = static_cast<float>(mu * L / std::max(cosTheta, 0.2));
+        continue;
+      }
       const double dist = distanceToTrace(p, x.head<2>());
       if (dist >= radius) continue;
-      const double cosTheta = std::abs(d.normalized().z());
-      row[u] = static_cast<float>(mu * 2 * std::sqrt(radius * radius - dist * dist) / std::max(cosTheta, 0.2));
+      row[u] = static_cast<float>(mu * chord(dist) / std::max(cosTheta, 0.2));
     }
   }
   return L;

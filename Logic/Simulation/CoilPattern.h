@@ -30,7 +30,8 @@ struct CoilPattern {
 double distanceToTrace(const CoilPattern& pattern, const Vec2& xy);
 
 /// Line integral image (CV_32F, camera size) of the traces for T_FG^Source: one ray per
-/// pixel centre, the chord of the trace's cylinder lengthened by the ray's obliquity.
+/// pixel centre, the chord of the trace's cylinder lengthened by the ray's obliquity. A
+/// grid's two line families are on two layers of the board: at a crossing the chords add.
 /// Throws InputError for a non-rigid pose or parameters out of range (width or pitch <= 0).
 cv::Mat coilLineIntegral(const CoilPattern& pattern, const CArmCamera& camera, const Mat4& FGToSource);
 

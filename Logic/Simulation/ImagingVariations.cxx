@@ -91,6 +91,7 @@ SimulatedFluoro simulateVariedFluoro(const VolumeF& ct, const FrameDefinition& f
     L += frameLineIntegral(frame, cam, FGToSource, m);
     if (var.coils) L += coilLineIntegral(*var.coils, cam, FGToSource);
   }
+  if (!var.distractors.empty()) L += distractorLineIntegral(var.distractors, cam);
 
   SimulatedFluoro out;
   out.noiseFree = L.clone();

@@ -6,6 +6,7 @@
 // they belong to the frame definition and the camera the caller passes. With every
 // variation off, the image is the default simulator's, bit for bit.
 #include "Simulation/CoilPattern.h"
+#include "Simulation/Distractors.h"
 #include "Simulation/FluoroSimulator.h"
 
 #include <optional>
@@ -29,6 +30,9 @@ struct ImagingVariations {
   double scatterSigmaMm = 40;
   /// Detector blur (scintillator spread; a Gaussian MTF) in px, applied to the detected counts.
   double mtfSigmaPx = 0;
+  /// Needles, ECG electrodes, stent wires, loose beads (Simulation/Distractors.h), added to
+  /// the line integrals before the dose control and the noise.
+  std::vector<Distractor> distractors;
 };
 
 /// Effective linear attenuation (1/mm, ~70 keV, beam-hardened) of the sphere materials:

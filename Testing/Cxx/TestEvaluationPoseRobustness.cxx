@@ -1,5 +1,6 @@
 // Fast subsets of the pose-robustness study (Evaluation/PoseRobustness.h): each coil-pattern
-// family, each sphere material, distractor beads, a mirrored view, on a random valid layout
+// family at the strongest traces, each sphere material, distractor beads, needles, ECG
+// electrodes and stent wires, a mirrored view, on a random valid layout
 // seen through the frame alone. Oracle: the simulator's true T_FG^Source and projections;
 // never a wrong label, and the pose within 0.5 deg where it is given.
 #include "Core/Error.h"
@@ -79,10 +80,10 @@ TEST(PoseRobustness, CoilFamiliesMaterialsDistractorsAndMirroredViews) {
     c.variations = randomImagingVariations(rng);
     c.variations.sphereMaterial = ImagingVariations::SphereMaterial::Aluminium;
     c.variations.coils->family = static_cast<CoilPattern::Family>(family);
-    // Mid-range traces: at the range's strongest (0.1 across 1.5 mm) a grid hides all but a
-    // few spheres from today's detector (Docs/Experiments-Pose.md "Pose robustness").
-    c.variations.coils->lineIntegral = 0.05;
-    c.variations.coils->traceWidthMm = 1.0;
+    // The strongest traces of the range (0.1 across 1.5 mm): before the trace removal a
+    // grid hid all but a few spheres (Docs/Experiments-Pose.md "Pose robustness").
+    c.variations.coils->lineIntegral = 0.1;
+    c.variations.coils->traceWidthMm = 1.5;
     expectPose(runPoseRobustnessCase(c, layout, air(), o), "coil family " + std::to_string(family));
   }
   for (auto m : {ImagingVariations::SphereMaterial::Steel, ImagingVariations::SphereMaterial::TungstenCarbide}) {
@@ -94,6 +95,12 @@ TEST(PoseRobustness, CoilFamiliesMaterialsDistractorsAndMirroredViews) {
   PoseRobustnessCase beads = nearAP();
   beads.distractorBeads = 6;
   expectPose(runPoseRobustnessCase(beads, layout, air(), o), "6 distractor beads");
+  PoseRobustnessCase others = nearAP();
+  std::mt19937_64 drng(9);
+  for (auto k : {Distractor::Kind::Needle, Distractor::Kind::EcgElectrode, Distractor::Kind::StentWires})
+    for (const Distractor& d : randomDistractors(drng, k, 2, CArmCamera(1017, 1017, 1100, Vec2(0.29, 0.29))))
+      others.variations.distractors.push_back(d);
+  expectPose(runPoseRobustnessCase(others, layout, air(), o), "needles, ECG electrodes, stent wires");
   PoseRobustnessCase mirrored = nearAP();
   mirrored.mirrored = true;
   const PoseRobustnessRow r = runPoseRobustnessCase(mirrored, layout, air(), o);

@@ -26,6 +26,7 @@ struct RobustnessOptions {
   std::string csv, ct;
   bool torso = false;
   bool noVariations = false;
+  int limit = 0; ///< run at most this many new views (0: all), to run a study in pieces
 };
 
 /// The keys of the complete rows already in the CSV; a torn last line (an interrupted run)
@@ -67,6 +68,73 @@ void appendLine(const std::string& path, const std::string& line) {
   if (!ok) throw ProcessingError("--csv " + path + ": write failed");
 }
 
+/// What the summary needs of one row, from this run or read back from the CSV.
+struct SummaryRow {
+  bool mirrored = false;
+  std::string status, reason;
+  int inView = 0, correct = 0, wrong = 0;
+  double rotationDeg = -1, translationMm = -1, seconds = 0;
+};
+
+SummaryRow summaryRow(const PoseRobustnessRow& r) {
+  return {r.c.mirrored,         r.status, r.reason, r.inView, r.correct, r.wrong, r.rotationErrorDeg,
+          r.translationErrorMm, r.seconds};
+}
+
+/// Every complete row of the CSV (a resumed study's whole set), by the header's column names.
+std::vector<SummaryRow> readSummaryRows(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<SummaryRow> rows;
+  if (!std::getline(in, line)) return rows;
+  std::vector<std::string> names;
+  for (size_t a = 0, b; a <= line.size(); a = b + 1) {
+    b = line.find(',', a);
+    if (b == std::string::npos) b = line.size();
+    names.push_back(line.substr(a, b - a));
+  }
+  auto col = [&](const std::string& n) {
+    const auto it = std::find(names.begin(), names.end(), n);
+    if (it == names.end()) throw InputError("--csv " + path + ": no column " + n);
+    return size_t(it - names.begin());
+  };
+  const size_t cm = col("mirrored"), cs = col("status"), ci = col("in_view"), cc = col("correct"), cw = col("wrong"),
+               cr = col("rotation_deg"), ct = col("translation_mm"), cx = col("seconds");
+  while (std::getline(in, line)) {
+    const size_t quote = line.find('"');
+    std::vector<std::string> f;
+    const std::string head = line.substr(0, quote == std::string::npos ? line.size() : quote);
+    for (size_t a = 0, b; a < head.size(); a = b + 1) {
+      b = head.find(',', a);
+      if (b == std::string::npos) b = head.size();
+      f.push_back(head.substr(a, b - a));
+    }
+    if (f.size() + 1 < names.size()) continue;
+    SummaryRow r;
+    r.mirrored = f[cm] == "1";
+    r.status = f[cs];
+    r.inView = std::stoi(f[ci]);
+    r.correct = std::stoi(f[cc]);
+    r.wrong = std::stoi(f[cw]);
+    r.rotationDeg = std::stod(f[cr]);
+    r.translationMm = std::stod(f[ct]);
+    r.seconds = std::stod(f[cx]);
+    if (quote != std::string::npos) r.reason = line.substr(quote + 1, line.size() - quote - 2);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+/// The refusal's kind, for counting: its first words up to a number or a colon.
+std::string refusalKind(const std::string& reason) {
+  if (reason.find("mirrored") != std::string::npos) return "mirrored";
+  if (reason.find("one plane") != std::string::npos) return "flat (one plane)";
+  if (reason.find("ambiguous") != std::string::npos) return "ambiguous";
+  if (reason.find("consistent") != std::string::npos) return "< 6 consistent";
+  if (reason.find("fiducials matched") != std::string::npos) return "too few matched";
+  return reason.substr(0, 40);
+}
+
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return -1;
   std::sort(v.begin(), v.end());
@@ -100,6 +168,7 @@ void run(RobustnessOptions o) {
   std::vector<PoseRobustnessRow> rows;
   for (const PoseRobustnessCase& c : cases) {
     if (done.count(c.key())) continue;
+    if (o.limit > 0 && int(rows.size()) >= o.limit) break;
     const auto id = std::make_pair(c.layout, std::lround(c.sphereDiameter * 1000));
     if (!layouts.count(id)) layouts[id] = poseRobustnessLayout(o.study, c.layout, c.sphereDiameter, like);
     const PoseRobustnessRow r = runPoseRobustnessCase(c, layouts[id], patient, o.study);
@@ -109,13 +178,18 @@ void run(RobustnessOptions o) {
     if (!o.csv.empty()) appendLine(o.csv, poseRobustnessCsvLine(r));
     rows.push_back(r);
   }
-  // Summary of this run's rows (a resumed run summarises only what it ran; the CSV has all).
+  // Summary of every row: the whole CSV when there is one (a study run in pieces), else this run's.
+  std::vector<SummaryRow> all;
+  if (!o.csv.empty()) all = readSummaryRows(o.csv);
+  else
+    for (const auto& r : rows) all.push_back(summaryRow(r));
   int posed = 0, refused = 0, mirroredOk = 0, mirrored = 0, wrong = 0, eight = 0, eightPosed = 0, matched = 0,
-      inView = 0, within = 0;
+      inView = 0, within = 0, failed = 0;
+  std::map<std::string, int> refusals;
   std::vector<double> rot, trans, secs;
-  for (const auto& r : rows) {
+  for (const auto& r : all) {
     wrong += r.wrong;
-    if (r.c.mirrored) {
+    if (r.mirrored) {
       ++mirrored;
       mirroredOk += r.status == "mirrored";
       continue;
@@ -123,6 +197,8 @@ void run(RobustnessOptions o) {
     const bool has = r.status == "ok" || r.status == "flagged";
     posed += has;
     refused += !has;
+    failed += r.status == "failed";
+    if (!has) ++refusals[refusalKind(r.reason)];
     if (r.inView >= 8) {
       ++eight;
       eightPosed += has;
@@ -130,28 +206,31 @@ void run(RobustnessOptions o) {
     if (has) {
       matched += r.correct;
       inView += r.inView;
-      rot.push_back(r.rotationErrorDeg);
-      trans.push_back(r.translationErrorMm);
-      within += r.rotationErrorDeg <= 0.5 && r.translationErrorMm <= 1.0;
+      rot.push_back(r.rotationDeg);
+      trans.push_back(r.translationMm);
+      within += r.rotationDeg <= 0.5 && r.translationMm <= 1.0;
     }
     secs.push_back(r.seconds);
   }
   std::printf(
-      "pose-robustness: %zu views run (%zu in the design), %d layouts x %d views, patient %s, %g photons "
-      "nominal, variations %s\n",
-      rows.size(), cases.size(), o.study.layouts, o.study.viewsPerLayout, patientName.c_str(), o.study.photons,
-      o.study.variations ? "on" : "off");
-  std::printf("  posed %d of %zu unmirrored views (refused %d); with >= 8 in view: %d of %d posed\n", posed,
-              rows.size() - mirrored, refused, eightPosed, eight);
+      "pose-robustness: %zu views run now, %zu rows summarised (%zu in the design), %d layouts x %d views, patient %s, "
+      "%g photons nominal, variations %s\n",
+      rows.size(), all.size(), cases.size(), o.study.layouts, o.study.viewsPerLayout, patientName.c_str(),
+      o.study.photons, o.study.variations ? "on" : "off");
+  std::printf(
+      "  posed %d of %zu unmirrored views (no pose %d, of which errors %d); with >= 8 in view: %d of %d posed\n", posed,
+      all.size() - mirrored, refused, failed, eightPosed, eight);
+  for (const auto& [kind, n] : refusals) std::printf("    no pose: %d %s\n", n, kind.c_str());
   std::printf("  mirrored views reported as mirrored: %d of %d; wrong labels: %d\n", mirroredOk, mirrored, wrong);
   std::printf("  matched (right) vs in view over posed views: %d of %d (%.1f%%)\n", matched, inView,
               inView ? 100.0 * matched / inView : 0.0);
   std::printf(
-      "  T_FG^Source error: rotation median %.3f, max %.3f deg; translation median %.3f, max %.3f mm; "
-      "within 0.5 deg and 1 mm: %d of %d\n",
-      quantile(rot, 0.5), quantile(rot, 1), quantile(trans, 0.5), quantile(trans, 1), within, posed);
-  std::printf("  time per view (detect + match + DLT + PnP): median %.1f ms, max %.1f ms\n", 1e3 * quantile(secs, 0.5),
-              1e3 * quantile(secs, 1));
+      "  T_FG^Source error: rotation median %.3f, p99 %.3f, max %.3f deg; translation median %.3f, p99 %.3f, max "
+      "%.3f mm; within 0.5 deg and 1 mm: %d of %d\n",
+      quantile(rot, 0.5), quantile(rot, 0.99), quantile(rot, 1), quantile(trans, 0.5), quantile(trans, 0.99),
+      quantile(trans, 1), within, posed);
+  std::printf("  time per view (detect + match + DLT + PnP): median %.1f ms, p90 %.1f ms, max %.1f ms\n",
+              1e3 * quantile(secs, 0.5), 1e3 * quantile(secs, 0.9), 1e3 * quantile(secs, 1));
 }
 
 void addPoseRobustness(CLI::App& parent) {
@@ -172,6 +251,8 @@ void addPoseRobustness(CLI::App& parent) {
   sub->add_flag("--no-variations", o->noVariations,
                 "The default simulator (bundled coil loops, aluminium, no scatter/MTF)");
   sub->add_option("--threads", o->study.threads, "Threads (0 = all cores)");
+  sub->add_option("--limit", o->limit,
+                  "Run at most this many new views, then summarise (with --csv: a study in pieces)");
   sub->callback([o] { run(*o); });
 }
 
