@@ -88,7 +88,7 @@ TEST(CLIPose, ReportsEachRejectedBlobAndRefusesWithTheReason) {
   EXPECT_FALSE(fj["refusal"].get<std::string>().empty());
   EXPECT_NE(f.err.find("refused"), std::string::npos) << f.err;
   const RegistrationResult fr = readResult(few + "/result.json");
-  EXPECT_EQ(fr.status, "failed");
+  EXPECT_EQ(fr.status, RegistrationStatus::Failed);
   EXPECT_FALSE(fr.FGToSource.has_value());
   EXPECT_NE(std::find(fr.flags.begin(), fr.flags.end(), "pose_refused"), fr.flags.end());
 
