@@ -6,6 +6,7 @@
 
 #include "OpenIGTLink/IgtlClient.h"
 #include "OpenIGTLink/IgtlServer.h"
+#include "OpenIGTLink/LoopbackLink.h"
 #include "OpenIGTLink/MessageContent.h"
 
 #include <gtest/gtest.h>
@@ -35,14 +36,9 @@ Mat4 poseNumber(int k) { return makeRigid(rotationFromEulerXYZ(Vec3(0.001 * k, 0
 TEST(IGTLLoad, ThreeSecondsOf30FpsMegapixelFramesAnd40HzTransformsArriveComplete) {
   const double seconds = 3;
   const int W = 1024, H = 1024;
-  ServerOptions so;
-  so.port = 0;
-  IgtlServer server(so);
-  server.start();
-  auto store = std::make_shared<DeviceStore>();
-  ClientOptions co;
-  co.port = server.port();
-  IgtlClient client(co, store);
+  LoopbackLink link;
+  IgtlServer& server = link.server;
+  IgtlClient& client = link.client;
   cv::Mat base(H, W, CV_8UC1);
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) base.at<uint8_t>(r, c) = uint8_t(r * 7 + c * 3);

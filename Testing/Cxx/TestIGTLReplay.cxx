@@ -8,6 +8,7 @@
 #include "IO/PlusSequenceImages.h"
 #include "IO/VolumeIO.h"
 #include "OpenIGTLink/IgtlClient.h"
+#include "OpenIGTLink/LoopbackLink.h"
 #include "OpenIGTLink/SequenceReplay.h"
 
 #include <gtest/gtest.h>
@@ -204,14 +205,10 @@ TEST(IGTLReplay, RealTrackerRecordingStatusCountsSurviveTheReplay) {
   ro.waitForClient = true;
   SequenceReplay replay(path, ro);
   EXPECT_FALSE(replay.images().hasImages());
-  ServerOptions so;
-  so.port = 0;
-  IgtlServer server(so);
-  server.start();
-  auto s2 = std::make_shared<DeviceStore>();
-  ClientOptions co;
-  co.port = server.port();
-  IgtlClient client(co, s2);
+  LoopbackLink link;
+  IgtlServer& server = link.server;
+  IgtlClient& client = link.client;
+  const std::shared_ptr<DeviceStore>& s2 = link.store;
   client.start();
   ASSERT_TRUE(
       test::waitUntil([&] { return server.clientCount() == 1 && server.stats().clients[0].headerVersion == 2; }, 10));
@@ -290,14 +287,9 @@ TEST(IGTLReplay, LoopingShiftsTimestampsByWholeRecordingLengths) {
   ro.speed = 4;
   ro.waitForClient = true;
   SequenceReplay replay(path, ro);
-  ServerOptions so;
-  so.port = 0;
-  IgtlServer server(so);
-  server.start();
-  auto store = std::make_shared<DeviceStore>();
-  ClientOptions co;
-  co.port = server.port();
-  IgtlClient client(co, store);
+  LoopbackLink link;
+  IgtlServer& server = link.server;
+  IgtlClient& client = link.client;
   std::mutex m;
   std::vector<double> times;
   client.setObserver([&](const std::shared_ptr<const DeviceSample>& s) {

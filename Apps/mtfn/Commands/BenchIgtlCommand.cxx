@@ -9,6 +9,7 @@
 #include "Core/Error.h"
 #include "OpenIGTLink/IgtlClient.h"
 #include "OpenIGTLink/IgtlServer.h"
+#include "OpenIGTLink/LoopbackLink.h"
 #include "OpenIGTLink/MessageContent.h"
 
 #include <nlohmann/json.hpp>
@@ -64,14 +65,9 @@ Mat4 poseNumber(int k) {
 
 void run(const BenchIgtlOptions& o) {
   if (o.size < 16 || o.size > 4096) throw InputError("--size must be 16..4096");
-  ServerOptions so;
-  so.port = 0;
-  IgtlServer server(so);
-  server.start();
-  auto store = std::make_shared<DeviceStore>();
-  ClientOptions co;
-  co.port = server.port();
-  IgtlClient client(co, store);
+  LoopbackLink link;
+  IgtlServer& server = link.server;
+  IgtlClient& client = link.client;
   const int W = o.size, H = o.size;
   cv::Mat base(H, W, CV_8UC1);
   for (int r = 0; r < H; ++r)
