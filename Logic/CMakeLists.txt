@@ -23,7 +23,7 @@
 #   Registration  Pose DRR Similarity Optimization   fluoro-CT registration
 #   Navigation    Registration Monitor     Eq. 1 roadmap, Eq. 2 3D chain, reslices, the live session
 #   Decomposition Registration             artifact-free image and residual (fiducials, coils)
-#   Evaluation    Registration Simulation Navigation Monitor   the experiments
+#   Evaluation    Registration Simulation Navigation Monitor   the experiments, tail statistics
 #   IO            Evaluation Decomposition files of every area's values (the edge)
 #
 # Above the engine: the CLI (Apps/mtfn), then the bindings and the Slicer layer, which see

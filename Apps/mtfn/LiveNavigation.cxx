@@ -7,7 +7,7 @@
 #include "IO/AtomicFile.h"
 #include "IO/ImageIO.h"
 #include "IO/JsonFields.h"
-#include "IO/PlusSequenceImages.h"
+#include "IO/PlusSequenceRecorder.h"
 #include "OpenIGTLink/IgtlClient.h"
 #include "OpenIGTLink/NavigationFeed.h"
 
@@ -18,6 +18,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -70,22 +71,6 @@ SessionTruth readSessionTruth(const std::string& path) {
   return t;
 }
 
-Tail tailOf(std::vector<double> v) {
-  Tail t;
-  t.n = v.size();
-  if (v.empty()) return t;
-  std::sort(v.begin(), v.end());
-  // Nearest rank: the smallest value with at least q of the sample at or below it.
-  auto rank = [&](double q) { return v[std::min(v.size() - 1, size_t(std::max(1.0, std::ceil(q * v.size()))) - 1)]; };
-  t.p50 = rank(0.5);
-  t.p99 = rank(0.99);
-  t.max = v.back();
-  double sum = 0;
-  for (double x : v) sum += x;
-  t.mean = sum / double(v.size());
-  return t;
-}
-
 namespace {
 
 std::string fixed(double x, int digits) {
@@ -99,70 +84,79 @@ nlohmann::json tailJson(const Tail& t) {
   return {{"p50", num(t.p50)}, {"p99", num(t.p99)}, {"max", num(t.max)}, {"mean", num(t.mean)}, {"n", t.n}};
 }
 
-/// Everything received, kept for --record (images shared, not copied).
-struct Recorder {
-  std::mutex mutex;
-  std::vector<std::shared_ptr<const DeviceSample>> samples;
+/// --record: every transform and image received, written to disk as it arrives
+/// (IO/PlusSequenceRecorder) on a thread of its own, since compressing a 1 MB frame costs
+/// milliseconds the receive thread must not wait for. The queue holds at most kMaxQueuedBytes
+/// (a disk that cannot keep up); beyond that messages are dropped and counted, loudly.
+class Recorder {
+public:
+  static constexpr size_t kMaxQueuedBytes = size_t(512) << 20;
+  explicit Recorder(const std::string& path) : rec_(path), thread_([this] { run(); }) {}
+  ~Recorder() { stopThread(); }
   void add(const std::shared_ptr<const DeviceSample>& s) {
-    std::lock_guard<std::mutex> lock(mutex);
-    samples.push_back(s);
+    if (!s->transform && !(s->image && !s->image->pixels.empty())) return;
+    const size_t bytes = s->image ? s->image->pixels.total() * s->image->pixels.elemSize() : 128;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (queuedBytes_ + bytes > kMaxQueuedBytes) {
+      ++dropped_;
+      return;
+    }
+    queue_.push_back(s);
+    queuedBytes_ += bytes;
+    cv_.notify_one();
   }
-};
+  /// After the client stopped: the queue drained, the file written. Returns what was kept.
+  PlusRecordingStats finish() {
+    stopThread();
+    if (error_) std::rethrow_exception(error_);
+    PlusRecordingStats st = rec_.finish();
+    if (dropped_ > 0)
+      log("record: " + std::to_string(dropped_) + " messages NOT recorded: the disk could not keep up with " +
+          rec_.path());
+    return st;
+  }
+  uint64_t dropped() const { return dropped_; }
 
-/// One frame per distinct sender timestamp (Plus sends a tracked frame's transforms and image
-/// with one timestamp); a device without a message at a frame is written with status INVALID.
-size_t writeRecording(Recorder& rec, const std::string& path) {
-  std::lock_guard<std::mutex> lock(rec.mutex);
-  std::vector<double> times;
-  for (const auto& s : rec.samples)
-    if (s->transform || s->image) times.push_back(s->senderTime);
-  std::sort(times.begin(), times.end());
-  times.erase(std::unique(times.begin(), times.end()), times.end());
-  PlusSequence seq;
-  seq.frameCount = int(times.size());
-  seq.timestamps = times;
-  std::vector<cv::Mat> images(times.size());
-  int w = 0, h = 0, type = CV_8UC1;
-  Vec3 spacing(1, 1, 1);
-  auto frameOf = [&](double t) { return size_t(std::lower_bound(times.begin(), times.end(), t) - times.begin()); };
-  size_t kept = 0;
-  for (const auto& s : rec.samples) {
-    const size_t f = frameOf(s->senderTime);
-    if (s->transform) {
-      auto& track = seq.transforms[s->deviceName];
-      if (track.matrices.empty()) {
-        track.matrices.assign(times.size(), Mat4::Identity());
-        track.status.assign(times.size(), "INVALID");
+private:
+  void run() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      cv_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+      if (queue_.empty()) return;
+      const std::shared_ptr<const DeviceSample> s = queue_.front();
+      queue_.pop_front();
+      queuedBytes_ -= s->image ? s->image->pixels.total() * s->image->pixels.elemSize() : 128;
+      lock.unlock();
+      try {
+        if (!error_) {
+          if (s->transform) rec_.addTransform(s->senderTime, s->deviceName, *s->transform, s->toolStatus);
+          else rec_.addImage(s->senderTime, s->image->pixels, s->image->spacing);
+        }
+      } catch (...) {
+        error_ = std::current_exception(); // kept, rethrown by finish(); the partial files stay
       }
-      track.matrices[f] = *s->transform;
-      track.status[f] = s->toolStatus.empty() || s->toolStatus == "OK" ? "OK" : s->toolStatus;
-      ++kept;
-    } else if (s->image && !s->image->pixels.empty()) {
-      const cv::Mat& p = s->image->pixels;
-      if (w == 0) {
-        w = p.cols, h = p.rows, type = p.type();
-        spacing = s->image->spacing;
-      }
-      if (p.cols != w || p.rows != h || p.type() != type) {
-        log("record: an image of another size or type left out of " + path);
-        continue;
-      }
-      images[f] = p;
-      ++kept;
+      lock.lock();
     }
   }
-  // A status INVALID matrix must still be rigid for the reader: carry the last valid one.
-  for (auto& [name, track] : seq.transforms)
-    for (size_t f = 1; f < times.size(); ++f)
-      if (track.status[f] == "INVALID") track.matrices[f] = track.matrices[f - 1];
-  if (w == 0) {
-    writePlusSequence(seq, path);
-  } else {
-    writePlusSequenceWithImages(
-        seq, w, h, type, spacing, [&](int f) { return images[size_t(f)]; }, path, true);
+  void stopThread() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_one();
+    if (thread_.joinable()) thread_.join();
   }
-  return kept;
-}
+
+  PlusSequenceRecorder rec_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<std::shared_ptr<const DeviceSample>> queue_;
+  size_t queuedBytes_ = 0;
+  uint64_t dropped_ = 0;
+  bool stop_ = false;
+  std::exception_ptr error_;
+  std::thread thread_; // last: started once everything above exists
+};
 
 /// Overlay PNGs drawn and written on a thread of their own: a PNG costs tens of ms, which
 /// the navigation loop must not wait for. At most a few wait; more are left out (counted).
@@ -235,10 +229,11 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
   co.host = o.host;
   co.port = o.port;
   auto store = std::make_shared<DeviceStore>();
+  // Before the client: destroyed after it, so the client's thread never calls a dead recorder.
+  std::unique_ptr<Recorder> recorder;
+  if (!o.record.empty()) recorder = std::make_unique<Recorder>(o.record);
   IgtlClient client(co, store);
-  Recorder recorder;
-  if (!o.record.empty())
-    client.setObserver([&recorder](const std::shared_ptr<const DeviceSample>& s) { recorder.add(s); });
+  if (recorder) client.setObserver([r = recorder.get()](const std::shared_ptr<const DeviceSample>& s) { r->add(s); });
   NavigationFeed feed(store, session, FeedNames{o.image, o.tool, o.reference});
   const std::optional<SessionTruth>& truth = o.truth;
 
@@ -255,8 +250,9 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
   OverlayWriter overlays((out / "overlays").string());
   const auto start = NavClock::now();
   client.start();
-  std::vector<double> latency, latencyBusy, err3d, err2dPx, err2dMm;
-  std::vector<TipPathSample> path;
+  // Bounded, whatever the session's length (Docs/BadInput.md "Soak"): the pose log on disk holds every row.
+  TailAccumulator latency, latencyBusy, err3d, err2dPx, err2dMm;
+  TipPathDecimator path;
   std::optional<NavigationState> lastState;
   double nextOverlay = 0;
   const CArmCamera cam = cfg.carm.camera();
@@ -277,7 +273,7 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
     }
     if (p.tool) {
       const double ms = std::chrono::duration<double, std::milli>(now - p.toolSample->received).count();
-      (busy ? latencyBusy : latency).push_back(ms);
+      (busy ? latencyBusy : latency).add(ms);
       const NavigationState& st = *p.tool;
       ++sum.toolUpdates;
       lastState = st;
@@ -304,11 +300,11 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
         const double e2mm = (st.eq1.tip - uv).cwiseProduct(cfg.carm.pixelSpacing).norm();
         ps.truth = tip;
         // 2D: the shot's P is in use as soon as its pose is; 3D also needs its registration.
-        err2dPx.push_back(e2);
-        err2dMm.push_back(e2mm);
+        err2dPx.add(e2);
+        err2dMm.add(e2mm);
         ps.error2dMm = e2mm;
         if (!st.hasFlag("registration_pending")) {
-          err3d.push_back(e3);
+          err3d.add(e3);
           ps.error3dMm = e3;
         }
         csv << "," << fixed(tip.x(), 3) << "," << fixed(tip.y(), 3) << "," << fixed(tip.z(), 3) << "," << fixed(e3, 4)
@@ -317,7 +313,7 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
         csv << ",,,,,,,";
       }
       csv << "\n";
-      if (st.haveCalibration) path.push_back(ps);
+      if (st.haveCalibration) path.add(ps);
       if (st.haveCalibration && !st.hasFlag("registration_pending")) ++sum.settledUpdates;
       if (o.stopAfterSettled > 0 && sum.settledUpdates >= o.stopAfterSettled) break;
       if (st.haveCalibration && t >= nextOverlay) {
@@ -337,11 +333,11 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
   sum.badCrc = stats.badCrc;
   sum.malformed = stats.malformed;
   sum.messages = stats.messages;
-  sum.latencyMs = tailOf(latency);
-  sum.latencyBusyMs = tailOf(latencyBusy);
-  sum.tipError3dMm = tailOf(err3d);
-  sum.tipError2dPx = tailOf(err2dPx);
-  sum.tipError2dMm = tailOf(err2dMm);
+  sum.latencyMs = latency.tail();
+  sum.latencyBusyMs = latencyBusy.tail();
+  sum.tipError3dMm = err3d.tail();
+  sum.tipError2dPx = err2dPx.tail();
+  sum.tipError2dMm = err2dMm.tail();
   sum.shots = session.shotReports();
   sum.finalFlags = session.state().flags;
 
@@ -357,7 +353,7 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
     }
   }
   sum.plot = (out / "tip_path.png").string();
-  writeColorImage(drawTipPath(path), sum.plot);
+  writeColorImage(drawTipPath(path.samples()), sum.plot);
 
   // The registration report.
   nlohmann::json shots = nlohmann::json::array();
@@ -424,8 +420,16 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
   }
   if (!o.record.empty()) {
     ScopedTimer t("record " + o.record);
-    sum.recordedMessages = writeRecording(recorder, o.record);
+    const PlusRecordingStats r = recorder->finish();
+    sum.recordedMessages = r.transforms + r.images;
     summary["recorded_messages"] = sum.recordedMessages;
+    summary["recording"] = {{"frames", r.frames},
+                            {"transforms", r.transforms},
+                            {"images", r.images},
+                            {"late", r.late},
+                            {"left_out", r.leftOut},
+                            {"duplicates", r.duplicates},
+                            {"dropped", recorder->dropped()}};
   }
   sum.report = (out / "registration_report.json").string();
   writeTextAtomically(sum.report, summary.dump(2) + "\n");

@@ -5,6 +5,7 @@
 // overlays, the reslices, the registration report, the tip-path plot and, asked to, the
 // recording. With a simulated session's truth (session.json) it measures the 2D (Eq. 1)
 // and 3D (Eq. 2) tip errors and the registration's error.
+#include "Evaluation/TailStatistics.h"
 #include "Navigation/NavigationSession.h"
 
 #include <atomic>
@@ -52,12 +53,6 @@ struct LiveNavigationRequest {
   int stopAfterSettled = 0;
   const std::atomic<bool>* stop = nullptr; ///< set from outside to end early (Ctrl-C)
 };
-
-struct Tail {
-  double p50 = NAN, p99 = NAN, max = NAN, mean = NAN;
-  size_t n = 0;
-};
-Tail tailOf(std::vector<double> values);
 
 struct LiveNavigationSummary {
   int toolUpdates = 0, framesPolled = 0, overlays = 0, settledUpdates = 0;

@@ -2,6 +2,9 @@
 
 #include "Core/Error.h"
 #include "IO/AtomicFile.h"
+#include "IO/PlusSequenceHeader.h"
+
+#include <opencv2/core.hpp>
 
 #include <cctype>
 #include <cmath>
@@ -243,23 +246,12 @@ void writePlusSequence(const PlusSequence& seq, const std::string& path) {
       throw InputError("cannot write " + path + ": transform '" + name +
                        "' does not have one matrix and status per frame");
   std::ostringstream s;
-  s.precision(17);
-  s << "ObjectType = Image\nNDims = 3\nAnatomicalOrientation = RAI\nBinaryData = True\n"
-       "BinaryDataByteOrderMSB = False\nCompressedData = False\nDimSize = 0 0 "
-    << seq.frameCount
-    << "\nElementSpacing = 1 1 1\nOffset = 0 0 0\nTransformMatrix = 1 0 0 0 1 0 0 0 1\nElementType = MET_UCHAR\n"
-       "Kinds = domain domain list\n";
+  writePlusHeaderTop(s, 0, 0, seq.frameCount, CV_8UC1, Vec3(1, 1, 1), false, 0);
   for (int f = 0; f < seq.frameCount; ++f) {
-    char label[32];
-    std::snprintf(label, sizeof label, "Seq_Frame%04d_", f);
-    for (const auto& [name, t] : seq.transforms) {
-      if (t.status[f] == "ABSENT") continue;
-      s << label << name << "Transform =";
-      for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) s << ' ' << t.matrices[f](r, c);
-      s << '\n' << label << name << "TransformStatus = " << t.status[f] << '\n';
-    }
-    s << label << "Timestamp = " << seq.timestamps[f] << '\n' << label << "ImageStatus = INVALID\n";
+    std::map<std::string, std::pair<Mat4, std::string>> transforms;
+    for (const auto& [name, t] : seq.transforms)
+      if (t.status[f] != "ABSENT") transforms[name] = {t.matrices[f], t.status[f]};
+    writePlusFrameFields(s, f, transforms, seq.timestamps[f], false);
   }
   s << "ElementDataFile = LOCAL\n";
   writeTextAtomically(path, s.str());

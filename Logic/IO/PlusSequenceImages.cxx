@@ -2,6 +2,7 @@
 
 #include "Core/Error.h"
 #include "IO/AtomicFile.h"
+#include "IO/PlusSequenceHeader.h"
 
 #include <zlib.h>
 
@@ -183,29 +184,12 @@ bool PlusImageReader::next(cv::Mat& frame) {
   return true;
 }
 
-namespace {
-
-const char* metType(int depth) {
-  switch (depth) {
-    case CV_8U: return "MET_UCHAR";
-    case CV_8S: return "MET_CHAR";
-    case CV_16U: return "MET_USHORT";
-    case CV_16S: return "MET_SHORT";
-    case CV_32S: return "MET_INT";
-    case CV_32F: return "MET_FLOAT";
-    case CV_64F: return "MET_DOUBLE";
-    default: return nullptr;
-  }
-}
-
-} // namespace
-
 void writePlusSequenceWithImages(const PlusSequence& seq, int width, int height, int type, const Vec3& spacing,
                                  const std::function<cv::Mat(int)>& frameAt, const std::string& path, bool compress) {
   if (seq.timestamps.size() != static_cast<size_t>(seq.frameCount))
     throw InputError("cannot write " + path + ": " + std::to_string(seq.timestamps.size()) + " timestamps for " +
                      std::to_string(seq.frameCount) + " frames");
-  const char* met = metType(CV_MAT_DEPTH(type));
+  const char* met = metaElementType(CV_MAT_DEPTH(type));
   if (!met || width <= 0 || height <= 0 || CV_MAT_CN(type) > 4)
     throw InputError("cannot write " + path + ": unsupported image type or size");
   const size_t frameBytes = size_t(width) * height * CV_ELEM_SIZE(type);
@@ -255,30 +239,16 @@ void writePlusSequenceWithImages(const PlusSequence& seq, int width, int height,
     deflateEnd(&z);
   }
   std::ostringstream s;
-  s.precision(17);
-  s << "ObjectType = Image\nNDims = 3\nAnatomicalOrientation = RAI\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
-    << "CompressedData = " << (compress ? "True" : "False") << "\n";
-  if (compress) s << "CompressedDataSize = " << data.size() << "\n";
-  s << "TransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = 0 0 0\nCenterOfRotation = 0 0 0\n"
-    << "ElementSpacing = " << spacing[0] << " " << spacing[1] << " " << spacing[2] << "\n"
-    << "DimSize = " << width << " " << height << " " << seq.frameCount << "\n"
-    << "ElementNumberOfChannels = " << CV_MAT_CN(type) << "\nElementType = " << met << "\n"
-    << "Kinds = domain domain list\nUltrasoundImageOrientation = MF\n";
+  writePlusHeaderTop(s, width, height, seq.frameCount, type, spacing, compress, data.size());
   for (int f = 0; f < seq.frameCount; ++f) {
-    char label[32];
-    std::snprintf(label, sizeof label, "Seq_Frame%04d_", f);
+    std::map<std::string, std::pair<Mat4, std::string>> transforms;
     for (const auto& [name, t] : seq.transforms) {
       if (t.matrices.size() != size_t(seq.frameCount) || t.status.size() != t.matrices.size())
         throw InputError("cannot write " + path + ": transform '" + name +
                          "' does not have one matrix and status per frame");
-      if (t.status[size_t(f)] == "ABSENT") continue;
-      s << label << name << "Transform =";
-      for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) s << ' ' << t.matrices[size_t(f)](r, c);
-      s << '\n' << label << name << "TransformStatus = " << t.status[size_t(f)] << '\n';
+      if (t.status[size_t(f)] != "ABSENT") transforms[name] = {t.matrices[size_t(f)], t.status[size_t(f)]};
     }
-    s << label << "Timestamp = " << seq.timestamps[size_t(f)] << '\n'
-      << label << "ImageStatus = " << (valid[size_t(f)] ? "OK" : "INVALID") << '\n';
+    writePlusFrameFields(s, f, transforms, seq.timestamps[size_t(f)], valid[size_t(f)]);
   }
   s << "ElementDataFile = LOCAL\n";
   const std::string header = s.str();
