@@ -10,7 +10,7 @@
 # third of the run after a 60 s warm-up. Exit 1 when a process died (navigate exit 4, flags
 # raised during the run, is not a failure here: memory is what is measured).
 # MTFN_SOAK_RECORD=1 also records everything received (--record WORKDIR/navigation/recording.igs.mha:
-# about 0.3 GB a minute of disk).
+# about 0.4 GB a minute of disk at 1017² and 10 fps).
 set -uo pipefail
 mtfn=$(readlink -f "$1")
 minutes=$2
