@@ -385,7 +385,7 @@ TEST(SimilarityPGNCC, ThreadCountDoesNotChangeTheResult) {
 
 TEST(SimilarityPGNCC, RefusesBadInput) {
   const cv::Mat img = smoothRandomField(32, 32, 1);
-  EXPECT_THROW(PatchGradNcc(cv::Mat()), InputError);
+  EXPECT_THROW(PatchGradNcc(cv::Mat{}), InputError);
   EXPECT_THROW(PatchGradNcc(img, radius(0)), InputError);
   EXPECT_THROW(PatchGradNcc(img, radius(16)), InputError); // 33 > 32
   EXPECT_THROW(PatchGradNcc(img).cost(smoothRandomField(31, 32, 2)), InputError);
