@@ -44,6 +44,10 @@ kill -0 "$serve" 2>/dev/null
 servealive=$?
 kill "$serve" 2>/dev/null
 wait "$serve" 2>/dev/null
+if [ $navrc -ne 0 ] && [ $navrc -ne 4 ]; then
+  echo "navigate exited with $navrc:" >&2
+  tail -5 navigate.log >&2
+fi
 
 awk -v total=$((60 * minutes)) -v navrc=$navrc -v servealive=$servealive '
   $2 != "-" && $3 != "-" && $1 >= 60 { n++; t[n] = $1; s[n] = $2; v[n] = $3 }
