@@ -57,7 +57,8 @@ TEST(IGTLCodec, Crc64MatchesTheEcma182CheckValueABitwiseImplementationAndLibOpen
     EXPECT_EQ(crc64(b.data(), n), test::bitwiseCrc64(b.data(), n)) << n << " bytes";
     EXPECT_EQ(crc64(b.data(), n), ::crc64(b.data(), n, 0)) << n << " bytes, libOpenIGTLink";
     if (n >= 5)
-      EXPECT_EQ(crc64(b.data() + 5, n - 5, crc64(b.data(), 5)), crc64(b.data(), n)) << "continued over two pieces";
+      EXPECT_EQ(mtfn::crc64(b.data() + 5, n - 5, mtfn::crc64(b.data(), 5)), mtfn::crc64(b.data(), n))
+          << "continued over two pieces";
   }
 }
 

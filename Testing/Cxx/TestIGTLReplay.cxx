@@ -221,7 +221,8 @@ TEST(IGTLReplay, RealTrackerRecordingStatusCountsSurviveTheReplay) {
   for (const auto& [name, track] : replay.sequence().transforms) {
     size_t present = 0;
     for (const auto& s : track.status) present += s != "ABSENT";
-    EXPECT_TRUE(test::waitUntil([&] { return messagesOf(*s2, name, "TRANSFORM") == present; }, 10))
+    const std::string& device = name; // a structured binding cannot be captured before C++20 (clang)
+    EXPECT_TRUE(test::waitUntil([&] { return messagesOf(*s2, device, "TRANSFORM") == present; }, 10))
         << name << ": " << messagesOf(*s2, name, "TRANSFORM") << " of " << present;
     const auto latest = s2->latest(name, "TRANSFORM");
     ASSERT_TRUE(latest);
