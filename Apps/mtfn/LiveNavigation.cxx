@@ -376,6 +376,7 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
                      {"registration_seconds", r.seconds},
                      {"shot_to_ready_seconds", r.shotToReadySeconds},
                      {"worker_cpu_seconds", r.cpuSeconds},
+                     {"process_cpu_seconds", r.processCpuSeconds},
                      {"flags", r.flags},
                      {"notes", r.notes},
                      {"P", jsonfields::toJson(r.P)},

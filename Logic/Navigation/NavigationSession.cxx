@@ -19,10 +19,10 @@ namespace {
 
 double seconds(NavClock::duration d) { return std::chrono::duration<double>(d).count(); }
 
-/// CPU time of the calling thread, s.
-double threadCpuSeconds() {
+/// CPU time of the calling thread (CLOCK_THREAD_CPUTIME_ID) or of the process, s.
+double cpuSeconds(clockid_t clock) {
   timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  clock_gettime(clock, &t);
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
@@ -111,6 +111,7 @@ NavigationSession::NavigationSession(NavigationConfig config, std::shared_ptr<co
     throw InputError("navigation: monitor i0 and gamma must be positive");
   if ((config_.tipInTool - config_.shaftInTool).norm() < 1e-9)
     throw InputError("navigation: tool tip and shaft point coincide");
+  if (config_.warmThreads < 0) throw InputError("navigation: warm registration threads must be >= 0 (0 = all cores)");
   config_.registration.threads = 1;
   worker_ = std::thread([this] { work(); });
 }
@@ -279,7 +280,7 @@ void NavigationSession::work() {
 }
 
 void NavigationSession::processShot(Job& job) {
-  const double cpu0 = threadCpuSeconds();
+  const double cpu0 = cpuSeconds(CLOCK_THREAD_CPUTIME_ID), processCpu0 = cpuSeconds(CLOCK_PROCESS_CPUTIME_ID);
   ShotReport rep;
   rep.index = job.index;
   rep.senderTime = job.frame.senderTime;
@@ -327,7 +328,8 @@ void NavigationSession::processShot(Job& job) {
   };
   auto finish = [&] {
     rep.shotToReadySeconds = seconds(NavClock::now() - job.frame.received);
-    rep.cpuSeconds = threadCpuSeconds() - cpu0;
+    rep.cpuSeconds = cpuSeconds(CLOCK_THREAD_CPUTIME_ID) - cpu0;
+    rep.processCpuSeconds = cpuSeconds(CLOCK_PROCESS_CPUTIME_ID) - processCpu0;
     std::lock_guard<std::mutex> lock(mutex_);
     reports_.push_back(rep);
   };
@@ -403,6 +405,7 @@ void NavigationSession::processShot(Job& job) {
     ro.mask = frameMask(config_.frame, camera, cal->FGToSource);
     rep.warmStart = bool(lastGood);
     if (rep.warmStart) {
+      ro.threads = config_.warmThreads;
       ro.runCoarse = false;
       ro.fineHalfWidth = config_.warmHalfWidth;
       ro.fineMaxEvaluations = config_.warmMaxEvaluations;

@@ -81,10 +81,18 @@ struct NavigationConfig {
   /// A registration is suspect when its cost exceeds the absolute threshold, or this
   /// patient's earlier good costs' median by more than max(suspectMinMargin, suspectMads x MAD).
   double suspectAbsoluteCost = 0.35, suspectMinMargin = 0.05, suspectMads = 4;
-  FluoroCTRegistrationOptions registration; ///< threads forced to 1 (the loop keeps its core)
+  /// The cold registration's options; its threads are forced to 1 (a cold registration
+  /// takes seconds: the loop keeps its core).
+  FluoroCTRegistrationOptions registration;
   /// A warm start (a good earlier result exists): stage 1 skipped, stage 2's box narrowed to this.
   Vec6 warmHalfWidth = (Vec6() << 6 * M_PI / 180, 6 * M_PI / 180, 6 * M_PI / 180, 6, 6, 10).finished();
   long warmMaxEvaluations = 150;
+  /// Threads of a warm registration's DRRs and similarity (0 = all cores). A warm shot is
+  /// 30-50 level-4 evaluations of ~10 ms each whatever its box or cap (fewer, or a coarser
+  /// level, cost accuracy: Docs/Navigation.md "Warm re-registration"), so only splitting
+  /// each evaluation brings it under 0.3 s. The loop keeps up: it needs ~0.5 ms per tool
+  /// sample and, mostly asleep, is scheduled first when it wakes.
+  int warmThreads = 2;
 };
 
 /// Whether a registration's final cost is suspect: above the absolute threshold, or (with at
@@ -111,6 +119,10 @@ struct ShotReport {
   /// CPU time the worker thread spent on this shot (pose + registration), s: on a loaded
   /// machine the wall times above include waiting for a core, this does not.
   double cpuSeconds = 0;
+  /// The whole process's CPU time while the worker processed this shot, s: the worker and
+  /// the registration's helper threads (warmThreads), plus the little the navigation loop
+  /// and the network client took meanwhile.
+  double processCpuSeconds = 0;
   std::optional<Mat4> referenceToTracker; ///< matched by timestamp
   std::vector<std::string> flags, notes;
 };

@@ -114,13 +114,15 @@ TEST(IGTLNavigate, LoopbackSessionMatchesTheTruth) {
   int warm = 0;
   for (const auto& sh : rep["shots"]) {
     const bool first = sh["index"] == 0;
-    EXPECT_TRUE(sh["pose_ok"].get<bool>()) << sh.dump();
-    EXPECT_GE(sh["fiducials"].get<int>(), 12) << sh.dump();
     if (first) EXPECT_TRUE(sh["registered"].get<bool>() && !sh["warm_start"].get<bool>()) << sh.dump();
     if (!sh["registered"].get<bool>()) {
+      // Superseded by a newer shot, possibly before its pose was done (a loaded machine
+      // stretches the cold registration past the next shot's arrival).
       EXPECT_TRUE(sh["cancelled"].get<bool>()) << sh.dump();
       continue;
     }
+    EXPECT_TRUE(sh["pose_ok"].get<bool>()) << sh.dump();
+    EXPECT_GE(sh["fiducials"].get<int>(), 12) << sh.dump();
     EXPECT_EQ(sh["warm_start"].get<bool>(), !first);
     warm += !first;
     EXPECT_LT(sh["truth"]["patient_to_fg_error_at_target_mm"].get<double>(), 1.0) << sh.dump();

@@ -39,7 +39,7 @@ using Clock = std::chrono::steady_clock;
 
 struct BenchNavigateOptions {
   std::string out;
-  int settled = 800, restarts = 5;
+  int settled = 800, restarts = 5, warmThreads = NavigationConfig().warmThreads;
   double moveDeg = 8;
   bool json = false;
 };
@@ -153,20 +153,24 @@ void run(const BenchNavigateOptions& o) {
   c.initialPatientToFG = readInitPose(ss.init);
   c.target = ss.target;
   c.monitorGamma = ss.monitorGamma;
+  c.warmThreads = o.warmThreads;
   q.truth = readSessionTruth(ss.truth);
   q.ct = std::shared_ptr<const VolumeF>(&ct, [](const VolumeF*) {});
   const auto t0 = Clock::now();
   const LiveNavigationSummary s = navigateLive(q);
   const double wall = since(t0);
   server.stop();
-  std::vector<double> warmReady, warmRegistration, coldReady, warmCpu;
+  std::vector<double> warmReady, warmRegistration, coldReady, warmCpu, warmProcessCpu, warmEvaluations;
   for (const ShotReport& sh : s.shots) {
     if (!sh.registered) continue;
     (sh.warmStart ? warmReady : coldReady).push_back(sh.shotToReadySeconds);
     if (sh.warmStart) warmRegistration.push_back(sh.seconds);
     if (sh.warmStart) warmCpu.push_back(sh.cpuSeconds);
+    if (sh.warmStart) warmProcessCpu.push_back(sh.processCpuSeconds);
+    if (sh.warmStart) warmEvaluations.push_back(double(sh.evaluations));
   }
-  const Tail wr = tailOf(warmReady), wreg = tailOf(warmRegistration), cr = tailOf(coldReady), wcpu = tailOf(warmCpu);
+  const Tail wr = tailOf(warmReady), wreg = tailOf(warmRegistration), cr = tailOf(coldReady), wcpu = tailOf(warmCpu),
+             wpcpu = tailOf(warmProcessCpu), wev = tailOf(warmEvaluations);
   const auto [connect, message] = reconnection(o.restarts);
   const double cpu = processCpuMs() - cpu0;
 
@@ -181,6 +185,9 @@ void run(const BenchNavigateOptions& o) {
                                 {"warm_shot_to_ready_s", j(wr)},
                                 {"warm_registration_s", j(wreg)},
                                 {"warm_worker_cpu_s", j(wcpu)},
+                                {"warm_process_cpu_s", j(wpcpu)},
+                                {"warm_evaluations", j(wev)},
+                                {"warm_threads", o.warmThreads},
                                 {"cold_shot_to_ready_s", j(cr)},
                                 {"reconnect_connected_s", j(connect)},
                                 {"reconnect_first_message_s", j(message)},
@@ -207,9 +214,11 @@ void run(const BenchNavigateOptions& o) {
       s.latencyBusyMs.max, s.latencyBusyMs.n);
   std::printf(
       "  warm re-registration after a %.0f deg C-arm move: shot on the monitor -> in use p50 %.3f max %.3f s, "
-      "the registration alone p50 %.3f max %.3f s, the worker's CPU time (pose + registration) p50 %.3f max %.3f s "
-      "(%zu)  [goal <= 0.3 s]; cold first shot %.2f s\n",
-      o.moveDeg, wr.p50, wr.max, wreg.p50, wreg.max, wcpu.p50, wcpu.max, wr.n, cr.p50);
+      "the registration alone p50 %.3f max %.3f s (%.0f evaluations p50, %d threads), the worker thread's CPU time "
+      "(pose + registration) p50 %.3f max %.3f s, the process's meanwhile p50 %.3f max %.3f s (%zu)  [goal <= 0.3 s]; "
+      "cold first shot %.2f s\n",
+      o.moveDeg, wr.p50, wr.max, wreg.p50, wreg.max, wev.p50, o.warmThreads, wcpu.p50, wcpu.max, wpcpu.p50, wpcpu.max,
+      wr.n, cr.p50);
   std::printf(
       "  reconnection after a server restart: listening -> connected p50 %.3f max %.3f s, -> first message "
       "p50 %.3f max %.3f s (%zu restarts)  [goal <= 1 s]\n",
@@ -230,6 +239,9 @@ void addBenchNavigate(CLI::App& bench) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   sub->add_option("--move", o->moveDeg, "C-arm move between shots, deg")->capture_default_str();
+  sub->add_option("--warm-threads", o->warmThreads, "Threads of a warm re-registration's DRRs (0 = all cores)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   sub->add_flag("--json", o->json, "One JSON line on stdout; logs on stderr");
   sub->callback([o] { run(*o); });
 }

@@ -29,7 +29,7 @@ struct NavigateOptions {
   int port = 18944;
   std::string tool = "NeedleToTracker", reference = "ReferenceToTracker", image = "Image_Reference", projection = "dlt";
   std::vector<double> target;
-  int stopAfterSettled = 0;
+  int stopAfterSettled = 0, warmThreads = NavigationConfig().warmThreads;
   double duration = 10, idleStop = 0, gamma = 1, i0 = 255, timeOffset = 0, overlayEvery = 1.0;
   bool json = false;
 };
@@ -85,6 +85,7 @@ void run(const NavigateOptions& o) {
   cfg.monitorI0 = o.i0;
   cfg.trackerTimeOffset = o.timeOffset;
   cfg.pnpProjection = o.projection == "pnp";
+  cfg.warmThreads = o.warmThreads;
   if (!o.layout.empty()) cfg.layout = readMonitorLayout(o.layout);
   if (!o.truth.empty()) q.truth = readSessionTruth(o.truth);
   if (!o.ct.empty()) {
@@ -182,6 +183,10 @@ void addNavigateCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--overlay-every", o->overlayEvery, "Seconds between overlay PNGs")->capture_default_str();
+  cmd->add_option("--warm-threads", o->warmThreads,
+                  "Threads of a warm re-registration's DRRs (0 = all cores; the cold first one runs on one)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_flag("--json", o->json, "The report as one JSON line on stdout");
   cmd->callback([o] { run(*o); });
