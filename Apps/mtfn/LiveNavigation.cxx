@@ -381,7 +381,9 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
                      {"notes", r.notes},
                      {"P", jsonfields::toJson(r.P)},
                      {"FGToSource", jsonfields::toJson(r.FGToSource)},
-                     {"PatientToSource", jsonfields::toJson(r.patientToSource)}};
+                     {"PatientToSource", jsonfields::toJson(r.patientToSource)},
+                     {"PatientToFGInUse", jsonfields::toJson(r.patientToFGInUse)},
+                     {"fused_registrations", r.fusedCount}};
     if (r.sidReadMm) j["sid_read_mm"] = *r.sidReadMm;
     if (truth && r.poseOk && !r.cancelled) {
       const SessionTruth::Shot& ts = truth->shotAt(r.senderTime);
@@ -392,6 +394,8 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
                      rotationAngle((p2fg * invertRigid(truth->patientToFG)).topLeftCorner<3, 3>()) * 180 / M_PI},
                     {"patient_to_fg_error_at_target_mm",
                      (transformPoint(p2fg, at) - transformPoint(truth->patientToFG, at)).norm()},
+                    {"in_use_error_at_target_mm",
+                     (transformPoint(r.patientToFGInUse, at) - transformPoint(truth->patientToFG, at)).norm()},
                     {"start_error_at_target_mm",
                      (transformPoint(cfg.initialPatientToFG, at) - transformPoint(truth->patientToFG, at)).norm()},
                     {"pose_rotation_deg",

@@ -46,6 +46,19 @@ cv::Mat grey(const cv::Mat& image) {
   return g;
 }
 
+/// The mean of rigid transforms: translations averaged, the rotation the chordal mean (the
+/// rotation nearest the averaged matrices), which for the ~0.1 degree spread of
+/// registrations is the mean rotation to far below what matters.
+Mat4 meanRigid(const std::vector<Mat4>& transforms) {
+  Mat3 r = Mat3::Zero();
+  Vec3 t = Vec3::Zero();
+  for (const Mat4& m : transforms) {
+    r += m.topLeftCorner<3, 3>();
+    t += m.topRightCorner<3, 1>();
+  }
+  return makeRigid(nearestRotation(r / double(transforms.size())), t / double(transforms.size()));
+}
+
 void addFlag(std::vector<std::string>& flags, const std::string& f) {
   if (std::find(flags.begin(), flags.end(), f) == flags.end()) flags.push_back(f);
 }
@@ -111,6 +124,8 @@ NavigationSession::NavigationSession(NavigationConfig config, std::shared_ptr<co
     throw InputError("navigation: monitor i0 and gamma must be positive");
   if ((config_.tipInTool - config_.shaftInTool).norm() < 1e-9)
     throw InputError("navigation: tool tip and shaft point coincide");
+  if (config_.fusedRegistrations < 1)
+    throw InputError("navigation: fusedRegistrations must be >= 1 (1: the latest registration alone)");
   if (config_.warmThreads < 0) throw InputError("navigation: warm registration threads must be >= 0 (0 = all cores)");
   config_.registration.threads = 1;
   worker_ = std::thread([this] { work(); });
@@ -311,13 +326,17 @@ void NavigationSession::processShot(Job& job) {
   std::optional<Mat4> lastGood;
   std::vector<double> goodCosts;
   std::optional<Mat4> lastReference;
+  std::vector<Mat4> stillEstimates;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     previous = calibration_;
     lastGood = lastGoodPatientToFG_;
     goodCosts = goodCosts_;
     lastReference = lastShotReference_;
+    stillEstimates = stillEstimates_;
   }
+  rep.patientToFGInUse = lastGood.value_or(config_.initialPatientToFG);
+  rep.fusedCount = int(stillEstimates.size());
   auto cal = std::make_shared<Calibration>();
   cal->shot = job.index;
   cal->frameSenderTime = job.frame.senderTime;
@@ -450,15 +469,24 @@ void NavigationSession::processShot(Job& job) {
           addFlag(rep.flags, "frame_or_patient_moved");
           rep.notes.push_back("the patient moved " + std::to_string(mm) + " mm, " + std::to_string(deg) +
                               " deg against the frame");
+          stillEstimates.clear(); // the earlier shots show the patient where it was
         }
       }
-      next->patientToSource = r.patientToSource;
+      stillEstimates.push_back(patientToFG);
+      if (int(stillEstimates.size()) > config_.fusedRegistrations)
+        stillEstimates.erase(stillEstimates.begin(), stillEstimates.end() - std::ptrdiff_t(config_.fusedRegistrations));
+      rep.patientToFGInUse = meanRigid(stillEstimates);
+      rep.fusedCount = int(stillEstimates.size());
+      // Eq. 2 needs only T_Patient^FG = (T_FG^Source)^-1 T_Patient^Source: this shot's
+      // source frame with the fused patient pose.
+      next->patientToSource = cal->FGToSource * rep.patientToFGInUse;
       next->flags = rep.flags;
       std::lock_guard<std::mutex> lock(mutex_);
       goodCosts_.push_back(r.cost);
-      lastGoodPatientToFG_ = patientToFG;
+      lastGoodPatientToFG_ = rep.patientToFGInUse;
+      stillEstimates_ = stillEstimates;
     }
-    rep.patientToSource = next->patientToSource;
+    rep.patientToSource = suspect ? next->patientToSource : r.patientToSource; // the registration's own
     publish(next);
   } else {
     rep.patientToSource = cal->patientToSource;

@@ -78,6 +78,14 @@ struct NavigationConfig {
   /// one by more than this, or the new shot's fiducials off the last pose's projection
   /// while the C-arm reads unchanged: "frame_or_patient_moved".
   double patientMovedMm = 3, patientMovedDeg = 2;
+  /// The patient pose in the frame that Eq. 2 uses (T_Patient^FG; Eq. 2 needs nothing else
+  /// of a shot): the mean of the last fusedRegistrations good registrations since the
+  /// patient last moved (1: the latest alone). One view fixes the pose across the beam to a
+  /// fraction of a pixel but along it only to tenths of a mm, and its PnP pose (T_FG^Source)
+  /// adds its own error there: ~0.5 mm at the target on the simulated AP shot, which the
+  /// registration study's metrics (of T_Patient^Source) never see. The shots of a still
+  /// patient err independently, so their mean is closer (Docs/Navigation.md "Accuracy").
+  int fusedRegistrations = 8;
   /// A registration is suspect when its cost exceeds the absolute threshold, or this
   /// patient's earlier good costs' median by more than max(suspectMinMargin, suspectMads x MAD).
   double suspectAbsoluteCost = 0.35, suspectMinMargin = 0.05, suspectMads = 4;
@@ -90,9 +98,9 @@ struct NavigationConfig {
   /// Threads of a warm registration's DRRs and similarity (0 = all cores). A warm shot is
   /// 30-50 level-4 evaluations of ~10 ms each whatever its box or cap (fewer, or a coarser
   /// level, cost accuracy: Docs/Navigation.md "Warm re-registration"), so only splitting
-  /// each evaluation brings it under 0.3 s. The loop keeps up: it needs ~0.5 ms per tool
-  /// sample and, mostly asleep, is scheduled first when it wakes.
-  int warmThreads = 2;
+  /// each evaluation brings it under 0.3 s; but each split starts threads of its own,
+  /// which on a loaded machine wait for a core, so 1 by default.
+  int warmThreads = 1;
 };
 
 /// Whether a registration's final cost is suspect: above the absolute threshold, or (with at
@@ -113,6 +121,11 @@ struct ShotReport {
   Mat4 FGToSource = Mat4::Identity();
   bool registered = false, warmStart = false, cancelled = false;
   Mat4 patientToSource = Mat4::Identity(); ///< the registration's, or FGToSource x last good PatientToFG
+  /// T_Patient^FG in use after this shot (Eq. 2): the mean over the still patient's good
+  /// registrations (NavigationConfig::fusedRegistrations), and how many it averages (0: none,
+  /// the carried or initial pose).
+  Mat4 patientToFGInUse = Mat4::Identity();
+  int fusedCount = 0;
   double cost = 0, seconds = 0, poseSeconds = 0;
   long evaluations = 0;
   double shotToReadySeconds = 0; ///< shot frame received -> calibration in use
@@ -189,7 +202,8 @@ private:
   NavigationState last_;
   std::vector<ShotReport> reports_;
   std::vector<double> goodCosts_;
-  std::optional<Mat4> lastGoodPatientToFG_;
+  std::optional<Mat4> lastGoodPatientToFG_; // the fused estimate (stillEstimates_' mean)
+  std::vector<Mat4> stillEstimates_;        // good T_Patient^FG since the patient last moved, newest last
   std::optional<Mat4> lastShotReference_;
   std::thread worker_;
 };

@@ -11,6 +11,7 @@
 #include "IO/CaseIO.h"
 #include "IO/PlusSequence.h"
 #include "IO/PlusSequenceImages.h"
+#include "Navigation/NavigationSession.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -126,13 +127,18 @@ TEST(IGTLNavigate, LoopbackSessionMatchesTheTruth) {
     EXPECT_EQ(sh["warm_start"].get<bool>(), !first);
     warm += !first;
     EXPECT_LT(sh["truth"]["patient_to_fg_error_at_target_mm"].get<double>(), 1.0) << sh.dump();
+    // Eq. 2's patient pose: the mean over the registrations so far (the patient is still).
+    EXPECT_EQ(sh["fused_registrations"].get<int>(), std::min(warm + 1, NavigationConfig().fusedRegistrations))
+        << sh.dump();
+    EXPECT_LT(sh["truth"]["in_use_error_at_target_mm"].get<double>(), 1.0) << sh.dump();
     EXPECT_GT(sh["truth"]["start_error_at_target_mm"].get<double>(), 2.0) << "init.json starts off the truth";
     std::printf(
         "[ figure ] shot %d: %d fiducials, %s registration %.3f s (shot -> ready %.3f s), error at the "
-        "target %.3f mm\n",
+        "target %.3f mm, of the mean in use %.3f mm\n",
         sh["index"].get<int>(), sh["fiducials"].get<int>(), first ? "cold" : "warm",
         sh["registration_seconds"].get<double>(), sh["shot_to_ready_seconds"].get<double>(),
-        sh["truth"]["patient_to_fg_error_at_target_mm"].get<double>());
+        sh["truth"]["patient_to_fg_error_at_target_mm"].get<double>(),
+        sh["truth"]["in_use_error_at_target_mm"].get<double>());
   }
   EXPECT_GE(warm, 1) << "a warm re-registration after the C-arm moved";
 
