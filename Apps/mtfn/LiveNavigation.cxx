@@ -20,6 +20,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -256,6 +257,12 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
   const auto start = NavClock::now();
   client.start();
   std::vector<double> latency, latencyBusy, err3d, err2dPx, err2dMm;
+  struct TruthUpdate { // what the error split needs, computed once the shots' P are known
+    int shot;
+    Vec3 tipFG;
+    Mat4 fgToSource;
+  };
+  std::vector<TruthUpdate> truthUpdates;
   std::vector<TipPathSample> path;
   std::optional<NavigationState> lastState;
   double nextOverlay = 0;
@@ -306,6 +313,7 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
         // 2D: the shot's P is in use as soon as its pose is; 3D also needs its registration.
         err2dPx.push_back(e2);
         err2dMm.push_back(e2mm);
+        truthUpdates.push_back({st.shot, transformPoint(truth->patientToFG, tip), shot.FGToSource});
         ps.error2dMm = e2mm;
         if (!st.hasFlag("registration_pending")) {
           err3d.push_back(e3);
@@ -343,6 +351,42 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
   sum.tipError2dPx = tailOf(err2dPx);
   sum.tipError2dMm = tailOf(err2dMm);
   sum.shots = session.shotReports();
+  if (truth) {
+    // Eq. 1's error split, and the pose's share on the roadmap experiment's needles.
+    std::map<int, const ShotReport*> byIndex;
+    for (const ShotReport& r : sum.shots)
+      if (r.poseOk && !r.cancelled) byIndex[r.index] = &r;
+    auto detectorMm = [&](const Mat34& P, const Vec3& x, const Vec2& truePx) {
+      const Vec3 h = P * x.homogeneous();
+      return (h.head<2>() / h.z() - truePx).cwiseProduct(cfg.carm.pixelSpacing).norm();
+    };
+    const Mat4 calibrated = cfg.trackerToFG * invertRigid(truth->trackerToFG); // true FG -> what the chain sees
+    std::vector<double> poseShare, calibrationShare, grid;
+    for (const TruthUpdate& u : truthUpdates) {
+      const auto it = byIndex.find(u.shot);
+      if (it == byIndex.end()) continue;
+      const Vec2 truePx = cam.project(u.fgToSource, u.tipFG);
+      poseShare.push_back(detectorMm(it->second->P, u.tipFG, truePx));
+      calibrationShare.push_back(
+          detectorMm(cam.projectionMatrix(u.fgToSource), transformPoint(calibrated, u.tipFG), truePx));
+    }
+    for (const auto& [index, r] : byIndex) {
+      const Mat4 trueFGToSource = truth->shotAt(r->senderTime).FGToSource;
+      double total = 0;
+      int n = 0;
+      for (double x : {-40.0, 0.0, 40.0})
+        for (double y : {-40.0, 0.0, 40.0})
+          for (double z : {40.0, 90.0, 140.0}) {
+            const Vec3 p(x, y, z);
+            total += detectorMm(r->P, p, cam.project(trueFGToSource, p));
+            ++n;
+          }
+      grid.push_back(total / n);
+    }
+    sum.tipError2dPoseMm = tailOf(poseShare);
+    sum.tipError2dCalibrationMm = tailOf(calibrationShare);
+    sum.roadmapGridPoseMm = tailOf(grid);
+  }
   sum.finalFlags = session.state().flags;
 
   // The slices through the last tip.
@@ -426,6 +470,9 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
     summary["tip_error_3d_mm"] = tailJson(sum.tipError3dMm);
     summary["tip_error_2d_px"] = tailJson(sum.tipError2dPx);
     summary["tip_error_2d_mm"] = tailJson(sum.tipError2dMm);
+    summary["tip_error_2d_pose_share_mm"] = tailJson(sum.tipError2dPoseMm);
+    summary["tip_error_2d_calibration_share_mm"] = tailJson(sum.tipError2dCalibrationMm);
+    summary["roadmap_needles_pose_share_mm"] = tailJson(sum.roadmapGridPoseMm);
   }
   if (!o.record.empty()) {
     ScopedTimer t("record " + o.record);

@@ -69,6 +69,12 @@ struct LiveNavigationSummary {
   /// registration_pending, a shot in use): the Eq. 2 tip (mm) and the Eq. 1 tip (px, and mm
   /// at the detector).
   Tail tipError3dMm, tipError2dPx, tipError2dMm;
+  /// Eq. 1's error split (mm at the detector, over the same updates): the pose's share (the
+  /// shot's P on the true tip, as if TrackerToFG were exact) and the calibration's (the
+  /// shot's true camera on the tip through the calibrated TrackerToFG); and the pose's share
+  /// on the roadmap experiment's needles (tips 40-140 mm above the frame within +-40 mm,
+  /// Docs/Experiments-Pose.md), one value per posed shot.
+  Tail tipError2dPoseMm, tipError2dCalibrationMm, roadmapGridPoseMm;
   uint64_t connects = 0, badCrc = 0, malformed = 0, messages = 0;
   size_t recordedMessages = 0;
   std::string poseLog, report, plot;

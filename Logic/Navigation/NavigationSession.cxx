@@ -3,6 +3,7 @@
 #include "Core/Error.h"
 #include "Monitor/MonitorCrop.h"
 #include "Monitor/OverlayReader.h"
+#include "Navigation/TaskPairRunner.h"
 #include "Pose/CArmPoseEstimator.h"
 #include "Registration/CaseRegistration.h"
 #include "Registration/FrameMask.h"
@@ -108,6 +109,7 @@ struct NavigationSession::Job {
 
 struct NavigationSession::Prepared {
   std::optional<LevelVolumes> volumes;
+  std::unique_ptr<TaskPairRunner> pair; // warmThreads 2: the DRR halves' helper
   Vec3 ctCentre{0, 0, 0};
   std::unique_ptr<OverlayReader> ocr;
 };
@@ -126,7 +128,8 @@ NavigationSession::NavigationSession(NavigationConfig config, std::shared_ptr<co
     throw InputError("navigation: tool tip and shaft point coincide");
   if (config_.fusedRegistrations < 1)
     throw InputError("navigation: fusedRegistrations must be >= 1 (1: the latest registration alone)");
-  if (config_.warmThreads < 0) throw InputError("navigation: warm registration threads must be >= 0 (0 = all cores)");
+  if (config_.warmThreads != 1 && config_.warmThreads != 2)
+    throw InputError("navigation: warm registration threads must be 1 or 2");
   config_.registration.threads = 1;
   worker_ = std::thread([this] { work(); });
 }
@@ -424,7 +427,11 @@ void NavigationSession::processShot(Job& job) {
     ro.mask = frameMask(config_.frame, camera, cal->FGToSource);
     rep.warmStart = bool(lastGood);
     if (rep.warmStart) {
-      ro.threads = config_.warmThreads;
+      if (config_.warmThreads == 2) {
+        if (!prepared_->pair) prepared_->pair = std::make_unique<TaskPairRunner>();
+        TaskPairRunner* pair = prepared_->pair.get();
+        ro.fineCastPair = [pair](const std::function<void()>& a, const std::function<void()>& b) { pair->run(a, b); };
+      }
       ro.runCoarse = false;
       ro.fineHalfWidth = config_.warmHalfWidth;
       ro.fineMaxEvaluations = config_.warmMaxEvaluations;

@@ -95,12 +95,13 @@ struct NavigationConfig {
   /// A warm start (a good earlier result exists): stage 1 skipped, stage 2's box narrowed to this.
   Vec6 warmHalfWidth = (Vec6() << 6 * M_PI / 180, 6 * M_PI / 180, 6 * M_PI / 180, 6, 6, 10).finished();
   long warmMaxEvaluations = 150;
-  /// Threads of a warm registration's DRRs and similarity (0 = all cores). A warm shot is
-  /// 30-50 level-4 evaluations of ~10 ms each whatever its box or cap (fewer, or a coarser
-  /// level, cost accuracy: Docs/Navigation.md "Warm re-registration"), so only splitting
-  /// each evaluation brings it under 0.3 s; but each split starts threads of its own,
-  /// which on a loaded machine wait for a core, so 1 by default.
-  int warmThreads = 1;
+  /// Threads of a warm registration, 1 or 2: with 2, each DRR is cast in two halves, one on
+  /// the worker, one on a persistent helper (TaskPairRunner). A warm shot is 30-50 level-4
+  /// evaluations of ~10 ms each whatever its box or cap (fewer, or a coarser level, cost
+  /// accuracy: Docs/Navigation.md "Warm re-registration"), so only splitting each brings it
+  /// toward 0.3 s. The loop keeps up: it needs ~0.5 ms per tool sample and, mostly asleep,
+  /// is scheduled promptly when it wakes.
+  int warmThreads = 2;
 };
 
 /// Whether a registration's final cost is suspect: above the absolute threshold, or (with at

@@ -136,7 +136,8 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
   // Stage 2: BOBYQA at the fine level, the frame recomputed at the coarse result.
   if (o.runFine) {
     const auto t2 = Clock::now();
-    const RegistrationLevel fine(fixedFull, volumes, o.fineLevel, o.fineRadius, o.fineWeighting, o.mask, threads);
+    const RegistrationLevel fine(fixedFull, volumes, o.fineLevel, o.fineRadius, o.fineWeighting, o.mask, threads,
+                                 o.fineCastPair);
     const FineStageResult f = runFineStage(fine, centrePatient, res.patientToSource, fineStageOptions(o),
                                            control.part(share.search + share.coarse, 1));
     res.fineEvaluations = f.evaluations;

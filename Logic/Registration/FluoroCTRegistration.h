@@ -15,6 +15,7 @@
 #include "DRR/LevelVolumes.h"
 #include "Geometry/ImageLevels.h" // fixedImageAtLevel, maskAtLevel (the level rule)
 #include "Registration/PoseParameterization.h"
+#include "Registration/RegistrationLevel.h" // TaskPair
 #include "Similarity/ImageSimilarity.h"
 
 #include <opencv2/core.hpp>
@@ -80,6 +81,10 @@ struct FluoroCTRegistrationOptions {
   /// Optional CV_8UC1 full-resolution mask (!= 0 = used), down-sampled per level.
   cv::Mat mask;
   int threads = 0; ///< 0 = all cores
+  /// When set, the fine stage casts each DRR in two halves as its two tasks (the live
+  /// navigation's warm re-registration on a persistent helper thread, Docs/Navigation.md),
+  /// instead of with `threads`.
+  TaskPair fineCastPair;
 };
 
 struct FluoroCTRegistrationResult {

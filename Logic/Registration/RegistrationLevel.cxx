@@ -12,7 +12,8 @@ namespace mtfn {
 
 RegistrationLevel::RegistrationLevel(const cv::Mat& fixedFull, const LevelVolumes& volumes, int level, int radius,
                                      PatchGradNccOptions::PatchWeighting weighting, const cv::Mat& maskFull,
-                                     int metricThreads) {
+                                     int metricThreads, TaskPair castPair)
+    : pair_(std::move(castPair)) {
   k_ = level;
   camera_ = volumes.camera(level);
   volume_ = &volumes.volume(level);
@@ -36,9 +37,33 @@ RegistrationLevel::RegistrationLevel(const cv::Mat& fixedFull, const LevelVolume
               cv::BORDER_CONSTANT, cv::Scalar(255));
   }
   metric_ = std::make_unique<PatchGradNcc>(fixed, po);
+  if (pair_) {
+    // Two windows of the level camera (the principal point moved with the rows): the same
+    // rays as the whole image's, so the halves make up its DRR.
+    const int h = camera_.height(), split = h / 2;
+    const int rows[3] = {0, split, h};
+    for (int k = 0; k < 2; ++k) {
+      Half& half = halves_[k];
+      half.begin = rows[k];
+      half.end = rows[k + 1];
+      half.camera = CArmCamera(camera_.width(), half.end - half.begin, camera_.sid(), camera_.pixelSpacing(),
+                               camera_.principalPoint() - Vec2(0, half.begin));
+      half.cast = cast_;
+      half.cast.threads = 1;
+      if (!cast_.mask.empty()) half.cast.mask = cast_.mask.rowRange(half.begin, half.end).clone();
+    }
+  }
 }
 
 double RegistrationLevel::cost(const Mat4& pose, cv::Mat& drr, int castThreads) const {
+  if (pair_) {
+    drr.create(camera_.height(), camera_.width(), CV_32F);
+    cv::Mat upper = drr.rowRange(halves_[0].begin, halves_[0].end),
+            lower = drr.rowRange(halves_[1].begin, halves_[1].end); // castDrr writes into these rows
+    pair_([&] { castDrr(*volume_, halves_[0].camera, pose, halves_[0].cast, upper); },
+          [&] { castDrr(*volume_, halves_[1].camera, pose, halves_[1].cast, lower); });
+    return metric_->cost(drr);
+  }
   RayCastOptions o = cast_;
   o.threads = castThreads;
   castDrr(*volume_, camera_, pose, o, drr);

@@ -10,10 +10,14 @@
 
 #include <opencv2/core.hpp>
 
+#include <functional>
 #include <memory>
 #include <vector>
 
 namespace mtfn {
+
+/// Runs two tasks at once and returns when both are done (Navigation/TaskPairRunner.h).
+using TaskPair = std::function<void(const std::function<void()>&, const std::function<void()>&)>;
 
 class RegistrationLevel {
 public:
@@ -22,8 +26,11 @@ public:
   /// one similarity evaluation (1 where whole DRRs run in parallel). Throws InputError when
   /// the fixed image at the level does not fit the level's camera, the mask is not CV_8UC1,
   /// or the level is not prepared in `volumes`.
+  /// `castPair`, when set: cost() casts the DRR's upper and lower halves as its two tasks
+  /// (each single-threaded), instead of with castThreads.
   RegistrationLevel(const cv::Mat& fixedFull, const LevelVolumes& volumes, int level, int patchRadius,
-                    PatchGradNccOptions::PatchWeighting weighting, const cv::Mat& maskFull, int metricThreads);
+                    PatchGradNccOptions::PatchWeighting weighting, const cv::Mat& maskFull, int metricThreads,
+                    TaskPair castPair = {});
 
   int level() const { return k_; }
   const CArmCamera& camera() const { return camera_; }
@@ -40,6 +47,13 @@ private:
   const AttenuationVolume* volume_ = nullptr;
   RayCastOptions cast_;
   std::unique_ptr<PatchGradNcc> metric_;
+  TaskPair pair_;
+  struct Half {
+    CArmCamera camera; ///< the level camera's rows [begin, end)
+    RayCastOptions cast;
+    int begin = 0, end = 0;
+  };
+  Half halves_[2];
 };
 
 } // namespace mtfn

@@ -193,6 +193,10 @@ void run(const BenchNavigateOptions& o) {
                                 {"reconnect_first_message_s", j(message)},
                                 {"tip_error_3d_mm", j(s.tipError3dMm)},
                                 {"tip_error_2d_px", j(s.tipError2dPx)},
+                                {"tip_error_2d_mm_mean", s.tipError2dMm.mean},
+                                {"tip_error_2d_pose_share_mm_mean", s.tipError2dPoseMm.mean},
+                                {"tip_error_2d_calibration_share_mm_mean", s.tipError2dCalibrationMm.mean},
+                                {"roadmap_needles_pose_share_mm_mean", s.roadmapGridPoseMm.mean},
                                 {"move_deg", o.moveDeg},
                                 {"shots", s.shots.size()},
                                 {"settled_updates", s.settledUpdates},
@@ -223,8 +227,11 @@ void run(const BenchNavigateOptions& o) {
       "  reconnection after a server restart: listening -> connected p50 %.3f max %.3f s, -> first message "
       "p50 %.3f max %.3f s (%zu restarts)  [goal <= 1 s]\n",
       connect.p50, connect.max, message.p50, message.max, message.n);
-  std::printf("  tip error against the truth: 3D p50 %.3f max %.3f mm; 2D p50 %.2f max %.2f px\n", s.tipError3dMm.p50,
-              s.tipError3dMm.max, s.tipError2dPx.p50, s.tipError2dPx.max);
+  std::printf(
+      "  tip error against the truth: 3D p50 %.3f max %.3f mm; 2D p50 %.2f max %.2f px, mean %.3f mm at the detector "
+      "(the pose's share %.3f mm, the calibration's %.3f mm; the pose on the roadmap experiment's needles %.3f mm)\n",
+      s.tipError3dMm.p50, s.tipError3dMm.max, s.tipError2dPx.p50, s.tipError2dPx.max, s.tipError2dMm.mean,
+      s.tipError2dPoseMm.mean, s.tipError2dCalibrationMm.mean, s.roadmapGridPoseMm.mean);
   std::printf("  CPU %.0f ms in all\n", cpu);
 }
 
@@ -239,9 +246,9 @@ void addBenchNavigate(CLI::App& bench) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   sub->add_option("--move", o->moveDeg, "C-arm move between shots, deg")->capture_default_str();
-  sub->add_option("--warm-threads", o->warmThreads, "Threads of a warm re-registration's DRRs (0 = all cores)")
+  sub->add_option("--warm-threads", o->warmThreads, "Threads of a warm re-registration, 1 or 2")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(1, 2));
   sub->add_flag("--json", o->json, "One JSON line on stdout; logs on stderr");
   sub->callback([o] { run(*o); });
 }

@@ -135,7 +135,11 @@ void liveNavigation(const std::filesystem::path& out, const std::string& torsoPa
   std::cout << "   tip along the path Eq. 2 (3D, CT mm) error p50 " << f(s.tipError3dMm.p50, 2) << " mm, max "
             << f(s.tipError3dMm.max, 2) << " mm over " << s.tipError3dMm.n << " updates; Eq. 1 (2D) p50 "
             << f(s.tipError2dPx.p50, 2) << " px (" << f(s.tipError2dMm.p50, 2) << " mm at the detector), max "
-            << f(s.tipError2dPx.max, 2) << " px\n"
+            << f(s.tipError2dPx.max, 2) << " px; Eq. 1's mean " << f(s.tipError2dMm.mean, 2)
+            << " mm at the detector splits into the pose's share " << f(s.tipError2dPoseMm.mean, 2)
+            << " mm and the calibration's " << f(s.tipError2dCalibrationMm.mean, 2)
+            << " mm; the pose on the roadmap experiment's needles (40-140 mm above the frame) "
+            << f(s.roadmapGridPoseMm.mean, 2) << " mm\n"
             << "   latency           socket read -> Eq. 1/Eq. 2 updated: p50 " << f(s.latencyMs.p50, 2) << " ms, p99 "
             << f(s.latencyMs.p99, 2) << " ms (" << s.latencyMs.n << "); during a registration p50 "
             << f(s.latencyBusyMs.p50, 2) << " ms, p99 " << f(s.latencyBusyMs.p99, 2) << " ms (" << s.latencyBusyMs.n

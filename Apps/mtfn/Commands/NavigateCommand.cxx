@@ -121,7 +121,11 @@ void run(const NavigateOptions& o) {
       std::cout << "  tip error against the truth: 3D (Eq. 2) p50 " << fixed(s.tipError3dMm.p50, 3) << " mm, max "
                 << fixed(s.tipError3dMm.max, 3) << " mm (" << s.tipError3dMm.n << "); 2D (Eq. 1) p50 "
                 << fixed(s.tipError2dPx.p50, 2) << " px = " << fixed(s.tipError2dMm.p50, 3)
-                << " mm at the detector, max " << fixed(s.tipError2dPx.max, 2) << " px (" << s.tipError2dPx.n << ")\n";
+                << " mm at the detector, max " << fixed(s.tipError2dPx.max, 2) << " px (" << s.tipError2dPx.n
+                << "); Eq. 1 mean " << fixed(s.tipError2dMm.mean, 3) << " mm: the pose's share "
+                << fixed(s.tipError2dPoseMm.mean, 3) << " mm, the calibration's "
+                << fixed(s.tipError2dCalibrationMm.mean, 3) << " mm; the pose on the roadmap experiment's needles "
+                << fixed(s.roadmapGridPoseMm.mean, 3) << " mm\n";
     std::cout << "  wrote " << s.poseLog << ", " << s.report << ", " << s.plot << ", overlays/ (" << s.overlays
               << "), reslices/ (" << s.reslices.size() << ")"
               << (o.record.empty() ? "" : ", " + o.record + " (" + std::to_string(s.recordedMessages) + " messages)")
@@ -184,9 +188,10 @@ void addNavigateCommand(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--overlay-every", o->overlayEvery, "Seconds between overlay PNGs")->capture_default_str();
   cmd->add_option("--warm-threads", o->warmThreads,
-                  "Threads of a warm re-registration's DRRs (0 = all cores; the cold first one runs on one)")
+                  "Threads of a warm re-registration, 1 or 2 (2: each DRR in halves on the worker and a helper; the "
+                  "cold first one runs on one)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(1, 2));
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_flag("--json", o->json, "The report as one JSON line on stdout");
   cmd->callback([o] { run(*o); });
