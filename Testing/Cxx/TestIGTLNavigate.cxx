@@ -218,8 +218,10 @@ TEST(IGTLNavigate, LoopbackSessionMatchesTheTruth) {
       EXPECT_NEAR(std::stod(row.at("target_mm")), (tip - target).norm(), 2e-3) << "distance to the target";
   }
   EXPECT_GE(n3d, 300) << "settled updates along the path";
-  // The goal is 1 mm along the path: the median meets it; the maximum, 0.8-1.06 mm over the
-  // runs of 2026-12-18 (it depends on which shots the timing lets register), is held to 1.5.
+  // The goal is 1 mm along the path: the median meets it; the maximum, 0.88-0.99 mm over the
+  // runs of 2026-12-18 with the fused patient pose (0.8-1.06 mm before), is the cold
+  // registration's alone before the second shot is registered (Docs/Navigation.md
+  // "Accuracy"): no margin, so it is held to 1.5.
   EXPECT_LE(median3d(), 1.0) << "Eq. 2 tip against the truth, median mm";
   EXPECT_LE(worst3d, 1.5) << "Eq. 2 tip against the truth, mm";
   EXPECT_LE(uMin, 0.0) << "the settled updates start at the entry";

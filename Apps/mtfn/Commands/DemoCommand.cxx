@@ -127,6 +127,10 @@ void liveNavigation(const std::filesystem::path& out, const std::string& torsoPa
                           2) +
                         " mm (init.json) ")
           << "to " << f(err, 2) << " mm off the truth at the target";
+      if (sh.fusedCount > 1)
+        std::cout << " (the mean of " << sh.fusedCount << " in use: "
+                  << f((transformPoint(sh.patientToFGInUse, at) - transformPoint(q.truth->patientToFG, at)).norm(), 2)
+                  << " mm)";
     }
     if (sh.cancelled) std::cout << "; cancelled by a newer shot";
     for (const auto& fl : sh.flags) std::cout << " [" << fl << "]";
