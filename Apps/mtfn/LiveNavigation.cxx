@@ -21,6 +21,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -252,7 +253,16 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
   client.start();
   // Bounded, whatever the session's length (Docs/BadInput.md "Soak"): the pose log on disk holds every row.
   TailAccumulator latency, latencyBusy, err3d, err2dPx, err2dMm;
+  // Eq. 1's error split (with a truth): the pose's share (the P in use on the true tip) and
+  // the calibration's (the true camera on the tip as the calibrated chain places it).
+  TailAccumulator poseShare, calibrationShare;
   TipPathDecimator path;
+  auto detectorMm = [&](const Mat34& P, const Vec3& x, const Vec2& truePx) {
+    const Vec3 h = P * x.homogeneous();
+    return (h.head<2>() / h.z() - truePx).cwiseProduct(cfg.carm.pixelSpacing).norm();
+  };
+  // true FG -> what the chain sees
+  const Mat4 calibrated = truth ? Mat4(cfg.trackerToFG * invertRigid(truth->trackerToFG)) : Mat4::Identity();
   std::optional<NavigationState> lastState;
   double nextOverlay = 0;
   const CArmCamera cam = cfg.carm.camera();
@@ -302,6 +312,9 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
         // 2D: the shot's P is in use as soon as its pose is; 3D also needs its registration.
         err2dPx.add(e2);
         err2dMm.add(e2mm);
+        const Vec3 tipFG = transformPoint(truth->patientToFG, tip);
+        poseShare.add(detectorMm(st.P, tipFG, uv));
+        calibrationShare.add(detectorMm(cam.projectionMatrix(shot.FGToSource), transformPoint(calibrated, tipFG), uv));
         ps.error2dMm = e2mm;
         if (!st.hasFlag("registration_pending")) {
           err3d.add(e3);
@@ -339,6 +352,29 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
   sum.tipError2dPx = err2dPx.tail();
   sum.tipError2dMm = err2dMm.tail();
   sum.shots = session.shotReports();
+  if (truth) {
+    // Eq. 1's error split, and the pose's share on the roadmap experiment's needles.
+    std::map<int, const ShotReport*> byIndex;
+    for (const ShotReport& r : sum.shots)
+      if (r.poseOk && !r.cancelled) byIndex[r.index] = &r;
+    std::vector<double> grid;
+    for (const auto& [index, r] : byIndex) {
+      const Mat4 trueFGToSource = truth->shotAt(r->senderTime).FGToSource;
+      double total = 0;
+      int n = 0;
+      for (double x : {-40.0, 0.0, 40.0})
+        for (double y : {-40.0, 0.0, 40.0})
+          for (double z : {40.0, 90.0, 140.0}) {
+            const Vec3 p(x, y, z);
+            total += detectorMm(r->P, p, cam.project(trueFGToSource, p));
+            ++n;
+          }
+      grid.push_back(total / n);
+    }
+    sum.tipError2dPoseMm = poseShare.tail();
+    sum.tipError2dCalibrationMm = calibrationShare.tail();
+    sum.roadmapGridPoseMm = tailOf(grid);
+  }
   sum.finalFlags = session.state().flags;
 
   // The slices through the last tip.
@@ -372,11 +408,14 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
                      {"registration_seconds", r.seconds},
                      {"shot_to_ready_seconds", r.shotToReadySeconds},
                      {"worker_cpu_seconds", r.cpuSeconds},
+                     {"process_cpu_seconds", r.processCpuSeconds},
                      {"flags", r.flags},
                      {"notes", r.notes},
                      {"P", jsonfields::toJson(r.P)},
                      {"FGToSource", jsonfields::toJson(r.FGToSource)},
-                     {"PatientToSource", jsonfields::toJson(r.patientToSource)}};
+                     {"PatientToSource", jsonfields::toJson(r.patientToSource)},
+                     {"PatientToFGInUse", jsonfields::toJson(r.patientToFGInUse)},
+                     {"fused_registrations", r.fusedCount}};
     if (r.sidReadMm) j["sid_read_mm"] = *r.sidReadMm;
     if (truth && r.poseOk && !r.cancelled) {
       const SessionTruth::Shot& ts = truth->shotAt(r.senderTime);
@@ -387,6 +426,8 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
                      rotationAngle((p2fg * invertRigid(truth->patientToFG)).topLeftCorner<3, 3>()) * 180 / M_PI},
                     {"patient_to_fg_error_at_target_mm",
                      (transformPoint(p2fg, at) - transformPoint(truth->patientToFG, at)).norm()},
+                    {"in_use_error_at_target_mm",
+                     (transformPoint(r.patientToFGInUse, at) - transformPoint(truth->patientToFG, at)).norm()},
                     {"start_error_at_target_mm",
                      (transformPoint(cfg.initialPatientToFG, at) - transformPoint(truth->patientToFG, at)).norm()},
                     {"pose_rotation_deg",
@@ -417,6 +458,9 @@ LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
     summary["tip_error_3d_mm"] = tailJson(sum.tipError3dMm);
     summary["tip_error_2d_px"] = tailJson(sum.tipError2dPx);
     summary["tip_error_2d_mm"] = tailJson(sum.tipError2dMm);
+    summary["tip_error_2d_pose_share_mm"] = tailJson(sum.tipError2dPoseMm);
+    summary["tip_error_2d_calibration_share_mm"] = tailJson(sum.tipError2dCalibrationMm);
+    summary["roadmap_needles_pose_share_mm"] = tailJson(sum.roadmapGridPoseMm);
   }
   if (!o.record.empty()) {
     ScopedTimer t("record " + o.record);

@@ -3,6 +3,7 @@
 #include "Core/Error.h"
 #include "Monitor/MonitorCrop.h"
 #include "Monitor/OverlayReader.h"
+#include "Navigation/TaskPairRunner.h"
 #include "Pose/CArmPoseEstimator.h"
 #include "Registration/CaseRegistration.h"
 #include "Registration/FrameMask.h"
@@ -19,10 +20,10 @@ namespace {
 
 double seconds(NavClock::duration d) { return std::chrono::duration<double>(d).count(); }
 
-/// CPU time of the calling thread, s.
-double threadCpuSeconds() {
+/// CPU time of the calling thread (CLOCK_THREAD_CPUTIME_ID) or of the process, s.
+double cpuSeconds(clockid_t clock) {
   timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  clock_gettime(clock, &t);
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
@@ -44,6 +45,19 @@ cv::Mat grey(const cv::Mat& image) {
   cv::Mat g;
   cv::cvtColor(image, g, image.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
   return g;
+}
+
+/// The mean of rigid transforms: translations averaged, the rotation the chordal mean (the
+/// rotation nearest the averaged matrices), which for the ~0.1 degree spread of
+/// registrations is the mean rotation to far below what matters.
+Mat4 meanRigid(const std::vector<Mat4>& transforms) {
+  Mat3 r = Mat3::Zero();
+  Vec3 t = Vec3::Zero();
+  for (const Mat4& m : transforms) {
+    r += m.topLeftCorner<3, 3>();
+    t += m.topRightCorner<3, 1>();
+  }
+  return makeRigid(nearestRotation(r / double(transforms.size())), t / double(transforms.size()));
 }
 
 void addFlag(std::vector<std::string>& flags, const std::string& f) {
@@ -95,6 +109,7 @@ struct NavigationSession::Job {
 
 struct NavigationSession::Prepared {
   std::optional<LevelVolumes> volumes;
+  std::unique_ptr<TaskPairRunner> pair; // warmThreads 2: the DRR halves' helper
   Vec3 ctCentre{0, 0, 0};
   std::unique_ptr<OverlayReader> ocr;
 };
@@ -111,6 +126,10 @@ NavigationSession::NavigationSession(NavigationConfig config, std::shared_ptr<co
     throw InputError("navigation: monitor i0 and gamma must be positive");
   if ((config_.tipInTool - config_.shaftInTool).norm() < 1e-9)
     throw InputError("navigation: tool tip and shaft point coincide");
+  if (config_.fusedRegistrations < 1)
+    throw InputError("navigation: fusedRegistrations must be >= 1 (1: the latest registration alone)");
+  if (config_.warmThreads != 1 && config_.warmThreads != 2)
+    throw InputError("navigation: warm registration threads must be 1 or 2");
   config_.registration.threads = 1;
   worker_ = std::thread([this] { work(); });
 }
@@ -193,6 +212,7 @@ NavigationState NavigationSession::compute(const TrackerSample& s,
   st.haveCalibration = true;
   st.shot = cal->shot;
   st.frameSenderTime = cal->frameSenderTime;
+  st.P = cal->P;
   st.eq1 = projectTool(cal->P, config_.trackerToFG, s.toolToTracker, config_.tipInTool, config_.shaftInTool);
   st.eq2 = toolInPatient(toolToPatient(cal->patientToSource, cal->FGToSource, config_.trackerToFG, s.toolToTracker),
                          config_.tipInTool, config_.shaftInTool, config_.target);
@@ -279,7 +299,7 @@ void NavigationSession::work() {
 }
 
 void NavigationSession::processShot(Job& job) {
-  const double cpu0 = threadCpuSeconds();
+  const double cpu0 = cpuSeconds(CLOCK_THREAD_CPUTIME_ID), processCpu0 = cpuSeconds(CLOCK_PROCESS_CPUTIME_ID);
   ShotReport rep;
   rep.index = job.index;
   rep.senderTime = job.frame.senderTime;
@@ -310,13 +330,17 @@ void NavigationSession::processShot(Job& job) {
   std::optional<Mat4> lastGood;
   std::vector<double> goodCosts;
   std::optional<Mat4> lastReference;
+  std::vector<Mat4> stillEstimates;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     previous = calibration_;
     lastGood = lastGoodPatientToFG_;
     goodCosts = goodCosts_;
     lastReference = lastShotReference_;
+    stillEstimates = stillEstimates_;
   }
+  rep.patientToFGInUse = lastGood.value_or(config_.initialPatientToFG);
+  rep.fusedCount = int(stillEstimates.size());
   auto cal = std::make_shared<Calibration>();
   cal->shot = job.index;
   cal->frameSenderTime = job.frame.senderTime;
@@ -327,7 +351,8 @@ void NavigationSession::processShot(Job& job) {
   };
   auto finish = [&] {
     rep.shotToReadySeconds = seconds(NavClock::now() - job.frame.received);
-    rep.cpuSeconds = threadCpuSeconds() - cpu0;
+    rep.cpuSeconds = cpuSeconds(CLOCK_THREAD_CPUTIME_ID) - cpu0;
+    rep.processCpuSeconds = cpuSeconds(CLOCK_PROCESS_CPUTIME_ID) - processCpu0;
     std::lock_guard<std::mutex> lock(mutex_);
     reports_.push_back(rep);
   };
@@ -403,6 +428,11 @@ void NavigationSession::processShot(Job& job) {
     ro.mask = frameMask(config_.frame, camera, cal->FGToSource);
     rep.warmStart = bool(lastGood);
     if (rep.warmStart) {
+      if (config_.warmThreads == 2) {
+        if (!prepared_->pair) prepared_->pair = std::make_unique<TaskPairRunner>();
+        TaskPairRunner* pair = prepared_->pair.get();
+        ro.fineCastPair = [pair](const std::function<void()>& a, const std::function<void()>& b) { pair->run(a, b); };
+      }
       ro.runCoarse = false;
       ro.fineHalfWidth = config_.warmHalfWidth;
       ro.fineMaxEvaluations = config_.warmMaxEvaluations;
@@ -447,15 +477,24 @@ void NavigationSession::processShot(Job& job) {
           addFlag(rep.flags, "frame_or_patient_moved");
           rep.notes.push_back("the patient moved " + std::to_string(mm) + " mm, " + std::to_string(deg) +
                               " deg against the frame");
+          stillEstimates.clear(); // the earlier shots show the patient where it was
         }
       }
-      next->patientToSource = r.patientToSource;
+      stillEstimates.push_back(patientToFG);
+      if (int(stillEstimates.size()) > config_.fusedRegistrations)
+        stillEstimates.erase(stillEstimates.begin(), stillEstimates.end() - std::ptrdiff_t(config_.fusedRegistrations));
+      rep.patientToFGInUse = meanRigid(stillEstimates);
+      rep.fusedCount = int(stillEstimates.size());
+      // Eq. 2 needs only T_Patient^FG = (T_FG^Source)^-1 T_Patient^Source: this shot's
+      // source frame with the fused patient pose.
+      next->patientToSource = cal->FGToSource * rep.patientToFGInUse;
       next->flags = rep.flags;
       std::lock_guard<std::mutex> lock(mutex_);
       goodCosts_.push_back(r.cost);
-      lastGoodPatientToFG_ = patientToFG;
+      lastGoodPatientToFG_ = rep.patientToFGInUse;
+      stillEstimates_ = stillEstimates;
     }
-    rep.patientToSource = next->patientToSource;
+    rep.patientToSource = suspect ? next->patientToSource : r.patientToSource; // the registration's own
     publish(next);
   } else {
     rep.patientToSource = cal->patientToSource;

@@ -78,13 +78,30 @@ struct NavigationConfig {
   /// one by more than this, or the new shot's fiducials off the last pose's projection
   /// while the C-arm reads unchanged: "frame_or_patient_moved".
   double patientMovedMm = 3, patientMovedDeg = 2;
+  /// The patient pose in the frame that Eq. 2 uses (T_Patient^FG; Eq. 2 needs nothing else
+  /// of a shot): the mean of the last fusedRegistrations good registrations since the
+  /// patient last moved (1: the latest alone). One view fixes the pose across the beam to a
+  /// fraction of a pixel but along it only to tenths of a mm, and its PnP pose (T_FG^Source)
+  /// adds its own error there: ~0.5 mm at the target on the simulated AP shot, which the
+  /// registration study's metrics (of T_Patient^Source) never see. The shots of a still
+  /// patient err independently, so their mean is closer (Docs/Navigation.md "Accuracy").
+  int fusedRegistrations = 8;
   /// A registration is suspect when its cost exceeds the absolute threshold, or this
   /// patient's earlier good costs' median by more than max(suspectMinMargin, suspectMads x MAD).
   double suspectAbsoluteCost = 0.35, suspectMinMargin = 0.05, suspectMads = 4;
-  FluoroCTRegistrationOptions registration; ///< threads forced to 1 (the loop keeps its core)
+  /// The cold registration's options; its threads are forced to 1 (a cold registration
+  /// takes seconds: the loop keeps its core).
+  FluoroCTRegistrationOptions registration;
   /// A warm start (a good earlier result exists): stage 1 skipped, stage 2's box narrowed to this.
   Vec6 warmHalfWidth = (Vec6() << 6 * M_PI / 180, 6 * M_PI / 180, 6 * M_PI / 180, 6, 6, 10).finished();
   long warmMaxEvaluations = 150;
+  /// Threads of a warm registration, 1 or 2: with 2, each DRR is cast in two halves, one on
+  /// the worker, one on a persistent helper (TaskPairRunner). A warm shot is 30-50 level-4
+  /// evaluations of ~10 ms each whatever its box or cap (fewer, or a coarser level, cost
+  /// accuracy: Docs/Navigation.md "Warm re-registration"), so only splitting each brings it
+  /// toward 0.3 s. The loop keeps up: it needs ~0.5 ms per tool sample and, mostly asleep,
+  /// is scheduled promptly when it wakes.
+  int warmThreads = 2;
 };
 
 /// Whether a registration's final cost is suspect: above the absolute threshold, or (with at
@@ -105,12 +122,21 @@ struct ShotReport {
   Mat4 FGToSource = Mat4::Identity();
   bool registered = false, warmStart = false, cancelled = false;
   Mat4 patientToSource = Mat4::Identity(); ///< the registration's, or FGToSource x last good PatientToFG
+  /// T_Patient^FG in use after this shot (Eq. 2): the mean over the still patient's good
+  /// registrations (NavigationConfig::fusedRegistrations), and how many it averages (0: none,
+  /// the carried or initial pose).
+  Mat4 patientToFGInUse = Mat4::Identity();
+  int fusedCount = 0;
   double cost = 0, seconds = 0, poseSeconds = 0;
   long evaluations = 0;
   double shotToReadySeconds = 0; ///< shot frame received -> calibration in use
   /// CPU time the worker thread spent on this shot (pose + registration), s: on a loaded
   /// machine the wall times above include waiting for a core, this does not.
   double cpuSeconds = 0;
+  /// The whole process's CPU time while the worker processed this shot, s: the worker and
+  /// the registration's helper threads (warmThreads), plus the little the navigation loop
+  /// and the network client took meanwhile.
+  double processCpuSeconds = 0;
   std::optional<Mat4> referenceToTracker; ///< matched by timestamp
   std::vector<std::string> flags, notes;
 };
@@ -120,8 +146,9 @@ struct NavigationState {
   bool haveCalibration = false, haveTool = false;
   int shot = -1; ///< the shot whose calibration is in use
   double toolSenderTime = 0, frameSenderTime = 0;
-  ProjectedTool eq1; ///< 2D roadmap, px of the fluoro image
-  ToolInPatient eq2; ///< tip in the CT (Patient mm), direction, target distance
+  ProjectedTool eq1;       ///< 2D roadmap, px of the fluoro image
+  Mat34 P = Mat34::Zero(); ///< the projection Eq. 1 used: px of the fluoro image from FG mm
+  ToolInPatient eq2;       ///< tip in the CT (Patient mm), direction, target distance
   std::array<ReslicePlane, 4> planes;
   std::vector<std::string> flags; ///< sorted, unique
   bool hasFlag(const std::string& f) const;
@@ -177,7 +204,8 @@ private:
   NavigationState last_;
   std::vector<ShotReport> reports_;
   std::vector<double> goodCosts_;
-  std::optional<Mat4> lastGoodPatientToFG_;
+  std::optional<Mat4> lastGoodPatientToFG_; // the fused estimate (stillEstimates_' mean)
+  std::vector<Mat4> stillEstimates_;        // good T_Patient^FG since the patient last moved, newest last
   std::optional<Mat4> lastShotReference_;
   std::thread worker_;
 };

@@ -11,6 +11,7 @@
 #include "IO/CaseIO.h"
 #include "IO/PlusSequence.h"
 #include "IO/PlusSequenceImages.h"
+#include "Navigation/NavigationSession.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -114,23 +115,30 @@ TEST(IGTLNavigate, LoopbackSessionMatchesTheTruth) {
   int warm = 0;
   for (const auto& sh : rep["shots"]) {
     const bool first = sh["index"] == 0;
-    EXPECT_TRUE(sh["pose_ok"].get<bool>()) << sh.dump();
-    EXPECT_GE(sh["fiducials"].get<int>(), 12) << sh.dump();
     if (first) EXPECT_TRUE(sh["registered"].get<bool>() && !sh["warm_start"].get<bool>()) << sh.dump();
     if (!sh["registered"].get<bool>()) {
+      // Superseded by a newer shot, possibly before its pose was done (a loaded machine
+      // stretches the cold registration past the next shot's arrival).
       EXPECT_TRUE(sh["cancelled"].get<bool>()) << sh.dump();
       continue;
     }
+    EXPECT_TRUE(sh["pose_ok"].get<bool>()) << sh.dump();
+    EXPECT_GE(sh["fiducials"].get<int>(), 12) << sh.dump();
     EXPECT_EQ(sh["warm_start"].get<bool>(), !first);
     warm += !first;
     EXPECT_LT(sh["truth"]["patient_to_fg_error_at_target_mm"].get<double>(), 1.0) << sh.dump();
+    // Eq. 2's patient pose: the mean over the registrations so far (the patient is still).
+    EXPECT_EQ(sh["fused_registrations"].get<int>(), std::min(warm + 1, NavigationConfig().fusedRegistrations))
+        << sh.dump();
+    EXPECT_LT(sh["truth"]["in_use_error_at_target_mm"].get<double>(), 1.0) << sh.dump();
     EXPECT_GT(sh["truth"]["start_error_at_target_mm"].get<double>(), 2.0) << "init.json starts off the truth";
     std::printf(
         "[ figure ] shot %d: %d fiducials, %s registration %.3f s (shot -> ready %.3f s), error at the "
-        "target %.3f mm\n",
+        "target %.3f mm, of the mean in use %.3f mm\n",
         sh["index"].get<int>(), sh["fiducials"].get<int>(), first ? "cold" : "warm",
         sh["registration_seconds"].get<double>(), sh["shot_to_ready_seconds"].get<double>(),
-        sh["truth"]["patient_to_fg_error_at_target_mm"].get<double>());
+        sh["truth"]["patient_to_fg_error_at_target_mm"].get<double>(),
+        sh["truth"]["in_use_error_at_target_mm"].get<double>());
   }
   EXPECT_GE(warm, 1) << "a warm re-registration after the C-arm moved";
 
@@ -210,8 +218,10 @@ TEST(IGTLNavigate, LoopbackSessionMatchesTheTruth) {
       EXPECT_NEAR(std::stod(row.at("target_mm")), (tip - target).norm(), 2e-3) << "distance to the target";
   }
   EXPECT_GE(n3d, 300) << "settled updates along the path";
-  // The goal is 1 mm along the path: the median meets it; the maximum, 0.8-1.06 mm over the
-  // runs of 2026-12-18 (it depends on which shots the timing lets register), is held to 1.5.
+  // The goal is 1 mm along the path: the median meets it; the maximum, 0.88-0.99 mm over the
+  // runs of 2026-12-18 with the fused patient pose (0.8-1.06 mm before), is the cold
+  // registration's alone before the second shot is registered (Docs/Navigation.md
+  // "Accuracy"): no margin, so it is held to 1.5.
   EXPECT_LE(median3d(), 1.0) << "Eq. 2 tip against the truth, median mm";
   EXPECT_LE(worst3d, 1.5) << "Eq. 2 tip against the truth, mm";
   EXPECT_LE(uMin, 0.0) << "the settled updates start at the entry";

@@ -39,7 +39,7 @@ using Clock = std::chrono::steady_clock;
 
 struct BenchNavigateOptions {
   std::string out;
-  int settled = 800, restarts = 5;
+  int settled = 800, restarts = 5, warmThreads = NavigationConfig().warmThreads;
   double moveDeg = 8;
   bool json = false;
 };
@@ -153,20 +153,24 @@ void run(const BenchNavigateOptions& o) {
   c.initialPatientToFG = readInitPose(ss.init);
   c.target = ss.target;
   c.monitorGamma = ss.monitorGamma;
+  c.warmThreads = o.warmThreads;
   q.truth = readSessionTruth(ss.truth);
   q.ct = std::shared_ptr<const VolumeF>(&ct, [](const VolumeF*) {});
   const auto t0 = Clock::now();
   const LiveNavigationSummary s = navigateLive(q);
   const double wall = since(t0);
   server.stop();
-  std::vector<double> warmReady, warmRegistration, coldReady, warmCpu;
+  std::vector<double> warmReady, warmRegistration, coldReady, warmCpu, warmProcessCpu, warmEvaluations;
   for (const ShotReport& sh : s.shots) {
     if (!sh.registered) continue;
     (sh.warmStart ? warmReady : coldReady).push_back(sh.shotToReadySeconds);
     if (sh.warmStart) warmRegistration.push_back(sh.seconds);
     if (sh.warmStart) warmCpu.push_back(sh.cpuSeconds);
+    if (sh.warmStart) warmProcessCpu.push_back(sh.processCpuSeconds);
+    if (sh.warmStart) warmEvaluations.push_back(double(sh.evaluations));
   }
-  const Tail wr = tailOf(warmReady), wreg = tailOf(warmRegistration), cr = tailOf(coldReady), wcpu = tailOf(warmCpu);
+  const Tail wr = tailOf(warmReady), wreg = tailOf(warmRegistration), cr = tailOf(coldReady), wcpu = tailOf(warmCpu),
+             wpcpu = tailOf(warmProcessCpu), wev = tailOf(warmEvaluations);
   const auto [connect, message] = reconnection(o.restarts);
   const double cpu = processCpuMs() - cpu0;
 
@@ -181,11 +185,18 @@ void run(const BenchNavigateOptions& o) {
                                 {"warm_shot_to_ready_s", j(wr)},
                                 {"warm_registration_s", j(wreg)},
                                 {"warm_worker_cpu_s", j(wcpu)},
+                                {"warm_process_cpu_s", j(wpcpu)},
+                                {"warm_evaluations", j(wev)},
+                                {"warm_threads", o.warmThreads},
                                 {"cold_shot_to_ready_s", j(cr)},
                                 {"reconnect_connected_s", j(connect)},
                                 {"reconnect_first_message_s", j(message)},
                                 {"tip_error_3d_mm", j(s.tipError3dMm)},
                                 {"tip_error_2d_px", j(s.tipError2dPx)},
+                                {"tip_error_2d_mm_mean", s.tipError2dMm.mean},
+                                {"tip_error_2d_pose_share_mm_mean", s.tipError2dPoseMm.mean},
+                                {"tip_error_2d_calibration_share_mm_mean", s.tipError2dCalibrationMm.mean},
+                                {"roadmap_needles_pose_share_mm_mean", s.roadmapGridPoseMm.mean},
                                 {"move_deg", o.moveDeg},
                                 {"shots", s.shots.size()},
                                 {"settled_updates", s.settledUpdates},
@@ -207,15 +218,20 @@ void run(const BenchNavigateOptions& o) {
       s.latencyBusyMs.max, s.latencyBusyMs.n);
   std::printf(
       "  warm re-registration after a %.0f deg C-arm move: shot on the monitor -> in use p50 %.3f max %.3f s, "
-      "the registration alone p50 %.3f max %.3f s, the worker's CPU time (pose + registration) p50 %.3f max %.3f s "
-      "(%zu)  [goal <= 0.3 s]; cold first shot %.2f s\n",
-      o.moveDeg, wr.p50, wr.max, wreg.p50, wreg.max, wcpu.p50, wcpu.max, wr.n, cr.p50);
+      "the registration alone p50 %.3f max %.3f s (%.0f evaluations p50, %d threads), the worker thread's CPU time "
+      "(pose + registration) p50 %.3f max %.3f s, the process's meanwhile p50 %.3f max %.3f s (%zu)  [goal <= 0.3 s]; "
+      "cold first shot %.2f s\n",
+      o.moveDeg, wr.p50, wr.max, wreg.p50, wreg.max, wev.p50, o.warmThreads, wcpu.p50, wcpu.max, wpcpu.p50, wpcpu.max,
+      wr.n, cr.p50);
   std::printf(
       "  reconnection after a server restart: listening -> connected p50 %.3f max %.3f s, -> first message "
       "p50 %.3f max %.3f s (%zu restarts)  [goal <= 1 s]\n",
       connect.p50, connect.max, message.p50, message.max, message.n);
-  std::printf("  tip error against the truth: 3D p50 %.3f max %.3f mm; 2D p50 %.2f max %.2f px\n", s.tipError3dMm.p50,
-              s.tipError3dMm.max, s.tipError2dPx.p50, s.tipError2dPx.max);
+  std::printf(
+      "  tip error against the truth: 3D p50 %.3f max %.3f mm; 2D p50 %.2f max %.2f px, mean %.3f mm at the detector "
+      "(the pose's share %.3f mm, the calibration's %.3f mm; the pose on the roadmap experiment's needles %.3f mm)\n",
+      s.tipError3dMm.p50, s.tipError3dMm.max, s.tipError2dPx.p50, s.tipError2dPx.max, s.tipError2dMm.mean,
+      s.tipError2dPoseMm.mean, s.tipError2dCalibrationMm.mean, s.roadmapGridPoseMm.mean);
   std::printf("  CPU %.0f ms in all\n", cpu);
 }
 
@@ -230,6 +246,9 @@ void addBenchNavigate(CLI::App& bench) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   sub->add_option("--move", o->moveDeg, "C-arm move between shots, deg")->capture_default_str();
+  sub->add_option("--warm-threads", o->warmThreads, "Threads of a warm re-registration, 1 or 2")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 2));
   sub->add_flag("--json", o->json, "One JSON line on stdout; logs on stderr");
   sub->callback([o] { run(*o); });
 }
