@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 
 namespace mtfn {
 namespace {
@@ -30,18 +31,6 @@ struct Line {
   Vec2 normal() const { return {std::cos(theta), std::sin(theta)}; }
   Vec2 along() const { return {-std::sin(theta), std::cos(theta)}; }
 };
-
-/// Bilinear sample with the image edge as "no value".
-bool sample(const cv::Mat& L, const cv::Mat& ignore, double x, double y, float& out) {
-  const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
-  if (x0 < 0 || y0 < 0 || x0 + 1 >= L.cols || y0 + 1 >= L.rows) return false;
-  if (!ignore.empty() && (ignore.at<uchar>(y0, x0) || ignore.at<uchar>(y0 + 1, x0 + 1))) return false;
-  const float fx = float(x - x0), fy = float(y - y0);
-  const float* r0 = L.ptr<float>(y0);
-  const float* r1 = L.ptr<float>(y0 + 1);
-  out = (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
-  return true;
-}
 
 /// The band |d| <= half around a line sampled on an (s, d) grid: s in 1 px steps over the
 /// part of the line inside the image, d in `step` px. NaN where no value.
@@ -82,12 +71,28 @@ Band sampleBand(const cv::Mat& L, const cv::Mat& ignore, const Line& line, doubl
   b.s0 = std::ceil(lo);
   b.rows = int((std::floor(hi) - b.s0) / rowStep) + 1;
   b.v.assign(size_t(b.rows) * b.cols, std::numeric_limits<float>::quiet_NaN());
+  // sample() inlined by hand with the image's pointers hoisted (this loop runs over every
+  // candidate line's band: most of the search's time).
+  const bool useIgnore = !ignore.empty();
+  const uchar* ig = useIgnore ? ignore.data : nullptr;
+  const size_t igStep = useIgnore ? ignore.step[0] : 0;
+  const uchar* base = L.data;
+  const size_t step0 = L.step[0];
+  const int maxX = L.cols - 1, maxY = L.rows - 1;
+  const double nx = n.x(), ny = n.y();
   for (int r = 0; r < b.rows; ++r) {
     const Vec2 c = p0 + b.s(r) * e;
+    float* out = &b.v[size_t(r) * b.cols];
     for (int k = 0; k < b.cols; ++k) {
-      const Vec2 p = c + b.d(k) * n;
-      float val;
-      if (sample(L, ignore, p.x(), p.y(), val)) b.v[size_t(r) * b.cols + k] = val;
+      const double d = b.d(k), x = c.x() + d * nx, y = c.y() + d * ny;
+      if (!(x >= 0 && y >= 0)) continue;  // (NaN too)
+      const int x0 = int(x), y0 = int(y); // floor for x, y >= 0
+      if (x0 >= maxX || y0 >= maxY) continue;
+      if (useIgnore && (ig[size_t(y0) * igStep + x0] || ig[size_t(y0 + 1) * igStep + x0 + 1])) continue;
+      const float fx = float(x - x0), fy = float(y - y0);
+      const float* r0 = reinterpret_cast<const float*>(base + size_t(y0) * step0) + x0;
+      const float* r1 = reinterpret_cast<const float*>(base + size_t(y0 + 1) * step0) + x0;
+      out[k] = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
     }
   }
   return b;
@@ -121,6 +126,7 @@ Chunk measureChunk(const Band& b, int r0, int r1, double w, const std::vector<do
   if (S < 10 || !(det > 0)) return ch;
   const double bb = (S * Svd - Sd * Sv) / det, aa = (Sv - bb * Sd) / S;
   std::vector<float> outer;
+  outer.reserve(size_t(r1 - r0) * b.cols);
   for (int r = r0; r < r1; ++r)
     for (int c = 0; c < b.cols; ++c) {
       const float v = b.at(r, c);
@@ -157,6 +163,259 @@ Chunk measureChunk(const Band& b, int r0, int r1, double w, const std::vector<do
   }
   ch.offset = mw > 0 ? m / mw : 0.0;
   return ch;
+}
+
+/// What a line must show to be a trace, in the pixels of the image it is followed on.
+struct FollowParams {
+  double w = 4, minLength = 80, snrMin = 6;
+  double pad = 4; ///< the band reaches 1.5 w + pad beyond the centre line
+  int chunkLen = 24, sub = 6;
+  /// The gates' tolerances (the defaults are the full-resolution ones; a prefilter on a
+  /// coarser level loosens them so that it never refuses what the full resolution takes).
+  double oddMax = 0.25, sideMax = 1.0, kinkMin = 0.3, wideMax = 0.5;
+};
+
+/// Follow one candidate line on `L`: chunks of rows along it, the stretches where the
+/// trace's template stands out, their averaged profile, centre and direction refined
+/// (twice); the stretch found, or none when a gate refuses it. `traces` (optional): the
+/// stretches already taken, which a duplicate of is refused.
+std::optional<CoilTrace> followLine(const cv::Mat& L, const cv::Mat& ignore, Line line, const FollowParams& prm,
+                                    const std::vector<CoilTrace>* traces) {
+  const double w = prm.w;
+  const double half = 1.5 * w + prm.pad, tplSigma = std::max(0.5, w / 2.5);
+  const int chunkLen = prm.chunkLen;
+  for (int pass = 0; pass < 3; ++pass) {
+    const int rs = 1, cl = chunkLen;
+    Band band = sampleBand(L, ignore, line, half, rs, rs == 2 ? 1.0 : 0.5);
+    if (band.rows < cl) return std::nullopt;
+    std::vector<double> templ(band.cols);
+    for (int c = 0; c < band.cols; ++c) templ[c] = std::exp(-0.5 * std::pow(band.d(c) / tplSigma, 2));
+    std::vector<Chunk> chunks;
+    for (int r = 0; r + cl / 2 <= band.rows; r += cl)
+      chunks.push_back(measureChunk(band, r, std::min(band.rows, r + cl), w, templ));
+    // Runs of chunks whose mean with their two neighbours stands 2.5 sigma out (behind the
+    // patient one chunk of a faint trace may not), bridging one weak chunk; the chunks
+    // that stand out alone (1) steer the centre line, the others (2) only extend the run.
+    std::vector<char> on(chunks.size());
+    for (size_t i = 0; i < chunks.size(); ++i) {
+      double a3 = 0, v3 = 0;
+      int n3 = 0;
+      for (size_t j = i == 0 ? 0 : i - 1; j <= std::min(chunks.size() - 1, i + 1); ++j, ++n3)
+        a3 += chunks[j].amplitude, v3 += std::pow(std::min(chunks[j].sigma, 1e3), 2);
+      const bool alone = chunks[i].amplitude > 2.5 * chunks[i].sigma;
+      on[i] = alone ? 1 : (a3 / n3 > 2.5 * std::sqrt(v3) / n3 && chunks[i].amplitude > 0) ? 2 : 0;
+    }
+    for (size_t i = 1; i + 1 < chunks.size(); ++i)
+      if (!on[i] && on[i - 1] && on[i + 1]) on[i] = 2;
+    // The longest run (others on the same line are found as their own peaks' lines).
+    size_t bestA = 0, bestB = 0;
+    for (size_t i = 0; i < chunks.size();) {
+      if (!on[i]) {
+        ++i;
+        continue;
+      }
+      size_t j = i;
+      while (j < chunks.size() && on[j]) ++j;
+      if (j - i > bestB - bestA) bestA = i, bestB = j;
+      i = j;
+    }
+    // A run ends where a chunk stands out alone: the neighbours' mean only bridges.
+    while (bestB > bestA && on[bestA] == 2) ++bestA;
+    while (bestB > bestA && on[bestB - 1] == 2) --bestB;
+    if (bestB == bestA) return std::nullopt;
+    const double len = double(chunks[bestB - 1].r1 - chunks[bestA].r0) * rs;
+    if (len < prm.minLength) return std::nullopt;
+    // Refine: the chunks' centroid offsets against s, a straight line through them.
+    double S = 0, Ss = 0, Sss = 0, So = 0, Sso = 0;
+    for (size_t i = bestA; i < bestB; ++i) {
+      const Chunk& ch = chunks[i];
+      if (on[i] != 1) continue;
+      const double s = band.s(0.5 * (ch.r0 + ch.r1)), wt = std::pow(ch.amplitude / ch.sigma, 2);
+      S += wt, Ss += wt * s, Sss += wt * s * s, So += wt * ch.offset, Sso += wt * s * ch.offset;
+    }
+    const double det = S * Sss - Ss * Ss;
+    double slope = 0, icpt = S > 0 ? So / S : 0.0;
+    if (det > 1e-9 * S * S) slope = (S * Sso - Ss * So) / det, icpt = (So - slope * Ss) / S;
+    if (pass < 2) {
+      // Offset d = icpt + slope s: rotate by -atan(slope) and shift.
+      const Vec2 n = line.normal(), e = line.along();
+      const Vec2 p = line.rho * n + icpt * n, dir = (e + slope * n).normalized();
+      Line next;
+      next.theta = std::atan2(dir.x(), -dir.y()); // normal = (dir.y, -dir.x) rotated: n = (cos, sin)
+      Vec2 nn(std::cos(next.theta), std::sin(next.theta));
+      if (nn.dot(n) < 0) next.theta += M_PI, nn = -nn;
+      next.rho = nn.dot(p);
+      if (!std::isfinite(next.theta) || !std::isfinite(next.rho)) return std::nullopt;
+      line = next;
+      continue;
+    }
+    // Final pass: the stretch's profile over all its chunks, its noise, the gates.
+    CoilTrace tr;
+    tr.profileStepPx = band.step;
+    std::vector<double> q(band.cols, 0.0);
+    std::vector<double> amps;
+    double sumW = 0;
+    for (size_t i = bestA; i < bestB; ++i) {
+      const Chunk& ch = chunks[i];
+      const double n = ch.r1 - ch.r0;
+      for (int c = 0; c < band.cols; ++c) q[c] += n * ch.q[c];
+      sumW += n;
+      amps.push_back(ch.amplitude);
+    }
+    for (double& v : q) v /= sumW;
+    // The profile's noise: the chunks' amplitude scatter over sqrt(count), or their own
+    // sigmas when the scatter is smaller (few chunks).
+    double ampMean = std::accumulate(amps.begin(), amps.end(), 0.0) / amps.size(), var = 0, sig2 = 0;
+    for (size_t i = bestA; i < bestB; ++i) {
+      var += std::pow(chunks[i].amplitude - ampMean, 2);
+      sig2 += std::pow(std::min(chunks[i].sigma, 1e3), 2);
+    }
+    const double nC = double(amps.size());
+    const double ampSigma = std::sqrt(std::max(var / std::max(1.0, nC - 1), sig2 / nC) / nC);
+    // Symmetric about the centre: an anatomy's step edge leaves an odd profile.
+    double even = 0, odd = 0, peak = 0;
+    const int mid = band.cols / 2;
+    for (int c = 0; c <= mid; ++c) {
+      const int m = band.cols - 1 - c;
+      if (std::abs(band.d(c)) > w) continue;
+      even += std::pow(0.5 * (q[c] + q[m]), 2);
+      odd += std::pow(0.5 * (q[c] - q[m]), 2);
+      peak = std::max(peak, 0.5 * (q[c] + q[m]));
+    }
+    tr.snr = ampMean / ampSigma;
+    if (!(tr.snr >= prm.snrMin) || !(odd < prm.oddMax * even) || !(peak > 0)) return std::nullopt;
+    // A trace returns to one background on both sides; a step edge (a vertebra's, a
+    // plate's) leaves two levels: lines fitted to each side's outer profile, met at d = 0.
+    // Likewise a kink (a plate's edge seen obliquely: a ramp meeting a flat) leaves two
+    // slopes: the sides' lines must agree in slope as well.
+    auto sideLine = [&](double sign, double& slope) {
+      double S0 = 0, S1 = 0, S2 = 0, T0 = 0, T1 = 0;
+      for (int c = 0; c < band.cols; ++c) {
+        const double d = band.d(c);
+        if (d * sign <= w) continue;
+        S0 += 1, S1 += d, S2 += d * d, T0 += q[c], T1 += q[c] * d;
+      }
+      const double det = S0 * S2 - S1 * S1;
+      slope = det > 0 ? (S0 * T1 - S1 * T0) / det : 0.0;
+      return det > 0 ? (T0 * S2 - T1 * S1) / det : 0.0;
+    };
+    double slopeR, slopeL;
+    const double atR = sideLine(1, slopeR), atL = sideLine(-1, slopeL);
+    // (The anatomy beside a faint trace tilts the sides by a good part of its peak; a
+    // kink tilts both away from the centre.)
+    const bool kink = slopeR * w < -prm.kinkMin * peak && slopeL * w > prm.kinkMin * peak;
+    if (!(std::abs(atR - atL) < prm.sideMax * peak) || kink) return std::nullopt;
+    // The ends at a finer step, sub-chunks of 6 rows (the chunks' 24 are too coarse for a
+    // loop's corner).
+    const int sub = prm.sub;
+    auto subAmp = [&](int r0) {
+      if (r0 < 0 || r0 + sub > band.rows) return -1e30;
+      return measureChunk(band, r0, r0 + sub, w, templ).amplitude;
+    };
+    int first = chunks[bestA].r0, last = chunks[bestB - 1].r1; // rows [first, last)
+    // The reference: the median chunk (an end chunk may be half off the trace).
+    std::vector<double> sortedAmps = amps;
+    std::nth_element(sortedAmps.begin(), sortedAmps.begin() + sortedAmps.size() / 2, sortedAmps.end());
+    const double half = 0.5 * sortedAmps[sortedAmps.size() / 2];
+    // Each end where the sum of (sub-chunk amplitude - threshold) from a point well
+    // inside the run is largest: a change point, robust to one noisy sub-chunk either way.
+    {
+      const int in0 = std::min(first + 2 * chunkLen, (first + last) / 2) / sub * sub;
+      const int in1 = std::max(last - 2 * chunkLen, (first + last) / 2) / sub * sub;
+      double acc = 0, best = 0;
+      int arg = in0;
+      for (int r = in0 - sub; r >= first - chunkLen; r -= sub) {
+        const double am = subAmp(r);
+        if (am < -1e29) break;
+        acc += am - half;
+        if (acc > best) best = acc, arg = r;
+      }
+      const int newFirst = arg;
+      acc = best = 0;
+      arg = in1;
+      for (int r = in1; r + sub <= last + chunkLen; r += sub) {
+        const double am = subAmp(r);
+        if (am < -1e29) break;
+        acc += am - half;
+        if (acc > best) best = acc, arg = r + sub;
+      }
+      first = newFirst;
+      last = arg;
+    }
+    if (last - first < prm.minLength) return std::nullopt;
+    // Wider around, the background must still be one line: four levels beside the trace
+    // (near and far on each side, averaged over the stretch) collinear to within half the
+    // trace's peak. A plate's edge seen obliquely is a ramp wider than the band, which
+    // the test above cannot see; a trace on a sloped anatomy passes.
+    {
+      const double wide = 6 * w + 1.5 * prm.pad;
+      const Band wb = sampleBand(L, ignore, line, wide);
+      double lv[4] = {0, 0, 0, 0}, ld[4] = {0, 0, 0, 0};
+      int ln[4] = {0, 0, 0, 0};
+      for (int r = std::max(0, first); r < std::min(last, wb.rows); ++r)
+        for (int c = 0; c < wb.cols; ++c) {
+          const float v = wb.at(r, c);
+          const double d = wb.d(c);
+          if (std::isnan(v)) continue;
+          const double ad = std::abs(d);
+          const int side = d < 0 ? 0 : 2;
+          int k = -1;
+          if (ad >= 3 * w) k = side == 0 ? 0 : 3;
+          else if (ad >= 1.5 * w) k = side == 0 ? 1 : 2;
+          if (k < 0) continue;
+          lv[k] += v, ld[k] += d, ++ln[k];
+        }
+      // Near the image's edge a far level may be missing: three suffice; fewer, no
+      // background to judge by, and the stretch is left alone.
+      int levels = 0;
+      double S0 = 0, S1 = 0, S2 = 0, T0 = 0, T1 = 0;
+      for (int k = 0; k < 4; ++k) {
+        if (ln[k] < 10 * (last - first) / 4) {
+          ln[k] = 0;
+          continue;
+        }
+        lv[k] /= ln[k], ld[k] /= ln[k];
+        S0 += 1, S1 += ld[k], S2 += ld[k] * ld[k], T0 += lv[k], T1 += lv[k] * ld[k];
+        ++levels;
+      }
+      if (levels < 3) return std::nullopt;
+      const double det = S0 * S2 - S1 * S1, slope = (S0 * T1 - S1 * T0) / det, icpt = (T0 - slope * S1) / S0;
+      double worstDev = 0;
+      for (int k = 0; k < 4; ++k)
+        if (ln[k]) worstDev = std::max(worstDev, std::abs(lv[k] - (icpt + slope * ld[k])));
+      if (!(worstDev < prm.wideMax * peak)) return std::nullopt;
+    }
+    // Already taken: a stretch on (nearly) the same line overlapping this one by half.
+    const Vec2 nn = line.normal(), ee = line.along();
+    const Vec2 A = line.rho * nn + (band.s0 + first) * ee, B = line.rho * nn + (band.s0 + last - 1) * ee;
+    bool duplicate = false;
+    static const std::vector<CoilTrace> none;
+    for (const CoilTrace& t : traces ? *traces : none) {
+      const Vec2 te = (t.b - t.a).normalized();
+      if (std::abs(te.dot(ee)) < std::cos(3 * M_PI / 180)) continue;
+      const Vec2 tn(te.y(), -te.x());
+      if (std::abs((A - t.a).dot(tn)) > w || std::abs((B - t.a).dot(tn)) > w) continue;
+      double s0 = (A - t.a).dot(te), s1 = (B - t.a).dot(te);
+      if (s0 > s1) std::swap(s0, s1);
+      const double overlap = std::min(s1, (t.b - t.a).norm()) - std::max(s0, 0.0);
+      if (overlap > 0.5 * std::min(s1 - s0, (t.b - t.a).norm())) duplicate = true;
+    }
+    if (duplicate) return std::nullopt;
+    // The rendered profile: the measured one within the trace (|d| <= w), tapered to 0
+    // over the next pixel (beyond it, only noise and background remain).
+    tr.profile.resize(band.cols);
+    for (int c = 0; c < band.cols; ++c) {
+      const double ad = std::abs(band.d(c));
+      const double taper = ad <= w ? 1.0 : ad >= w + 1 ? 0.0 : 1.0 - (ad - w);
+      tr.profile[c] = float(std::max(0.0, taper * q[c]));
+    }
+    tr.peak = peak;
+    const Vec2 n = line.normal(), e = line.along();
+    tr.a = line.rho * n + (band.s0 + first) * e;
+    tr.b = line.rho * n + (band.s0 + last - 1) * e;
+    return tr;
+  }
+  return std::nullopt;
 }
 
 } // namespace
@@ -285,10 +544,26 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
     peaks = kept;
   }
 
-  // 4. Each line at full resolution: chunks of rows along it, the stretches where the
-  // trace's template stands out, their averaged profile, centre and direction refined.
-  const double half = 1.5 * w + 4, tplSigma = std::max(0.5, w / 2.5);
-  const int chunkLen = 24;
+  // 4. Each line: first followed on level k with the gates loosened (a quarter of the
+  // samples: most candidate lines are noise or anatomy and end here), then, when it passes
+  // there, at full resolution from the same Hough line, where the stretch and its profile
+  // are measured. On the level a trace is k times narrower and its chunks hold k^2 fewer
+  // pixels of k times less noise: their amplitudes' significance is the same.
+  FollowParams full;
+  full.w = w;
+  full.minLength = o.minLengthPx;
+  full.snrMin = o.minProfileSnr;
+  FollowParams coarse;
+  coarse.w = std::max(1.0, w / k);
+  coarse.pad = 4.0 / k;
+  coarse.minLength = 0.85 * o.minLengthPx / k;
+  coarse.snrMin = 0.7 * o.minProfileSnr;
+  coarse.chunkLen = std::max(6, 24 / k);
+  coarse.sub = std::max(3, 6 / k);
+  coarse.oddMax = 0.4;
+  coarse.sideMax = 1.2;
+  coarse.kinkMin = 0.4;
+  coarse.wideMax = 0.8;
   std::vector<CoilTrace>& traces = out.traces;
   for (const Peak& pk : peaks) {
     if (int(traces.size()) >= o.maxTraces) break;
@@ -303,237 +578,8 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
       if (ang < 2 * M_PI / 180 && std::abs(mid.dot(line.normal()) - line.rho) < w) known = true;
     }
     if (known) continue;
-    for (int pass = 0; pass < 3; ++pass) {
-      const int rs = 1, cl = chunkLen;
-      Band band = sampleBand(L, ignore, line, half, rs, rs == 2 ? 1.0 : 0.5);
-      if (band.rows < cl) break;
-      std::vector<double> templ(band.cols);
-      for (int c = 0; c < band.cols; ++c) templ[c] = std::exp(-0.5 * std::pow(band.d(c) / tplSigma, 2));
-      std::vector<Chunk> chunks;
-      for (int r = 0; r + cl / 2 <= band.rows; r += cl)
-        chunks.push_back(measureChunk(band, r, std::min(band.rows, r + cl), w, templ));
-      // Runs of chunks whose mean with their two neighbours stands 2.5 sigma out (behind the
-      // patient one chunk of a faint trace may not), bridging one weak chunk; the chunks
-      // that stand out alone (1) steer the centre line, the others (2) only extend the run.
-      std::vector<char> on(chunks.size());
-      for (size_t i = 0; i < chunks.size(); ++i) {
-        double a3 = 0, v3 = 0;
-        int n3 = 0;
-        for (size_t j = i == 0 ? 0 : i - 1; j <= std::min(chunks.size() - 1, i + 1); ++j, ++n3)
-          a3 += chunks[j].amplitude, v3 += std::pow(std::min(chunks[j].sigma, 1e3), 2);
-        const bool alone = chunks[i].amplitude > 2.5 * chunks[i].sigma;
-        on[i] = alone ? 1 : (a3 / n3 > 2.5 * std::sqrt(v3) / n3 && chunks[i].amplitude > 0) ? 2 : 0;
-      }
-      for (size_t i = 1; i + 1 < chunks.size(); ++i)
-        if (!on[i] && on[i - 1] && on[i + 1]) on[i] = 2;
-      // The longest run (others on the same line are found as their own peaks' lines).
-      size_t bestA = 0, bestB = 0;
-      for (size_t i = 0; i < chunks.size();) {
-        if (!on[i]) {
-          ++i;
-          continue;
-        }
-        size_t j = i;
-        while (j < chunks.size() && on[j]) ++j;
-        if (j - i > bestB - bestA) bestA = i, bestB = j;
-        i = j;
-      }
-      // A run ends where a chunk stands out alone: the neighbours' mean only bridges.
-      while (bestB > bestA && on[bestA] == 2) ++bestA;
-      while (bestB > bestA && on[bestB - 1] == 2) --bestB;
-      if (bestB == bestA) break;
-      const double len = double(chunks[bestB - 1].r1 - chunks[bestA].r0) * rs;
-      if (len < o.minLengthPx) break;
-      // Refine: the chunks' centroid offsets against s, a straight line through them.
-      double S = 0, Ss = 0, Sss = 0, So = 0, Sso = 0;
-      for (size_t i = bestA; i < bestB; ++i) {
-        const Chunk& ch = chunks[i];
-        if (on[i] != 1) continue;
-        const double s = band.s(0.5 * (ch.r0 + ch.r1)), wt = std::pow(ch.amplitude / ch.sigma, 2);
-        S += wt, Ss += wt * s, Sss += wt * s * s, So += wt * ch.offset, Sso += wt * s * ch.offset;
-      }
-      const double det = S * Sss - Ss * Ss;
-      double slope = 0, icpt = S > 0 ? So / S : 0.0;
-      if (det > 1e-9 * S * S) slope = (S * Sso - Ss * So) / det, icpt = (So - slope * Ss) / S;
-      if (pass < 2) {
-        // Offset d = icpt + slope s: rotate by -atan(slope) and shift.
-        const Vec2 n = line.normal(), e = line.along();
-        const Vec2 p = line.rho * n + icpt * n, dir = (e + slope * n).normalized();
-        Line next;
-        next.theta = std::atan2(dir.x(), -dir.y()); // normal = (dir.y, -dir.x) rotated: n = (cos, sin)
-        Vec2 nn(std::cos(next.theta), std::sin(next.theta));
-        if (nn.dot(n) < 0) next.theta += M_PI, nn = -nn;
-        next.rho = nn.dot(p);
-        if (!std::isfinite(next.theta) || !std::isfinite(next.rho)) break;
-        line = next;
-        continue;
-      }
-      // Final pass: the stretch's profile over all its chunks, its noise, the gates.
-      CoilTrace tr;
-      tr.profileStepPx = band.step;
-      std::vector<double> q(band.cols, 0.0);
-      std::vector<double> amps;
-      double sumW = 0;
-      for (size_t i = bestA; i < bestB; ++i) {
-        const Chunk& ch = chunks[i];
-        const double n = ch.r1 - ch.r0;
-        for (int c = 0; c < band.cols; ++c) q[c] += n * ch.q[c];
-        sumW += n;
-        amps.push_back(ch.amplitude);
-      }
-      for (double& v : q) v /= sumW;
-      // The profile's noise: the chunks' amplitude scatter over sqrt(count), or their own
-      // sigmas when the scatter is smaller (few chunks).
-      double ampMean = std::accumulate(amps.begin(), amps.end(), 0.0) / amps.size(), var = 0, sig2 = 0;
-      for (size_t i = bestA; i < bestB; ++i) {
-        var += std::pow(chunks[i].amplitude - ampMean, 2);
-        sig2 += std::pow(std::min(chunks[i].sigma, 1e3), 2);
-      }
-      const double nC = double(amps.size());
-      const double ampSigma = std::sqrt(std::max(var / std::max(1.0, nC - 1), sig2 / nC) / nC);
-      // Symmetric about the centre: an anatomy's step edge leaves an odd profile.
-      double even = 0, odd = 0, peak = 0;
-      const int mid = band.cols / 2;
-      for (int c = 0; c <= mid; ++c) {
-        const int m = band.cols - 1 - c;
-        if (std::abs(band.d(c)) > w) continue;
-        even += std::pow(0.5 * (q[c] + q[m]), 2);
-        odd += std::pow(0.5 * (q[c] - q[m]), 2);
-        peak = std::max(peak, 0.5 * (q[c] + q[m]));
-      }
-      tr.snr = ampMean / ampSigma;
-      if (!(tr.snr >= o.minProfileSnr) || !(odd < 0.25 * even) || !(peak > 0)) break;
-      // A trace returns to one background on both sides; a step edge (a vertebra's, a
-      // plate's) leaves two levels: lines fitted to each side's outer profile, met at d = 0.
-      // Likewise a kink (a plate's edge seen obliquely: a ramp meeting a flat) leaves two
-      // slopes: the sides' lines must agree in slope as well.
-      auto sideLine = [&](double sign, double& slope) {
-        double S0 = 0, S1 = 0, S2 = 0, T0 = 0, T1 = 0;
-        for (int c = 0; c < band.cols; ++c) {
-          const double d = band.d(c);
-          if (d * sign <= w) continue;
-          S0 += 1, S1 += d, S2 += d * d, T0 += q[c], T1 += q[c] * d;
-        }
-        const double det = S0 * S2 - S1 * S1;
-        slope = det > 0 ? (S0 * T1 - S1 * T0) / det : 0.0;
-        return det > 0 ? (T0 * S2 - T1 * S1) / det : 0.0;
-      };
-      double slopeR, slopeL;
-      const double atR = sideLine(1, slopeR), atL = sideLine(-1, slopeL);
-      // (The anatomy beside a faint trace tilts the sides by a good part of its peak; a
-      // kink tilts both away from the centre.)
-      const bool kink = slopeR * w < -0.3 * peak && slopeL * w > 0.3 * peak;
-      if (!(std::abs(atR - atL) < peak) || kink) break;
-      // The ends at a finer step, sub-chunks of 6 rows (the chunks' 24 are too coarse for a
-      // loop's corner).
-      const int sub = 6;
-      auto subAmp = [&](int r0) {
-        if (r0 < 0 || r0 + sub > band.rows) return -1e30;
-        return measureChunk(band, r0, r0 + sub, w, templ).amplitude;
-      };
-      int first = chunks[bestA].r0, last = chunks[bestB - 1].r1; // rows [first, last)
-      // The reference: the median chunk (an end chunk may be half off the trace).
-      std::vector<double> sortedAmps = amps;
-      std::nth_element(sortedAmps.begin(), sortedAmps.begin() + sortedAmps.size() / 2, sortedAmps.end());
-      const double half = 0.5 * sortedAmps[sortedAmps.size() / 2];
-      // Each end where the sum of (sub-chunk amplitude - threshold) from a point well
-      // inside the run is largest: a change point, robust to one noisy sub-chunk either way.
-      {
-        const int in0 = std::min(first + 2 * chunkLen, (first + last) / 2) / sub * sub;
-        const int in1 = std::max(last - 2 * chunkLen, (first + last) / 2) / sub * sub;
-        double acc = 0, best = 0;
-        int arg = in0;
-        for (int r = in0 - sub; r >= first - chunkLen; r -= sub) {
-          const double am = subAmp(r);
-          if (am < -1e29) break;
-          acc += am - half;
-          if (acc > best) best = acc, arg = r;
-        }
-        const int newFirst = arg;
-        acc = best = 0;
-        arg = in1;
-        for (int r = in1; r + sub <= last + chunkLen; r += sub) {
-          const double am = subAmp(r);
-          if (am < -1e29) break;
-          acc += am - half;
-          if (acc > best) best = acc, arg = r + sub;
-        }
-        first = newFirst;
-        last = arg;
-      }
-      if (last - first < o.minLengthPx) break;
-      // Wider around, the background must still be one line: four levels beside the trace
-      // (near and far on each side, averaged over the stretch) collinear to within half the
-      // trace's peak. A plate's edge seen obliquely is a ramp wider than the band, which
-      // the test above cannot see; a trace on a sloped anatomy passes.
-      {
-        const double wide = 6 * w + 6;
-        const Band wb = sampleBand(L, ignore, line, wide);
-        double lv[4] = {0, 0, 0, 0}, ld[4] = {0, 0, 0, 0};
-        int ln[4] = {0, 0, 0, 0};
-        for (int r = std::max(0, first); r < std::min(last, wb.rows); ++r)
-          for (int c = 0; c < wb.cols; ++c) {
-            const float v = wb.at(r, c);
-            const double d = wb.d(c);
-            if (std::isnan(v)) continue;
-            const double ad = std::abs(d);
-            const int side = d < 0 ? 0 : 2;
-            int k = -1;
-            if (ad >= 3 * w) k = side == 0 ? 0 : 3;
-            else if (ad >= 1.5 * w) k = side == 0 ? 1 : 2;
-            if (k < 0) continue;
-            lv[k] += v, ld[k] += d, ++ln[k];
-          }
-        // Near the image's edge a far level may be missing: three suffice; fewer, no
-        // background to judge by, and the stretch is left alone.
-        int levels = 0;
-        double S0 = 0, S1 = 0, S2 = 0, T0 = 0, T1 = 0;
-        for (int k = 0; k < 4; ++k) {
-          if (ln[k] < 10 * (last - first) / 4) {
-            ln[k] = 0;
-            continue;
-          }
-          lv[k] /= ln[k], ld[k] /= ln[k];
-          S0 += 1, S1 += ld[k], S2 += ld[k] * ld[k], T0 += lv[k], T1 += lv[k] * ld[k];
-          ++levels;
-        }
-        if (levels < 3) break;
-        const double det = S0 * S2 - S1 * S1, slope = (S0 * T1 - S1 * T0) / det, icpt = (T0 - slope * S1) / S0;
-        double worstDev = 0;
-        for (int k = 0; k < 4; ++k)
-          if (ln[k]) worstDev = std::max(worstDev, std::abs(lv[k] - (icpt + slope * ld[k])));
-        if (!(worstDev < 0.5 * peak)) break;
-      }
-      // Already taken: a stretch on (nearly) the same line overlapping this one by half.
-      const Vec2 nn = line.normal(), ee = line.along();
-      const Vec2 A = line.rho * nn + (band.s0 + first) * ee, B = line.rho * nn + (band.s0 + last - 1) * ee;
-      bool duplicate = false;
-      for (const CoilTrace& t : traces) {
-        const Vec2 te = (t.b - t.a).normalized();
-        if (std::abs(te.dot(ee)) < std::cos(3 * M_PI / 180)) continue;
-        const Vec2 tn(te.y(), -te.x());
-        if (std::abs((A - t.a).dot(tn)) > w || std::abs((B - t.a).dot(tn)) > w) continue;
-        double s0 = (A - t.a).dot(te), s1 = (B - t.a).dot(te);
-        if (s0 > s1) std::swap(s0, s1);
-        const double overlap = std::min(s1, (t.b - t.a).norm()) - std::max(s0, 0.0);
-        if (overlap > 0.5 * std::min(s1 - s0, (t.b - t.a).norm())) duplicate = true;
-      }
-      if (duplicate) break;
-      // The rendered profile: the measured one within the trace (|d| <= w), tapered to 0
-      // over the next pixel (beyond it, only noise and background remain).
-      tr.profile.resize(band.cols);
-      for (int c = 0; c < band.cols; ++c) {
-        const double ad = std::abs(band.d(c));
-        const double taper = ad <= w ? 1.0 : ad >= w + 1 ? 0.0 : 1.0 - (ad - w);
-        tr.profile[c] = float(std::max(0.0, taper * q[c]));
-      }
-      tr.peak = peak;
-      const Vec2 n = line.normal(), e = line.along();
-      tr.a = line.rho * n + (band.s0 + first) * e;
-      tr.b = line.rho * n + (band.s0 + last - 1) * e;
-      traces.push_back(tr);
-      break;
-    }
+    if (k > 1 && !followLine(Lk, ignoreK, Line{th, rhoK}, coarse, nullptr)) continue;
+    if (std::optional<CoilTrace> tr = followLine(L, ignore, line, full, &traces)) traces.push_back(*tr);
   }
 
   // 5. Render every stretch: the profile at each pixel's distance from its centre line,

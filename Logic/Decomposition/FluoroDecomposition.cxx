@@ -34,29 +34,44 @@ cv::Rect windowOf(const SphereModel& m, double margin, const cv::Size& size) {
   return x1 > x0 && y1 > y0 ? cv::Rect(x0, y0, x1 - x0, y1 - y0) : cv::Rect();
 }
 
-/// Fit every sphere on `image` minus the other spheres' current models (each in its own
-/// window copy, so the fits are independent and run in parallel).
+/// Whether two models' reaches overlap (a neighbour's model reaches into the other's fit window).
+bool touches(const SphereModel& a, const SphereModel& b, double margin) {
+  return (a.centre - b.centre).norm() < a.reachPx() + b.reachPx() + margin;
+}
+
+/// Fit the spheres `which` selects (all when empty) on `image` minus the other spheres'
+/// current models, each in its own window copy (so the fits are independent and run in
+/// parallel); the others' fits are left as they are.
 void fitAll(const cv::Mat& image, std::vector<SphereModel>& models, std::vector<SphereFit>& fits, bool fitSigma,
-            const DecompositionOptions& o, int threads) {
-  cv::Mat others = cv::Mat::zeros(image.size(), CV_32F);
-  for (const SphereModel& m : models) addSphereModel(others, m);
+            const DecompositionOptions& o, int threads, const std::vector<char>& which = {}) {
   SphereFitOptions fo;
   fo.fitSigma = fitSigma;
   fo.centrePriorPx = o.centrePriorPx;
   fo.radiusPrior = o.radiusPrior;
-  fits.assign(models.size(), SphereFit{});
-  parallelFor(long(models.size()), threads, [&](long b, long e) {
-    for (long i = b; i < e; ++i) {
-      const SphereModel& m = models[size_t(i)];
+  fits.resize(models.size());
+  std::vector<long> todo;
+  for (size_t i = 0; i < models.size(); ++i)
+    if (which.empty() || which[i]) todo.push_back(long(i));
+  parallelFor(long(todo.size()), threads, [&](long b, long e) {
+    for (long j = b; j < e; ++j) {
+      const size_t i = size_t(todo[size_t(j)]);
+      const SphereModel& m = models[i];
       const cv::Rect roi = windowOf(m, fo.marginPx, image.size());
+      fits[i] = SphereFit{};
       if (roi.empty()) continue;
-      cv::Mat win = image(roi) - others(roi);
+      // The window less the neighbours' models that reach into it.
+      cv::Mat win = image(roi).clone();
+      for (size_t k = 0; k < models.size(); ++k) {
+        if (k == i || !(models[k].amplitude > 0) || !touches(m, models[k], fo.marginPx + 2)) continue;
+        SphereModel other = models[k];
+        other.centre -= Vec2(roi.x, roi.y);
+        addSphereModel(win, other, -1.0);
+      }
       SphereModel local = m;
       local.centre -= Vec2(roi.x, roi.y);
-      addSphereModel(win, local);
       SphereFit f = fitSphereModel(win, local, fo);
       f.model.centre += Vec2(roi.x, roi.y);
-      fits[size_t(i)] = f;
+      fits[i] = f;
     }
   });
 }
@@ -113,9 +128,14 @@ DecompositionOptions decompositionOptionsFor(const CArmCamera& cam, const FrameD
 
 FluoroDecomposition decomposeFluoro(const cv::Mat& L, const DecompositionOptions& o) {
   checkImage(L);
+  StepTimer timer;
+  std::vector<StepTime> detectTime;
   std::vector<FiducialDetection> seeds;
   if (o.fiducials) seeds = detectFiducials(L, o.detection);
-  return decomposeFluoro(L, seeds, SeedKind::Detected, o);
+  timer.mark(detectTime, "detect");
+  FluoroDecomposition d = decomposeFluoro(L, seeds, SeedKind::Detected, o);
+  d.timing.insert(d.timing.begin(), detectTime.begin(), detectTime.end());
+  return d;
 }
 
 FluoroDecomposition decomposeFluoro(const cv::Mat& L, const std::vector<FiducialDetection>& seeds, SeedKind kind,
@@ -123,6 +143,7 @@ FluoroDecomposition decomposeFluoro(const cv::Mat& L, const std::vector<Fiducial
   checkImage(L);
   if (!(o.peakTolerance > 0) || !(o.radiusTolerance > 0)) throw InputError("decomposition: tolerances must be > 0");
   const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
+  StepTimer timer;
   FluoroDecomposition out;
   out.fiducialImage = cv::Mat::zeros(L.size(), CV_32F);
   out.coilImage = cv::Mat::zeros(L.size(), CV_32F);
@@ -166,12 +187,20 @@ FluoroDecomposition decomposeFluoro(const cv::Mat& L, const std::vector<Fiducial
     return cur;
   };
   if (!models.empty()) {
-    // Two sweeps: the first without neighbours, the second with their first models removed.
+    // Two sweeps: the first without neighbours, the second with their first models removed
+    // (only for the spheres a good neighbour's model reaches into: the others' windows are
+    // what they were).
     fitAll(L, models, fits, o.blurSigmaPx < 0, o, threads);
     judge();
     std::vector<SphereModel> cur = current();
-    fitAll(L, cur, fits, o.blurSigmaPx < 0, o, threads);
-    judge();
+    std::vector<char> crowded(models.size(), 0);
+    for (size_t i = 0; i < models.size(); ++i)
+      for (size_t k = 0; k < models.size(); ++k)
+        if (k != i && good[k] && touches(cur[i], cur[k], SphereFitOptions().marginPx + 2)) crowded[i] = 1;
+    if (std::any_of(crowded.begin(), crowded.end(), [](char c) { return c != 0; })) {
+      fitAll(L, cur, fits, o.blurSigmaPx < 0, o, threads, crowded);
+      judge();
+    }
   }
   // The blur: the median of the good fits' (one focal spot, one detector).
   out.blurSigmaPx = o.blurSigmaPx;
@@ -181,6 +210,7 @@ FluoroDecomposition decomposeFluoro(const cv::Mat& L, const std::vector<Fiducial
       if (good[i]) s.push_back(fits[i].model.sigmaPx);
     out.blurSigmaPx = s.empty() ? 0.7 : median(s);
   }
+  timer.mark(out.timing, "spheres");
 
   // 2. Coil traces on the image without the spheres; the discs of spheres that did not fit
   // stay out of the traces' profiles.
@@ -199,6 +229,7 @@ FluoroDecomposition decomposeFluoro(const cv::Mat& L, const std::vector<Fiducial
       if (out.coilTraces.empty()) out.flags.push_back("no_coil_traces");
     }
   }
+  timer.mark(out.timing, "coils");
 
   // 3. Spheres the first detection missed (a trace across one hides it), then all of them
   // again on the image without the traces, the blur fixed.
@@ -221,14 +252,24 @@ FluoroDecomposition decomposeFluoro(const cv::Mat& L, const std::vector<Fiducial
       fits.push_back(SphereFit{});
     }
   }
+  timer.mark(out.timing, "redetect");
   // (Nothing changed for the fits when no trace was found and no sphere added.)
   if (!models.empty() && (!out.coilTraces.empty() || models.size() > seeded || o.blurSigmaPx < 0)) {
     std::vector<SphereModel> cur = current();
     for (SphereModel& m : cur) m.sigmaPx = out.blurSigmaPx;
+    // Refitted: the spheres a trace crosses, the new ones, all when the blur was fitted (it
+    // is fixed now); the others' windows hold what they held.
+    std::vector<char> redo(models.size(), o.blurSigmaPx < 0 ? 1 : 0);
+    for (size_t i = 0; i < models.size(); ++i) {
+      if (i >= seeded) redo[i] = 1;
+      const cv::Rect roi = windowOf(cur[i], SphereFitOptions().marginPx, L.size());
+      if (!roi.empty() && cv::countNonZero(out.coilImage(roi)) > 0) redo[i] = 1;
+    }
     const cv::Mat noCoils = L - out.coilImage;
-    fitAll(noCoils, cur, fits, false, o, threads);
+    fitAll(noCoils, cur, fits, false, o, threads, redo);
     judge();
   }
+  timer.mark(out.timing, "refit");
 
   // 4. Keep, inpaint or drop each sphere; subtract the models; inpaint the rest.
   for (size_t i = 0; i < models.size(); ++i) {
@@ -269,6 +310,7 @@ FluoroDecomposition decomposeFluoro(const cv::Mat& L, const std::vector<Fiducial
   }
   if (o.fiducials && out.fiducials.empty()) out.flags.push_back("no_fiducials");
   out.residual = L - out.artifactFree;
+  timer.mark(out.timing, "compose");
   return out;
 }
 

@@ -13,6 +13,7 @@
 //      another, cut by the image edge so far that the fit fails) is inpainted instead.
 // residual = input - artifact-free, so the two always add up to the input exactly.
 #include "Case/CaseData.h"
+#include "Core/StepTimer.h"
 #include "Decomposition/CoilTraces.h"
 #include "Decomposition/SphereModel.h"
 #include "Detection/FiducialDetector.h"
@@ -76,6 +77,9 @@ struct FluoroDecomposition {
   /// "no_coil_traces" (coils asked for, none found).
   std::vector<std::string> flags;
   double blurSigmaPx = 0; ///< the blur used for the spheres
+  /// Wall and CPU ms per step: "detect" (the seeds, when detected here), "spheres", "coils",
+  /// "redetect", "refit", "compose".
+  std::vector<StepTime> timing;
 };
 
 /// Decompose with the spheres found by detectFiducials(lineIntegral, options.detection).

@@ -79,22 +79,22 @@ SphereFit fitSphereModel(const cv::Mat& image, const SphereModel& start, const S
     q << start.centre.x() - ref.x(), start.centre.y() - ref.y(), R0, start.sigmaPx, a, b0, 0, 0;
   }
   const bool fitSigma = o.fitSigma;
-  std::vector<double> r(n), w(n, 1.0);
+  std::vector<double> r(n), w(n, 1.0), ab(n);
+  // The profile and its partial derivatives at each pixel, from the residuals' pass, for
+  // the normal equations' pass.
+  std::vector<double> P(n), Pt(n), Pk(n), rhoOf(n);
   double scale = 0;
-  Eigen::Matrix<double, 8, 1> J;
   for (int iter = 0; iter < o.iterations; ++iter) {
     // Residuals at q; from the third iteration Tukey weights on the residuals' robust scale.
-    const double R = q[2], sg = std::max(q[3], 0.05), a = q[4];
+    const double R = q[2], sg = std::max(q[3], 0.05), a = q[4], invR = 1 / R, kappa = sg / R;
     for (size_t i = 0; i < n; ++i) {
-      const double rho = std::hypot(pu[i] - q[0], pv[i] - q[1]);
-      const double P = blurredSphereProfile(rho / R, sg / R);
-      r[i] = val[i] - (a * R * P + q[5] + q[6] * pu[i] + q[7] * pv[i]);
+      const double du = pu[i] - q[0], dv = pv[i] - q[1], rho = std::sqrt(du * du + dv * dv);
+      rhoOf[i] = rho;
+      P[i] = blurredSphereProfile(rho * invR, kappa, &Pt[i], &Pk[i]);
+      r[i] = val[i] - (a * R * P[i] + q[5] + q[6] * pu[i] + q[7] * pv[i]);
+      ab[i] = std::abs(r[i]);
     }
-    {
-      std::vector<double> ab(n);
-      for (size_t i = 0; i < n; ++i) ab[i] = std::abs(r[i]);
-      scale = std::max(1.4826 * median(ab), 1e-6 * std::abs(a * R) + 1e-9);
-    }
+    scale = std::max(1.4826 * median(ab), 1e-6 * std::abs(a * R) + 1e-9);
     if (iter >= 2) {
       const double c = 4.685 * scale;
       for (size_t i = 0; i < n; ++i) {
@@ -102,21 +102,36 @@ SphereFit fitSphereModel(const cv::Mat& image, const SphereModel& start, const S
         w[i] = std::abs(z) < 1 ? (1 - z * z) * (1 - z * z) : 0.0;
       }
     }
-    Eigen::Matrix<double, 8, 8> H = Eigen::Matrix<double, 8, 8>::Zero();
-    Eigen::Matrix<double, 8, 1> g = Eigen::Matrix<double, 8, 1>::Zero();
+    // The normal equations by hand (the upper triangle of J^T W J): Eigen's rank update of
+    // a fixed 8 x 8 is not inlined and cost most of the fit.
+    double h[8][8] = {}, gg[8] = {};
     for (size_t i = 0; i < n; ++i) {
-      if (w[i] <= 0) continue;
-      const double du = pu[i] - q[0], dv = pv[i] - q[1], rho = std::hypot(du, dv);
-      const double t = rho / R, kappa = sg / R;
-      double Pt = 0, Pk = 0;
-      const double P = blurredSphereProfile(t, kappa, &Pt, &Pk);
+      const double wi = w[i];
+      if (wi <= 0) continue;
+      const double du = pu[i] - q[0], dv = pv[i] - q[1], rho = rhoOf[i];
+      const double t = rho * invR;
       const double inv = rho > 1e-9 ? 1 / rho : 0.0;
-      J << -a * Pt * du * inv, -a * Pt * dv * inv, a * (P - t * Pt - kappa * Pk), fitSigma ? a * Pk : 0.0, R * P, 1,
-          pu[i], pv[i];
-      H.selfadjointView<Eigen::Lower>().rankUpdate(J, w[i]);
-      g += w[i] * r[i] * J;
+      const double J[8] = {-a * Pt[i] * du * inv,
+                           -a * Pt[i] * dv * inv,
+                           a * (P[i] - t * Pt[i] - kappa * Pk[i]),
+                           fitSigma ? a * Pk[i] : 0.0,
+                           R * P[i],
+                           1,
+                           pu[i],
+                           pv[i]};
+      const double wr = wi * r[i];
+      for (int k = 0; k < 8; ++k) {
+        const double wj = wi * J[k];
+        gg[k] += wr * J[k];
+        for (int l = k; l < 8; ++l) h[k][l] += wj * J[l];
+      }
     }
-    Eigen::Matrix<double, 8, 8> Hf = H.selfadjointView<Eigen::Lower>();
+    Eigen::Matrix<double, 8, 8> Hf;
+    Eigen::Matrix<double, 8, 1> g;
+    for (int k = 0; k < 8; ++k) {
+      g[k] = gg[k];
+      for (int l = k; l < 8; ++l) Hf(k, l) = Hf(l, k) = h[k][l];
+    }
     if (!fitSigma) Hf(3, 3) = 1;
     if (o.radiusPrior > 0) {
       // In the units of the (unit-weight) squared residuals: noise^2 / sigma_R^2.

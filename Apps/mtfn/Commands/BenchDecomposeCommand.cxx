@@ -11,6 +11,7 @@
 
 #include "Core/Error.h"
 #include "Core/Parallel.h"
+#include "Core/StepTimer.h"
 #include "Decomposition/FluoroDecomposition.h"
 #include "IO/CaseIO.h"
 #include "Monitor/MonitorCrop.h"
@@ -25,6 +26,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <map>
 
 namespace mtfn::cli {
 namespace {
@@ -67,39 +69,49 @@ void runBenchDecompose(const BenchDecomposeOptions& o) {
   dopt.detection.threads = o.threads;
   const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
 
-  std::vector<double> crop, dec, det, total, cpu;
+  // Per step, in order of first appearance: wall and CPU ms of each run.
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<double>> wall, cpuMs;
+  std::vector<double> total, cpu;
   size_t fiducials = 0, traces = 0, detected = 0;
   for (int run = -1; run < o.runs; ++run) { // run -1: warm-up (the profile table)
+    std::vector<StepTime> steps;
     const double c0 = processCpuMs();
     const auto t0 = Clock::now();
+    StepTimer timer;
     const MonitorCrop mc = findFluoroRegion(monitor);
     if (!mc.found) throw ProcessingError("bench decompose: the fluoroscopic region was not found");
     const cv::Mat grey = croppedFluoro(monitor, mc);
     cv::Mat L;
     grey.convertTo(L, CV_32F, -span / 200.0, lmin + 230.0 * span / 200.0);
-    const auto t1 = Clock::now();
+    timer.mark(steps, "crop");
     const FluoroDecomposition d = decomposeFluoro(L, dopt);
-    const auto t2 = Clock::now();
+    timer.restart();
     FiducialDetectionOptions detOpt = dopt.detection;
     const std::vector<FiducialDetection> found = detectFiducials(L, detOpt, d.residual);
+    std::vector<StepTime> detStep;
+    timer.mark(detStep, "detect on residual");
     const auto t3 = Clock::now();
     const double c1 = processCpuMs();
     if (run < 0) continue;
-    auto ms = [](Clock::time_point a, Clock::time_point b) {
-      return 1e3 * std::chrono::duration<double>(b - a).count();
-    };
-    crop.push_back(ms(t0, t1));
-    dec.push_back(ms(t1, t2));
-    det.push_back(ms(t2, t3));
-    total.push_back(ms(t0, t3));
+    for (const StepTime& st : d.timing) steps.push_back({"decomposition: " + st.step, st.wallMs, st.cpuMs});
+    steps.insert(steps.end(), detStep.begin(), detStep.end());
+    for (const StepTime& st : steps) {
+      if (!wall.count(st.step)) order.push_back(st.step);
+      wall[st.step].push_back(st.wallMs);
+      cpuMs[st.step].push_back(st.cpuMs);
+    }
+    total.push_back(1e3 * std::chrono::duration<double>(t3 - t0).count());
     cpu.push_back(c1 - c0);
     fiducials = d.fiducials.size();
     traces = d.coilTraces.size();
     detected = found.size();
   }
-  const Stats sc = summarise(crop), sd = summarise(dec), st = summarise(det), sa = summarise(total),
-              su = summarise(cpu);
+  const Stats sa = summarise(total), su = summarise(cpu);
   if (o.json) {
+    nlohmann::json steps = nlohmann::json::object();
+    for (const std::string& k : order)
+      steps[k] = {{"wall_median_ms", summarise(wall[k]).median}, {"cpu_median_ms", summarise(cpuMs[k]).median}};
     nlohmann::json j = {{"name", "decompose"},
                         {"impl", "classical"},
                         {"threads", threads},
@@ -108,9 +120,7 @@ void runBenchDecompose(const BenchDecomposeOptions& o) {
                         {"peak_rss_mb", peakRssMb()},
                         {"detector", {1017, 1017}},
                         {"monitor", {1280, 1024}},
-                        {"crop_median_ms", sc.median},
-                        {"decompose_median_ms", sd.median},
-                        {"detect_median_ms", st.median},
+                        {"steps", steps},
                         {"cpu_median_ms", su.median},
                         {"fiducials", fiducials},
                         {"coil_traces", traces},
@@ -120,8 +130,9 @@ void runBenchDecompose(const BenchDecomposeOptions& o) {
   } else {
     std::printf("bench decompose (1017x1017 in a 1280x1024 monitor frame, %d threads, %d runs, medians):\n", threads,
                 o.runs);
-    std::printf("  crop %.1f ms, decomposition %.1f ms, detection on the residual %.1f ms\n", sc.median, sd.median,
-                st.median);
+    for (const std::string& k : order)
+      std::printf("  %-32s wall %7.1f ms  CPU %7.1f ms\n", k.c_str(), summarise(wall[k]).median,
+                  summarise(cpuMs[k]).median);
     std::printf(
         "  total %.1f ms (p90 %.1f), CPU %.1f ms; %zu fiducials, %zu coil stretches, %zu blobs on the residual\n",
         sa.median, sa.p90, su.median, fiducials, traces, detected);
