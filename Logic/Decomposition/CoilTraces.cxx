@@ -46,7 +46,7 @@ struct Band {
 };
 
 Band sampleBand(const cv::Mat& L, const cv::Mat& ignore, const Line& line, double half, int rowStep = 1,
-                double step = 0.5) {
+                double step = 0.5, double sLo = -1e9, double sHi = 1e9) {
   Band b;
   b.half = half;
   b.step = step;
@@ -67,6 +67,8 @@ Band sampleBand(const cv::Mat& L, const cv::Mat& ignore, const Line& line, doubl
   };
   clip(p0.x(), e.x(), L.cols - 1);
   clip(p0.y(), e.y(), L.rows - 1);
+  lo = std::max(lo, sLo); // only the part asked for
+  hi = std::min(hi, sHi);
   if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi) || hi - lo > 4.0 * (L.cols + L.rows)) return b;
   b.s0 = std::ceil(lo);
   b.rows = int((std::floor(hi) - b.s0) / rowStep) + 1;
@@ -180,13 +182,13 @@ struct FollowParams {
 /// (twice); the stretch found, or none when a gate refuses it. `traces` (optional): the
 /// stretches already taken, which a duplicate of is refused.
 std::optional<CoilTrace> followLine(const cv::Mat& L, const cv::Mat& ignore, Line line, const FollowParams& prm,
-                                    const std::vector<CoilTrace>* traces) {
+                                    const std::vector<CoilTrace>* traces, double sLo = -1e9, double sHi = 1e9) {
   const double w = prm.w;
   const double half = 1.5 * w + prm.pad, tplSigma = std::max(0.5, w / 2.5);
   const int chunkLen = prm.chunkLen;
   for (int pass = 0; pass < 3; ++pass) {
     const int rs = 1, cl = chunkLen;
-    Band band = sampleBand(L, ignore, line, half, rs, rs == 2 ? 1.0 : 0.5);
+    Band band = sampleBand(L, ignore, line, half, rs, rs == 2 ? 1.0 : 0.5, sLo, sHi);
     if (band.rows < cl) return std::nullopt;
     std::vector<double> templ(band.cols);
     for (int c = 0; c < band.cols; ++c) templ[c] = std::exp(-0.5 * std::pow(band.d(c) / tplSigma, 2));
@@ -349,10 +351,12 @@ std::optional<CoilTrace> followLine(const cv::Mat& L, const cv::Mat& ignore, Lin
     // the test above cannot see; a trace on a sloped anatomy passes.
     {
       const double wide = 6 * w + 1.5 * prm.pad;
-      const Band wb = sampleBand(L, ignore, line, wide);
+      // (Over the stretch's rows only, at 1 px across: levels are means.)
+      const Band wb = sampleBand(L, ignore, line, wide, 1, 1.0, band.s(std::max(0, first)), band.s(last - 1));
+      const int shift = int(std::lround(wb.s0 - band.s0)); // wb's row 0 is band's row `shift`
       double lv[4] = {0, 0, 0, 0}, ld[4] = {0, 0, 0, 0};
       int ln[4] = {0, 0, 0, 0};
-      for (int r = std::max(0, first); r < std::min(last, wb.rows); ++r)
+      for (int r = std::max(0, first) - shift; r < std::min(last - shift, wb.rows); ++r)
         for (int c = 0; c < wb.cols; ++c) {
           const float v = wb.at(r, c);
           const double d = wb.d(c);
@@ -370,7 +374,7 @@ std::optional<CoilTrace> followLine(const cv::Mat& L, const cv::Mat& ignore, Lin
       int levels = 0;
       double S0 = 0, S1 = 0, S2 = 0, T0 = 0, T1 = 0;
       for (int k = 0; k < 4; ++k) {
-        if (ln[k] < 10 * (last - first) / 4) {
+        if (ln[k] < 5 * (last - first) / 4) { // (half the 0.5 px grid's count)
           ln[k] = 0;
           continue;
         }
@@ -484,11 +488,11 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
       const double z = s[x] / sigma;
       if (z < 1.5 || (ig && ig[x])) continue;
       const float wgt = float(std::min(z, 4.0));
-      const int c = int(std::lround(t[x] / M_PI * kThetaBins));
+      const int c = int(t[x] / M_PI * kThetaBins + 0.5); // (>= 0: rounds as lround)
       for (int j = c - spread; j <= c + spread; ++j) {
         const int i = (j + kThetaBins) % kThetaBins; // theta and theta + pi are one line
         const double rho = x * cosT[i] + y * sinT[i];
-        const int rb = int(std::lround(rho + diag + 1));
+        const int rb = int(rho + diag + 1.5); // (>= 0)
         acc[size_t(i) * rhoBins + rb] += wgt;
       }
     }
@@ -578,8 +582,18 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
       if (ang < 2 * M_PI / 180 && std::abs(mid.dot(line.normal()) - line.rho) < w) known = true;
     }
     if (known) continue;
-    if (k > 1 && !followLine(Lk, ignoreK, Line{th, rhoK}, coarse, nullptr)) continue;
-    if (std::optional<CoilTrace> tr = followLine(L, ignore, line, full, &traces)) traces.push_back(*tr);
+    // The full-resolution band only over the stretch the level found, three chunks beyond
+    // either end (room for the ends' search): the rest of the line crosses no trace.
+    double sLo = -1e9, sHi = 1e9;
+    if (k > 1) {
+      const std::optional<CoilTrace> c = followLine(Lk, ignoreK, Line{th, rhoK}, coarse, nullptr);
+      if (!c) continue;
+      const Vec2 A = k * c->a + Vec2::Constant(0.5 * (k - 1)), B = k * c->b + Vec2::Constant(0.5 * (k - 1));
+      const double sa = A.dot(line.along()), sb = B.dot(line.along());
+      sLo = std::min(sa, sb) - 3 * full.chunkLen;
+      sHi = std::max(sa, sb) + 3 * full.chunkLen;
+    }
+    if (std::optional<CoilTrace> tr = followLine(L, ignore, line, full, &traces, sLo, sHi)) traces.push_back(*tr);
   }
 
   // 5. Render every stretch: the profile at each pixel's distance from its centre line,

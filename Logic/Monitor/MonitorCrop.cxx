@@ -37,19 +37,25 @@ cv::Mat monitorGrey(const cv::Mat& frame) {
 namespace {
 
 /// The modal grey value of the frame's outermost 2 pixels and the fraction of them near it.
-std::pair<int, double> borderBackground(const cv::Mat& g, double tolerance) {
+/// The modal grey value of the frame's outermost 2 pixels and the fraction of them near
+/// it (of the full-resolution frame, also when the region is searched on a decimated copy:
+/// a region may come within a few pixels of the frame's edge).
+std::pair<int, double> borderBackground(const cv::Mat& frame, double tolerance) {
   std::vector<int> hist(256, 0);
   int n = 0;
-  const int b = std::min({2, g.rows, g.cols});
-  for (int r = 0; r < g.rows; ++r) {
-    const uchar* p = g.ptr<uchar>(r);
-    const bool edgeRow = r < b || r >= g.rows - b;
-    for (int c = 0; c < g.cols; ++c) {
-      if (!edgeRow && c >= b && c < g.cols - b) c = g.cols - b;
-      ++hist[p[c]];
-      ++n;
+  const int b = std::min({2, frame.rows, frame.cols});
+  auto count = [&](const cv::Rect& r) {
+    if (r.width <= 0 || r.height <= 0) return;
+    const cv::Mat g = monitorGrey(frame(r));
+    for (int y = 0; y < g.rows; ++y) {
+      const uchar* p = g.ptr<uchar>(y);
+      for (int x = 0; x < g.cols; ++x) ++hist[p[x]], ++n;
     }
-  }
+  };
+  count({0, 0, frame.cols, b});
+  if (frame.rows > b) count({0, frame.rows - b, frame.cols, b});
+  count({0, b, b, frame.rows - 2 * b});
+  if (frame.cols > b) count({frame.cols - b, b, b, frame.rows - 2 * b});
   const int mode = static_cast<int>(std::max_element(hist.begin(), hist.end()) - hist.begin());
   int near = 0;
   for (int v = 0; v < 256; ++v)
@@ -59,8 +65,8 @@ std::pair<int, double> borderBackground(const cv::Mat& g, double tolerance) {
 
 } // namespace
 
-MonitorCrop findFluoroRegion(const cv::Mat& frame, const MonitorCropOptions& o) {
-  const cv::Mat g = monitorGrey(frame);
+/// The region on one grey image (the frame, or its decimated copy): the whole algorithm.
+static MonitorCrop regionOfGrey(const cv::Mat& g, const std::pair<int, double>& border, const MonitorCropOptions& o) {
   MonitorCrop crop;
   double lo = 0, hi = 0;
   cv::minMaxLoc(g, &lo, &hi);
@@ -69,7 +75,8 @@ MonitorCrop findFluoroRegion(const cv::Mat& frame, const MonitorCropOptions& o) 
     crop.flags = {"no_fluoro_region", mean < 8 ? "black_frame" : mean > 247 ? "saturated_frame" : "uniform_frame"};
     return crop;
   }
-  const auto [bg, borderFraction] = borderBackground(g, o.backgroundTolerance);
+  const auto [bg, borderFraction] = border;
+  crop.background = bg;
   if (borderFraction < 0.8) {
     // No uniform monitor border: the grabbed frame is the fluoroscopic image itself.
     crop.found = true;
@@ -82,10 +89,13 @@ MonitorCrop findFluoroRegion(const cv::Mat& frame, const MonitorCropOptions& o) 
   cv::Mat diff;
   cv::absdiff(g, cv::Scalar(bg), diff);
   cv::Mat fg = diff > o.backgroundTolerance;
-  // Close small gaps (noise, JPEG), then open far wider than any text stroke.
-  cv::morphologyEx(fg, fg, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, {5, 5}));
+  // Close small gaps (noise, JPEG), then open far wider than any text stroke (on a
+  // decimated frame, o.decimation, the kernels shrink with it).
+  const int f = std::max(1, o.decimation);
+  const int close = f > 1 ? 3 : 5;
+  cv::morphologyEx(fg, fg, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, {close, close}));
   // Odd: OpenCV's dilation does not reflect the kernel, so an even one shifts the result by a pixel.
-  const int k = std::max(7, static_cast<int>(std::lround(std::min(g.cols, g.rows) / 60.0))) | 1;
+  const int k = std::max(f > 1 ? 3 : 7, static_cast<int>(std::lround(std::min(g.cols, g.rows) / 60.0))) | 1;
   cv::morphologyEx(fg, fg, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {k, k}));
 
   cv::Mat labels, stats, centroids;
@@ -138,6 +148,124 @@ MonitorCrop findFluoroRegion(const cv::Mat& frame, const MonitorCropOptions& o) 
   return crop;
 }
 
+namespace {
+
+/// One pixel's grey value, as monitorGrey computes it (BGR by luminance, 16-bit / 257).
+double greyAt(const cv::Mat& frame, int x, int y) {
+  auto value = [&](int c) {
+    return frame.depth() == CV_8U ? double(frame.ptr<uchar>(y)[x * frame.channels() + c])
+                                  : frame.ptr<ushort>(y)[x * frame.channels() + c] / 257.0;
+  };
+  if (frame.channels() == 1) return value(0);
+  return 0.114 * value(0) + 0.587 * value(1) + 0.299 * value(2);
+}
+
+/// One rectangle edge at full resolution: within `search` px of the decimated edge
+/// `coarse`, the first line from outside in (step -1 or +1 along the axis) where most of
+/// the pixels across the middle of the edge differ from the background.
+int refineEdge(const cv::Mat& frame, bool vertical, int coarse, int dir, int from, int to, int search, int bg,
+               double tol) {
+  const int limit = vertical ? frame.cols : frame.rows;
+  const int start = std::clamp(coarse - dir * search, 0, limit - 1),
+            stop = std::clamp(coarse + dir * search, 0, limit - 1);
+  for (int line = start;; line += dir) {
+    int differ = 0, n = 0;
+    for (int t = from; t < to; t += 2, ++n)
+      if (std::abs((vertical ? greyAt(frame, line, t) : greyAt(frame, t, line)) - bg) > tol) ++differ;
+    if (n > 0 && 2 * differ > n) return line;
+    if (line == stop) break;
+  }
+  return coarse;
+}
+
+} // namespace
+
+MonitorCrop findFluoroRegion(const cv::Mat& frame, const MonitorCropOptions& o) {
+  if (frame.empty()) throw InputError("the monitor frame is empty");
+  const int f = std::max(1, o.decimation);
+  const std::pair<int, double> border = borderBackground(frame, o.backgroundTolerance);
+  if (f == 1 || std::min(frame.cols, frame.rows) < 64 * f) return regionOfGrey(monitorGrey(frame), border, o);
+  // The region found on every f-th pixel (a monitor's region is hundreds of pixels wide, its
+  // border far wider than f), then its edges placed at full resolution: the morphology and
+  // the components cost f^2 less.
+  cv::Mat small;
+  cv::resize(frame, small, cv::Size(frame.cols / f, frame.rows / f), 0, 0, cv::INTER_NEAREST);
+  MonitorCropOptions so = o;
+  so.decimation = f;
+  // (OpenCV's nearest neighbour takes pixel floor(i * f) for pixel i: coordinates scale by f.)
+  MonitorCrop coarse = regionOfGrey(monitorGrey(small), border, so);
+  if (!coarse.found || coarse.hasFlag("no_monitor_border")) {
+    if (coarse.found) {
+      coarse.rect = {0, 0, frame.cols, frame.rows};
+      coarse.mask = cv::Mat(frame.size(), CV_8U, cv::Scalar(255));
+    }
+    return coarse;
+  }
+  if (coarse.shape == MonitorCrop::Shape::Irregular) return regionOfGrey(monitorGrey(frame), border, o);
+  const int bg = coarse.background;
+  const double tol = o.backgroundTolerance;
+  MonitorCrop crop = coarse;
+  if (coarse.shape == MonitorCrop::Shape::Rectangle) {
+    const cv::Rect b = coarse.rect;
+    const int x0 = b.x * f, y0 = b.y * f, x1 = (b.x + b.width - 1) * f, y1 = (b.y + b.height - 1) * f;
+    const int rowsFrom = y0 + (y1 - y0) / 5, rowsTo = y1 - (y1 - y0) / 5;
+    const int colsFrom = x0 + (x1 - x0) / 5, colsTo = x1 - (x1 - x0) / 5;
+    const int left = refineEdge(frame, true, x0, +1, rowsFrom, rowsTo, 2 * f, bg, tol);
+    const int right = refineEdge(frame, true, x1, -1, rowsFrom, rowsTo, 2 * f, bg, tol);
+    const int top = refineEdge(frame, false, y0, +1, colsFrom, colsTo, 2 * f, bg, tol);
+    const int bottom = refineEdge(frame, false, y1, -1, colsFrom, colsTo, 2 * f, bg, tol);
+    crop.rect = cv::Rect(left, top, right - left + 1, bottom - top + 1) & cv::Rect(0, 0, frame.cols, frame.rows);
+    crop.mask = cv::Mat(crop.rect.size(), CV_8U, cv::Scalar(255));
+    return crop;
+  }
+  // A circle: its rim at full resolution along 180 rays from the decimated centre (from
+  // outside in, the first of three pixels in a row that differ from the background), a
+  // least-squares circle through the rim points.
+  const double cx = coarse.circleCentre.x * f, cy = coarse.circleCentre.y * f;
+  const double R = coarse.circleRadius * f;
+  std::vector<cv::Point2d> rim;
+  for (int a = 0; a < 180; ++a) {
+    const double th = 2 * CV_PI * a / 180, c = std::cos(th), sn = std::sin(th);
+    int run = 0;
+    for (double r = R + 3 * f; r > R - 3 * f; r -= 1) {
+      const int x = int(std::lround(cx + r * c)), y = int(std::lround(cy + r * sn));
+      if (x < 0 || y < 0 || x >= frame.cols || y >= frame.rows) {
+        run = 0;
+        continue;
+      }
+      run = std::abs(greyAt(frame, x, y) - bg) > tol ? run + 1 : 0;
+      if (run == 3) {
+        // The rim: half a pixel beyond the outermost pixel of the run.
+        const double rr = r + 2 + 0.5;
+        rim.push_back({cx + rr * c, cy + rr * sn});
+        break;
+      }
+    }
+  }
+  if (rim.size() < 60) return regionOfGrey(monitorGrey(frame), border, o);
+  // Kasa's fit: x^2 + y^2 + D x + E y + F = 0, linear in D, E, F.
+  cv::Mat A(int(rim.size()), 3, CV_64F), rhs(int(rim.size()), 1, CV_64F), sol;
+  for (int i = 0; i < int(rim.size()); ++i) {
+    A.at<double>(i, 0) = rim[i].x;
+    A.at<double>(i, 1) = rim[i].y;
+    A.at<double>(i, 2) = 1;
+    rhs.at<double>(i) = -(rim[i].x * rim[i].x + rim[i].y * rim[i].y);
+  }
+  cv::solve(A, rhs, sol, cv::DECOMP_SVD);
+  const double ccx = -0.5 * sol.at<double>(0), ccy = -0.5 * sol.at<double>(1);
+  const double rad = std::sqrt(std::max(0.0, ccx * ccx + ccy * ccy - sol.at<double>(2)));
+  crop.circleCentre = {ccx, ccy};
+  crop.circleRadius = rad;
+  const int bx0 = std::max(0, int(std::floor(ccx - rad + 0.5))), by0 = std::max(0, int(std::floor(ccy - rad + 0.5)));
+  const int bx1 = std::min(frame.cols, int(std::ceil(ccx + rad + 0.5))),
+            by1 = std::min(frame.rows, int(std::ceil(ccy + rad + 0.5)));
+  crop.rect = cv::Rect(bx0, by0, bx1 - bx0, by1 - by0);
+  crop.mask = cv::Mat::zeros(crop.rect.size(), CV_8U);
+  cv::circle(crop.mask, cv::Point2d(ccx - bx0, ccy - by0), std::max(1, static_cast<int>(std::floor(rad - 1))),
+             cv::Scalar(255), cv::FILLED, cv::LINE_8);
+  return crop;
+}
+
 MonitorCrop cropFromRectangle(cv::Size frameSize, const cv::Rect& rect) {
   if (rect.width <= 0 || rect.height <= 0 || rect.x < 0 || rect.y < 0 || rect.x + rect.width > frameSize.width ||
       rect.y + rect.height > frameSize.height)
@@ -161,7 +289,7 @@ MonitorCrop cropForLayout(const cv::Mat& frame, const MonitorLayout& layout, con
 cv::Mat croppedFluoro(const cv::Mat& frame, const MonitorCrop& crop) {
   if (!crop.found) throw InputError("no fluoroscopic region to crop");
   cv::Mat out;
-  monitorGrey(frame)(crop.rect).convertTo(out, CV_32F);
+  monitorGrey(frame(crop.rect)).convertTo(out, CV_32F); // only the crop's pixels converted
   return out;
 }
 

@@ -26,6 +26,7 @@ struct MonitorCrop {
   /// fluoroscopic image itself), "no_fluoro_region", "black_frame", "saturated_frame",
   /// "uniform_frame", "configured" (taken from the layout or a given rectangle).
   std::vector<std::string> flags;
+  int background = 0; ///< the monitor's background grey (0..255) the region was told from
   bool hasFlag(const std::string& f) const;
 };
 
@@ -35,6 +36,10 @@ struct MonitorCropOptions {
   double backgroundTolerance = 10;
   /// The region must cover at least this fraction of the frame.
   double minAreaFraction = 0.05;
+  /// The region is found on every decimation-th pixel (frames of >= 64 x decimation px),
+  /// then a rectangle's edges or a circle's rim are placed at full resolution; 1: all on
+  /// the full frame (an irregular field always is).
+  int decimation = 4;
 };
 
 /// Find the fluoroscopic region of an 8- or 16-bit grey or BGR frame. An empty frame or an

@@ -23,6 +23,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <malloc.h>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -34,7 +35,7 @@ namespace {
 struct BenchDecomposeOptions {
   int runs = 20, threads = 0;
   double primary = 0, secondary = 0;
-  bool json = false;
+  bool json = false, reuseMemory = true;
 };
 
 void runBenchDecompose(const BenchDecomposeOptions& o) {
@@ -68,6 +69,16 @@ void runBenchDecompose(const BenchDecomposeOptions& o) {
   dopt.threads = o.threads;
   dopt.detection.threads = o.threads;
   const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
+  // OpenCV's own loops on as many threads as ours (its pool otherwise takes every core).
+  cv::setNumThreads(threads);
+  // Freed image buffers kept for reuse, as a long-running navigation process would: glibc
+  // otherwise maps every buffer of >= its (adaptive) threshold afresh and faults its pages
+  // in again on each frame, ~1 ms per megapixel of float on an idle core, several under
+  // load (measured here: a 1017^2 float image allocated and filled 3.7 ms, reused 0.1 ms).
+  if (o.reuseMemory) {
+    mallopt(M_MMAP_THRESHOLD, 512 << 20);
+    mallopt(M_TRIM_THRESHOLD, 1024 << 20);
+  }
 
   // Per step, in order of first appearance: wall and CPU ms of each run.
   std::vector<std::string> order;
@@ -115,6 +126,7 @@ void runBenchDecompose(const BenchDecomposeOptions& o) {
     nlohmann::json j = {{"name", "decompose"},
                         {"impl", "classical"},
                         {"threads", threads},
+                        {"reuse_memory", o.reuseMemory},
                         {"median_ms", sa.median},
                         {"p90_ms", sa.p90},
                         {"peak_rss_mb", peakRssMb()},
@@ -128,8 +140,8 @@ void runBenchDecompose(const BenchDecomposeOptions& o) {
                         {"runs", o.runs}};
     std::cout << j.dump() << "\n";
   } else {
-    std::printf("bench decompose (1017x1017 in a 1280x1024 monitor frame, %d threads, %d runs, medians):\n", threads,
-                o.runs);
+    std::printf("bench decompose (1017x1017 in a 1280x1024 monitor frame, %d threads, %d runs, medians%s):\n", threads,
+                o.runs, o.reuseMemory ? "" : ", no memory reuse");
     for (const std::string& k : order)
       std::printf("  %-32s wall %7.1f ms  CPU %7.1f ms\n", k.c_str(), summarise(wall[k]).median,
                   summarise(cpuMs[k]).median);
@@ -147,6 +159,8 @@ void addBenchDecompose(CLI::App& bench) {
   sub->add_option("--primary", o->primary, "LAO/RAO angle of the view (deg)")->capture_default_str();
   sub->add_option("--secondary", o->secondary, "CRA/CAU angle of the view (deg)")->capture_default_str();
   sub->add_flag("--json", o->json, "One JSON line on stdout");
+  sub->add_flag("!--no-reuse-memory", o->reuseMemory,
+                "Let glibc map and fault in every large buffer afresh (its default) instead of keeping freed ones");
   sub->callback([o] { runBenchDecompose(*o); });
 }
 
