@@ -1,5 +1,6 @@
 #include "Decomposition/CoilTraces.h"
 
+#include "Core/Parallel.h"
 #include "Geometry/ImageLevels.h"
 
 #include <opencv2/imgproc.hpp>
@@ -110,6 +111,9 @@ struct Chunk {
 };
 
 Chunk measureChunk(const Band& b, int r0, int r1, double w, const std::vector<double>& templ) {
+  // The background pixels' scratch, one per thread (this runs for every chunk of every
+  // candidate line: an allocation each time cost as much as the chunk's sums).
+  thread_local std::vector<float> outer;
   Chunk ch;
   ch.r0 = r0;
   ch.r1 = r1;
@@ -127,8 +131,7 @@ Chunk measureChunk(const Band& b, int r0, int r1, double w, const std::vector<do
   const double det = S * Sdd - Sd * Sd;
   if (S < 10 || !(det > 0)) return ch;
   const double bb = (S * Svd - Sd * Sv) / det, aa = (Sv - bb * Sd) / S;
-  std::vector<float> outer;
-  outer.reserve(size_t(r1 - r0) * b.cols);
+  outer.clear();
   for (int r = r0; r < r1; ++r)
     for (int c = 0; c < b.cols; ++c) {
       const float v = b.at(r, c);
@@ -170,7 +173,8 @@ Chunk measureChunk(const Band& b, int r0, int r1, double w, const std::vector<do
 /// What a line must show to be a trace, in the pixels of the image it is followed on.
 struct FollowParams {
   double w = 4, minLength = 80, snrMin = 6;
-  double pad = 4; ///< the band reaches 1.5 w + pad beyond the centre line
+  double pad = 4;    ///< the band reaches 1.5 w + pad beyond the centre line
+  double step = 0.5; ///< the band's sampling across the line (px)
   int chunkLen = 24, sub = 6;
   /// The gates' tolerances (the defaults are the full-resolution ones; a prefilter on a
   /// coarser level loosens them so that it never refuses what the full resolution takes).
@@ -188,7 +192,7 @@ std::optional<CoilTrace> followLine(const cv::Mat& L, const cv::Mat& ignore, Lin
   const int chunkLen = prm.chunkLen;
   for (int pass = 0; pass < 3; ++pass) {
     const int rs = 1, cl = chunkLen;
-    Band band = sampleBand(L, ignore, line, half, rs, rs == 2 ? 1.0 : 0.5, sLo, sHi);
+    Band band = sampleBand(L, ignore, line, half, rs, prm.step, sLo, sHi);
     if (band.rows < cl) return std::nullopt;
     std::vector<double> templ(band.cols);
     for (int c = 0; c < band.cols; ++c) templ[c] = std::exp(-0.5 * std::pow(band.d(c) / tplSigma, 2));
@@ -568,8 +572,20 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
   coarse.sideMax = 1.2;
   coarse.kinkMin = 0.4;
   coarse.wideMax = 0.8;
+  coarse.step = 1.0; // (only whether the line holds a stretch is taken from the level)
+  // The level's verdicts first, every candidate on its own (on the available cores).
+  std::vector<std::optional<CoilTrace>> onLevel(peaks.size());
+  if (k > 1)
+    parallelFor(long(peaks.size()), o.threads > 0 ? o.threads : defaultThreadCount(), [&](long b, long e) {
+      for (long i = b; i < e; ++i) {
+        const Peak& pk = peaks[size_t(i)];
+        onLevel[size_t(i)] =
+            followLine(Lk, ignoreK, Line{M_PI * pk.ti / kThetaBins, pk.ri - diag - 1}, coarse, nullptr);
+      }
+    });
   std::vector<CoilTrace>& traces = out.traces;
-  for (const Peak& pk : peaks) {
+  for (size_t pi = 0; pi < peaks.size(); ++pi) {
+    const Peak& pk = peaks[pi];
     if (int(traces.size()) >= o.maxTraces) break;
     const double th = M_PI * pk.ti / kThetaBins, rhoK = pk.ri - diag - 1;
     Line line{th, k * rhoK + 0.5 * (k - 1) * (std::cos(th) + std::sin(th))};
@@ -582,18 +598,11 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
       if (ang < 2 * M_PI / 180 && std::abs(mid.dot(line.normal()) - line.rho) < w) known = true;
     }
     if (known) continue;
-    // The full-resolution band only over the stretch the level found, three chunks beyond
-    // either end (room for the ends' search): the rest of the line crosses no trace.
-    double sLo = -1e9, sHi = 1e9;
-    if (k > 1) {
-      const std::optional<CoilTrace> c = followLine(Lk, ignoreK, Line{th, rhoK}, coarse, nullptr);
-      if (!c) continue;
-      const Vec2 A = k * c->a + Vec2::Constant(0.5 * (k - 1)), B = k * c->b + Vec2::Constant(0.5 * (k - 1));
-      const double sa = A.dot(line.along()), sb = B.dot(line.along());
-      sLo = std::min(sa, sb) - 3 * full.chunkLen;
-      sHi = std::max(sa, sb) + 3 * full.chunkLen;
-    }
-    if (std::optional<CoilTrace> tr = followLine(L, ignore, line, full, &traces, sLo, sHi)) traces.push_back(*tr);
+    // The whole line at full resolution, not only the stretch the level found: a line may
+    // hold two stretches (the Hough peaks of one line are merged), and the longest at full
+    // resolution is taken (confined to the level's, the registration test lost two).
+    if (k > 1 && !onLevel[pi]) continue;
+    if (std::optional<CoilTrace> tr = followLine(L, ignore, line, full, &traces)) traces.push_back(*tr);
   }
 
   // 5. Render every stretch: the profile at each pixel's distance from its centre line,

@@ -28,6 +28,7 @@ struct CoilTraceOptions {
   /// Level for the line search (the profile is estimated at full resolution).
   int level = 2;
   int maxTraces = 32; ///< at most this many stretches (a loop has 4; 4 x as many candidate lines are examined)
+  int threads = 0;    ///< for the candidate lines' first look (0 = all cores); the result does not depend on it
 };
 
 /// One straight stretch of trace.

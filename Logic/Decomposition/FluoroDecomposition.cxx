@@ -223,7 +223,9 @@ FluoroDecomposition decomposeFluoro(const cv::Mat& L, const std::vector<Fiducial
         cv::circle(ignore, cv::Point(int(std::lround(models[i].centre.x())), int(std::lround(models[i].centre.y()))),
                    int(std::ceil(models[i].radiusPx + 3)), cv::Scalar(255), cv::FILLED);
     if (o.coils) {
-      CoilEstimate ce = estimateCoilTraces(L - spheres, o.coil, ignore);
+      CoilTraceOptions co = o.coil;
+      co.threads = threads;
+      CoilEstimate ce = estimateCoilTraces(L - spheres, co, ignore);
       out.coilImage = ce.image;
       out.coilTraces = std::move(ce.traces);
       if (out.coilTraces.empty()) out.flags.push_back("no_coil_traces");
