@@ -156,8 +156,9 @@ SphereFit fitSphereModel(const cv::Mat& image, const SphereModel& start, const S
     q += mv > lim ? (lim / mv) * step : step;
     q[3] = std::clamp(q[3], 0.2, maxKappa() * q[2]);
     if (!(q[2] > 0.5 * R0 && q[2] < 1.6 * R0) || !(q[4] > 0) || std::hypot(q[0], q[1]) > R0) return fit;
-    // Tukey's weights move a noisy fit by a few hundredths of a pixel per iteration.
-    if (mv < 1e-3 && iter >= 3) {
+    // Tukey's weights move a noisy fit by a few hundredths of a pixel per iteration; a step
+    // under 0.005 px changes the subtracted model by nothing the image can show.
+    if (mv < 5e-3 && iter >= 3) {
       fit.converged = true;
       break;
     }
