@@ -21,8 +21,9 @@
 #   Simulation    Case DRR Monitor         the fluoroscopy and monitor-frame simulators
 #   Calibration   Case Volume              pivot, paired points, CT spheres
 #   Registration  Pose DRR Similarity Optimization   fluoro-CT registration
-#   Navigation    Registration Monitor     Eq. 1 roadmap, Eq. 2 3D chain, reslices, the live session
 #   Decomposition Registration             artifact-free image and residual (fiducials, coils)
+#   Conditioning  Decomposition Monitor    a grabbed monitor frame made ready (crop, OCR, pose, decomposition)
+#   Navigation    Registration Conditioning  Eq. 1 roadmap, Eq. 2 3D chain, reslices, the live session
 #   Evaluation    Registration Simulation Navigation Monitor   the experiments
 #   IO            Evaluation Decomposition files of every area's values (the edge)
 #
@@ -47,8 +48,9 @@ mtfn_area(Monitor       Pose)
 mtfn_area(Simulation    Case DRR Monitor)
 mtfn_area(Calibration   Case Volume)
 mtfn_area(Registration  Pose DRR Similarity Optimization)
-mtfn_area(Navigation    Registration Monitor)
 mtfn_area(Decomposition Registration)
+mtfn_area(Conditioning  Decomposition Monitor)
+mtfn_area(Navigation    Registration Conditioning)
 mtfn_area(Evaluation    Registration Simulation Navigation Monitor)
 mtfn_area(IO            Evaluation Decomposition)
 # OpenIGTLink/ is not an area of mtfn: the network edge is its own library mtfn_igtl on top

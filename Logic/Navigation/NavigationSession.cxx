@@ -1,7 +1,7 @@
 #include "Navigation/NavigationSession.h"
 
+#include "Conditioning/MonitorConditioning.h"
 #include "Core/Error.h"
-#include "Monitor/MonitorCrop.h"
 #include "Monitor/OverlayReader.h"
 #include "Pose/CArmPoseEstimator.h"
 #include "Registration/CaseRegistration.h"
@@ -126,20 +126,9 @@ NavigationSession::~NavigationSession() {
 }
 
 cv::Mat NavigationSession::conditionFrame(const cv::Mat& image) const {
-  cv::Mat g = grey(image);
-  if (config_.layout) {
-    const MonitorCrop crop = cropForLayout(g, *config_.layout);
-    if (!crop.found)
-      throw ProcessingError("no fluoroscopic region in the monitor frame (layout " + config_.layout->name + ")");
-    g = croppedFluoro(g, crop);
-  }
-  cv::Mat v, L;
-  g.convertTo(v, CV_32F, 1.0 / config_.monitorI0);
-  cv::max(v, 1e-3, v); // keep the logarithm finite on black pixels
-  cv::min(v, 1.0, v);
-  cv::log(v, L);
-  L *= -1.0 / config_.monitorGamma;
-  return L;
+  return readMonitorInput(grey(image), config_.layout ? &*config_.layout : nullptr, config_.carm,
+                          MonitorIntensity{config_.monitorI0, config_.monitorGamma, false}, nullptr)
+      .lineIntegral;
 }
 
 bool NavigationSession::onFrame(const MonitorFrame& frame) {
@@ -287,20 +276,21 @@ void NavigationSession::processShot(Job& job) {
   const RunControl control{{}, job.cancel};
 
   CArmSpec carm = config_.carm;
+  // The crop, the overlay's SID and the line integrals: the conditioning's first steps
+  // (Conditioning/MonitorConditioning.h), shared with mtfn condition.
+  if (config_.layout && !prepared_->ocr) prepared_->ocr = std::make_unique<OverlayReader>();
+  const MonitorInput input =
+      readMonitorInput(grey(job.frame.image), config_.layout ? &*config_.layout : nullptr, carm,
+                       MonitorIntensity{config_.monitorI0, config_.monitorGamma, false}, prepared_->ocr.get());
   if (config_.layout) {
-    if (!prepared_->ocr) prepared_->ocr = std::make_unique<OverlayReader>();
-    const MonitorReading reading = prepared_->ocr->read(grey(job.frame.image), *config_.layout);
-    bool valid = false; // read from this frame, not held from an earlier one
-    for (const auto& f : reading.fields)
-      if (f.kind == MonitorFieldKind::Sid && f.valid) valid = true;
-    if (reading.sidMm && valid) {
-      rep.sidReadMm = *reading.sidMm;
-      carm.sid = *reading.sidMm;
+    if (input.sidRead && input.reading.sidMm) { // read from this frame, not held from an earlier one
+      rep.sidReadMm = *input.reading.sidMm;
+      carm.sid = *input.reading.sidMm;
     } else {
       rep.notes.push_back("SID not read from the monitor: the configured " + std::to_string(carm.sid) + " mm kept");
     }
   }
-  const cv::Mat L = conditionFrame(job.frame.image);
+  const cv::Mat L = input.lineIntegral;
   if (L.cols != carm.width || L.rows != carm.height)
     throw InputError("the fluoro image is " + std::to_string(L.cols) + "x" + std::to_string(L.rows) +
                      " px, the C-arm says " + std::to_string(carm.width) + "x" + std::to_string(carm.height));
