@@ -444,7 +444,9 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
   cv::Mat ignoreK;
   if (!ignore.empty())
     cv::resize(ignore(cv::Rect(0, 0, Lk.cols * k, Lk.rows * k)), ignoreK, Lk.size(), 0, 0, cv::INTER_NEAREST);
-  cv::Mat strength(g.size(), CV_32F, cv::Scalar(0)), theta(g.size(), CV_32F, cv::Scalar(0));
+  // The across-line eigenvector is kept and its angle taken only where a pixel votes (an
+  // atan2 for every ridge pixel cost a third of this step).
+  cv::Mat strength(g.size(), CV_32F, cv::Scalar(0)), across(g.size(), CV_64FC2, cv::Scalar(0, 0));
   std::vector<float> lap;
   lap.reserve(size_t(g.total() / 4 + 1));
   for (int y = 1; y + 1 < g.rows; ++y) {
@@ -452,7 +454,7 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
     const float* b = g.ptr<float>(y);
     const float* c = g.ptr<float>(y + 1);
     float* s = strength.ptr<float>(y);
-    float* t = theta.ptr<float>(y);
+    cv::Vec2d* t = across.ptr<cv::Vec2d>(y);
     for (int x = 1; x + 1 < g.cols; ++x) {
       const double dxx = b[x - 1] - 2 * b[x] + b[x + 1], dyy = a[x] - 2 * b[x] + c[x];
       const double dxy = 0.25 * (c[x + 1] - c[x - 1] - a[x + 1] + a[x - 1]);
@@ -464,10 +466,7 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
       // The eigenvector of l1 (across the line): (dxy, l1 - dxx), or (l1 - dyy, dxy).
       const double nx = std::abs(dxx - l1) < std::abs(dyy - l1) ? dxy : l1 - dyy;
       const double ny = std::abs(dxx - l1) < std::abs(dyy - l1) ? l1 - dxx : dxy;
-      double th = std::atan2(ny, nx);
-      if (th < 0) th += M_PI;
-      if (th >= M_PI) th -= M_PI;
-      t[x] = float(th);
+      t[x] = cv::Vec2d(nx, ny);
     }
   }
   // A curvature's noise from the Laplacian's; a noiseless image has none: a floor.
@@ -486,13 +485,16 @@ CoilEstimate estimateCoilTraces(const cv::Mat& L, const CoilTraceOptions& o, con
   const int spread = 16;
   for (int y = 1; y + 1 < g.rows; ++y) {
     const float* s = strength.ptr<float>(y);
-    const float* t = theta.ptr<float>(y);
+    const cv::Vec2d* t = across.ptr<cv::Vec2d>(y);
     const uchar* ig = ignoreK.empty() ? nullptr : ignoreK.ptr<uchar>(y);
     for (int x = 1; x + 1 < g.cols; ++x) {
       const double z = s[x] / sigma;
       if (z < 1.5 || (ig && ig[x])) continue;
       const float wgt = float(std::min(z, 4.0));
-      const int c = int(t[x] / M_PI * kThetaBins + 0.5); // (>= 0: rounds as lround)
+      double th = std::atan2(t[x][1], t[x][0]);
+      if (th < 0) th += M_PI;
+      if (th >= M_PI) th -= M_PI;
+      const int c = int(float(th) / M_PI * kThetaBins + 0.5); // (>= 0: rounds as lround)
       for (int j = c - spread; j <= c + spread; ++j) {
         const int i = (j + kThetaBins) % kThetaBins; // theta and theta + pi are one line
         const double rho = x * cosT[i] + y * sinT[i];
