@@ -92,7 +92,7 @@ void runBenchCondition(const BenchConditionOptions& o) {
       c += st.cpuMs;
     }
     for (const StepTime& st : last.decomposition.timing) { // its parts, apart
-      const std::string k = "  " + st.step;
+      const std::string k = "decomposition: " + st.step;
       if (!wall.count(k)) order.push_back(k);
       wall[k].push_back(st.wallMs);
       cpu[k].push_back(st.cpuMs);
@@ -126,7 +126,8 @@ void runBenchCondition(const BenchConditionOptions& o) {
     std::printf("bench condition (1017x1017 in a 1920x1080 monitor frame, %d threads, %d runs, medians%s):\n", threads,
                 o.runs, o.reuseMemory ? "" : ", no memory reuse");
     for (const std::string& k : order)
-      std::printf("  %-22s wall %7.1f ms  CPU %7.1f ms\n", k.c_str(), summarise(wall[k]).median,
+      std::printf("  %-22s wall %7.1f ms  CPU %7.1f ms\n",
+                  (k.rfind("decomposition: ", 0) == 0 ? "  " + k.substr(15) : k).c_str(), summarise(wall[k]).median,
                   summarise(cpu[k]).median);
     std::printf(
         "  total %.1f ms (p90 %.1f), CPU %.1f ms; SID %.0f mm, %zu fiducials matched, %zu on the residual, "
