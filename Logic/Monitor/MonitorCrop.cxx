@@ -36,7 +36,6 @@ cv::Mat monitorGrey(const cv::Mat& frame) {
 
 namespace {
 
-/// The modal grey value of the frame's outermost 2 pixels and the fraction of them near it.
 /// The modal grey value of the frame's outermost 2 pixels and the fraction of them near
 /// it (of the full-resolution frame, also when the region is searched on a decimated copy:
 /// a region may come within a few pixels of the frame's edge).
@@ -215,6 +214,10 @@ MonitorCrop findFluoroRegion(const cv::Mat& frame, const MonitorCropOptions& o) 
     const int top = refineEdge(frame, false, y0, +1, colsFrom, colsTo, 2 * f, bg, tol);
     const int bottom = refineEdge(frame, false, y1, -1, colsFrom, colsTo, 2 * f, bg, tol);
     crop.rect = cv::Rect(left, top, right - left + 1, bottom - top + 1) & cv::Rect(0, 0, frame.cols, frame.rows);
+    // Edges that moved by more than the search allows (a picture whose margin looks like the
+    // background): the full-resolution search decides.
+    if (crop.rect.width < b.width * f - 4 * f || crop.rect.height < b.height * f - 4 * f)
+      return regionOfGrey(monitorGrey(frame), border, o);
     crop.mask = cv::Mat(crop.rect.size(), CV_8U, cv::Scalar(255));
     return crop;
   }
