@@ -40,6 +40,13 @@ void addRegisteredCommands(CLI::App& app) {
 void setExitCode(int code) { g_exitCode = code; }
 int exitCode() { return g_exitCode; }
 
+void keepFreedBuffersForReuse() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 512 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1024 << 20);
+#endif
+}
+
 void log(const std::string& message) { std::cerr << "[mtfn] " << message << std::endl; }
 
 ScopedTimer::ScopedTimer(std::string what) : what_(std::move(what)), start_(std::chrono::steady_clock::now()) {}

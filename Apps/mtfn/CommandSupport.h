@@ -17,6 +17,13 @@ enum ExitCode : int { Ok = 0, Usage = 1, InvalidInput = 2, ProcessingFailed = 3,
 void setExitCode(int code);
 int exitCode();
 
+/// For the commands that process frame after frame (navigate, the benches): freed image
+/// buffers kept for reuse. glibc otherwise maps every buffer above its (adaptive) threshold
+/// afresh and faults its pages in again on each frame, ~1 ms per megapixel of float on an
+/// idle core, several under load (a 1017^2 float image allocated and filled: 3.7 ms; reused:
+/// 0.1 ms; Docs/Decomposition.md). A no-op without glibc.
+void keepFreedBuffersForReuse();
+
 /// Progress and timing lines on standard error ("[mtfn] ..."), so --json stdout stays clean.
 void log(const std::string& message);
 

@@ -221,6 +221,7 @@ private:
 
 LiveNavigationSummary navigateLive(const LiveNavigationRequest& o) {
   if (!(o.duration > 0)) throw InputError("--duration must be positive");
+  keepFreedBuffersForReuse(); // frame after frame for as long as the session runs
   const fs::path out(o.out);
   fs::create_directories(out / "overlays");
   fs::create_directories(out / "reslices");

@@ -23,7 +23,6 @@
 
 #include <opencv2/core.hpp>
 
-#include <malloc.h>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -40,10 +39,7 @@ void runBenchCondition(const BenchConditionOptions& o) {
   if (o.runs < 1) throw InputError("--runs must be >= 1");
   const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
   cv::setNumThreads(threads);
-  if (o.reuseMemory) { // as bench decompose: freed buffers kept for reuse
-    mallopt(M_MMAP_THRESHOLD, 512 << 20);
-    mallopt(M_TRIM_THRESHOLD, 1024 << 20);
-  }
+  if (o.reuseMemory) keepFreedBuffersForReuse(); // as a long-running navigation process does
   PhantomGrid g;
   g.size = {92, 70, 100};
   g.spacing = Vec3(3.2, 3.2, 4);

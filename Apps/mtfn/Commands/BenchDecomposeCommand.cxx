@@ -23,7 +23,6 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include <malloc.h>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -71,14 +70,7 @@ void runBenchDecompose(const BenchDecomposeOptions& o) {
   const int threads = o.threads > 0 ? o.threads : defaultThreadCount();
   // OpenCV's own loops on as many threads as ours (its pool otherwise takes every core).
   cv::setNumThreads(threads);
-  // Freed image buffers kept for reuse, as a long-running navigation process would: glibc
-  // otherwise maps every buffer of >= its (adaptive) threshold afresh and faults its pages
-  // in again on each frame, ~1 ms per megapixel of float on an idle core, several under
-  // load (measured here: a 1017^2 float image allocated and filled 3.7 ms, reused 0.1 ms).
-  if (o.reuseMemory) {
-    mallopt(M_MMAP_THRESHOLD, 512 << 20);
-    mallopt(M_TRIM_THRESHOLD, 1024 << 20);
-  }
+  if (o.reuseMemory) keepFreedBuffersForReuse(); // as a long-running navigation process does
 
   // Per step, in order of first appearance: wall and CPU ms of each run.
   std::vector<std::string> order;
