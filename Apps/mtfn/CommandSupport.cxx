@@ -7,6 +7,10 @@
 #include <iostream>
 #include <map>
 
+#if __has_include(<malloc.h>)
+#include <malloc.h> // mallopt (glibc)
+#endif
+
 namespace mtfn::cli {
 
 namespace {
@@ -41,7 +45,7 @@ void setExitCode(int code) { g_exitCode = code; }
 int exitCode() { return g_exitCode; }
 
 void keepFreedBuffersForReuse() {
-#ifdef __GLIBC__
+#ifdef M_MMAP_THRESHOLD
   mallopt(M_MMAP_THRESHOLD, 512 << 20);
   mallopt(M_TRIM_THRESHOLD, 1024 << 20);
 #endif

@@ -21,7 +21,7 @@ int exitCode();
 /// buffers kept for reuse. glibc otherwise maps every buffer above its (adaptive) threshold
 /// afresh and faults its pages in again on each frame, ~1 ms per megapixel of float on an
 /// idle core, several under load (a 1017^2 float image allocated and filled: 3.7 ms; reused:
-/// 0.1 ms; Docs/Decomposition.md). A no-op without glibc.
+/// 0.1 ms; Docs/Decomposition.md). A no-op where the C library has no mallopt.
 void keepFreedBuffersForReuse();
 
 /// Progress and timing lines on standard error ("[mtfn] ..."), so --json stdout stays clean.
