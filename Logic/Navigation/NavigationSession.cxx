@@ -1,6 +1,7 @@
 #include "Navigation/NavigationSession.h"
 
 #include "Core/Error.h"
+#include "Core/Parallel.h"
 #include "Monitor/MonitorCrop.h"
 #include "Monitor/OverlayReader.h"
 #include "Navigation/TaskPairRunner.h"
@@ -66,6 +67,8 @@ void addFlag(std::vector<std::string>& flags, const std::string& f) {
 
 } // namespace
 
+int resolvedWarmThreads(int requested) { return requested > 0 ? requested : defaultThreadCount() >= 3 ? 2 : 1; }
+
 bool registrationCostSuspect(double cost, const std::vector<double>& good, const NavigationConfig& c,
                              std::string* why) {
   if (!(cost <= c.suspectAbsoluteCost)) {
@@ -128,8 +131,9 @@ NavigationSession::NavigationSession(NavigationConfig config, std::shared_ptr<co
     throw InputError("navigation: tool tip and shaft point coincide");
   if (config_.fusedRegistrations < 1)
     throw InputError("navigation: fusedRegistrations must be >= 1 (1: the latest registration alone)");
-  if (config_.warmThreads != 1 && config_.warmThreads != 2)
-    throw InputError("navigation: warm registration threads must be 1 or 2");
+  if (config_.warmThreads < 0 || config_.warmThreads > 2)
+    throw InputError("navigation: warm registration threads must be 1 or 2 (0: by the machine's cores)");
+  config_.warmThreads = resolvedWarmThreads(config_.warmThreads);
   config_.registration.threads = 1;
   worker_ = std::thread([this] { work(); });
 }

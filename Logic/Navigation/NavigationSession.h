@@ -95,14 +95,19 @@ struct NavigationConfig {
   /// A warm start (a good earlier result exists): stage 1 skipped, stage 2's box narrowed to this.
   Vec6 warmHalfWidth = (Vec6() << 6 * M_PI / 180, 6 * M_PI / 180, 6 * M_PI / 180, 6, 6, 10).finished();
   long warmMaxEvaluations = 150;
-  /// Threads of a warm registration, 1 or 2: with 2, each DRR is cast in two halves, one on
-  /// the worker, one on a persistent helper (TaskPairRunner). A warm shot is 30-50 level-4
-  /// evaluations of ~10 ms each whatever its box or cap (fewer, or a coarser level, cost
-  /// accuracy: Docs/Navigation.md "Warm re-registration"), so only splitting each brings it
-  /// toward 0.3 s. The loop keeps up: it needs ~0.5 ms per tool sample and, mostly asleep,
-  /// is scheduled promptly when it wakes.
-  int warmThreads = 2;
+  /// Threads of a warm registration: 1, or 2 to cast each DRR in two halves, one on the
+  /// worker, one on a persistent helper (TaskPairRunner); 0 (default): 2 on a machine with
+  /// at least 3 cores (the loop's, the worker's and the helper's), else 1. A warm shot is
+  /// 30-50 level-4 evaluations of ~10 ms each whatever its box or cap (fewer, or a coarser
+  /// level, cost accuracy: Docs/Navigation.md "Warm re-registration"), so only a second core
+  /// brings it toward 0.3 s; on the 2-core development box, whose second core other jobs
+  /// hold, the split measured no faster than one thread.
+  int warmThreads = 0;
 };
+
+/// NavigationConfig::warmThreads as the session runs it: 0 becomes 2 on a machine with at
+/// least 3 cores, else 1.
+int resolvedWarmThreads(int requested);
 
 /// Whether a registration's final cost is suspect: above the absolute threshold, or (with at
 /// least two earlier good registrations of this patient) above their median by more than

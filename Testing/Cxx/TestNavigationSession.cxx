@@ -3,6 +3,7 @@
 // a CT the C-arm pose cancels out of Eq. 2), the true projection of the tip (Eq. 1, through
 // the pose the session estimated from the fiducials), and the flags for situations made on
 // purpose (stale, tool status, missing fiducials, a reference that moved, a suspect cost).
+#include "Core/Error.h"
 #include "Navigation/NavigationSession.h"
 #include "Simulation/FrameProjector.h"
 #include "TestPoseSupport.h"
@@ -10,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
 
 using namespace mtfn;
 
@@ -160,4 +162,22 @@ TEST(NavigationSession, SuspectCostAgainstThisPatientsHistory) {
   EXPECT_TRUE(registrationCostSuspect(0.25, good, c, &why)) << "fine in absolute terms, far above this patient's";
   EXPECT_NE(why.find("median"), std::string::npos);
   EXPECT_FALSE(registrationCostSuspect(0.25, {0.10}, c)) << "one earlier result is no history";
+}
+
+TEST(NavigationSession, WarmThreadsAndFusionOptionsChecked) {
+  EXPECT_EQ(resolvedWarmThreads(1), 1);
+  EXPECT_EQ(resolvedWarmThreads(2), 2);
+  EXPECT_EQ(resolvedWarmThreads(0), std::thread::hardware_concurrency() >= 3 ? 2 : 1);
+  auto refused = [](NavigationConfig c, const std::string& what) {
+    try {
+      NavigationSession s(std::move(c), nullptr);
+      ADD_FAILURE() << "accepted a bad " << what;
+    } catch (const InputError& e) { EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what(); }
+  };
+  NavigationConfig c = config();
+  c.warmThreads = 3;
+  refused(c, "warm registration threads");
+  c = config();
+  c.fusedRegistrations = 0;
+  refused(c, "fusedRegistrations");
 }

@@ -187,7 +187,7 @@ void run(const BenchNavigateOptions& o) {
                                 {"warm_worker_cpu_s", j(wcpu)},
                                 {"warm_process_cpu_s", j(wpcpu)},
                                 {"warm_evaluations", j(wev)},
-                                {"warm_threads", o.warmThreads},
+                                {"warm_threads", resolvedWarmThreads(o.warmThreads)},
                                 {"cold_shot_to_ready_s", j(cr)},
                                 {"reconnect_connected_s", j(connect)},
                                 {"reconnect_first_message_s", j(message)},
@@ -221,8 +221,8 @@ void run(const BenchNavigateOptions& o) {
       "the registration alone p50 %.3f max %.3f s (%.0f evaluations p50, %d threads), the worker thread's CPU time "
       "(pose + registration) p50 %.3f max %.3f s, the process's meanwhile p50 %.3f max %.3f s (%zu)  [goal <= 0.3 s]; "
       "cold first shot %.2f s\n",
-      o.moveDeg, wr.p50, wr.max, wreg.p50, wreg.max, wev.p50, o.warmThreads, wcpu.p50, wcpu.max, wpcpu.p50, wpcpu.max,
-      wr.n, cr.p50);
+      o.moveDeg, wr.p50, wr.max, wreg.p50, wreg.max, wev.p50, resolvedWarmThreads(o.warmThreads), wcpu.p50, wcpu.max,
+      wpcpu.p50, wpcpu.max, wr.n, cr.p50);
   std::printf(
       "  reconnection after a server restart: listening -> connected p50 %.3f max %.3f s, -> first message "
       "p50 %.3f max %.3f s (%zu restarts)  [goal <= 1 s]\n",
@@ -246,9 +246,10 @@ void addBenchNavigate(CLI::App& bench) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   sub->add_option("--move", o->moveDeg, "C-arm move between shots, deg")->capture_default_str();
-  sub->add_option("--warm-threads", o->warmThreads, "Threads of a warm re-registration, 1 or 2")
+  sub->add_option("--warm-threads", o->warmThreads,
+                  "Threads of a warm re-registration, 1 or 2 (0: 2 with at least 3 cores, else 1)")
       ->capture_default_str()
-      ->check(CLI::Range(1, 2));
+      ->check(CLI::Range(0, 2));
   sub->add_flag("--json", o->json, "One JSON line on stdout; logs on stderr");
   sub->callback([o] { run(*o); });
 }

@@ -188,10 +188,10 @@ void addNavigateCommand(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--overlay-every", o->overlayEvery, "Seconds between overlay PNGs")->capture_default_str();
   cmd->add_option("--warm-threads", o->warmThreads,
-                  "Threads of a warm re-registration, 1 or 2 (2: each DRR in halves on the worker and a helper; the "
-                  "cold first one runs on one)")
+                  "Threads of a warm re-registration, 1 or 2 (2: each DRR in halves on the worker and a helper; 0: 2 "
+                  "with at least 3 cores, else 1; the cold first one runs on one)")
       ->capture_default_str()
-      ->check(CLI::Range(1, 2));
+      ->check(CLI::Range(0, 2));
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_flag("--json", o->json, "The report as one JSON line on stdout");
   cmd->callback([o] { run(*o); });
