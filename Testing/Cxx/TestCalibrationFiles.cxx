@@ -86,7 +86,8 @@ TEST(CalibrationFiles, StopsAtTheImageData) {
 
 TEST(CalibrationFiles, SyntheticSequenceAndInvalidFrames) {
   test::TempDir tmp;
-  write(tmp.file("a.igs.mha"), threeFrames() + std::string("\x78\x9c\x00\xff binary image data", 24));
+  static const char kBinary[] = "\x78\x9c\x00\xff binary image data"; // with a NUL inside: sized, not a C string
+  write(tmp.file("a.igs.mha"), threeFrames() + std::string(kBinary, sizeof kBinary - 1));
   const PlusSequence s = readPlusSequence(tmp.file("a.igs.mha"));
   EXPECT_EQ(s.frameCount, 3);
   int skipped = 0;
