@@ -56,9 +56,10 @@ TEST(IGTLCodec, Crc64MatchesTheEcma182CheckValueABitwiseImplementationAndLibOpen
     for (auto& x : b) x = uint8_t(rng());
     EXPECT_EQ(crc64(b.data(), n), test::bitwiseCrc64(b.data(), n)) << n << " bytes";
     EXPECT_EQ(crc64(b.data(), n), ::crc64(b.data(), n, 0)) << n << " bytes, libOpenIGTLink";
-    if (n >= 5)
+    if (n >= 5) {
       EXPECT_EQ(igtlink::crc64(b.data() + 5, n - 5, igtlink::crc64(b.data(), 5)), igtlink::crc64(b.data(), n))
           << "continued over two pieces";
+    }
   }
 }
 

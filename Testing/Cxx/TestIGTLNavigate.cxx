@@ -115,7 +115,7 @@ TEST(IGTLNavigate, LoopbackSessionMatchesTheTruth) {
   int warm = 0;
   for (const auto& sh : rep["shots"]) {
     const bool first = sh["index"] == 0;
-    if (first) EXPECT_TRUE(sh["registered"].get<bool>() && !sh["warm_start"].get<bool>()) << sh.dump();
+    if (first) { EXPECT_TRUE(sh["registered"].get<bool>() && !sh["warm_start"].get<bool>()) << sh.dump(); }
     if (!sh["registered"].get<bool>()) {
       // Superseded by a newer shot, possibly before its pose was done (a loaded machine
       // stretches the cold registration past the next shot's arrival).
@@ -214,8 +214,9 @@ TEST(IGTLNavigate, LoopbackSessionMatchesTheTruth) {
       ++n3d;
       uMin = std::min(uMin, u), uMax = std::max(uMax, u);
     }
-    if (!row.at("target_mm").empty())
+    if (!row.at("target_mm").empty()) {
       EXPECT_NEAR(std::stod(row.at("target_mm")), (tip - target).norm(), 2e-3) << "distance to the target";
+    }
   }
   EXPECT_GE(n3d, 300) << "settled updates along the path";
   // The goal is 1 mm along the path: the median meets it; the maximum, 0.88-0.99 mm over the

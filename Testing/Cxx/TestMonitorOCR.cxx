@@ -216,7 +216,7 @@ TEST(MonitorOCR, LayoutFoundWithoutConfiguration) {
     ASSERT_TRUE(read.field("secondary")->valid) << ::testing::PrintToString(read.flags);
     EXPECT_DOUBLE_EQ(*read.primaryDeg, 42);
     EXPECT_DOUBLE_EQ(*read.secondaryDeg, 7);
-    if (read.field("sid")->valid) EXPECT_DOUBLE_EQ(*read.sidMm, 1100);
+    if (read.field("sid")->valid) { EXPECT_DOUBLE_EQ(*read.sidMm, 1100); }
   }
 }
 

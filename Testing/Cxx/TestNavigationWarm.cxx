@@ -62,7 +62,7 @@ TEST(NavigationWarm, SplitDrrGivesTheWholeImagesCost) {
   for (const cv::Mat& m : {cv::Mat(), mask}) {
     const RegistrationLevel whole(fixed, v.vols, o.fineLevel, o.fineRadius, o.fineWeighting, m, 1);
     const RegistrationLevel split(fixed, v.vols, o.fineLevel, o.fineRadius, o.fineWeighting, m, 1, pairOf(runner));
-    for (const Vec6 d : {Vec6::Zero().eval(), (Vec6() << 0.02, -0.01, 0.03, 2, -1, 4).finished()}) {
+    for (const Vec6& d : {Vec6::Zero().eval(), (Vec6() << 0.02, -0.01, 0.03, 2, -1, 4).finished()}) {
       cv::Mat a, b;
       const Mat4 pose = v.moved(d);
       const double ca = whole.cost(pose, a, 1), cb = split.cost(pose, b, 1);
