@@ -71,7 +71,11 @@ TEST(IGTLClient, ReceivesDebianTrackerServerAndReconnectsAfterItsConnectionClose
   const Vec3 t = s->transform->topRightCorner<3, 1>();
   EXPECT_NEAR(t.x(), t.z(), 1e-3);
   EXPECT_NEAR(std::hypot(t.x(), t.y()), 50.0, 1e-3);
-  EXPECT_EQ(s->senderTime, 0.0); // TrackerServer never sets a timestamp (0 = unused)
+  // TrackerServer never sets a timestamp: the header carries whatever libOpenIGTLink 1.11 left
+  // in the message object (0 in a plain build; ASan fills fresh allocations with 0xbe, and
+  // the client then reads 0xbebebebe s, 3.2e9). The client reports what the wire holds.
+  const double asanFill = double(0xbebebebeu) + double(0xbebebebeu) / 4294967296.0; // s . 2^-32 s
+  EXPECT_TRUE(s->senderTime == 0.0 || std::abs(s->senderTime - asanFill) < 1e-6) << s->senderTime;
 #endif
 }
 

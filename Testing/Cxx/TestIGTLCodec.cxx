@@ -332,7 +332,8 @@ TEST(IGTLCodec, StatusStringAndPositionAgainstLibOpenIGTLink) {
   sm->SetStatusString("Needle not in the field");
   sm->Pack();
   const auto* p = static_cast<const uint8_t*>(sm->GetPackPointer());
-  const Parsed parsed = parse(std::vector<uint8_t>(p, p + sm->GetPackSize()));
+  const std::vector<uint8_t> bytes(p, p + sm->GetPackSize()); // parsed points into it
+  const Parsed parsed = parse(bytes);
   const StatusContent s = decodeStatus(parsed.body.content, parsed.body.contentSize);
   EXPECT_EQ(s.code, 13);
   EXPECT_EQ(statusCodeName(s.code), "NOT_READY");

@@ -115,6 +115,7 @@ TEST(IGTLLoad, ThreeSecondsOf30FpsMegapixelFramesAnd40HzTransformsArriveComplete
   std::printf("[ figure ] %d frames of %dx%d and %d transforms in %.1f s; RSS %.0f -> %.0f MB\n", sentImages, W, H,
               sentPoses, seconds, rss0, rss1);
   // Latest-value store and bounded queues: memory does not follow the amount streamed
-  // (about 270 MB here); a generous bound, not a measurement.
-  EXPECT_LT(rss1 - rss0, 100.0);
+  // (about 270 MB here); a generous bound, not a measurement. AddressSanitizer keeps freed
+  // memory in its quarantine (256 MB by default) before reusing it: its share is added.
+  EXPECT_LT(rss1 - rss0, 100.0 + (test::kAddressSanitizer ? 256.0 : 0.0));
 }

@@ -8,6 +8,19 @@
 
 namespace mtfn::test {
 
+/// Built with AddressSanitizer (Docs/Reliability.md): memory figures then include its quarantine.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+inline constexpr bool kAddressSanitizer = true;
+#else
+inline constexpr bool kAddressSanitizer = false;
+#endif
+#else
+inline constexpr bool kAddressSanitizer = false;
+#endif
+
 /// A fresh, empty folder removed when the object goes away.
 class TempDir {
 public:
