@@ -3,6 +3,7 @@
 // (each frame's pixels are a known pattern, each transform a known pose). The 2-minute run
 // with latency and memory figures is `mtfn bench igtl` (Docs/OpenIGTLink.md).
 #include "TestIGTLSupport.h"
+#include "TestSupport.h"
 
 #include "OpenIGTLink/IgtlClient.h"
 #include "OpenIGTLink/IgtlServer.h"
