@@ -34,6 +34,8 @@ struct Parsed {
   MessageHeader header;
   BodyView body;
 };
+// Parsed points into the message: a temporary would leave it dangling (ASan found one).
+Parsed parse(std::vector<uint8_t>&& msg) = delete;
 Parsed parse(const std::vector<uint8_t>& msg) {
   EXPECT_GE(msg.size(), kHeaderSize);
   EXPECT_EQ(headerProblem(msg.data()), "");
@@ -348,7 +350,8 @@ TEST(IGTLCodec, StatusStringAndPositionAgainstLibOpenIGTLink) {
   st->SetString("<Command Name=\"RequestIds\" />");
   st->Pack();
   const auto* q = static_cast<const uint8_t*>(st->GetPackPointer());
-  const Parsed sp = parse(std::vector<uint8_t>(q, q + st->GetPackSize()));
+  const std::vector<uint8_t> stringBytes(q, q + st->GetPackSize()); // sp points into it
+  const Parsed sp = parse(stringBytes);
   EXPECT_EQ(decodeString(sp.body.content, sp.body.contentSize).text, "<Command Name=\"RequestIds\" />");
   auto bad = encodeString({3, "abc"});
   bad.pop_back();
