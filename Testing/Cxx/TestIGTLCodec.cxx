@@ -133,7 +133,8 @@ TEST(IGTLCodec, Version2WithSeveralMetadataEntriesAndNoMetadata) {
   EXPECT_EQ(p.body.metadata.size(), 3u);
   EXPECT_EQ(p.body.metadata.at("Key2").value, "value two");
   EXPECT_EQ(p.body.metadata.at("e").value, "");
-  const Parsed q = parse(test::handMessage(2, "MYTYPE", "Dev", 0, content));
+  const auto bare = test::handMessage(2, "MYTYPE", "Dev", 0, content);
+  const Parsed q = parse(bare);
   EXPECT_EQ(q.body.contentSize, 3u);
   EXPECT_TRUE(q.body.metadata.empty());
 }
