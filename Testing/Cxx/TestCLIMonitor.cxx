@@ -137,7 +137,7 @@ TEST(CLIMonitor, ReadMonitorFindsAndWritesALayoutThatReadsTheSameAgain) {
   for (const char* k : {"sid_mm", "primary_deg", "secondary_deg"}) EXPECT_EQ(a[k], b[k]) << k;
   ASSERT_EQ(a["fields"].size(), b["fields"].size());
   for (size_t i = 0; i < a["fields"].size(); ++i) EXPECT_EQ(a["fields"][i]["region"], b["fields"][i]["region"]);
-  if (!a["sid_mm"].is_null()) EXPECT_DOUBLE_EQ(a["sid_mm"].get<double>(), 1100);
+  if (!a["sid_mm"].is_null()) { EXPECT_DOUBLE_EQ(a["sid_mm"].get<double>(), 1100); }
 }
 
 TEST(CLIMonitor, CarmFromDicomWritesTheStoredGeometry) {

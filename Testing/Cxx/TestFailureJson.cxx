@@ -323,7 +323,7 @@ TEST(FailureJson, SingularProjectionMatrixIsRefused) {
   r.P = Mat34::Identity();
   writeResult(r, p);
   const json base = load(p);
-  for (const std::string& P :
+  for (const std::string P :
        {"[[1,0,0,5],[0,1,0,5],[0,0,0,1]]", "[[0,0,0,0],[0,0,0,0],[0,0,0,0]]", "[[1,2,3,4],[2,4,6,8],[0,0,1,1]]"}) {
     SCOPED_TRACE(P);
     save(p, withRaw(base, "/P", P));
@@ -342,7 +342,7 @@ TEST(FailureJson, ImplausibleImageSizeIsRefused) {
   c.sid = 1000;
   writeCArm(c, p);
   const json base = load(p);
-  for (const std::string& size :
+  for (const std::string size :
        {"[4294967297, 1000]", "[1000, 100000]", "[0, 1000]", "[-5, 1000]", "[1000.5, 1000]", "[1000]"}) {
     SCOPED_TRACE(size);
     save(p, withRaw(base, "/image_size", size));

@@ -67,8 +67,9 @@ TEST(IGTLPlusConfigs, ServersSendTheNamesTheEngineExpects) {
     EXPECT_EQ(validOnly, "true");
     EXPECT_EQ(images, std::set<std::string>{mtfn::igtlink::ReplayOptions{}.imageDevice});
     EXPECT_EQ(sent, (std::set<std::string>{"NeedleToTracker", "StylusToTracker", "ReferenceToTracker"}));
-    if (devices.count("SavedDataSource") == 0)
+    if (devices.count("SavedDataSource") == 0) {
       for (const auto& s : sent) EXPECT_TRUE(tools.count(s.substr(0, s.find("To")))) << s << " has no tool";
+    }
   }
   EXPECT_EQ(checked, 2);
 }
