@@ -49,12 +49,12 @@ void fitAll(const cv::Mat& image, std::vector<SphereModel>& models, std::vector<
   fo.centrePriorPx = o.centrePriorPx;
   fo.radiusPrior = o.radiusPrior;
   fits.resize(models.size());
-  std::vector<long> todo;
+  std::vector<long> toFit; // the models asked for (all when `which` is empty)
   for (size_t i = 0; i < models.size(); ++i)
-    if (which.empty() || which[i]) todo.push_back(long(i));
-  parallelFor(long(todo.size()), threads, [&](long b, long e) {
+    if (which.empty() || which[i]) toFit.push_back(long(i));
+  parallelFor(long(toFit.size()), threads, [&](long b, long e) {
     for (long j = b; j < e; ++j) {
-      const size_t i = size_t(todo[size_t(j)]);
+      const size_t i = size_t(toFit[size_t(j)]);
       const SphereModel& m = models[i];
       const cv::Rect roi = windowOf(m, fo.marginPx, image.size());
       fits[i] = SphereFit{};
