@@ -1,12 +1,12 @@
 #include "Simulation/FluoroSimulator.h"
 
 #include "Core/Error.h"
-#include "Core/Parallel.h"
 #include "DRR/AttenuationVolume.h"
 #include "DRR/SiddonTracer.h"
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -62,26 +62,29 @@ SimulatedFluoro simulateFluoro(const VolumeF& ct, const FrameDefinition& frame, 
     out.clean = -out.clean;
   }
 
-  // Poisson counts, k >= 1 so that -ln(k / N0) stays finite. One seeded generator per row
-  // block keeps the result independent of the thread count.
-  out.counts.create(I.size(), CV_32F);
-  const int rows = I.rows;
-  parallelFor(rows, o.threads, [&](long b, long e) {
-    for (long v = b; v < e; ++v) {
-      std::mt19937_64 rng(o.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(v));
-      const float* in = I.ptr<float>(static_cast<int>(v));
-      float* k = out.counts.ptr<float>(static_cast<int>(v));
-      for (int u = 0; u < I.cols; ++u) {
-        const double lambda = o.photons * in[u];
-        double count = lambda;
-        if (o.noise) count = lambda > 0 ? static_cast<double>(std::poisson_distribution<long>(lambda)(rng)) : 0.0;
-        k[u] = static_cast<float>(std::max(1.0, count));
-      }
-    }
-  });
+  out.counts = photonCounts(I, o.photons, o.noise, o.seed);
   cv::log(out.counts / o.photons, out.lineIntegral);
   out.lineIntegral = -out.lineIntegral;
   return out;
+}
+
+cv::Mat photonCounts(const cv::Mat& I, double photons, bool noise, std::uint64_t seed) {
+  cv::Mat counts(I.size(), CV_32F);
+  // On one thread: std::poisson_distribution calls std::lgamma, which writes the C library's
+  // global signgam (glibc: MT-Unsafe race:signgam), a data race when rows are sampled in
+  // parallel (ThreadSanitizer, Docs/Reliability.md). About 30 ms at 1017^2.
+  for (int v = 0; v < I.rows; ++v) {
+    std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(v));
+    const float* in = I.ptr<float>(v);
+    float* k = counts.ptr<float>(v);
+    for (int u = 0; u < I.cols; ++u) {
+      const double lambda = photons * in[u];
+      double count = lambda;
+      if (noise) count = lambda > 0 ? static_cast<double>(std::poisson_distribution<long>(lambda)(rng)) : 0.0;
+      k[u] = static_cast<float>(std::max(1.0, count));
+    }
+  }
+  return counts;
 }
 
 } // namespace mtfn

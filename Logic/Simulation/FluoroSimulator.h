@@ -48,6 +48,12 @@ SimulatedFluoro simulateFluoro(const VolumeF& ctHU, const FrameDefinition& frame
                                const Mat4& patientToSource, const Mat4& FGToSource,
                                const SimulationOptions& options = {});
 
+/// Photon counts k >= 1 (CV_32F; k >= 1 so that -ln(k / N0) stays finite) for a relative
+/// intensity image I (CV_32F, 1 = unattenuated): Poisson(photons I) per pixel with `noise`,
+/// else photons I. One generator per row, seeded from `seed` and the row, so the result does
+/// not depend on how the rows are split.
+cv::Mat photonCounts(const cv::Mat& intensity, double photons, bool noise, std::uint64_t seed);
+
 /// Std. dev. (px) of the Gaussian focal-spot blur at the detector for an object at
 /// `objectDistance` mm from the source: FWHM * (SID / d - 1) / 2.355 / pixel spacing.
 double focalSpotBlurSigmaPx(double focalSpot, double sid, double objectDistance, double pixelSpacing);

@@ -1,7 +1,6 @@
 #include "Simulation/ImagingVariations.h"
 
 #include "Core/Error.h"
-#include "Core/Parallel.h"
 #include "DRR/AttenuationVolume.h"
 #include "DRR/SiddonTracer.h"
 
@@ -109,20 +108,7 @@ SimulatedFluoro simulateVariedFluoro(const VolumeF& ct, const FrameDefinition& f
     photons *= std::clamp(std::exp(centralMedian(L) - var.doseReferenceLineIntegral), 1.0, var.maxDoseGain);
   if (photonsUsed) *photonsUsed = photons;
 
-  out.counts.create(I.size(), CV_32F);
-  parallelFor(I.rows, o.threads, [&](long b, long e) {
-    for (long v = b; v < e; ++v) {
-      std::mt19937_64 rng(o.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(v));
-      const float* in = I.ptr<float>(static_cast<int>(v));
-      float* k = out.counts.ptr<float>(static_cast<int>(v));
-      for (int u = 0; u < I.cols; ++u) {
-        const double lambda = photons * in[u];
-        double count = lambda;
-        if (o.noise) count = lambda > 0 ? static_cast<double>(std::poisson_distribution<long>(lambda)(rng)) : 0.0;
-        k[u] = static_cast<float>(std::max(1.0, count));
-      }
-    }
-  });
+  out.counts = photonCounts(I, photons, o.noise, o.seed);
   if (var.mtfSigmaPx > 0.05) {
     cv::GaussianBlur(out.counts, out.counts, cv::Size(0, 0), var.mtfSigmaPx, var.mtfSigmaPx, cv::BORDER_REPLICATE);
     cv::max(out.counts, 1.0f, out.counts);
