@@ -127,6 +127,7 @@ CaseRegistrationReport registerCase(const CaseImage& image, const LevelVolumes* 
     ro.populationSize = o.naivePopulation;
     ro.coarseMaxEvaluations = o.naiveMaxEvaluations;
     ro.searchHalfWidthMm.setZero(); // the paper's baseline: its wider CMA-ES, no grid
+    ro.basinCheckMm = 0;            // nor a basin check
   }
   if (r.FGToSource && o.maskFrame && ro.mask.empty()) ro.mask = frameMask(image.frame, cam, *r.FGToSource, o.mask);
   const FluoroCTRegistrationResult res =

@@ -2,6 +2,7 @@
 
 #include "Core/Error.h"
 #include "Core/Parallel.h"
+#include "Geometry/RigidTransform.h"
 #include "Registration/RegistrationLevel.h"
 #include "Registration/RegistrationStages.h"
 
@@ -31,6 +32,7 @@ void checkInputs(const cv::Mat& fixedFull, const LevelVolumes& volumes, const Ma
   if (!o.searchHalfWidthMm.allFinite() || (o.searchHalfWidthMm.array() < 0).any())
     throw InputError("registration: searchHalfWidthMm must be finite and >= 0 (mm)");
   if ((o.searchHalfWidthMm.array() > 0).any()) checkTranslationSearchOptions(translationSearchOptions(o));
+  if (!(o.basinCheckMm >= 0)) throw InputError("registration: basinCheckMm must be >= 0 (mm; 0 = off)");
 }
 
 /// The initial pose's coarse cost; InputError when its DRR is zero everywhere.
@@ -126,6 +128,31 @@ FluoroCTRegistrationResult registerFluoroToCT(const cv::Mat& fixedFull, const Le
         res.patientToSource = c.patientToSource;
         res.coarseCost = c.cost;
         res.coarseStop = c.stop;
+      }
+    }
+    if (o.runCoarse && !search && o.basinCheckMm > 0) {
+      // The basin check: the start mirrored about itself, away from where CMA-ES went.
+      const PoseParameterization about(initial, centrePatient, PoseParameterKind::RotationVector);
+      const Vec3 moved = transformPoint(res.patientToSource, centrePatient) - transformPoint(initial, centrePatient);
+      if (moved.head<2>().norm() > o.basinCheckMm) {
+        Vec6 d = Vec6::Zero();
+        d.segment<2>(3) = -moved.head<2>();
+        const Mat4 other = about.patientToSource(d);
+        cv::Mat drr;
+        CoarseStageOptions co = coarseStageOptions(o);
+        co.seed = o.seed + 1;
+        const double at = share.search + share.coarse;
+        const CoarseStageResult m = runCoarseStage(coarse, centrePatient, {{other, coarse.cost(other, drr, threads)}},
+                                                   co, control.part(at, at));
+        res.coarseEvaluations += m.evaluations + 1;
+        if (m.cancelled) return cancelled(res, initial, t0);
+        res.basinChecked = true;
+        if (m.found && m.cost < res.coarseCost) {
+          res.basinSwitched = true;
+          res.patientToSource = m.patientToSource;
+          res.coarseCost = m.cost;
+          res.coarseStop = "basin check: " + m.stop;
+        }
       }
     }
     res.coarseSeconds = since(t1);

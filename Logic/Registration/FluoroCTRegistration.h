@@ -52,6 +52,14 @@ struct FluoroCTRegistrationOptions {
   Vec2 searchHalfWidthMm = Vec2::Zero();
   double searchStepMm = 5, searchMinSeparationMm = 15;
   int searchStarts = 3;
+  /// Stage 1's basin check (without stage 0, whose grid seeds every basin already): when the
+  /// coarse result lies more than basinCheckMm from the start (the CT centre's in-plane
+  /// displacement, Source x, y), the start sat between two basins of a periodic anatomy (the
+  /// vertebrae ~30 mm apart) and CMA-ES may have taken the neighbour's. A second CMA-ES
+  /// (seed + 1) starts from the start moved the other way by as much, and the cheaper result
+  /// at the coarse level goes on. 0 = off. 15 mm: half a vertebra (Docs/Registration.md,
+  /// "The basin check").
+  double basinCheckMm = 15;
   /// CMA-ES lambda; even, so the two cores of a generation share it evenly. 14 rather than
   /// Hansen's 9 (n = 6): a larger population escapes the local optima the angle sweeps showed,
   /// for a few per cent more evaluations (Docs/Registration.md, "Why the defaults").
@@ -96,6 +104,9 @@ struct FluoroCTRegistrationResult {
   double fineStartCost = 0; ///< stage 2's cost at its start, i.e. at coarsePatientToSource (oracle 12.c)
   long coarseEvaluations = 0, fineEvaluations = 0; ///< coarse: stage 0 and 1 together
   long searchEvaluations = 0;                      ///< of coarseEvaluations, stage 0's grid
+  /// Stage 1's basin check ran (the coarse result had moved more than basinCheckMm), and
+  /// whether its result was the cheaper one and went on.
+  bool basinChecked = false, basinSwitched = false;
   long evaluations() const { return coarseEvaluations + fineEvaluations; }
   double coarseSeconds = 0, fineSeconds = 0, totalSeconds = 0;
   std::string coarseStop, fineStop;

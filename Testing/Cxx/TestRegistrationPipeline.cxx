@@ -370,7 +370,7 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheSta
     Vec3 d(N(rng), N(rng), N(rng));
     return Vec3(d.normalized());
   };
-  int successes = 0;
+  int successes = 0, checks = 0, switches = 0;
   std::vector<double> mtre, successCosts; // the failures' costs are printed with them
   const int trials = 100;
   for (int t = 0; t < trials; ++t) {
@@ -383,6 +383,8 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheSta
     const FluoroCTRegistrationResult r = registerFluoroToCT(fixed, v.vols, v.ct.center(), init, o);
     const double mpd = meanProjectionDistance(targets, v.G, r.patientToSource, v.cam);
     successes += mpd < 5;
+    checks += r.basinChecked;
+    switches += r.basinSwitched;
     if (mpd >= 5) // measured: one vertebra (~32 mm) off, from starts nearer it
       std::cout << "trial " << t << " failed: start " << d.head<3>().norm() * 180 / M_PI << " deg / "
                 << d.tail<3>().norm() << " mm, mPD " << mpd << " mm, cost " << r.cost << "\n";
@@ -390,7 +392,8 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheSta
     mtre.push_back(meanTargetRegistrationError(targets, v.G, r.patientToSource));
   }
   std::nth_element(mtre.begin(), mtre.begin() + trials / 2, mtre.end());
-  std::cout << "12.a: " << successes << " of " << trials << " succeeded, median mTRE " << mtre[trials / 2] << " mm\n";
+  std::cout << "12.a: " << successes << " of " << trials << " succeeded, median mTRE " << mtre[trials / 2]
+            << " mm; the basin check ran in " << checks << " and switched in " << switches << "\n";
   if (!successCosts.empty())
     std::cout << "final cost of the successes " << *std::min_element(successCosts.begin(), successCosts.end()) << ".."
               << *std::max_element(successCosts.begin(), successCosts.end()) << "\n";
