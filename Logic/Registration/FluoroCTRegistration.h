@@ -57,8 +57,7 @@ struct FluoroCTRegistrationOptions {
   /// displacement, Source x, y), the start sat between two basins of a periodic anatomy (the
   /// vertebrae ~30 mm apart) and CMA-ES may have taken the neighbour's. A second CMA-ES
   /// (seed + 1) starts from the start moved the other way by as much, and the cheaper result
-  /// at the coarse level goes on. 0 = off. 15 mm: half a vertebra (Docs/Registration.md,
-  /// "The basin check").
+  /// at the coarse level goes on. 0 = off. 15 mm: half a vertebra (Docs/Registration.md §5).
   double basinCheckMm = 15;
   /// CMA-ES lambda; even, so the two cores of a generation share it evenly. 14 rather than
   /// Hansen's 9 (n = 6): a larger population escapes the local optima the angle sweeps showed,

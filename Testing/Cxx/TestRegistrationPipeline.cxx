@@ -3,6 +3,7 @@
 #include "DRR/LevelVolumes.h"
 #include "DRR/RayCaster.h"
 #include "Geometry/CArmPose.h"
+#include "Geometry/RigidTransform.h"
 #include "IO/CaseFolder.h"
 #include "IO/CaseIO.h"
 #include "IO/VolumeIO.h"
@@ -399,6 +400,49 @@ TEST(RegistrationPipeline, Oracle12aSelfRegistrationHundredTrialsSigmaFromTheSta
               << *std::max_element(successCosts.begin(), successCosts.end()) << "\n";
   EXPECT_GE(successes, 95);
   EXPECT_LT(mtre[trials / 2], 1.0);
+}
+
+// Stage 1's basin check: starts 10-16 mm along the spine (Source y), where the neighbouring
+// vertebra (~30 mm) competes with the right one. With the check every start registers; where
+// the check did not run the result is bit-identical to the run without it, and where it ran
+// the plain run had moved more than basinCheckMm and the kept coarse cost is no higher.
+TEST(RegistrationPipeline, BasinCheckKeepsTheRightVertebra) {
+  const test::SmallTorso v;
+  const Vec3 c = v.ct.center();
+  int plainFailures = 0, checks = 0;
+  for (double along : {10.0, 12.0, 14.0, 16.0, -12.0, -14.0})
+    for (std::uint64_t seed : {1, 2}) {
+      const cv::Mat fixed = v.fixed(40 + seed);
+      Vec6 d;
+      d << 2 * M_PI / 180, -1 * M_PI / 180, 1.5 * M_PI / 180, 3, along, -4;
+      const Mat4 init = v.moved(d);
+      FluoroCTRegistrationOptions o;
+      o.coarseSigma << 4 * M_PI / 180, 4 * M_PI / 180, 4 * M_PI / 180, 6, 6, 6; // as oracle 12.a
+      o.populationSize = 16;
+      o.seed = seed;
+      const FluoroCTRegistrationResult checked = registerFluoroToCT(fixed, v.vols, c, init, o);
+      o.basinCheckMm = 0;
+      const FluoroCTRegistrationResult plain = registerFluoroToCT(fixed, v.vols, c, init, o);
+      const double moved = (transformPoint(plain.coarsePatientToSource, c) - transformPoint(init, c)).head<2>().norm();
+      SCOPED_TRACE("start " + std::to_string(along) + " mm along the spine, seed " + std::to_string(seed));
+      EXPECT_FALSE(plain.basinChecked);
+      EXPECT_EQ(checked.basinChecked, moved > 15) << "the plain coarse stage moved " << moved << " mm";
+      if (checked.basinChecked) {
+        ++checks;
+        EXPECT_LE(checked.coarseCost, plain.coarseCost);
+        EXPECT_GT(checked.coarseEvaluations, plain.coarseEvaluations);
+      } else {
+        EXPECT_EQ(checked.patientToSource, plain.patientToSource);
+      }
+      plainFailures += v.mpd(plain.patientToSource) >= 5;
+      EXPECT_LT(v.mpd(checked.patientToSource), 5) << "plain: " << v.mpd(plain.patientToSource) << " mm";
+    }
+  std::cout << "the basin check ran in " << checks << " of 12; without it " << plainFailures
+            << " of 12 ended on a neighbouring vertebra\n";
+  // A negative threshold is refused before any work.
+  FluoroCTRegistrationOptions bad;
+  bad.basinCheckMm = -1;
+  EXPECT_THROW(registerFluoroToCT(v.fixed(1), v.vols, c, v.G, bad), InputError);
 }
 
 // Stage 0 (translation grid, then a CMA-ES from each of its best, separated points): a

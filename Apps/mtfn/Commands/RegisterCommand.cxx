@@ -70,6 +70,7 @@ struct RegisterOptions {
   bool json = false, keepFrame = false, decompose = false;
   int threads = 0, population = 0;
   std::vector<double> searchMm; ///< stage 0 half-widths (Source x, y; mm); empty = off
+  double basinCheckMm = FluoroCTRegistrationOptions{}.basinCheckMm;
   std::uint64_t seed = 1;
 };
 
@@ -87,6 +88,7 @@ void run(const RegisterOptions& o) {
   ro.intensity.threads = o.threads;
   if (o.population > 0) ro.intensity.populationSize = ro.naivePopulation = o.population;
   if (!o.searchMm.empty()) ro.intensity.searchHalfWidthMm = Vec2(o.searchMm[0], o.searchMm[1]);
+  ro.intensity.basinCheckMm = o.basinCheckMm;
   if (!o.weighting.empty())
     ro.intensity.coarseWeighting = ro.intensity.fineWeighting = parsePatchWeighting(o.weighting);
   ro.maskFrame = !o.keepFrame && o.maskParts != "none";
@@ -173,6 +175,11 @@ void addRegisterCommand(CLI::App& app) {
                   "ours: translation grid before CMA-ES, half-widths along the image's x and y at the CT centre, mm "
                   "(for a patient that may have moved further than the init's error; ~3x slower)")
       ->expected(2)
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--basin-check-mm", o->basinCheckMm,
+                  "ours: when CMA-ES ends further than this from the start (in-plane, mm), a second CMA-ES from the "
+                  "start mirrored the other way (the neighbouring vertebra's basin); 0 = off")
+      ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   sub->add_option("--weighting", o->weighting,
                   "PGNCC patch weighting: signal (default; patches weighted by the DRR's gradient spread, robust "
