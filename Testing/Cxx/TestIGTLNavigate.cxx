@@ -101,13 +101,14 @@ TEST(IGTLNavigate, LoopbackSessionMatchesTheTruth) {
       {MTFN_CLI, "serve", s.dir + "/session.igs.mha", "--port", std::to_string(port), "--wait-for-client", "--loop"},
       dir.file("serve.log"));
   const std::string out = dir.file("nav");
-  r = test::runCli("navigate --port " + std::to_string(port) + s.navigateArgs() +
-                   " --duration 400 --stop-after-settled 300 --json --out " + quote(out));
+  const int duration = test::kThreadSanitizer ? 2400 : 400; // s; a bound, not the run's length
+  r = test::runCli("navigate --port " + std::to_string(port) + s.navigateArgs() + " --duration " +
+                   std::to_string(duration) + " --stop-after-settled 300 --json --out " + quote(out));
   server.stop();
   ASSERT_TRUE(r.exitCode == 0 || r.exitCode == 4) << r.exitCode << r.err;
   const nlohmann::json rep = nlohmann::json::parse(r.out);
   EXPECT_EQ(rep, nlohmann::json::parse(test::readFileBytes(out + "/registration_report.json")));
-  ASSERT_GE(rep["settled_updates"].get<int>(), 300) << "stopped by --duration before the path was covered";
+  ASSERT_GE(rep["settled_updates"].get<int>(), 300) << "stopped by --duration before the path was covered\n" << r.err;
 
   // The shots: the first posed and registered cold; every later one registered warm (or
   // cancelled by a newer one), each within 1 mm of the truth at the target.

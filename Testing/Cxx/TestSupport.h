@@ -21,6 +21,20 @@ inline constexpr bool kAddressSanitizer = false;
 inline constexpr bool kAddressSanitizer = false;
 #endif
 
+/// Built with ThreadSanitizer (Docs/Reliability.md): everything runs 5-15 times slower, so
+/// the tests that wait for a live session to cover its path give it longer.
+#if defined(__SANITIZE_THREAD__)
+inline constexpr bool kThreadSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+inline constexpr bool kThreadSanitizer = true;
+#else
+inline constexpr bool kThreadSanitizer = false;
+#endif
+#else
+inline constexpr bool kThreadSanitizer = false;
+#endif
+
 /// A fresh, empty folder removed when the object goes away.
 class TempDir {
 public:
