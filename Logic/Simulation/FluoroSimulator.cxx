@@ -72,7 +72,8 @@ cv::Mat photonCounts(const cv::Mat& I, double photons, bool noise, std::uint64_t
   cv::Mat counts(I.size(), CV_32F);
   // On one thread: std::poisson_distribution calls std::lgamma, which writes the C library's
   // global signgam (glibc: MT-Unsafe race:signgam), a data race when rows are sampled in
-  // parallel (ThreadSanitizer, Docs/Reliability.md). About 30 ms at 1017^2.
+  // parallel (ThreadSanitizer, Docs/Reliability.md). 0.16-0.33 s at 1017^2 on the loaded 2-core
+  // box, against 12.5 s for the exact render before it: 1-3 %.
   for (int v = 0; v < I.rows; ++v) {
     std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(v));
     const float* in = I.ptr<float>(v);
