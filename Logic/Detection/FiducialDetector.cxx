@@ -248,6 +248,20 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
   return std::isfinite(out.uv.x());
 }
 
+/// 1 where a window's pixel is outside the disc of radius `r` about `c` and outside the
+/// `others` discs (CV_8U): the pixels the background fits below use.
+cv::Mat outsideDiscs(const cv::Size& size, const Vec2& c, double r,
+                     const std::vector<std::pair<Vec2, double>>& others) {
+  cv::Mat use(size, CV_8U, cv::Scalar(1));
+  auto carve = [&](const Vec2& p, double radius) {
+    cv::circle(use, cv::Point(int(std::lround(p.x())), int(std::lround(p.y()))), int(std::ceil(radius)), cv::Scalar(0),
+               cv::FILLED);
+  };
+  for (const auto& [p, radius] : others) carve(p, radius);
+  carve(c, r);
+  return use;
+}
+
 /// Background under a disc from the pixels around it, as a sum f(u) + h(v) of a function
 /// of the column and one of the row, fitted by alternating means (backfitting) on the
 /// window's pixels outside the disc of radius `r` about `c` and outside the `others`
@@ -264,13 +278,7 @@ bool fitSphere(const cv::Mat& W, const std::vector<double>& bgU, const std::vect
 /// f less its carved runs (prefix sums), and likewise for the columns.
 void separableBackground(const cv::Mat& W, const Vec2& c, double r, const std::vector<std::pair<Vec2, double>>& others,
                          std::vector<double>& f, std::vector<double>& h) {
-  cv::Mat use(W.size(), CV_8U, cv::Scalar(1));
-  auto carve = [&](const Vec2& p, double radius) {
-    cv::circle(use, cv::Point(int(std::lround(p.x())), int(std::lround(p.y()))), int(std::ceil(radius)), cv::Scalar(0),
-               cv::FILLED);
-  };
-  for (const auto& [p, radius] : others) carve(p, radius);
-  carve(c, r);
+  const cv::Mat use = outsideDiscs(W.size(), c, r, others);
   const int nx = W.cols, ny = W.rows;
   std::vector<double> rowSum(ny, 0.0), colSum(nx, 0.0);
   std::vector<int> rowCnt(ny, 0), colCnt(nx, 0);
@@ -340,13 +348,7 @@ void separableBackground(const cv::Mat& W, const Vec2& c, double r, const std::v
 void traceBackground(const cv::Mat& W, const Vec2& c, double r, const std::vector<std::pair<Vec2, double>>& others,
                      std::vector<double>& directions, bool refine, std::vector<double>& f, std::vector<double>& h,
                      cv::Mat& traceBg) {
-  cv::Mat use(W.size(), CV_8U, cv::Scalar(1));
-  auto carve = [&](const Vec2& p, double radius) {
-    cv::circle(use, cv::Point(int(std::lround(p.x())), int(std::lround(p.y()))), int(std::ceil(radius)), cv::Scalar(0),
-               cv::FILLED);
-  };
-  for (const auto& [p, radius] : others) carve(p, radius);
-  carve(c, r);
+  const cv::Mat use = outsideDiscs(W.size(), c, r, others);
   const int nx = W.cols, ny = W.rows;
   // The used pixels: within 11 px beyond the carved disc (the fit reaches 6 px beyond the
   // sphere; the profiles need room on both sides of it), outside the discs.
