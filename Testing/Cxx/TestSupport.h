@@ -8,29 +8,24 @@
 
 namespace mtfn::test {
 
-/// Built with AddressSanitizer (Docs/Reliability.md): memory figures then include its quarantine.
-#if defined(__SANITIZE_ADDRESS__)
-inline constexpr bool kAddressSanitizer = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-inline constexpr bool kAddressSanitizer = true;
+// GCC defines __SANITIZE_ADDRESS__ / __SANITIZE_THREAD__, clang answers __has_feature.
+#if defined(__has_feature)
+#define MTFN_TEST_HAS_FEATURE(x) __has_feature(x)
 #else
-inline constexpr bool kAddressSanitizer = false;
+#define MTFN_TEST_HAS_FEATURE(x) 0
 #endif
+
+/// Built with AddressSanitizer (Docs/Reliability.md): memory figures then include its quarantine.
+#if defined(__SANITIZE_ADDRESS__) || MTFN_TEST_HAS_FEATURE(address_sanitizer)
+inline constexpr bool kAddressSanitizer = true;
 #else
 inline constexpr bool kAddressSanitizer = false;
 #endif
 
 /// Built with ThreadSanitizer (Docs/Reliability.md): everything runs 5-15 times slower, so
 /// the tests that wait for a live session to cover its path give it longer.
-#if defined(__SANITIZE_THREAD__)
+#if defined(__SANITIZE_THREAD__) || MTFN_TEST_HAS_FEATURE(thread_sanitizer)
 inline constexpr bool kThreadSanitizer = true;
-#elif defined(__has_feature)
-#if __has_feature(thread_sanitizer)
-inline constexpr bool kThreadSanitizer = true;
-#else
-inline constexpr bool kThreadSanitizer = false;
-#endif
 #else
 inline constexpr bool kThreadSanitizer = false;
 #endif
