@@ -1,8 +1,8 @@
 // Tesseract is given each field's text line normalised the way its LSTM reads best: dark
 // ink on white (the polarity from the region's histogram), cropped to the ink with a
-// margin, the contrast stretched, scaled to a cap height of 28-46 px with a white border
+// margin, the contrast stretched, scaled to a cap height of 28-40 px with a white border
 // (small monitor text at 10-13 px is read poorly otherwise), in several renderings whose
-// agreement decides (Docs/Monitor.md). Tesseract 5.3 spreads its
+// agreement decides, each checked against the ink (Docs/Monitor.md). Tesseract 5.3 spreads its
 // LSTM over an OpenMP team, which costs more than it gains on a single line (about 6 ms
 // with one thread, 30-45 ms with the default team; Docs/Monitor.md), so OpenMP is held to
 // one thread before the engine starts.
@@ -11,6 +11,7 @@
 #include "Core/Error.h"
 #include "Monitor/FieldParsing.h"
 #include "Monitor/MonitorCrop.h"
+#include "Monitor/TextInkCheck.h"
 
 #include <leptonica/allheaders.h>
 #include <tesseract/baseapi.h>
@@ -102,14 +103,87 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-/// A text line normalised once: dark ink on white, the ink's box with a margin, the contrast
-/// stretched so that the background is 255 and the ink's mean 0; at the frame's scale.
+/// A text line normalised once: dark ink on white, the ink's box with a margin, at the
+/// frame's scale, in two contrast stretches (background mean 255 in both).
 struct Prepared {
   bool absent = true;
-  cv::Mat normal;
+  /// The darkest ink (its 5th percentile) at 0: the strokes keep their blurred profile, so
+  /// that a dotted zero's ring, a point beside a digit stay apart (Tesseract binarises it).
+  cv::Mat profile;
+  /// The ink's mean at 0: bold and saturated, a faint point as dark as a stroke (the point
+  /// check's view, Monitor/TextInkCheck.h).
+  cv::Mat saturated;
   int inkHeight = 0; ///< px of the frame: the ink box's height, about the cap height
   cv::Rect inkBox;
+  /// Decimal-point marks, px of the prepared line (x, width), and the cap height they were
+  /// found with; from a rendering of `saturated` at a cap height of kPointCheckCap.
+  std::vector<cv::Rect2d> pointMarks;
+  double pointMarkCap = 0;
+  cv::Mat check; ///< that rendering (the digit-shape check's view)
+  double checkScale = 1;
 };
+
+/// The renderings of a prepared line Tesseract is shown in turn, each with errors of its own:
+/// different cap heights and interpolations, and one whose strokes are thickened (thin fonts
+/// fade under blur and JPEG). Tesseract's LSTM reads best at a cap height of 30-40 px.
+/// Measured on the held-out sample's 10-13 px fields (Docs/Monitor.md): the profile stretch
+/// with Lanczos reads 93 % of them right alone, the ink-mean stretch with cubic 89 %.
+constexpr int kRenderings = 5;
+struct RenderingSpec {
+  double capPx;
+  int interpolation;
+  bool thicken;
+};
+constexpr RenderingSpec kRendering[kRenderings] = {{34, cv::INTER_LANCZOS4, false},
+                                                   {30, cv::INTER_LANCZOS4, false},
+                                                   {40, cv::INTER_CUBIC, false},
+                                                   {28, cv::INTER_LINEAR, false},
+                                                   {38, cv::INTER_LANCZOS4, true}};
+constexpr double kPointCheckCap = 34;
+constexpr int kBorderPx = 10;
+
+double renderingScale(const Prepared& p, double capPx) { return std::clamp(capPx / p.inkHeight, 0.5, 8.0); }
+
+cv::Mat scaledWithBorder(const cv::Mat& line, double scale, int interpolation) {
+  cv::Mat big;
+  cv::resize(line, big, cv::Size(), scale, scale, scale <= 1 ? cv::INTER_AREA : interpolation);
+  cv::Mat out;
+  cv::copyMakeBorder(big, out, kBorderPx, kBorderPx, kBorderPx, kBorderPx, cv::BORDER_CONSTANT, cv::Scalar(255));
+  return out;
+}
+
+cv::Mat rendering(const Prepared& p, int i) {
+  const RenderingSpec& s = kRendering[i];
+  cv::Mat out = scaledWithBorder(p.profile, renderingScale(p, s.capPx), s.interpolation);
+  if (s.thicken) cv::erode(out, out, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
+  return out;
+}
+
+/// Whether rendering i's text has a '.', ',' or ':' over each of the line's point marks.
+bool pointMarksRead(const Prepared& p, int i, const std::vector<SymbolRead>& symbols) {
+  const double s = renderingScale(p, kRendering[i].capPx);
+  std::vector<cv::Rect> marks;
+  for (const cv::Rect2d& m : p.pointMarks)
+    marks.emplace_back(cvRound(m.x * s) + kBorderPx, 0, std::max(1, cvRound(m.width * s)), 1);
+  return everyPointMarkRead(marks, p.pointMarkCap * s, symbols);
+}
+
+/// Whether every 6 and 9 rendering i's text has lies over a glyph open where that digit is.
+bool digitShapesAgree(const Prepared& p, int i, const std::vector<SymbolRead>& symbols) {
+  const double s = renderingScale(p, kRendering[i].capPx);
+  const auto toCheck = [&](int x) { return cvRound((x - kBorderPx) / s * p.checkScale) + kBorderPx; };
+  for (const SymbolRead& sym : symbols) {
+    const int x0 = toCheck(sym.box.x), x1 = toCheck(sym.box.x + sym.box.width);
+    if (!digitShapeAgrees(p.check, cv::Rect(x0, 0, std::max(1, x1 - x0), p.check.rows), sym.text)) return false;
+  }
+  return true;
+}
+
+/// The ink checks of Monitor/TextInkCheck.h on rendering i's text.
+void checkInk(const Prepared& p, int i, LineText& t) {
+  t.pointMarksRead = pointMarksRead(p, i, t.symbols);
+  t.digitShapesAgree = digitShapesAgree(p, i, t.symbols);
+}
 
 Prepared prepareLine(const cv::Mat& grey) {
   Prepared p;
@@ -141,36 +215,31 @@ Prepared prepareLine(const cv::Mat& grey) {
       (box + cv::Size(2 * margin, 2 * margin) - cv::Point(margin, margin)) & cv::Rect(0, 0, grey.cols, grey.rows);
   cv::Mat g;
   grey(padded).convertTo(g, CV_32F);
-  // Ink mean -> 0, background mean -> 255, either polarity.
-  const double gain = 255.0 / (bgMean - inkMean);
-  g = (g - inkMean) * gain;
-  g.convertTo(p.normal, CV_8U);
+  // Either polarity: ink -> 0, background mean -> 255.
+  const auto stretched = [&](double inkLevel) {
+    cv::Mat out;
+    cv::Mat((g - inkLevel) * (255.0 / (bgMean - inkLevel))).convertTo(out, CV_8U);
+    return out;
+  };
+  p.saturated = stretched(inkMean);
+  std::vector<float> inkLevels;
+  const cv::Mat inkPadded = ink(padded);
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c)
+      if (inkPadded.at<uchar>(r, c)) inkLevels.push_back(g.at<float>(r, c));
+  const size_t k = inkLevels.size() / 20; // the 5th percentile from the ink's side
+  if (darkBackground) std::nth_element(inkLevels.begin(), inkLevels.begin() + k, inkLevels.end(), std::greater<>());
+  else std::nth_element(inkLevels.begin(), inkLevels.begin() + k, inkLevels.end());
+  p.profile = stretched(inkLevels[k]);
+  // The point marks once per line, on a bold view at a fixed scale, mapped to every rendering.
+  const double checkScale = p.checkScale = renderingScale(p, kPointCheckCap);
+  const cv::Mat check = p.check = scaledWithBorder(p.saturated, checkScale, cv::INTER_CUBIC);
+  p.pointMarkCap = pointMarkCapHeight(check) / checkScale;
+  for (const cv::Rect& m : decimalPointMarks(check))
+    p.pointMarks.emplace_back((m.x - kBorderPx) / checkScale, (m.y - kBorderPx) / checkScale, m.width / checkScale,
+                              m.height / checkScale);
   p.absent = false;
   return p;
-}
-
-/// The renderings of a prepared line Tesseract is shown in turn, each with errors of its own:
-/// different cap heights and interpolations, a binarised one, and for a blurred bold font one
-/// whose strokes are thinned. Tesseract's LSTM reads best at a cap height of 30-40 px.
-constexpr int kRenderings = 5;
-
-cv::Mat rendering(const Prepared& p, int i) {
-  static const double capPx[kRenderings] = {34, 46, 28, 40, 38};
-  const double scale = std::clamp(capPx[i] / p.inkHeight, 0.5, 8.0);
-  cv::Mat big;
-  const int interpolation = scale <= 1 ? cv::INTER_AREA : i == 2 ? cv::INTER_LINEAR : cv::INTER_CUBIC;
-  cv::resize(p.normal, big, cv::Size(), scale, scale, interpolation);
-  if (i == 1) cv::threshold(big, big, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
-  if (i == 3) { // thinner strokes: bold fonts run together under blur
-    cv::dilate(big, big, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
-  }
-  if (i == 4) { // thicker strokes: thin fonts fade under blur and JPEG
-    cv::erode(big, big, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
-  }
-  const int border = 10;
-  cv::Mat out;
-  cv::copyMakeBorder(big, out, border, border, border, border, cv::BORDER_CONSTANT, cv::Scalar(255));
-  return out;
 }
 
 /// The value of a geometry field decided from its renderings, read one after another until
@@ -269,6 +338,9 @@ LineText OverlayReader::Impl::recognise(const cv::Mat& line) {
       r.minSymbolConfidence = std::min(r.minSymbolConfidence, c);
       std::unique_ptr<char[]> sym(it->GetUTF8Text(tesseract::RIL_SYMBOL));
       const unsigned char ch = sym && sym[0] ? static_cast<unsigned char>(sym[0]) : 0;
+      int left = 0, top = 0, right = 0, bottom = 0; // for the ink checks (Monitor/TextInkCheck.h)
+      it->BoundingBox(tesseract::RIL_SYMBOL, &left, &top, &right, &bottom);
+      r.symbols.push_back({sym ? sym.get() : "", c, cv::Rect(left, top, right - left, bottom - top)});
       if (std::isdigit(ch) || ch == '.' || ch == ',' || ch == '+' || ch == '-') {
         r.minDigitConfidence = std::min(r.minDigitConfidence, c);
         // The LSTM's other candidates for this symbol (lstm_choice_mode 2), best first.
@@ -304,7 +376,10 @@ LineRead OverlayReader::readLine(const cv::Mat& greyRegion, const std::string& w
     return r;
   }
   impl_->api.SetVariable("tessedit_char_whitelist", whitelist.c_str());
-  for (int i = 0; i < renderings; ++i) r.readings.push_back(impl_->recognise(rendering(p, i)));
+  for (int i = 0; i < renderings; ++i) {
+    r.readings.push_back(impl_->recognise(rendering(p, i)));
+    checkInk(p, i, r.readings.back());
+  }
   r.text = r.readings.front().text;
   r.confidence = r.readings.front().confidence;
   r.minSymbolConfidence = r.readings.front().minSymbolConfidence;
@@ -384,6 +459,7 @@ Decision OverlayReader::Impl::decide(const MonitorField& f, const cv::Mat& g) {
            t.digitAmbiguity < options.maxDigitAmbiguity;
   };
   d.first = recognise(rendering(p, 0));
+  checkInk(p, 0, d.first);
   d.renderings = 1;
   d.confidence = d.first.confidence;
   d.minSymbolConfidence = d.first.minSymbolConfidence;
@@ -416,8 +492,14 @@ Decision OverlayReader::Impl::decide(const MonitorField& f, const cv::Mat& g) {
     into.confidence = std::min(into.confidence, t.confidence);
     into.minSymbol = std::min(into.minSymbol, t.minSymbolConfidence);
   };
+  bool droppedPoint = false, wrongShape = false;
   const auto vote = [&](const LineText& t, const ParsedField& parsed) {
     Candidate* into = nullptr;
+    // The ink contradicts the text (a point it lacks, a 6 where the glyph is closed): this
+    // rendering's number is wrong, whatever the others read.
+    droppedPoint |= !t.pointMarksRead;
+    wrongShape |= !t.digitShapesAgree;
+    if (!t.pointMarksRead || !t.digitShapesAgree) return;
     if (parsed.value) {
       for (Candidate& c : candidates)
         if (*c.parsed.value == *parsed.value) into = &c;
@@ -470,7 +552,8 @@ Decision OverlayReader::Impl::decide(const MonitorField& f, const cv::Mat& g) {
   int need = 2;
   bool conflict = false;
   for (int i = 1; i < kRenderings; ++i) {
-    const LineText t = recognise(rendering(p, i));
+    LineText t = recognise(rendering(p, i));
+    checkInk(p, i, t);
     ++d.renderings;
     const ParsedField parsed = parseFieldText(f, t.text);
     vote(t, parsed);
@@ -489,6 +572,8 @@ Decision OverlayReader::Impl::decide(const MonitorField& f, const cv::Mat& g) {
     return d;
   }
   if (conflict) d.flag = "disagreement";
+  else if (droppedPoint && candidates.empty()) d.flag = "dropped_point";
+  else if (wrongShape && candidates.empty()) d.flag = "digit_shape";
   else if (candidates.size() == 1)
     d.flag = candidates[0].votes + candidates[0].lowConfidence >= need ? "low_confidence" : "disagreement";
   else d.flag = firstParse.flag.empty() ? "unparsed" : firstParse.flag;

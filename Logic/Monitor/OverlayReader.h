@@ -65,6 +65,13 @@ struct OverlayReaderOptions {
 /// 4.00/tessdata) when present, else "".
 std::string defaultTessdataDir();
 
+/// One character Tesseract read, with its box in the rendering's pixels.
+struct SymbolRead {
+  std::string text;      ///< UTF-8
+  double confidence = 0; ///< 0..100
+  cv::Rect box;          ///< px of the rendering Tesseract was shown
+};
+
 /// What Tesseract returned for one rendering of a line.
 struct LineText {
   std::string text;               ///< trimmed
@@ -75,6 +82,13 @@ struct LineText {
   /// The strongest rival of a digit or decimal point read: another digit or a point that
   /// Tesseract's LSTM also saw there, its confidence over the chosen one's (0 none, 1 a tie).
   double digitAmbiguity = 0;
+  std::vector<SymbolRead> symbols; ///< in reading order
+  /// False when the rendering's ink shows a decimal point or comma where the text has none
+  /// (Monitor/TextInkCheck.h): the recogniser dropped or moved it, and the number is wrong.
+  bool pointMarksRead = true;
+  /// False when a 6 or 9 read lacks that digit's opening in the ink (Monitor/TextInkCheck.h):
+  /// a dotted or slashed zero, or an 8, read as it.
+  bool digitShapesAgree = true;
 };
 
 /// One line of text read from a grey region: the building block of read() and of the

@@ -73,6 +73,56 @@ TEST(MonitorOCR, SmallSetNeverReportsAWrongValueAsValid) {
   EXPECT_EQ(wrong, 0);
 }
 
+// The held-out sample's two wrong-but-valid reads (`mtfn experiment monitor-ocr --full
+// --every 5 --seed 11`, frames 117 and 137, Docs/Monitor.md), rendered again from their case
+// parameters, and seed 7's frame 116 (a dotted zero read as a 6 there too): "LAO 0" read as
+// "LAO 6" in a monospaced font (a dotted zero under blur), "LAO 17.8" as "LAO 178" (a dropped
+// point), "10° CAU" as "16° CAU". Each field is right or flagged, never wrong and valid.
+TEST(MonitorOCR, HeldOutMisreadsAreFlaggedNotValid) {
+  OverlayReader& reader = sharedReader();
+  const MonitorLayout layout = layoutNamed("simulated");
+  const auto font = [](const std::string& name) {
+    for (const std::string& f : monitorFontFiles())
+      if (f.size() >= name.size() && f.compare(f.size() - name.size(), name.size(), name) == 0) return f;
+    return std::string();
+  };
+  struct Held {
+    std::string font;
+    int px;
+    bool dark;
+    double blur;
+    cv::Size monitor;
+    double sid, primary, secondary;
+    bool cm;
+    int style;
+    std::uint64_t seed;
+  };
+  const std::vector<Held> cases{
+      {"LiberationMono-Regular.ttf", 11, true, 0.8, {1280, 1024}, 946, 0, 11, false, 0, 6403967359956924197ull},
+      {"LiberationSerif-Regular.ttf", 11, false, 0.8, {1280, 1024}, 810, 17.8, -10, true, 1, 1751594996625346355ull},
+      {"LiberationMono-Regular.ttf", 10, false, 0, {1920, 1080}, 1180, -47, -10, true, 2, 7194584111787269564ull}};
+  for (const Held& h : cases) {
+    MonitorOcrCase c;
+    c.font = font(h.font);
+    if (c.font.empty()) GTEST_SKIP() << h.font << " not installed (fonts-liberation)";
+    c.textPx = h.px;
+    c.darkTheme = h.dark;
+    c.blurSigma = h.blur;
+    c.monitor = h.monitor;
+    c.sidMm = h.sid;
+    c.primaryDeg = h.primary;
+    c.secondaryDeg = h.secondary;
+    c.sidInCm = h.cm;
+    c.style = h.style;
+    c.seed = h.seed;
+    const MonitorOcrOutcome o = runMonitorOcrCase(reader, layout, picture(), c);
+    std::cout << "  " << h.font << " " << h.px << " px:";
+    for (size_t i = 0; i < o.texts.size(); ++i) std::cout << " \"" << o.texts[i] << "\" " << o.verdicts[i] << ";";
+    std::cout << "\n";
+    EXPECT_EQ(o.wrongValid, 0) << h.font << " " << h.px << " px";
+  }
+}
+
 TEST(MonitorOCR, GermanLabelsOnTheSidePanelLayout) {
   const MonitorLayout panel = layoutNamed("angio-side-panel");
   MonitorFrameSpec s;
