@@ -119,7 +119,8 @@ struct Prepared {
   /// found with; from a rendering of `saturated` at a cap height of kPointCheckCap.
   std::vector<cv::Rect2d> pointMarks;
   double pointMarkCap = 0;
-  cv::Mat check; ///< that rendering (the digit-shape check's view)
+  cv::Mat check;                  ///< that rendering (the digit-shape check's view)
+  std::vector<cv::Rect2d> glyphs; ///< its tall glyphs, px of the prepared line (x, width)
   double checkScale = 1;
 };
 
@@ -179,8 +180,18 @@ bool digitShapesAgree(const Prepared& p, int i, const std::vector<SymbolRead>& s
   return true;
 }
 
+/// Whether every tall glyph of the line lies under a letter or digit of rendering i's text.
+bool everyGlyphRead(const Prepared& p, int i, const std::vector<SymbolRead>& symbols) {
+  const double s = renderingScale(p, kRendering[i].capPx);
+  std::vector<cv::Rect> glyphs;
+  for (const cv::Rect2d& g : p.glyphs)
+    glyphs.emplace_back(cvRound(g.x * s) + kBorderPx, 0, std::max(1, cvRound(g.width * s)), 1);
+  return mtfn::everyGlyphRead(glyphs, symbols);
+}
+
 /// The ink checks of Monitor/TextInkCheck.h on rendering i's text.
 void checkInk(const Prepared& p, int i, LineText& t) {
+  t.everyGlyphRead = everyGlyphRead(p, i, t.symbols);
   t.pointMarksRead = pointMarksRead(p, i, t.symbols);
   t.digitShapesAgree = digitShapesAgree(p, i, t.symbols);
 }
@@ -235,6 +246,8 @@ Prepared prepareLine(const cv::Mat& grey) {
   const double checkScale = p.checkScale = renderingScale(p, kPointCheckCap);
   const cv::Mat check = p.check = scaledWithBorder(p.saturated, checkScale, cv::INTER_CUBIC);
   p.pointMarkCap = pointMarkCapHeight(check) / checkScale;
+  for (const cv::Rect& g : tallGlyphs(check))
+    p.glyphs.emplace_back((g.x - kBorderPx) / checkScale, 0, g.width / checkScale, 1);
   for (const cv::Rect& m : decimalPointMarks(check))
     p.pointMarks.emplace_back((m.x - kBorderPx) / checkScale, (m.y - kBorderPx) / checkScale, m.width / checkScale,
                               m.height / checkScale);
@@ -492,14 +505,15 @@ Decision OverlayReader::Impl::decide(const MonitorField& f, const cv::Mat& g) {
     into.confidence = std::min(into.confidence, t.confidence);
     into.minSymbol = std::min(into.minSymbol, t.minSymbolConfidence);
   };
-  bool droppedPoint = false, wrongShape = false;
+  bool droppedPoint = false, wrongShape = false, droppedGlyph = false;
   const auto vote = [&](const LineText& t, const ParsedField& parsed) {
     Candidate* into = nullptr;
     // The ink contradicts the text (a point it lacks, a 6 where the glyph is closed): this
     // rendering's number is wrong, whatever the others read.
     droppedPoint |= !t.pointMarksRead;
     wrongShape |= !t.digitShapesAgree;
-    if (!t.pointMarksRead || !t.digitShapesAgree) return;
+    droppedGlyph |= !t.everyGlyphRead;
+    if (!t.pointMarksRead || !t.digitShapesAgree || !t.everyGlyphRead) return;
     if (parsed.value) {
       for (Candidate& c : candidates)
         if (*c.parsed.value == *parsed.value) into = &c;
@@ -574,6 +588,7 @@ Decision OverlayReader::Impl::decide(const MonitorField& f, const cv::Mat& g) {
   if (conflict) d.flag = "disagreement";
   else if (droppedPoint && candidates.empty()) d.flag = "dropped_point";
   else if (wrongShape && candidates.empty()) d.flag = "digit_shape";
+  else if (droppedGlyph && candidates.empty()) d.flag = "dropped_glyph";
   else if (candidates.size() == 1)
     d.flag = candidates[0].votes + candidates[0].lowConfidence >= need ? "low_confidence" : "disagreement";
   else d.flag = firstParse.flag.empty() ? "unparsed" : firstParse.flag;

@@ -89,6 +89,9 @@ struct LineText {
   /// False when a 6 or 9 read lacks that digit's opening in the ink (Monitor/TextInkCheck.h):
   /// a dotted or slashed zero, or an 8, read as it.
   bool digitShapesAgree = true;
+  /// False when a tall glyph of the ink lies under no letter or digit of the text: the
+  /// recogniser left it out (Monitor/TextInkCheck.h).
+  bool everyGlyphRead = true;
 };
 
 /// One line of text read from a grey region: the building block of read() and of the

@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cctype>
 
 namespace mtfn {
 namespace {
@@ -114,6 +115,32 @@ bool digitShapeAgrees(const cv::Mat& check, const cv::Rect& symbolBox, const std
     // ring (around its dot or slash) reaches both.
     if (digit == "6" && top < 0.2 * b.height) return false;
     if (digit == "9" && bottom > 0.8 * b.height) return false;
+  }
+  return true;
+}
+
+std::vector<cv::Rect> tallGlyphs(const cv::Mat& rendering) {
+  std::vector<cv::Rect> out;
+  if (rendering.empty() || rendering.type() != CV_8UC1) return out;
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(rendering < 128, labels, stats, centroids, 8, CV_32S);
+  int maxHeight = 0;
+  for (int i = 1; i < n; ++i) maxHeight = std::max(maxHeight, stats.at<int>(i, cv::CC_STAT_HEIGHT));
+  for (int i = 1; i < n; ++i)
+    if (stats.at<int>(i, cv::CC_STAT_HEIGHT) >= 0.6 * maxHeight)
+      out.emplace_back(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+                       stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
+  return out;
+}
+
+bool everyGlyphRead(const std::vector<cv::Rect>& glyphs, const std::vector<SymbolRead>& symbols) {
+  for (const cv::Rect& g : glyphs) {
+    bool read = false;
+    for (const SymbolRead& s : symbols)
+      if (!s.text.empty() && std::isalnum(static_cast<unsigned char>(s.text[0])) && s.box.x < g.x + g.width &&
+          g.x < s.box.x + s.box.width)
+        read = true;
+    if (!read) return false;
   }
   return true;
 }

@@ -35,4 +35,13 @@ bool everyPointMarkRead(const std::vector<cv::Rect>& marks, double capPx, const 
 /// told apart from its neighbours (touching glyphs, no tall glyph there), pass.
 bool digitShapeAgrees(const cv::Mat& check, const cv::Rect& symbolBox, const std::string& digit);
 
+/// The line's tall glyphs in `rendering` (connected components at least 0.6 times as tall
+/// as the tallest; touching glyphs make one), px of the rendering.
+std::vector<cv::Rect> tallGlyphs(const cv::Mat& rendering);
+
+/// Whether each of `glyphs` (x extent, px of the rendering Tesseract read) overlaps a letter's
+/// or digit's symbol box: false when the recogniser left a glyph out ("2° LAO" read for
+/// "96.2° LAO").
+bool everyGlyphRead(const std::vector<cv::Rect>& glyphs, const std::vector<SymbolRead>& symbols);
+
 } // namespace mtfn

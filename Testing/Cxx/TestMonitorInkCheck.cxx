@@ -77,6 +77,20 @@ TEST(MonitorInkCheck, DroppedOrMovedPointIsCaught) {
   EXPECT_TRUE(everyPointMarkRead({}, cap, dropped));
 }
 
+TEST(MonitorInkCheck, GlyphLeftOutIsCaught) {
+  std::vector<std::pair<int, int>> x;
+  const cv::Mat img = line("LAO 17.8", &x);
+  const std::vector<cv::Rect> glyphs = tallGlyphs(img);
+  // L A O 1 7 8, some of the letters touching (they count once); the point is not tall.
+  EXPECT_GE(glyphs.size(), 4u);
+  EXPECT_LE(glyphs.size(), 6u);
+  EXPECT_TRUE(everyGlyphRead(glyphs, symbolsOf("LAO 17.8", x)));
+  std::vector<SymbolRead> without1 = symbolsOf("LAO 17.8", x);
+  without1.erase(std::remove_if(without1.begin(), without1.end(), [](const SymbolRead& s) { return s.text == "1"; }),
+                 without1.end());
+  EXPECT_FALSE(everyGlyphRead(glyphs, without1)); // "LAO 7.8"
+}
+
 TEST(MonitorInkCheck, DottedZeroIsNotASix) {
   // A monospaced font's dotted zero: a ring around a dot.
   cv::Mat zero(70, 60, CV_8UC1, cv::Scalar(255));
