@@ -31,8 +31,9 @@ struct FieldReading {
   double confidence = 0;          ///< Tesseract's mean word confidence, 0..100 (the least of the agreeing renderings)
   double minSymbolConfidence = 0; ///< the least confident character, 0..100 (of the agreeing renderings)
   /// Why the value is not valid: "absent" (no text in the region), "unparsed", "no_unit",
-  /// "out_of_range", "disagreement" (no two renderings agree, or two differ), "low_confidence"; and
-  /// "held_last_good" with a held value.
+  /// "out_of_range", "disagreement" (no two renderings agree, or two differ), "low_confidence",
+  /// "dropped_point", "digit_shape", "dropped_glyph" (the ink contradicted every rendering that
+  /// read a value: Monitor/TextInkCheck.h); and "held_last_good" with a held value.
   std::vector<std::string> flags;
 };
 

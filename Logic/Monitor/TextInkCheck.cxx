@@ -18,11 +18,10 @@ double median(std::vector<int> v) {
   return v.empty() ? 0 : 0.5 * (v[(v.size() - 1) / 2] + v[v.size() / 2]);
 }
 
-PointMarks findPointMarks(const cv::Mat& rendering) {
+PointMarks findPointMarksAt(const cv::Mat& rendering, int threshold) {
   PointMarks out;
   if (rendering.empty() || rendering.type() != CV_8UC1) return out;
-  // The renderings put the ink's mean at 0 and the background at 255: the midpoint splits them.
-  const cv::Mat ink = rendering < 128;
+  const cv::Mat ink = rendering < threshold;
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(ink, labels, stats, centroids, 8, CV_32S);
   std::vector<cv::Rect> boxes;
@@ -67,6 +66,20 @@ PointMarks findPointMarks(const cv::Mat& rendering) {
       right |= t.x >= b.x + 0.5 * b.width && t.x <= b.x + b.width + cap;
     }
     if (left && right) out.marks.push_back(b);
+  }
+  return out;
+}
+
+/// The check rendering puts the ink's mean at 0 and the background at 255: the midpoint
+/// splits them, and a point that JPEG and blur left faint (its darkest a third of the way
+/// from the background) shows at a lighter threshold, where a point closer to its digits
+/// merges with them; the marks of both.
+PointMarks findPointMarks(const cv::Mat& rendering) {
+  PointMarks out = findPointMarksAt(rendering, 128);
+  for (const cv::Rect& m : findPointMarksAt(rendering, 170).marks) {
+    bool known = false;
+    for (const cv::Rect& o : out.marks) known |= (m & o).area() > 0;
+    if (!known) out.marks.push_back(m);
   }
   return out;
 }

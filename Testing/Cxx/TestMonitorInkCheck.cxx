@@ -54,6 +54,11 @@ TEST(MonitorInkCheck, DecimalPointFoundBetweenDigitsOnly) {
   EXPECT_TRUE(decimalPointMarks(line("SID: 81 cm")).empty()); // a colon's lower dot
   EXPECT_TRUE(decimalPointMarks(line("RAO 46.")).empty());    // punctuation after the last glyph
   EXPECT_GT(pointMarkCapHeight(withPoint), 20);
+  // A point that JPEG and blur left faint (grey 150 where the strokes are 0) still counts.
+  std::vector<std::pair<int, int>> xs;
+  cv::Mat faint = line("LAO 17 8", &xs);
+  cv::circle(faint, {(xs[5].second + xs[7].first) / 2, 47}, 3, cv::Scalar(150), cv::FILLED);
+  EXPECT_EQ(decimalPointMarks(faint).size(), 1u);
 }
 
 TEST(MonitorInkCheck, DroppedOrMovedPointIsCaught) {

@@ -75,9 +75,10 @@ TEST(MonitorOCR, SmallSetNeverReportsAWrongValueAsValid) {
 
 // The held-out sample's two wrong-but-valid reads (`mtfn experiment monitor-ocr --full
 // --every 5 --seed 11`, frames 117 and 137, Docs/Monitor.md), rendered again from their case
-// parameters, and seed 7's frame 116 (a dotted zero read as a 6 there too): "LAO 0" read as
+// parameters, and seed 7's frame 116 of the sample and 391 of the full sweep: "LAO 0" read as
 // "LAO 6" in a monospaced font (a dotted zero under blur), "LAO 17.8" as "LAO 178" (a dropped
-// point), "10° CAU" as "16° CAU". Each field is right or flagged, never wrong and valid.
+// point), "10° CAU" as "16° CAU", "LAO 7.6" as "LAO76" (a point JPEG left faint). Each field
+// is right or flagged, never wrong and valid.
 TEST(MonitorOCR, HeldOutMisreadsAreFlaggedNotValid) {
   OverlayReader& reader = sharedReader();
   const MonitorLayout layout = layoutNamed("simulated");
@@ -96,11 +97,26 @@ TEST(MonitorOCR, HeldOutMisreadsAreFlaggedNotValid) {
     bool cm;
     int style;
     std::uint64_t seed;
+    double noise = 0;
+    int jpeg = 0;
   };
   const std::vector<Held> cases{
       {"LiberationMono-Regular.ttf", 11, true, 0.8, {1280, 1024}, 946, 0, 11, false, 0, 6403967359956924197ull},
       {"LiberationSerif-Regular.ttf", 11, false, 0.8, {1280, 1024}, 810, 17.8, -10, true, 1, 1751594996625346355ull},
-      {"LiberationMono-Regular.ttf", 10, false, 0, {1920, 1080}, 1180, -47, -10, true, 2, 7194584111787269564ull}};
+      {"LiberationMono-Regular.ttf", 10, false, 0, {1920, 1080}, 1180, -47, -10, true, 2, 7194584111787269564ull},
+      {"LiberationSans-Regular.ttf",
+       10,
+       false,
+       0.8,
+       {1920, 1200},
+       1110,
+       7.6,
+       5.8,
+       true,
+       1,
+       6749930552276002582ull,
+       3,
+       70}};
   for (const Held& h : cases) {
     MonitorOcrCase c;
     c.font = font(h.font);
@@ -115,6 +131,8 @@ TEST(MonitorOCR, HeldOutMisreadsAreFlaggedNotValid) {
     c.sidInCm = h.cm;
     c.style = h.style;
     c.seed = h.seed;
+    c.noiseSigma = h.noise;
+    c.jpegQuality = h.jpeg;
     const MonitorOcrOutcome o = runMonitorOcrCase(reader, layout, picture(), c);
     std::cout << "  " << h.font << " " << h.px << " px:";
     for (size_t i = 0; i < o.texts.size(); ++i) std::cout << " \"" << o.texts[i] << "\" " << o.verdicts[i] << ";";
