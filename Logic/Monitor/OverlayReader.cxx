@@ -125,21 +125,24 @@ struct Prepared {
 };
 
 /// The renderings of a prepared line Tesseract is shown in turn, each with errors of its own:
-/// different cap heights and interpolations, and one whose strokes are thickened (thin fonts
+/// different cap heights and interpolations, one whose strokes are thickened (thin fonts
 /// fade under blur and JPEG). Tesseract's LSTM reads best at a cap height of 30-40 px.
 /// Measured on the held-out sample's 10-13 px fields (Docs/Monitor.md): the profile stretch
-/// with Lanczos reads 93 % of them right alone, the ink-mean stretch with cubic 89 %.
+/// with Lanczos reads 93 % of them right alone, the ink-mean stretch with cubic 89 %; the
+/// second rendering is the latter all the same, since the two misread differently, and a
+/// value needs two renderings that agree.
 constexpr int kRenderings = 5;
 struct RenderingSpec {
   double capPx;
   int interpolation;
   bool thicken;
+  bool saturated; ///< the ink's mean at 0 (Prepared::saturated) instead of the profile
 };
-constexpr RenderingSpec kRendering[kRenderings] = {{34, cv::INTER_LANCZOS4, false},
-                                                   {30, cv::INTER_LANCZOS4, false},
-                                                   {40, cv::INTER_CUBIC, false},
-                                                   {28, cv::INTER_LINEAR, false},
-                                                   {38, cv::INTER_LANCZOS4, true}};
+constexpr RenderingSpec kRendering[kRenderings] = {{34, cv::INTER_LANCZOS4, false, false},
+                                                   {34, cv::INTER_CUBIC, false, true},
+                                                   {30, cv::INTER_LANCZOS4, false, false},
+                                                   {40, cv::INTER_CUBIC, false, false},
+                                                   {38, cv::INTER_LANCZOS4, true, false}};
 constexpr double kPointCheckCap = 34;
 constexpr int kBorderPx = 10;
 
@@ -155,7 +158,7 @@ cv::Mat scaledWithBorder(const cv::Mat& line, double scale, int interpolation) {
 
 cv::Mat rendering(const Prepared& p, int i) {
   const RenderingSpec& s = kRendering[i];
-  cv::Mat out = scaledWithBorder(p.profile, renderingScale(p, s.capPx), s.interpolation);
+  cv::Mat out = scaledWithBorder(s.saturated ? p.saturated : p.profile, renderingScale(p, s.capPx), s.interpolation);
   if (s.thicken) cv::erode(out, out, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
   return out;
 }
@@ -186,7 +189,7 @@ bool everyGlyphRead(const Prepared& p, int i, const std::vector<SymbolRead>& sym
   std::vector<cv::Rect> glyphs;
   for (const cv::Rect2d& g : p.glyphs)
     glyphs.emplace_back(cvRound(g.x * s) + kBorderPx, 0, std::max(1, cvRound(g.width * s)), 1);
-  return mtfn::everyGlyphRead(glyphs, symbols);
+  return mtfn::everyGlyphRead(glyphs, p.pointMarkCap * s, symbols);
 }
 
 /// The ink checks of Monitor/TextInkCheck.h on rendering i's text.

@@ -146,14 +146,14 @@ std::vector<cv::Rect> tallGlyphs(const cv::Mat& rendering) {
   return out;
 }
 
-bool everyGlyphRead(const std::vector<cv::Rect>& glyphs, const std::vector<SymbolRead>& symbols) {
+bool everyGlyphRead(const std::vector<cv::Rect>& glyphs, double capPx, const std::vector<SymbolRead>& symbols) {
   for (const cv::Rect& g : glyphs) {
-    bool read = false;
+    const int needed = capPx > 0 ? 1 + static_cast<int>(g.width / (1.3 * capPx)) : 1;
+    int read = 0;
     for (const SymbolRead& s : symbols)
-      if (!s.text.empty() && std::isalnum(static_cast<unsigned char>(s.text[0])) && s.box.x < g.x + g.width &&
-          g.x < s.box.x + s.box.width)
-        read = true;
-    if (!read) return false;
+      read += !s.text.empty() && std::isalnum(static_cast<unsigned char>(s.text[0])) && s.box.x < g.x + g.width &&
+              g.x < s.box.x + s.box.width;
+    if (read < needed) return false;
   }
   return true;
 }

@@ -39,9 +39,11 @@ bool digitShapeAgrees(const cv::Mat& check, const cv::Rect& symbolBox, const std
 /// as the tallest; touching glyphs make one), px of the rendering.
 std::vector<cv::Rect> tallGlyphs(const cv::Mat& rendering);
 
-/// Whether each of `glyphs` (x extent, px of the rendering Tesseract read) overlaps a letter's
-/// or digit's symbol box: false when the recogniser left a glyph out ("2° LAO" read for
-/// "96.2° LAO").
-bool everyGlyphRead(const std::vector<cv::Rect>& glyphs, const std::vector<SymbolRead>& symbols);
+/// Whether each of `glyphs` (x extent, px of the rendering Tesseract read) lies under as many
+/// letters' or digits' symbol boxes as it is wide for: one, and one more for every 1.3
+/// `capPx` of its width (touching glyphs make one blob; a lower-case m, the widest glyph of
+/// the overlays, is about 1.25 cap heights wide in a bold font). False when the recogniser
+/// left a glyph out ("2° LAO" read for "96.2° LAO", the "96." one blurred blob).
+bool everyGlyphRead(const std::vector<cv::Rect>& glyphs, double capPx, const std::vector<SymbolRead>& symbols);
 
 } // namespace mtfn

@@ -89,11 +89,18 @@ TEST(MonitorInkCheck, GlyphLeftOutIsCaught) {
   // L A O 1 7 8, some of the letters touching (they count once); the point is not tall.
   EXPECT_GE(glyphs.size(), 4u);
   EXPECT_LE(glyphs.size(), 6u);
-  EXPECT_TRUE(everyGlyphRead(glyphs, symbolsOf("LAO 17.8", x)));
+  const double cap = pointMarkCapHeight(img);
+  EXPECT_TRUE(everyGlyphRead(glyphs, cap, symbolsOf("LAO 17.8", x)));
   std::vector<SymbolRead> without1 = symbolsOf("LAO 17.8", x);
   without1.erase(std::remove_if(without1.begin(), without1.end(), [](const SymbolRead& s) { return s.text == "1"; }),
                  without1.end());
-  EXPECT_FALSE(everyGlyphRead(glyphs, without1)); // "LAO 7.8"
+  EXPECT_FALSE(everyGlyphRead(glyphs, cap, without1)); // "LAO 7.8"
+  // A blob three cap heights wide (three glyphs run together) read as one digit, then as three.
+  const std::vector<cv::Rect> blob{cv::Rect(10, 10, 90, 30)};
+  EXPECT_FALSE(everyGlyphRead(blob, 30, {{"2", 99, cv::Rect(10, 10, 90, 30)}}));
+  EXPECT_TRUE(everyGlyphRead(
+      blob, 30,
+      {{"9", 99, cv::Rect(10, 10, 30, 30)}, {"6", 99, cv::Rect(40, 10, 30, 30)}, {"2", 99, cv::Rect(70, 10, 30, 30)}}));
 }
 
 TEST(MonitorInkCheck, DottedZeroIsNotASix) {

@@ -77,8 +77,9 @@ TEST(MonitorOCR, SmallSetNeverReportsAWrongValueAsValid) {
 // --every 5 --seed 11`, frames 117 and 137, Docs/Monitor.md), rendered again from their case
 // parameters, and seed 7's frame 116 of the sample and 391 of the full sweep: "LAO 0" read as
 // "LAO 6" in a monospaced font (a dotted zero under blur), "LAO 17.8" as "LAO 178" (a dropped
-// point), "10° CAU" as "16° CAU", "LAO 7.6" as "LAO76" (a point JPEG left faint). Each field
-// is right or flagged, never wrong and valid.
+// point), "10° CAU" as "16° CAU", "LAO 7.6" as "LAO76" (a point JPEG left faint); and the
+// held-out frame 135 at 10 px, whose "96.2° LAO" and "4.1° CAU" the profile renderings read
+// as "2° LAO" and "41° CAU". Each field is right or flagged, never wrong and valid.
 TEST(MonitorOCR, HeldOutMisreadsAreFlaggedNotValid) {
   OverlayReader& reader = sharedReader();
   const MonitorLayout layout = layoutNamed("simulated");
@@ -115,6 +116,19 @@ TEST(MonitorOCR, HeldOutMisreadsAreFlaggedNotValid) {
        true,
        1,
        6749930552276002582ull,
+       3,
+       70},
+      {"LiberationSerif-Regular.ttf",
+       10,
+       true,
+       0.8,
+       {1920, 1080},
+       960,
+       96.2,
+       -4.1,
+       true,
+       2,
+       14750561783347480365ull,
        3,
        70}};
   for (const Held& h : cases) {
