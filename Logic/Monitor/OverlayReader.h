@@ -31,8 +31,9 @@ struct FieldReading {
   double confidence = 0;          ///< Tesseract's mean word confidence, 0..100 (the least of the agreeing renderings)
   double minSymbolConfidence = 0; ///< the least confident character, 0..100 (of the agreeing renderings)
   /// Why the value is not valid: "absent" (no text in the region), "unparsed", "no_unit",
-  /// "out_of_range", "disagreement" (no two renderings agree, or two differ), "low_confidence"; and
-  /// "held_last_good" with a held value.
+  /// "out_of_range", "disagreement" (no two renderings agree, or two differ), "low_confidence",
+  /// "dropped_point", "digit_shape", "dropped_glyph" (the ink contradicted every rendering that
+  /// read a value: Monitor/TextInkCheck.h); and "held_last_good" with a held value.
   std::vector<std::string> flags;
 };
 
@@ -65,6 +66,13 @@ struct OverlayReaderOptions {
 /// 4.00/tessdata) when present, else "".
 std::string defaultTessdataDir();
 
+/// One character Tesseract read, with its box in the rendering's pixels.
+struct SymbolRead {
+  std::string text;      ///< UTF-8
+  double confidence = 0; ///< 0..100
+  cv::Rect box;          ///< px of the rendering Tesseract was shown
+};
+
 /// What Tesseract returned for one rendering of a line.
 struct LineText {
   std::string text;               ///< trimmed
@@ -75,6 +83,16 @@ struct LineText {
   /// The strongest rival of a digit or decimal point read: another digit or a point that
   /// Tesseract's LSTM also saw there, its confidence over the chosen one's (0 none, 1 a tie).
   double digitAmbiguity = 0;
+  std::vector<SymbolRead> symbols; ///< in reading order
+  /// False when the rendering's ink shows a decimal point or comma where the text has none
+  /// (Monitor/TextInkCheck.h): the recogniser dropped or moved it, and the number is wrong.
+  bool pointMarksRead = true;
+  /// False when a 6 or 9 read lacks that digit's opening in the ink (Monitor/TextInkCheck.h):
+  /// a dotted or slashed zero, or an 8, read as it.
+  bool digitShapesAgree = true;
+  /// False when a tall glyph of the ink lies under no letter or digit of the text: the
+  /// recogniser left it out (Monitor/TextInkCheck.h).
+  bool everyGlyphRead = true;
 };
 
 /// One line of text read from a grey region: the building block of read() and of the
