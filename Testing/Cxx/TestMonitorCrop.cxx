@@ -38,6 +38,11 @@ struct CropCase {
   cv::Size size;
   bool circle, dark;
 };
+// Printed, not dumped as bytes: gtest's default shows the struct's padding, which differs
+// between runs (and so did the ctest names).
+void PrintTo(const CropCase& c, std::ostream* os) {
+  *os << c.size.width << "x" << c.size.height << (c.circle ? " circle" : " rectangle") << (c.dark ? " dark" : " light");
+}
 
 class MonitorCropSizes : public ::testing::TestWithParam<CropCase> {};
 
@@ -72,7 +77,11 @@ TEST_P(MonitorCropSizes, FindsTheSimulatedRegion) {
 INSTANTIATE_TEST_SUITE_P(Monitors, MonitorCropSizes,
                          ::testing::Values(CropCase{{1280, 1024}, false, true}, CropCase{{1920, 1080}, false, false},
                                            CropCase{{1920, 1200}, false, true}, CropCase{{1280, 1024}, true, true},
-                                           CropCase{{1920, 1080}, true, true}, CropCase{{1920, 1200}, true, false}));
+                                           CropCase{{1920, 1080}, true, true}, CropCase{{1920, 1200}, true, false}),
+                         [](const ::testing::TestParamInfo<CropCase>& i) {
+                           return std::to_string(i.param.size.width) + "x" + std::to_string(i.param.size.height) +
+                                  (i.param.circle ? "_circle" : "_rectangle") + (i.param.dark ? "_dark" : "_light");
+                         });
 
 TEST(MonitorCrop, ScaledScreenshot) {
   const SimulatedMonitorFrame f = render({1920, 1080}, false, true, 0.5, 80);
