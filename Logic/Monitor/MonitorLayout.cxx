@@ -2,6 +2,7 @@
 
 #include "Core/Error.h"
 
+#include <cctype>
 #include <cmath>
 #include <regex>
 #include <set>
@@ -44,6 +45,28 @@ std::string rectProblem(const NormalizedRect& r) {
   return "";
 }
 
+/// What std::regex must not be given: libstdc++'s compiler multiplies a repetition count
+/// by 10 per digit in a signed long without a check (undefined behaviour beyond 19 digits:
+/// the fuzzer found "{2,1234888...}"), and recurses per nesting level. A field's pattern is a
+/// short line: at most 256 characters, counts of at most 4 digits.
+std::string patternLimitProblem(const std::string& pattern) {
+  if (pattern.size() > 256) return "is longer than 256 characters";
+  for (size_t i = 0; i < pattern.size(); ++i) {
+    if (pattern[i] == '\\') {
+      ++i; // an escaped character, '\{' included
+      continue;
+    }
+    if (pattern[i] != '{') continue;
+    size_t digits = 0;
+    for (size_t j = i + 1;
+         j < pattern.size() && (std::isdigit(static_cast<unsigned char>(pattern[j])) || pattern[j] == ','); ++j) {
+      digits = pattern[j] == ',' ? 0 : digits + 1;
+      if (digits > 4) return "has a repetition count beyond 9999";
+    }
+  }
+  return "";
+}
+
 } // namespace
 
 std::string monitorLayoutProblem(const MonitorLayout& layout) {
@@ -60,6 +83,8 @@ std::string monitorLayoutProblem(const MonitorLayout& layout) {
     const std::string p = rectProblem(f.region);
     if (!p.empty()) return at + ".region " + p;
     if (!f.pattern.empty()) {
+      const std::string r = patternLimitProblem(f.pattern);
+      if (!r.empty()) return at + ".pattern " + r;
       try {
         std::regex re(f.pattern, std::regex::ECMAScript);
         if (re.mark_count() < 1 && f.kind != MonitorFieldKind::Extra)

@@ -5,12 +5,14 @@
 #include "Core/Error.h"
 #include "Evaluation/RegistrationStudy.h"
 #include "IO/CaseIO.h"
+#include "IO/MonitorLayoutIO.h"
 #include "IO/PlusSequence.h"
 #include "IO/XRayDicom.h"
 
 #include <gtest/gtest.h>
 
 #include <sstream>
+#include <vector>
 
 using namespace mtfn;
 
@@ -118,4 +120,26 @@ TEST(IOFuzzFindings, JsonIntegersBeyondIntAreRefusedNotWrapped) {
   std::istringstream big(R"({"image_size": [65536, 1], "pixel_spacing": [0.3, 0.3], "sid": 1000,
                             "intensity": "line_integral"})");
   EXPECT_EQ(readCArm(big, "carm.json").width, 65536);
+}
+
+// MonitorLayout, after 2.6 million runs: a field's pattern with a repetition count of 36
+// digits ("[0-9]{2,123488...}") overflowed a signed long inside libstdc++'s regex compiler
+// (UBSan). Counts beyond 4 digits and patterns beyond 256 characters are refused, naming the
+// field; the largest allowed count still compiles and reads.
+TEST(IOFuzzFindings, MonitorLayoutPatternWithAHugeRepetitionCountIsRefused) {
+  const auto layout = [](const std::string& pattern) {
+    return R"({"format": "mtfn-monitor-layout/1", "name": "fuzz", "fields": [
+      {"name": "sid", "kind": "sid", "region": [0.72, 0.10, 0.26, 0.05], "unit": "cm"},
+      {"name": "zooma", "region": [0.72, 0.40, 0.26, 0.05], "pattern": ")" +
+           pattern + R"("}]})";
+  };
+  for (const std::string& bad : std::vector<std::string>{"([0-9]{2,123488888888888888888888888888888888,8888}) kV",
+                                                         "([0-9]{99999}) kV", "(" + std::string(300, 'a') + ")"}) {
+    std::istringstream in(layout(bad));
+    const std::string e = inputError([&] { readMonitorLayout(in, "layout.json"); });
+    EXPECT_NE(e.find("fields[1] ('zooma').pattern"), std::string::npos) << bad << ": " << e;
+  }
+  std::istringstream fine(layout("([0-9]{2,9999}) kV \\\\{123456\\\\}"));
+  const MonitorLayout l = readMonitorLayout(fine, "layout.json");
+  EXPECT_EQ(l.fields.at(1).pattern, "([0-9]{2,9999}) kV \\{123456\\}");
 }
