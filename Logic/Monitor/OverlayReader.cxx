@@ -163,13 +163,19 @@ cv::Mat rendering(const Prepared& p, int i) {
   return out;
 }
 
+/// The line's ink boxes (x and width only) in the coordinates of a rendering scaled by s,
+/// where its symbol boxes are.
+std::vector<cv::Rect> inRendering(const std::vector<cv::Rect2d>& boxes, double s) {
+  std::vector<cv::Rect> out;
+  for (const cv::Rect2d& b : boxes)
+    out.emplace_back(cvRound(b.x * s) + kBorderPx, 0, std::max(1, cvRound(b.width * s)), 1);
+  return out;
+}
+
 /// Whether rendering i's text has a '.', ',' or ':' over each of the line's point marks.
 bool pointMarksRead(const Prepared& p, int i, const std::vector<SymbolRead>& symbols) {
   const double s = renderingScale(p, kRendering[i].capPx);
-  std::vector<cv::Rect> marks;
-  for (const cv::Rect2d& m : p.pointMarks)
-    marks.emplace_back(cvRound(m.x * s) + kBorderPx, 0, std::max(1, cvRound(m.width * s)), 1);
-  return everyPointMarkRead(marks, p.pointMarkCap * s, symbols);
+  return everyPointMarkRead(inRendering(p.pointMarks, s), p.pointMarkCap * s, symbols);
 }
 
 /// Whether every 6 and 9 rendering i's text has lies over a glyph open where that digit is.
@@ -186,10 +192,7 @@ bool digitShapesAgree(const Prepared& p, int i, const std::vector<SymbolRead>& s
 /// Whether every tall glyph of the line lies under a letter or digit of rendering i's text.
 bool everyGlyphRead(const Prepared& p, int i, const std::vector<SymbolRead>& symbols) {
   const double s = renderingScale(p, kRendering[i].capPx);
-  std::vector<cv::Rect> glyphs;
-  for (const cv::Rect2d& g : p.glyphs)
-    glyphs.emplace_back(cvRound(g.x * s) + kBorderPx, 0, std::max(1, cvRound(g.width * s)), 1);
-  return mtfn::everyGlyphRead(glyphs, p.pointMarkCap * s, symbols);
+  return mtfn::everyGlyphRead(inRendering(p.glyphs, s), p.pointMarkCap * s, symbols);
 }
 
 /// The ink checks of Monitor/TextInkCheck.h on rendering i's text.
